@@ -4,15 +4,17 @@
 // rendered, the shadow's reach computed from the panorama's light: shadow_region.h).
 //
 // Equal noise is measured, not assumed: the table prints each path's RMSE against a
-// high-sample reference (no adaptive sampling) inside the reference's region, a generous one
+// high-sample reference (Cycles' automatic adaptive threshold, 1 / samples) inside the reference's region, a generous one
 // (the object's bounds plus a ground disc of 3 object heights). Outside its own region a path
 // counts as "no object, no shadow", so a region that misses shadow shows up as error. The naive
-// path uses `samples` with adaptive threshold 0.01; percal may use other adaptive settings
-// (max samples, threshold, min samples) or bounces but must reach the same RMSE. Not run in CI.
+// path renders `naive_samples` everywhere (Blender's adaptive sampling at its default threshold,
+// 0.01); percal renders `percal_samples` on the object's rectangle and `percal_base_samples` on
+// the rest of its region (render_job.h), and must reach the same RMSE. Not run in CI.
 //
-//   bench_render [pairs=2] [samples=16] [reference_samples=128]
-//                [percal_samples=samples] [percal_threshold=0.01] [percal_min_samples=0]
-//                [shadow_threshold=0.01] [region_only=0: print the regions and stop] [percal_max_bounces=8]
+//   bench_render [pairs=2] [naive_samples=64] [reference_samples=512] [percal_samples]
+//                [percal_base_samples] [region_only=0: print the regions and stop] [detail_extent]
+//                [percal_threshold] [percal_min_samples] [workers=1]
+// (percal's settings default to RenderSettings' defaults, render_job.h).
 //
 // PERCAL_BENCH_DIR=DIR keeps the renders in DIR and reuses its reference and naive renders (and
 // the naive time) on the next run: for tuning percal's settings, not for the recorded table.
@@ -27,6 +29,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "stimuli/blender_driver.h"
 #include "stimuli/design.h"
@@ -63,6 +66,16 @@ void RunOrDie(const std::vector<RenderJob>& jobs, const fs::path& dir) {
     }
 }
 
+// percal render --workers N: the pairs dealt round-robin to N Blender processes, run at once.
+void RunWorkersOrDie(const std::vector<RenderJob>& jobs, const fs::path& dir, int workers) {
+  std::vector<std::vector<RenderJob>> share(workers);
+  for (size_t i = 0; i < jobs.size(); ++i) share[(i / 2) % workers].push_back(jobs[i]);  // a pair's two jobs stay together
+  std::vector<std::thread> threads;
+  for (const auto& mine : share)
+    if (!mine.empty()) threads.emplace_back([&mine, &dir] { RunOrDie(mine, dir); });
+  for (auto& t : threads) t.join();
+}
+
 // RMSE of the Combined RGBA and Shadow Catcher channels inside the reference's region.
 double Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref) {
   double sum = 0;
@@ -89,6 +102,14 @@ double RegionFraction(const std::vector<RenderJob>& jobs, bool rendered = false)
     if (rendered) r = RenderedRegion(j.output).value_or(r);
     f += double(r.x1 - r.x0) * (r.y1 - r.y0) / (double(kWidth) * kHeight);
   }
+  return f / jobs.size();
+}
+
+// Mean fraction of the frame in the detail rectangle (0 without one).
+double DetailFraction(const std::vector<RenderJob>& jobs) {
+  double f = 0;
+  for (const auto& j : jobs)
+    if (j.detail) f += double(j.detail->x1 - j.detail->x0) * (j.detail->y1 - j.detail->y0) / (double(kWidth) * kHeight);
   return f / jobs.size();
 }
 
@@ -124,13 +145,14 @@ double HeaderSeconds(const OIIO::ImageSpec& spec, const std::string& name) {
 }
 
 void AddCyclesTimes(const std::vector<RenderJob>& jobs, std::map<std::string, double>& total) {
-  for (const auto& j : jobs) {
-    OIIO::ImageBuf in(j.output);
-    const OIIO::ImageSpec& spec = in.spec();
-    const double sync = HeaderSeconds(spec, "cycles.ViewLayer.synchronization_time");
-    total["  sync (BVH, images, importance map)"] += sync;
-    total["  path tracing"] += HeaderSeconds(spec, "cycles.ViewLayer.render_time");
-  }
+  for (const auto& j : jobs)
+    for (const std::string& file : {j.output, DetailPassPath(j.output)}) {
+      if (!fs::exists(file)) continue;
+      OIIO::ImageBuf in(file);
+      const OIIO::ImageSpec& spec = in.spec();
+      total["  sync (BVH, images, importance map)"] += HeaderSeconds(spec, "cycles.ViewLayer.synchronization_time");
+      total["  path tracing"] += HeaderSeconds(spec, "cycles.ViewLayer.render_time");
+    }
 }
 
 std::string LoadAverage() {
@@ -145,9 +167,10 @@ std::string LoadAverage() {
 
 int main(int argc, char** argv) {
   auto arg = [&](int i, double fallback) { return argc > i ? std::atof(argv[i]) : fallback; };
-  const int pairs = int(arg(1, 2)), samples = int(arg(2, 16)), ref_samples = int(arg(3, 128));
-  const int percal_samples = int(arg(4, samples)), percal_min_samples = int(arg(6, 0));
-  const double threshold = 0.01, percal_threshold = arg(5, threshold);
+  const int pairs = int(arg(1, 2)), samples = int(arg(2, 64)), ref_samples = int(arg(3, 512));
+  const RenderSettings defaults;  // percal's path as `percal render` runs it, unless overridden
+  const int percal_samples = int(arg(4, defaults.samples)), percal_base_samples = int(arg(5, defaults.base_samples));
+  const double threshold = 0.01;
   const char* keep = std::getenv("PERCAL_BENCH_DIR");
   const fs::path dir = keep && *keep ? fs::path(keep) : fs::temp_directory_path() / ("percal_bench_render_" + std::to_string(getpid()));
   fs::create_directories(dir);
@@ -164,11 +187,18 @@ int main(int argc, char** argv) {
   }
   for (const char* sub : {"ref", "naive", "percal"}) fs::create_directories(dir / sub);
   RenderSettings ref_s, naive_s, percal_s;
-  ref_s.samples = ref_samples, ref_s.adaptive_threshold = 0, ref_s.shadow_threshold = 0, ref_s.shadow_extent = 3;
-  naive_s.samples = samples, naive_s.adaptive_threshold = threshold, naive_s.border = false;
-  percal_s.samples = percal_samples, percal_s.adaptive_threshold = percal_threshold, percal_s.adaptive_min_samples = percal_min_samples;
-  percal_s.shadow_threshold = arg(7, percal_s.shadow_threshold);
-  percal_s.max_bounces = int(arg(9, percal_s.max_bounces));
+  // Reference and naive: one pass with Blender's own adaptive-sampling defaults (threshold 0 is
+  // Cycles' automatic one, 1 / samples; min samples 0 is Cycles' automatic count).
+  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_threshold = 0, ref_s.adaptive_min_samples = 0;
+  ref_s.shadow_threshold = 0, ref_s.shadow_extent = 3;
+  naive_s.samples = samples, naive_s.base_samples = 0, naive_s.adaptive_threshold = threshold, naive_s.adaptive_min_samples = 0;
+  naive_s.border = false;
+  const int workers = int(arg(10, 1));
+  percal_s.threads = std::max(1u, std::thread::hardware_concurrency() / workers);
+  percal_s.samples = percal_samples, percal_s.base_samples = percal_base_samples;
+  percal_s.detail_extent = arg(7, percal_s.detail_extent);
+  percal_s.adaptive_threshold = arg(8, percal_s.adaptive_threshold);
+  percal_s.adaptive_min_samples = int(arg(9, percal_s.adaptive_min_samples));
   const auto ref = WithSettings(base, dir / "ref", ref_s);
   const auto naive = WithSettings(base, dir / "naive", naive_s);
   auto t0 = std::chrono::steady_clock::now();
@@ -176,8 +206,9 @@ int main(int argc, char** argv) {
   const double t_prepare = Seconds(t0);
   for (size_t i = 0; i < fast.size(); ++i)
     std::cerr << fast[i].id << " " << fast[i].object->name << " " << fs::path(fast[i].panorama).filename().string() << ": region "
-              << 100 * RegionFraction({fast[i]}) << " %, reference region " << 100 * RegionFraction({ref[i]}) << " %\n";
-  if (arg(8, 0) != 0) return 0;
+              << 100 * RegionFraction({fast[i]}) << " %, detail " << 100 * DetailFraction({fast[i]}) << " %, reference region "
+              << 100 * RegionFraction({ref[i]}) << " %\n";
+  if (arg(6, 0) != 0) return 0;
   const std::string load_before = LoadAverage();
   auto all_exist = [](const std::vector<RenderJob>& jobs) {
     for (const auto& j : jobs)
@@ -202,29 +233,30 @@ int main(int argc, char** argv) {
   for (const auto& e : fs::directory_iterator(dir / "percal")) fs::remove_all(e.path());
   std::cerr << "bench_render: percal, one process, region renders...\n";
   t0 = std::chrono::steady_clock::now();
-  RunOrDie(fast, dir / "percal");
+  RunWorkersOrDie(fast, dir / "percal", workers);
   const double t_fast = Seconds(t0) + t_prepare;
   const std::string load_after = LoadAverage();
 
-  std::printf("\nbench_render: %d pairs (%zu renders) at %dx%d; naive %d samples, adaptive threshold %.3g; percal %d samples, threshold %.3g, "
-              "min samples %d, max bounces %d, shadow threshold %.3g; reference %d samples, no adaptive sampling; naive and reference max "
-              "bounces 8\n",
-              pairs, base.size(), kWidth, kHeight, samples, threshold, percal_samples, percal_threshold, percal_min_samples,
-              percal_s.max_bounces, percal_s.shadow_threshold, ref_samples);
+  std::printf("\nbench_render: %d pairs (%zu renders) at %dx%d; naive %d samples everywhere, adaptive threshold %.3g; percal %d samples "
+              "on the object's rectangle, %d on the rest of its region, threshold %.3g, shadow threshold %.3g; reference %d samples, "
+              "Cycles' automatic adaptive threshold (1 / samples); max bounces 8 in all three\n",
+              pairs, base.size(), kWidth, kHeight, samples, threshold, percal_samples, percal_base_samples, percal_s.adaptive_threshold,
+              percal_s.shadow_threshold, ref_samples);
   std::printf("load average (1, 5, 15 min): before %s, after %s (2 cores)\n\n", load_before.c_str(), load_after.c_str());
-  std::printf("| path | s / pair | speed-up | RMSE vs reference (object region) | rendered region (of frame) |\n");
-  std::printf("|---|---:|---:|---:|---:|\n");
-  std::printf("| naive: process per render, full frame | %.2f | 1.00x | %.4f | %.1f %% |\n", t_naive / pairs, Rmse(naive, ref),
+  std::printf("| path | s / pair | speed-up | RMSE vs reference (object region) | rendered region (of frame) | object rectangle |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|\n");
+  std::printf("| naive: process per render, full frame | %.2f | 1.00x | %.4f | %.1f %% | - |\n", t_naive / pairs, Rmse(naive, ref),
               100 * RegionFraction(naive));
-  std::printf("| percal: one process, light-bounded region | %.2f | %.2fx | %.4f | %.1f %% |\n", t_fast / pairs, t_naive / t_fast,
-              Rmse(fast, ref), 100 * RegionFraction(fast, true));
+  std::printf("| percal: one process, light-bounded region, object rectangle pass | %.2f | %.2fx | %.4f | %.1f %% | %.1f %% |\n",
+              t_fast / pairs, t_naive / t_fast, Rmse(fast, ref), 100 * RegionFraction(fast, true), 100 * DetailFraction(fast));
   std::printf("\nwhere the time goes, s / pair (Blender start-up from /proc, phases from the render script's timers, the render's "
               "split from Cycles' EXR header):\n\n");
   std::printf("| phase | naive | percal |\n|---|---:|---:|\n");
   auto tn = PhaseTimes(dir / "naive"), tf = PhaseTimes(dir / "percal");
   AddCyclesTimes(naive, tn), AddCyclesTimes(fast, tf);
   double accounted_n = 0, accounted_f = 0;
-  for (const char* phase : {"blender_start", "scene_setup", "render", "  sync (BVH, images, importance map)", "  path tracing", "write_exr"}) {
+  for (const char* phase :
+       {"blender_start", "scene_setup", "render_detail", "render", "  sync (BVH, images, importance map)", "  path tracing", "write_exr"}) {
     const double a = tn.count(phase) ? tn.at(phase) : 0, b = tf.count(phase) ? tf.at(phase) : 0;
     if (phase[0] != ' ') accounted_n += a, accounted_f += b;
     std::printf("| %s | %.2f | %.2f |\n", phase, a / pairs, b / pairs);

@@ -75,7 +75,8 @@ std::vector<Stage> PlanBuildStages(const StudyFile& study) {
   const nlohmann::json& r = study.render;
   std::vector<std::string> render = {"render", (w / "design.json").string(), "--out", (w / "stimuli").string(), "--resume"};
   static const std::pair<const char*, const char*> kRenderOptions[] = {
-      {"workers", "--workers"}, {"samples", "--samples"}, {"adaptive_threshold", "--adaptive-threshold"},
+      {"workers", "--workers"}, {"samples", "--samples"}, {"base_samples", "--base-samples"},
+      {"adaptive_threshold", "--adaptive-threshold"},
       {"timeout_s", "--timeout"}, {"retries", "--retries"}, {"blender", "--blender"}};
   for (const auto& [key, flag] : kRenderOptions) {
     if (!r.contains(key)) continue;

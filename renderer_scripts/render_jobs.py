@@ -179,9 +179,10 @@ def apply_camera(cache, job):
     set_region(scene, job.get("border_px"), job["width"], job["height"])
 
 
-def set_region(scene, border, w, h):
+def set_region(scene, border, w, h, more_note=""):
     """Renders only `border` ([x0, y0, x1, y1] pixels, origin top-left; None: the full frame)
-    and records it in the EXR header's Note, so the file says which pixels were rendered."""
+    and records it in the EXR header's Note, so the file says which pixels were rendered
+    (`more_note` is appended: the detail pass' rectangle and sample counts)."""
     scene.render.use_stamp_note = True
     if border:
         x0, y0, x1, y1 = border  # Blender's border is bottom-up fractions
@@ -191,10 +192,10 @@ def set_region(scene, border, w, h):
         scene.render.border_max_x = min(1.0, x1 / w)
         scene.render.border_min_y = max(0.0, 1.0 - y1 / h)
         scene.render.border_max_y = min(1.0, 1.0 - y0 / h)
-        scene.render.stamp_note_text = "percal_region %d %d %d %d" % (x0, y0, x1, y1)
+        scene.render.stamp_note_text = ("percal_region %d %d %d %d %s" % (x0, y0, x1, y1, more_note)).strip()
     else:
         scene.render.use_border = False
-        scene.render.stamp_note_text = "percal_region 0 0 %d %d" % (w, h)
+        scene.render.stamp_note_text = ("percal_region 0 0 %d %d %s" % (w, h, more_note)).strip()
 
 
 def apply_object(cache, job):
@@ -250,14 +251,35 @@ def render_job(cache, job, timer):
     apply_object(cache, job)
     timer.lap("scene_setup")
     out = job["output"]
+    detail = job.get("detail_px")
+    if detail:
+        # The object's rectangle with all the samples; it replaces the region pass there
+        # (percal's LoadRenderLayers). Written first: the region file's existence marks the job done.
+        # No object pixel may stop before the region's sample count.
+        base = int(job["base_samples"])
+        min_samples = scene.cycles.adaptive_min_samples
+        scene.cycles.adaptive_min_samples = max(min_samples, base)
+        set_region(scene, detail, job["width"], job["height"])
+        render_to(scene, out + ".detail.exr")
+        timer.lap("render_detail")
+        scene.cycles.adaptive_min_samples = min_samples
+        scene.cycles.samples = base
+        set_region(scene, job.get("border_px"), job["width"], job["height"], "detail %d %d %d %d" % tuple(detail))
+    render_to(scene, out, timer)
+
+
+def render_to(scene, out, timer=None):
+    """Renders and writes the EXR under a temporary name, then renames it."""
     tmp = out + ".partial.exr"
     bpy.ops.render.render()
-    timer.lap("render")  # Cycles' sync / sampling split is in the EXR header (cycles.*_time)
+    if timer:
+        timer.lap("render")  # Cycles' sync / sampling split is in the EXR header (cycles.*_time)
     bpy.data.images["Render Result"].save_render(tmp, scene=scene)
     if not os.path.isfile(tmp):
         raise RuntimeError("Blender wrote no image")
     os.replace(tmp, out)
-    timer.lap("write_exr")
+    if timer:
+        timer.lap("write_exr")
 
 
 def seconds_since_process_start():

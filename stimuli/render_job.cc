@@ -154,23 +154,56 @@ std::optional<Vector2d> ProjectToRender(const RenderJob& job, const Vector3d& p_
   return Vector2d((ll.x() - w.lon_min) / (w.lon_max - w.lon_min) * w.width, (w.lat_max - ll.y()) / (w.lat_max - w.lat_min) * w.height);
 }
 
+namespace {
+
+// Pixel bounds of the projected points, widened by `margin` and clipped to the render; nullopt
+// when none projects. Ground the lens cannot image (behind the camera) lies beyond the bottom
+// edge, so then the bounds reach down to it.
+std::optional<PixelRect> ProjectedBounds(const RenderJob& job, const std::vector<Vector3d>& points, double margin) {
+  double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+  bool behind = false;
+  for (const auto& p : points) {
+    const auto q = ProjectToRender(job, p);
+    if (!q) {
+      behind = true;
+      continue;
+    }
+    x0 = std::min(x0, q->x()), x1 = std::max(x1, q->x()), y0 = std::min(y0, q->y()), y1 = std::max(y1, q->y());
+  }
+  if (x0 > x1) return std::nullopt;
+  const int w = job.RenderWidth(), h = job.RenderHeight();
+  if (behind) y1 = std::max(y1, double(h));
+  PixelRect r;
+  r.x0 = std::clamp(int(std::floor(x0 - margin)), 0, w);
+  r.x1 = std::clamp(int(std::ceil(x1 + margin)), 0, w);
+  r.y0 = std::clamp(int(std::floor(y0 - margin)), 0, h);
+  r.y1 = std::clamp(int(std::ceil(y1 + margin)), 0, h);
+  return r;
+}
+
+int Area(const PixelRect& r) { return r.Empty() ? 0 : (r.x1 - r.x0) * (r.y1 - r.y0); }
+
+}  // namespace
+
 void PrepareJobGeometry(RenderJob& job) {
   job.equirect.reset();
   if (job.cam.xi > 0) job.equirect = EquirectWindowFor(job.cam);
   job.border.reset();
+  job.detail.reset();
   if (!job.object || !job.settings.border) return;
-  const int w = job.RenderWidth(), h = job.RenderHeight();
   const Placement& pl = job.placement;
   const double r_obj = std::max(FootprintRadius(*job.object), pl.tilt != 0 ? 1.0 : 0.0) * pl.height_m;
   const double r_shadow = job.settings.shadow_extent * pl.height_m;
-  std::vector<Vector3d> points;
+  const double r_contact = r_obj + job.settings.detail_extent * pl.height_m;
+  std::vector<Vector3d> object_points, points;
   const int k = 24;
   for (int i = 0; i < k; ++i) {
     const double a = 2 * camera::kPi * i / k;
     const Vector3d dir(std::cos(a), std::sin(a), 0);
     if (job.settings.shadow_threshold <= 0) points.push_back(pl.ground_point + r_shadow * dir);
-    for (double z : {0.0, 0.5, 1.0}) points.push_back(pl.ground_point + r_obj * dir + Vector3d(0, 0, pl.lift_m + z * pl.height_m));
+    for (double z : {0.0, 0.5, 1.0}) object_points.push_back(pl.ground_point + r_obj * dir + Vector3d(0, 0, pl.lift_m + z * pl.height_m));
   }
+  points.insert(points.end(), object_points.begin(), object_points.end());
   if (job.settings.shadow_threshold > 0 && job.ground) {
     // A tilted object leans up to its height away from the axis: r_obj covers it.
     const ShadowCaster caster{pl.ground_point, r_obj, pl.lift_m, pl.lift_m + pl.height_m};
@@ -178,29 +211,26 @@ void PrepareJobGeometry(RenderJob& job) {
     const auto shadow = ShadowGroundPoints(*light, caster, job.settings.shadow_threshold, r_shadow);
     points.insert(points.end(), shadow.begin(), shadow.end());
   }
-  double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
-  bool behind = false;
-  for (const auto& p : points) {
-    const auto q = ProjectToRender(job, p);
-    if (!q) {
-      behind = true;  // e.g. the shadow disc reaches behind the camera
-      continue;
-    }
-    x0 = std::min(x0, q->x()), x1 = std::max(x1, q->x()), y0 = std::min(y0, q->y()), y1 = std::max(y1, q->y());
-  }
-  if (x0 > x1) return;  // nothing projects: render the full frame
-  // Ground the lens cannot image lies beyond the bottom edge: the region reaches down to it.
-  if (behind) y1 = std::max(y1, double(h));
   // The bounds are already conservative (cylinder, 1 % shadow): the margin only covers the pixel
   // filter (1.5 px) and the 24-sided outline of the cylinder.
-  const double margin = 4 + 0.01 * std::max(w, h);
-  PixelRect r;
-  r.x0 = std::clamp(int(std::floor(x0 - margin)), 0, w);
-  r.x1 = std::clamp(int(std::ceil(x1 + margin)), 0, w);
-  r.y0 = std::clamp(int(std::floor(y0 - margin)), 0, h);
-  r.y1 = std::clamp(int(std::ceil(y1 + margin)), 0, h);
-  if (r.Empty()) throw std::invalid_argument("job " + job.id + ": the object is outside the image");
-  job.border = r;
+  const double margin = 4 + 0.01 * std::max(job.RenderWidth(), job.RenderHeight());
+  const auto border = ProjectedBounds(job, points, margin);
+  if (!border) return;  // nothing projects: render the full frame
+  if (border->Empty()) throw std::invalid_argument("job " + job.id + ": the object is outside the image");
+  job.border = border;
+  const RenderSettings& s = job.settings;
+  if (s.base_samples <= 0 || s.base_samples >= s.samples) return;
+  if (job.ground)
+    for (int i = 0; i < k; ++i) {
+      const double a = 2 * camera::kPi * i / k;
+      object_points.push_back(pl.ground_point + r_contact * Vector3d(std::cos(a), std::sin(a), 0));
+    }
+  auto detail = ProjectedBounds(job, object_points, margin);
+  if (!detail) return;
+  detail->x0 = std::max(detail->x0, border->x0), detail->y0 = std::max(detail->y0, border->y0);
+  detail->x1 = std::min(detail->x1, border->x1), detail->y1 = std::min(detail->y1, border->y1);
+  // A detail rectangle that is most of the region saves less than its second pass costs.
+  if (!detail->Empty() && Area(*detail) < 0.8 * Area(*border)) job.detail = detail;
 }
 
 nlohmann::json RenderJob::ToJson() const {
@@ -232,6 +262,10 @@ nlohmann::json RenderJob::ToJson() const {
   for (const auto& m : markers) j["markers"].push_back({{"position", {m.position.x(), m.position.y(), m.position.z()}}, {"radius", m.radius}});
   if (border) j["border_px"] = {border->x0, border->y0, border->x1, border->y1};
   j["samples"] = settings.samples;
+  if (detail) {
+    j["detail_px"] = {detail->x0, detail->y0, detail->x1, detail->y1};
+    j["base_samples"] = settings.base_samples;
+  }
   j["adaptive_threshold"] = settings.adaptive_threshold;
   j["adaptive_min_samples"] = settings.adaptive_min_samples;
   j["max_bounces"] = settings.max_bounces;

@@ -69,9 +69,17 @@ struct EquirectWindow {
 EquirectWindow EquirectWindowFor(const camera::Camera& cam, double oversample = 1.0);
 Eigen::Matrix3d EquirectSourceFromCam();
 
+// SAMPLES: the object and its contact shadow (the job's `detail` rectangle) get `samples` per
+// pixel; the rest of the region, where only fainter shadow falls, gets `base_samples`. Most of a
+// render's noise sits on the object (bench/bench_render.cc measures it), so the wide ground
+// around it does not need the object's sample count. Blender renders the detail rectangle with
+// `samples`, then the region with base_samples; inside the rectangle the detail pass replaces
+// the region pass (render_layers.h). Adaptive sampling (threshold, min samples) applies to both.
 struct RenderSettings {
-  int samples = 64;
-  double adaptive_threshold = 0.01;
+  int samples = 160;
+  int base_samples = 32;         // 0 or >= samples: one pass, `samples` everywhere
+  double detail_extent = 0;      // ground kept in the detail rectangle around the object, object heights
+  double adaptive_threshold = 0.07;
   int threads = 0;               // 0: Blender decides
   // The region's shadow allowance (shadow_region.h): ground points whose blocked irradiance
   // exceeds shadow_threshold, searched out to shadow_extent object heights from the object.
@@ -79,7 +87,8 @@ struct RenderSettings {
   double shadow_threshold = 0.01;
   double shadow_extent = 6.0;
   bool border = true;            // render only the object's region
-  int adaptive_min_samples = 0;  // 0: Cycles decides from the threshold
+  // Cycles checks convergence every 16 samples from here (0: Cycles decides, 64 at threshold 0.01).
+  int adaptive_min_samples = 8;
   int max_bounces = 8;
 };
 
@@ -98,6 +107,7 @@ struct RenderJob {
   struct Marker { Eigen::Vector3d position; double radius; };
   std::vector<Marker> markers;
   std::optional<PixelRect> border;  // in the render's pixels (equirect pixels for xi > 0)
+  std::optional<PixelRect> detail;  // inside border: rendered with settings.samples (see RenderSettings)
   int seed = 0;
   RenderSettings settings;
 
@@ -106,8 +116,9 @@ struct RenderJob {
   nlohmann::json ToJson() const;
 };
 
-// Fills equirect (when xi > 0) and the border from the object's projected bounds and the
-// ground its shadow can reach under the job's environment (shadow_region.h).
+// Fills equirect (when xi > 0), the border from the object's projected bounds and the ground
+// its shadow can reach under the job's environment (shadow_region.h), and the detail rectangle
+// (the object's projected bounds and a ground disc of detail_extent heights around its base).
 void PrepareJobGeometry(RenderJob& job);
 
 // Projection into the render's pixels (perspective image or equirect window).

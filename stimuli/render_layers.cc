@@ -4,6 +4,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 
 namespace percal::stimuli {
@@ -28,26 +29,76 @@ std::optional<PixelRect> RenderedRegion(const std::string& exr_path) {
   return RenderedRegion(in->spec());
 }
 
-OIIO::ImageBuf LoadRenderLayers(const std::string& exr_path, const std::optional<PixelRect>& border) {
-  OIIO::ImageBuf in(exr_path);
-  if (!in.read(0, 0, true, OIIO::TypeDesc::FLOAT)) throw std::runtime_error("cannot read render " + exr_path + ": " + in.geterror());
-  const auto& spec = in.spec();
+std::string DetailPassPath(const std::string& exr_path) { return exr_path + ".detail.exr"; }
+
+void RemoveRender(const std::string& exr_path) {
+  std::error_code ignored;
+  std::filesystem::remove(exr_path, ignored);
+  std::filesystem::remove(DetailPassPath(exr_path), ignored);
+}
+
+namespace {
+
+std::optional<PixelRect> DetailRectangle(const OIIO::ImageSpec& spec) {
+  PixelRect r, d;
+  if (std::sscanf(spec.get_string_attribute("Note").c_str(), "percal_region %d %d %d %d detail %d %d %d %d", &r.x0, &r.y0, &r.x1, &r.y1,
+                  &d.x0, &d.y0, &d.x1, &d.y1) != 8)
+    return std::nullopt;
+  return d;
+}
+
+// The 7 layer channels of a render file, in pixel order, and the region its Note records.
+struct RawLayers {
+  OIIO::ImageBuf image;
+  int index[kLayerChannels];
+  std::optional<PixelRect> rendered;
+};
+
+RawLayers ReadRaw(const std::string& exr_path) {
+  RawLayers raw{OIIO::ImageBuf(exr_path), {}, std::nullopt};
+  if (!raw.image.read(0, 0, true, OIIO::TypeDesc::FLOAT))
+    throw std::runtime_error("cannot read render " + exr_path + ": " + raw.image.geterror());
+  const auto& spec = raw.image.spec();
   const char* names[kLayerChannels] = {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B", "ViewLayer.Combined.A",
                                        "ViewLayer.Shadow Catcher.R", "ViewLayer.Shadow Catcher.G", "ViewLayer.Shadow Catcher.B"};
-  int index[kLayerChannels];
   for (int c = 0; c < kLayerChannels; ++c) {
-    index[c] = spec.channelindex(names[c]);
-    if (index[c] < 0) throw std::runtime_error("render " + exr_path + " has no channel '" + names[c] + "'");
+    raw.index[c] = spec.channelindex(names[c]);
+    if (raw.index[c] < 0) throw std::runtime_error("render " + exr_path + " has no channel '" + names[c] + "'");
   }
-  const std::optional<PixelRect> rendered = RenderedRegion(spec);
+  raw.rendered = RenderedRegion(spec);
+  return raw;
+}
+
+void Pixel(const RawLayers& raw, int x, int y, float* o) {
+  const auto& spec = raw.image.spec();
+  float px[64];
+  raw.image.getpixel(x + spec.x, y + spec.y, px, std::min(64, spec.nchannels));
+  for (int c = 0; c < kLayerChannels; ++c) o[c] = px[raw.index[c]];
+}
+
+bool SameRect(const PixelRect& a, const PixelRect& b) { return a.x0 == b.x0 && a.y0 == b.y0 && a.x1 == b.x1 && a.y1 == b.y1; }
+
+}  // namespace
+
+OIIO::ImageBuf LoadRenderLayers(const std::string& exr_path, const std::optional<PixelRect>& border) {
+  const RawLayers region = ReadRaw(exr_path);
+  const auto& spec = region.image.spec();
+  const std::optional<PixelRect> detail = DetailRectangle(spec);
+  std::optional<RawLayers> extra;
+  if (detail) {
+    const std::string path = DetailPassPath(exr_path);
+    if (!std::filesystem::exists(path)) throw std::runtime_error("render " + exr_path + " names a detail pass, but " + path + " is missing");
+    extra = ReadRaw(path);
+    if (!extra->rendered || !SameRect(*extra->rendered, *detail) || extra->image.spec().width != spec.width ||
+        extra->image.spec().height != spec.height)
+      throw std::runtime_error("detail pass " + path + " is not the rectangle " + exr_path + " names");
+  }
   OIIO::ImageBuf out = EmptyLayers(spec.width, spec.height);
   for (int y = 0; y < spec.height; ++y)
     for (int x = 0; x < spec.width; ++x) {
-      if ((border && !border->Contains(x, y)) || (rendered && !rendered->Contains(x, y))) continue;
-      float px[64];
-      in.getpixel(x + spec.x, y + spec.y, px, std::min(64, spec.nchannels));
+      if ((border && !border->Contains(x, y)) || (region.rendered && !region.rendered->Contains(x, y))) continue;
       float o[kLayerChannels];
-      for (int c = 0; c < kLayerChannels; ++c) o[c] = px[index[c]];
+      Pixel(detail && detail->Contains(x, y) ? *extra : region, x, y, o);
       out.setpixel(x, y, o, kLayerChannels);
     }
   return out;

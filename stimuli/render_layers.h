@@ -6,6 +6,11 @@
 // the rendered region as "no object, no shadow" (RGBA 0, Shadow Catcher 1): the job's border,
 // intersected with the region the file records (render_jobs.py writes it in the EXR header's
 // Note, "percal_region x0 y0 x1 y1", so a render says which pixels it holds).
+//
+// DETAIL PASS (render_job.h, RenderSettings): when a region file's Note goes on with
+// "detail x0 y0 x1 y1", DetailPassPath(file) holds that rectangle rendered with more samples,
+// and LoadRenderLayers takes the rectangle's pixels from it. (Not a sample-weighted mean of the
+// two: Cycles' Shadow Catcher pass is a ratio of sums, and a mean of ratios is not one.)
 #pragma once
 
 #include <OpenImageIO/imagebuf.h>
@@ -29,8 +34,13 @@ OIIO::ImageBuf EmptyLayers(int width, int height);
 std::optional<PixelRect> RenderedRegion(const OIIO::ImageSpec& spec);
 std::optional<PixelRect> RenderedRegion(const std::string& exr_path);
 
-// Reads a Blender multilayer EXR (ViewLayer.Combined.*, ViewLayer.Shadow Catcher.*).
-// Throws std::runtime_error when the file or a pass is missing.
+// Where a region file's detail pass is, and removing a render with its detail pass.
+std::string DetailPassPath(const std::string& exr_path);
+void RemoveRender(const std::string& exr_path);
+
+// Reads a Blender multilayer EXR (ViewLayer.Combined.*, ViewLayer.Shadow Catcher.*), joined
+// with its detail pass when its Note names one. Throws std::runtime_error when the file, a
+// pass or the detail pass is missing, or the detail pass is not the rectangle the Note names.
 OIIO::ImageBuf LoadRenderLayers(const std::string& exr_path, const std::optional<PixelRect>& border);
 
 // Bounding rows and columns of the pixels with alpha > threshold (empty rect when none).

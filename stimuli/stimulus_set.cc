@@ -156,6 +156,7 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
   RenderSettings settings = options.settings;
   if (options.samples) settings.samples = *options.samples;
   if (settings.samples < 1) throw std::invalid_argument("--samples must be >= 1");
+  if (settings.base_samples < 0) throw std::invalid_argument("--base-samples must be >= 0");
   if (!(settings.adaptive_threshold >= 0)) throw std::invalid_argument("adaptive threshold must be >= 0");
   FindBlender(options.blender);  // Blender missing or too old: fail before anything is written
   const fs::path out = fs::absolute(options.out_dir);
@@ -228,7 +229,7 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
     auto finish = [&](Work* work) {
       try {
         FinishPair(*work->pair, work->gt, work->perturbed, out, panoramas, options.image_extension);
-        fs::remove(work->gt.output), fs::remove(work->perturbed.output);
+        RemoveRender(work->gt.output), RemoveRender(work->perturbed.output);
         std::lock_guard<std::mutex> lock(mutex);
         ++report.rendered;
       } catch (const std::exception& e) {

@@ -145,5 +145,45 @@ TEST(BlenderRender, AlignmentMatchesContactPointAndHeight) {
   EXPECT_LT((where - c_gt).norm(), 0.6 * 72) << "shadow far from the object's contact point";
 }
 
+// With a detail pass, the object's rectangle is the render one pass of all the samples gives
+// (same seed, one thread, no adaptive stopping), and the rest of the region has fewer samples.
+TEST(BlenderRender, ADetailPassRendersTheObjectsRectangleAsOnePassWould) {
+  const auto dir = testing::TempDir("detail_pass");
+  DesignPair pair;
+  pair.id = "detail";
+  pair.kind = "trial";
+  pair.panorama.path = testing::StudioLight("courtyard.exr");
+  pair.gt = pair.perturbed = testing::SmallCamera(96, 72, 60, 0.0, 8, 2, 10);
+  pair.object = {"sphere", "", 1};
+  pair.insertion_pixel = Vector2d(48, 56);
+  pair.height_fraction = 0.25;
+  RenderSettings s;
+  s.samples = 16, s.adaptive_threshold = 0, s.threads = 1;
+  s.base_samples = 0;
+  RenderJob one = JobsForPair(pair, s).first;
+  s.base_samples = 4;
+  RenderJob two = JobsForPair(pair, s).first;
+  ASSERT_FALSE(one.detail);
+  ASSERT_TRUE(two.detail) << "the sphere's rectangle should be a small part of its region";
+  one.id = "one_pass", two.id = "two_passes";
+  one.output = (dir / "one.exr").string(), two.output = (dir / "two.exr").string();
+  testing::RenderOrFail({one, two}, dir);
+  ASSERT_TRUE(std::filesystem::exists(DetailPassPath(two.output)));
+  const OIIO::ImageBuf a = LoadRenderLayers(one.output, one.border), b = LoadRenderLayers(two.output, two.border);
+  const PixelRect d = *two.detail;
+  double largest = 0, outside = 0;
+  for (int y = 0; y < 72; ++y)
+    for (int x = 0; x < 96; ++x)
+      for (int c = 0; c < kLayerChannels; ++c) {
+        const double diff = std::abs(a.getchannel(x, y, 0, c) - b.getchannel(x, y, 0, c));
+        (d.Contains(x, y) ? largest : outside) = std::max(d.Contains(x, y) ? largest : outside, diff);
+      }
+  EXPECT_LT(largest, 1e-5) << "inside the detail rectangle the two-pass render should be the one-pass render";
+  EXPECT_GT(outside, 1e-3) << "outside it the region pass has 4 samples, not 16: it should differ";
+  EXPECT_GT(MaskBounds(b).x0, d.x0 - 1);
+  EXPECT_LE(MaskBounds(b).x1, d.x1);
+  EXPECT_LE(MaskBounds(b).y1, d.y1);
+}
+
 }  // namespace
 }  // namespace percal::stimuli

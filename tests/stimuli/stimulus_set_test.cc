@@ -45,9 +45,21 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
   for (const auto& p : d.pairs) has_sentinel |= p.kind == "sentinel";
   RenderSetOptions o = TinyOptions(dir / "set");
   o.workers = 2;
+  o.settings.base_samples = 4;  // the objects' rectangles in a second pass of 8 samples (render_job.h)
+  int with_detail = 0;
+  for (const auto& p : d.pairs) {
+    auto [g, q] = JobsForPair(p, o.settings);
+    g.settings.samples = q.settings.samples = 8;
+    PrepareJobGeometry(g), PrepareJobGeometry(q);
+    with_detail += g.detail.has_value() + q.detail.has_value();
+  }
+  EXPECT_GT(with_detail, 0) << "no job of the design had a detail pass: the test would not cover it";
   const RenderSetReport r = RenderStimulusSet(d, o);
   for (const auto& [id, why] : r.failures) ADD_FAILURE() << id << ": " << why;
   EXPECT_EQ(r.rendered, 4);
+  if (fs::exists(dir / "set" / ".work"))
+    for (const auto& e : fs::directory_iterator(dir / "set" / ".work"))
+      EXPECT_NE(e.path().extension(), ".exr") << "render left behind: " << e.path();
   const auto manifest = ReadManifest((dir / "set").string());
   ASSERT_EQ(manifest.size(), 4u);
   for (size_t i = 0; i < manifest.size(); ++i) {
