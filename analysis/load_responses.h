@@ -17,8 +17,8 @@ struct InputError : std::invalid_argument {
 };
 
 // The `meta.schema_version`s this reader understands: their `answers_export` views are the
-// same (version 3 changed only the server's own tables and indexes).
-inline const std::vector<std::string> kSupportedSchemaVersions = {"2", "3"};
+// same (versions 3 and 4 changed only the server's own tables and indexes).
+inline const std::vector<std::string> kSupportedSchemaVersions = {"2", "3", "4"};
 
 // The export columns the analysis reads; the others of the contract are ignored.
 const std::vector<std::string>& RequiredAnswerColumns();

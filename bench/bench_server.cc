@@ -4,11 +4,13 @@
 //   per_answer  baseline: one transaction (one WAL fsync, synchronous=FULL) per answer
 //   group       the server's design: answers queued while a commit runs share the next one
 // Participants are paced (open loop): each sends one answer every `participants / rate`
-// seconds, so latency is measured at the offered rate, not at saturation.
+// seconds, so latency is measured at the offered rate, not at saturation, and from the
+// intended send time (an answer that goes out late counts the delay).
 // usage: bench_server [--participants 500] [--rate 2500] [--seconds 8] [--threads 600] [--warm-sessions 0|1]
 // --warm-sessions 1 creates every participant's first HIT before the timed window (the
 // answer path alone); 0 (default) lets HIT creation compete with answers inside it.
 #include <httplib.h>
+#include <pthread.h>
 
 #include <algorithm>
 #include <atomic>
@@ -77,6 +79,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   std::atomic<int64_t> session_us{0};
 
   auto participant = [&](int who) {
+    pthread_setname_np(pthread_self(), "bench-client");
     httplib::Client client("127.0.0.1", port);
     client.set_keep_alive(true);
     client.set_tcp_nodelay(true);
@@ -114,15 +117,17 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
         ++hits;
       }
       std::this_thread::sleep_until(next);
-      if (Clock::now() >= stop) break;
+      // Latency runs from the intended send time (no coordinated omission): an answer sent
+      // late because an earlier reply or the new HIT came late counts that delay too.
+      const auto intended = next;
+      if (intended >= stop) break;
       next += std::chrono::duration_cast<Clock::duration>(period);
       const std::string id = me + "-" + std::to_string(k);
       const auto body = nlohmann::json{{"client_answer_id", id}, {"hit_id", hit["hit_id"]}, {"position", position},
                                        {"stimulus_id", hit["items"][position]["stimulus_id"]},
                                        {"chosen_side", k % 2 ? "left" : "right"}, {"response_ms", 900}}.dump();
-      const auto t0 = Clock::now();
       post("/api/answer", body, false);
-      my_latencies.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      my_latencies.push_back(std::chrono::duration<double, std::milli>(Clock::now() - intended).count());
       my_ids.push_back(id);
       ++position;
     }
@@ -172,12 +177,14 @@ int main(int argc, char** argv) {
   int participants = 500, threads = 600;
   double rate = 2500, seconds = 8;
   bool warm_sessions = false;
+  std::string modes = "per_answer,group";  // exploration: "group" alone
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--participants")) participants = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--rate")) rate = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--warm-sessions")) warm_sessions = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--modes")) modes = argv[i + 1];
     else return std::fprintf(stderr, "unknown option %s\n", argv[i]), 2;
   }
   const auto dir = percal::study_server::testing::FreshTempDir("bench_server");
@@ -189,7 +196,8 @@ int main(int argc, char** argv) {
   std::printf("bench_server: %d participants, offered %.0f answers/s, %.0f s per mode, %d server threads, %u cores, warm sessions %d\n",
               participants, rate, seconds, threads, std::thread::hardware_concurrency(), warm_sessions ? 1 : 0);
   std::vector<Result> results;
-  for (const char* mode : {"per_answer", "group"}) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions));
+  for (const char* mode : {"per_answer", "group"})
+    if (modes.find(mode) != std::string::npos) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions));
   std::printf("\n| mode | acked answers/s | p50 ms | p99 ms | max ms | lost | duplicated | stored unacked | retries | HITs | mean HIT start ms | answers/s vs baseline | p99 vs baseline |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& r : results)

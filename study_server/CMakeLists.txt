@@ -10,6 +10,7 @@ add_library(percal_study_server
   wal_checkpointer.cc
   answer_committer.cc
   answers_export.cc
+  keep_alive_server.cc
   study_server.cc
   point_picker.cc)
 target_include_directories(percal_study_server PUBLIC ${PROJECT_SOURCE_DIR})

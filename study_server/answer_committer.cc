@@ -1,5 +1,6 @@
 #include "study_server/answer_committer.h"
 
+#include <pthread.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -75,6 +76,7 @@ AnswerOutcome AnswerCommitter::Enqueue(StoreWrite write, std::deque<Pending*>& q
 }
 
 void AnswerCommitter::WriterLoop() {
+  pthread_setname_np(pthread_self(), "percal-writer");  // found by name in perf and top
   // Every request waits for this one thread; on a busy machine with hundreds of request
   // threads it must not wait for its time slice. Raising its priority needs CAP_SYS_NICE;
   // without it the writer runs at the normal priority.

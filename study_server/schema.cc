@@ -82,6 +82,12 @@ CREATE INDEX stimuli_by_kind ON stimuli(kind, id);
 DROP INDEX hit_items_by_stimulus;
 CREATE INDEX hit_items_of_stimulus ON hit_items(stimulus_id);
 )sql",
+    // 3 -> 4: a new HIT no longer inserts an entry per item into an index ordered by stimulus
+    // (20 scattered index pages per HIT, each written to the WAL at COMMIT); the admin page
+    // finds in-flight items through the active HITs instead.
+    R"sql(
+DROP INDEX hit_items_of_stimulus;
+)sql",
 };
 
 }  // namespace

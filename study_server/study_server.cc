@@ -183,9 +183,7 @@ int StudyServer::Bind(const std::string& host, int port) {
 }
 
 bool StudyServer::Run() { return http_.listen_after_bind(); }
-void StudyServer::Stop() {
-  if (http_.is_running()) http_.stop();
-}
+void StudyServer::Stop() { http_.Stop(); }
 
 bool StudyServer::AdminAllowed(const httplib::Request& req, httplib::Response& res) const {
   std::string token = req.get_param_value("token");

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "study_server/answer_committer.h"
+#include "study_server/keep_alive_server.h"
 #include "study_server/rate_limiter.h"
 #include "study_server/stimulus_set.h"
 #include "study_server/study_store.h"
@@ -57,7 +58,7 @@ class StudyServer {
   AnswerCommitter committer_;
   RateLimiter per_ip_, per_participant_;
   int listen_socket_ = -1;
-  httplib::Server http_;
+  KeepAliveServer http_;
 };
 
 // Replies with a JSON body.

@@ -514,8 +514,10 @@ nlohmann::json StudyStore::AdminSummary() {
                 "SELECT s.id, s.kind, s.experiment, s.perturbed, "
                 "(SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id AND a.valid = 1) AS valid_answers, "
                 "(SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id) AS answers, "
-                "(SELECT count(*) FROM hit_items i CROSS JOIN hits h ON h.id = i.hit_id WHERE i.stimulus_id = s.id AND i.answer_id IS NULL "
-                " AND h.status = 'active' AND h.expires_at_ms > ?1) AS in_flight FROM stimuli s ORDER BY s.id");
+                "COALESCE(f.n, 0) AS in_flight FROM stimuli s LEFT JOIN "
+                "(SELECT i.stimulus_id, count(*) AS n FROM hits h CROSS JOIN hit_items i ON i.hit_id = h.id "
+                " WHERE h.status = 'active' AND h.expires_at_ms > ?1 AND i.answer_id IS NULL GROUP BY i.stimulus_id) f "
+                "ON f.stimulus_id = s.id ORDER BY s.id");
     q.Bind(1, now);
     out["stimuli"] = Rows(q);
   }
