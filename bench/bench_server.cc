@@ -13,6 +13,7 @@
 #include <pthread.h>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -39,6 +40,7 @@ struct Result {
   double p50_ms = 0, p99_ms = 0, max_ms = 0;
   double session_ms = 0;  // mean latency of creating or resuming a HIT
   int64_t acked = 0, lost = 0, duplicated = 0, unacknowledged_rows = 0, retries = 0, hits = 0;
+  std::vector<double> p99_by_second;  // by intended send time: where the tail comes from
   CommitterStats commits;  // group mode only
   double cpu_s = 0;        // process CPU (server and load generator) during the mode
 };
@@ -74,6 +76,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   const auto stop = start + std::chrono::duration<double>(seconds);
   std::mutex mu;
   std::vector<double> latencies;
+  std::vector<std::vector<double>> by_second(static_cast<size_t>(std::ceil(seconds)));
   std::vector<std::string> acked_ids;
   std::atomic<int64_t> retries{0}, hits{0};
   std::atomic<int64_t> session_us{0};
@@ -86,6 +89,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
     client.set_connection_timeout(5);
     client.set_read_timeout(10);
     std::vector<double> my_latencies;
+    std::vector<std::pair<size_t, double>> my_seconds;
     std::vector<std::string> my_ids;
     // Only session replies are parsed (the HIT's items); an answer needs only its 200, the
     // acknowledgement that it is durable.
@@ -128,11 +132,13 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
                                        {"chosen_side", k % 2 ? "left" : "right"}, {"response_ms", 900}}.dump();
       post("/api/answer", body, false);
       my_latencies.push_back(std::chrono::duration<double, std::milli>(Clock::now() - intended).count());
+      my_seconds.push_back({static_cast<size_t>(std::chrono::duration<double>(intended - start).count()), my_latencies.back()});
       my_ids.push_back(id);
       ++position;
     }
     std::lock_guard lock(mu);
     latencies.insert(latencies.end(), my_latencies.begin(), my_latencies.end());
+    for (const auto& [second, ms] : my_seconds) by_second.at(second).push_back(ms);
     acked_ids.insert(acked_ids.end(), my_ids.begin(), my_ids.end());
   };
   const double cpu0 = ProcessCpuSeconds();
@@ -153,6 +159,10 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   std::sort(latencies.begin(), latencies.end());
   auto pct = [&](double q) { return latencies.empty() ? 0.0 : latencies[static_cast<size_t>(q * (latencies.size() - 1))]; };
   r.p50_ms = pct(0.5), r.p99_ms = pct(0.99), r.max_ms = latencies.empty() ? 0 : latencies.back();
+  for (auto& v : by_second) {
+    std::sort(v.begin(), v.end());
+    r.p99_by_second.push_back(v.empty() ? 0.0 : v[static_cast<size_t>(0.99 * static_cast<double>(v.size() - 1))]);
+  }
   r.retries = retries, r.hits = hits;
   r.session_ms = 1e-3 * static_cast<double>(session_us) / static_cast<double>(std::max<int64_t>(1, hits));
   // Durability check on a fresh connection: every acknowledged answer exactly once.
@@ -215,6 +225,11 @@ int main(int argc, char** argv) {
                   r.commits.busy_ms / static_cast<double>(r.commits.transactions), r.commits.max_ms, r.commits.busy_ms, r.commits.cpu_ms, r.cpu_s);
     else
       std::printf("%s: process CPU %.1f s\n", r.mode.c_str(), r.cpu_s);
+  for (const auto& r : results) {
+    std::printf("%s: p99 ms by second of the window:", r.mode.c_str());
+    for (double ms : r.p99_by_second) std::printf(" %.1f", ms);
+    std::printf("\n");
+  }
   double load[3] = {0, 0, 0};
   if (getloadavg(load, 3) == 3)
     std::printf("load average (1, 5, 15 min) before: %.2f %.2f %.2f, after the runs (counting this process' threads): %.2f %.2f %.2f\n",

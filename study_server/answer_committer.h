@@ -33,7 +33,7 @@ struct CommitterStats {
 
 class AnswerCommitter {
  public:
-  AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_batch = 1024, size_t max_starts = 16);
+  AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_batch = 1024, size_t max_starts = 64);
   ~AnswerCommitter();
   AnswerCommitter(const AnswerCommitter&) = delete;
   AnswerCommitter& operator=(const AnswerCommitter&) = delete;

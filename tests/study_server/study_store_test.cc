@@ -369,6 +369,27 @@ TEST(StudyStore, AdminSummaryReportsProgressAndAccuracy) {
   EXPECT_EQ(answers, 4);
 }
 
+TEST(StudyStore, AdminInFlightCountsFollowActiveUnexpiredHits) {
+  auto config = SmallConfig(6, 2, 3);
+  config.hit_timeout_minutes = 10;
+  StoreFixture f(config, {30, 6});
+  const std::string hit = f.Lab("a")["hit"]["hit_id"];
+  f.Lab("b");
+  f.AnswerAll(hit);
+  auto in_flight = [&] {
+    int64_t n = 0;
+    const auto summary = f.store->AdminSummary();
+    for (const auto& s : summary["stimuli"]) n += s["in_flight"].get<int64_t>();
+    return n;
+  };
+  const auto rule = "SELECT count(*) FROM hit_items i JOIN hits h ON h.id = i.hit_id WHERE i.answer_id IS NULL AND h.status = 'active' "
+                    "AND h.expires_at_ms > " + std::to_string(f.now);
+  EXPECT_EQ(in_flight(), 6);  // b's whole HIT (trials and sentinels); a's is answered
+  EXPECT_EQ(in_flight(), f.Count(rule));
+  f.now += 11 * 60000;
+  EXPECT_EQ(in_flight(), 0);
+}
+
 }  // namespace
 }  // namespace percal::study_server::testing
 
