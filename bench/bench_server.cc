@@ -7,6 +7,7 @@
 // seconds, so latency is measured at the offered rate, not at saturation, and from the
 // intended send time (an answer that goes out late counts the delay).
 // usage: bench_server [--participants 500] [--rate 2500] [--seconds 8] [--threads 600] [--warm-sessions 0|1]
+//                     [--modes per_answer,group]   (the ratio columns need the baseline first)
 // --warm-sessions 1 creates every participant's first HIT before the timed window (the
 // answer path alone); 0 (default) lets HIT creation compete with answers inside it.
 #include <httplib.h>
