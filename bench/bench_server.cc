@@ -81,6 +81,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   std::vector<std::string> acked_ids;
   std::atomic<int64_t> retries{0}, hits{0};
   std::atomic<int64_t> session_us{0};
+  std::atomic<Clock::time_point> last_ack{start};
 
   auto participant = [&](int who) {
     pthread_setname_np(pthread_self(), "bench-client");
@@ -132,7 +133,10 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
                                        {"stimulus_id", hit["items"][position]["stimulus_id"]},
                                        {"chosen_side", k % 2 ? "left" : "right"}, {"response_ms", 900}}.dump();
       post("/api/answer", body, false);
-      my_latencies.push_back(std::chrono::duration<double, std::milli>(Clock::now() - intended).count());
+      const auto acked_at = Clock::now();
+      my_latencies.push_back(std::chrono::duration<double, std::milli>(acked_at - intended).count());
+      for (auto seen = last_ack.load(); seen < acked_at && !last_ack.compare_exchange_weak(seen, acked_at);) {
+      }
       my_seconds.push_back({static_cast<size_t>(std::chrono::duration<double>(intended - start).count()), my_latencies.back()});
       my_ids.push_back(id);
       ++position;
@@ -146,7 +150,9 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   std::vector<std::thread> clients;
   for (int i = 0; i < participants; ++i) clients.emplace_back(participant, i);
   for (auto& t : clients) t.join();
-  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  // Throughput over the time it took to acknowledge what was offered: the window, or longer
+  // when the server fell behind and acknowledged the last answers after it.
+  const double elapsed = std::max(seconds, std::chrono::duration<double>(last_ack.load() - start).count());
   const double cpu_s = ProcessCpuSeconds() - cpu0;
   const auto commits = server.committer_stats();
   server.Stop();
@@ -156,7 +162,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   r.mode = mode;
   r.cpu_s = cpu_s, r.commits = commits;
   r.acked = static_cast<int64_t>(acked_ids.size());
-  r.answers_per_s = static_cast<double>(r.acked) / std::min(elapsed, seconds);
+  r.answers_per_s = static_cast<double>(r.acked) / elapsed;
   std::sort(latencies.begin(), latencies.end());
   auto pct = [&](double q) { return latencies.empty() ? 0.0 : latencies[static_cast<size_t>(q * (latencies.size() - 1))]; };
   r.p50_ms = pct(0.5), r.p99_ms = pct(0.99), r.max_ms = latencies.empty() ? 0 : latencies.back();
