@@ -29,6 +29,11 @@ class KeepAlive : public ::testing::Test {
     server.Post("/size", [](const httplib::Request& req, httplib::Response& res) {
       res.set_content(std::to_string(req.body.size()) + ":" + req.body.substr(0, 3), "text/plain");
     });
+    server.Get("/big", [](const httplib::Request&, httplib::Response& res) {
+      std::string body(4 << 20, 'b');  // larger than the socket buffer: the reply is sent in parts
+      body.back() = 'e';
+      res.set_content(body, "application/octet-stream");
+    });
     server.set_keep_alive_max_count(100);
     server.set_keep_alive_timeout(30);  // far longer than any test: only Stop() or the peer ends a connection
     port = server.bind_to_any_port("127.0.0.1");
@@ -132,6 +137,17 @@ TEST_F(KeepAlive, ABodyLargerThanTheReadBufferArrivesWhole) {
   auto r = client.Post("/size", body, "text/plain");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->body, "200000:zzz");
+}
+
+TEST_F(KeepAlive, AReplyLargerThanTheSocketBufferArrivesWhole) {
+  httplib::Client client("127.0.0.1", port);
+  client.set_keep_alive(true);
+  for (int i = 0; i < 2; ++i) {  // and the connection still serves the next request
+    auto r = client.Get("/big");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->body.size(), size_t{4} << 20);
+    EXPECT_EQ(r->body.back(), 'e');
+  }
 }
 
 TEST_F(KeepAlive, StopEndsIdleConnectionsWithoutWaitingForTheirTimeout) {
