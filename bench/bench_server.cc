@@ -4,13 +4,17 @@
 //   per_answer  baseline: one transaction (one WAL fsync, synchronous=FULL) per answer
 //   group       the server's design: answers queued while a commit runs share the next one
 // Participants are paced (open loop): each sends one answer every `participants / rate`
-// seconds, so latency is measured at the offered rate, not at saturation.
+// seconds, so latency is measured at the offered rate, not at saturation, and from the
+// intended send time (an answer that goes out late counts the delay).
 // usage: bench_server [--participants 500] [--rate 2500] [--seconds 8] [--threads 600] [--warm-sessions 0|1]
+//                     [--modes per_answer,group]   (the ratio columns need the baseline first)
 // --warm-sessions 1 creates every participant's first HIT before the timed window (the
 // answer path alone); 0 (default) lets HIT creation compete with answers inside it.
 #include <httplib.h>
+#include <pthread.h>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -37,6 +41,7 @@ struct Result {
   double p50_ms = 0, p99_ms = 0, max_ms = 0;
   double session_ms = 0;  // mean latency of creating or resuming a HIT
   int64_t acked = 0, lost = 0, duplicated = 0, unacknowledged_rows = 0, retries = 0, hits = 0;
+  std::vector<double> p99_by_second;  // by intended send time: where the tail comes from
   CommitterStats commits;  // group mode only
   double cpu_s = 0;        // process CPU (server and load generator) during the mode
 };
@@ -72,17 +77,21 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   const auto stop = start + std::chrono::duration<double>(seconds);
   std::mutex mu;
   std::vector<double> latencies;
+  std::vector<std::vector<double>> by_second(static_cast<size_t>(std::ceil(seconds)));
   std::vector<std::string> acked_ids;
   std::atomic<int64_t> retries{0}, hits{0};
   std::atomic<int64_t> session_us{0};
+  std::atomic<Clock::time_point> last_ack{start};
 
   auto participant = [&](int who) {
+    pthread_setname_np(pthread_self(), "bench-client");
     httplib::Client client("127.0.0.1", port);
     client.set_keep_alive(true);
     client.set_tcp_nodelay(true);
     client.set_connection_timeout(5);
     client.set_read_timeout(10);
     std::vector<double> my_latencies;
+    std::vector<std::pair<size_t, double>> my_seconds;
     std::vector<std::string> my_ids;
     // Only session replies are parsed (the HIT's items); an answer needs only its 200, the
     // acknowledgement that it is durable.
@@ -114,27 +123,36 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
         ++hits;
       }
       std::this_thread::sleep_until(next);
-      if (Clock::now() >= stop) break;
+      // Latency runs from the intended send time (no coordinated omission): an answer sent
+      // late because an earlier reply or the new HIT came late counts that delay too.
+      const auto intended = next;
+      if (intended >= stop) break;
       next += std::chrono::duration_cast<Clock::duration>(period);
       const std::string id = me + "-" + std::to_string(k);
       const auto body = nlohmann::json{{"client_answer_id", id}, {"hit_id", hit["hit_id"]}, {"position", position},
                                        {"stimulus_id", hit["items"][position]["stimulus_id"]},
                                        {"chosen_side", k % 2 ? "left" : "right"}, {"response_ms", 900}}.dump();
-      const auto t0 = Clock::now();
       post("/api/answer", body, false);
-      my_latencies.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      const auto acked_at = Clock::now();
+      my_latencies.push_back(std::chrono::duration<double, std::milli>(acked_at - intended).count());
+      for (auto seen = last_ack.load(); seen < acked_at && !last_ack.compare_exchange_weak(seen, acked_at);) {
+      }
+      my_seconds.push_back({static_cast<size_t>(std::chrono::duration<double>(intended - start).count()), my_latencies.back()});
       my_ids.push_back(id);
       ++position;
     }
     std::lock_guard lock(mu);
     latencies.insert(latencies.end(), my_latencies.begin(), my_latencies.end());
+    for (const auto& [second, ms] : my_seconds) by_second.at(second).push_back(ms);
     acked_ids.insert(acked_ids.end(), my_ids.begin(), my_ids.end());
   };
   const double cpu0 = ProcessCpuSeconds();
   std::vector<std::thread> clients;
   for (int i = 0; i < participants; ++i) clients.emplace_back(participant, i);
   for (auto& t : clients) t.join();
-  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  // Throughput over the time it took to acknowledge what was offered: the window, or longer
+  // when the server fell behind and acknowledged the last answers after it.
+  const double elapsed = std::max(seconds, std::chrono::duration<double>(last_ack.load() - start).count());
   const double cpu_s = ProcessCpuSeconds() - cpu0;
   const auto commits = server.committer_stats();
   server.Stop();
@@ -144,10 +162,14 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   r.mode = mode;
   r.cpu_s = cpu_s, r.commits = commits;
   r.acked = static_cast<int64_t>(acked_ids.size());
-  r.answers_per_s = static_cast<double>(r.acked) / std::min(elapsed, seconds);
+  r.answers_per_s = static_cast<double>(r.acked) / elapsed;
   std::sort(latencies.begin(), latencies.end());
   auto pct = [&](double q) { return latencies.empty() ? 0.0 : latencies[static_cast<size_t>(q * (latencies.size() - 1))]; };
   r.p50_ms = pct(0.5), r.p99_ms = pct(0.99), r.max_ms = latencies.empty() ? 0 : latencies.back();
+  for (auto& v : by_second) {
+    std::sort(v.begin(), v.end());
+    r.p99_by_second.push_back(v.empty() ? 0.0 : v[static_cast<size_t>(0.99 * static_cast<double>(v.size() - 1))]);
+  }
   r.retries = retries, r.hits = hits;
   r.session_ms = 1e-3 * static_cast<double>(session_us) / static_cast<double>(std::max<int64_t>(1, hits));
   // Durability check on a fresh connection: every acknowledged answer exactly once.
@@ -172,12 +194,14 @@ int main(int argc, char** argv) {
   int participants = 500, threads = 600;
   double rate = 2500, seconds = 8;
   bool warm_sessions = false;
+  std::string modes = "per_answer,group";  // exploration: "group" alone
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--participants")) participants = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--rate")) rate = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--warm-sessions")) warm_sessions = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--modes")) modes = argv[i + 1];
     else return std::fprintf(stderr, "unknown option %s\n", argv[i]), 2;
   }
   const auto dir = percal::study_server::testing::FreshTempDir("bench_server");
@@ -189,7 +213,8 @@ int main(int argc, char** argv) {
   std::printf("bench_server: %d participants, offered %.0f answers/s, %.0f s per mode, %d server threads, %u cores, warm sessions %d\n",
               participants, rate, seconds, threads, std::thread::hardware_concurrency(), warm_sessions ? 1 : 0);
   std::vector<Result> results;
-  for (const char* mode : {"per_answer", "group"}) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions));
+  for (const char* mode : {"per_answer", "group"})
+    if (modes.find(mode) != std::string::npos) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions));
   std::printf("\n| mode | acked answers/s | p50 ms | p99 ms | max ms | lost | duplicated | stored unacked | retries | HITs | mean HIT start ms | answers/s vs baseline | p99 vs baseline |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& r : results)
@@ -207,6 +232,11 @@ int main(int argc, char** argv) {
                   r.commits.busy_ms / static_cast<double>(r.commits.transactions), r.commits.max_ms, r.commits.busy_ms, r.commits.cpu_ms, r.cpu_s);
     else
       std::printf("%s: process CPU %.1f s\n", r.mode.c_str(), r.cpu_s);
+  for (const auto& r : results) {
+    std::printf("%s: p99 ms by second of the window:", r.mode.c_str());
+    for (double ms : r.p99_by_second) std::printf(" %.1f", ms);
+    std::printf("\n");
+  }
   double load[3] = {0, 0, 0};
   if (getloadavg(load, 3) == 3)
     std::printf("load average (1, 5, 15 min) before: %.2f %.2f %.2f, after the runs (counting this process' threads): %.2f %.2f %.2f\n",
