@@ -4,10 +4,18 @@
 //   per_answer  baseline: one transaction (one WAL fsync, synchronous=FULL) per answer
 //   group       the server's design: answers queued while a commit runs share the next one
 // Participants are paced (open loop): each sends one answer every `participants / rate`
-// seconds, so latency is measured at the offered rate, not at saturation, and from the
-// intended send time (an answer that goes out late counts the delay).
+// seconds on average, so latency is measured at the offered rate, not at saturation, and from
+// the intended send time (an answer that goes out late counts the delay).
+// Arrivals (--arrivals):
+//   staggered  (default) participants arrive at random over one HIT's duration before the
+//              window and each answer's interval is drawn from U[0.5, 1.5] x the period:
+//              the window sees a steady state with HITs ending at random times (about 125
+//              new HITs per second at 500 participants), as people who answer at their own pace do.
+//   lockstep   every participant arrives within one period and answers exactly every period,
+//              so all 500 need their next HIT within the same 200 ms every 20 answers: a stress
+//              case that real participants do not produce.
 // usage: bench_server [--participants 500] [--rate 2500] [--seconds 8] [--threads 600] [--warm-sessions 0|1]
-//                     [--modes per_answer,group]   (the ratio columns need the baseline first)
+//                     [--arrivals staggered|lockstep] [--modes per_answer,group]   (the ratio columns need the baseline first)
 // --warm-sessions 1 creates every participant's first HIT before the timed window (the
 // answer path alone); 0 (default) lets HIT creation compete with answers inside it.
 #include <httplib.h>
@@ -22,6 +30,7 @@
 #include <cstring>
 #include <ctime>
 #include <mutex>
+#include <random>
 #include <set>
 #include <string>
 #include <thread>
@@ -53,7 +62,7 @@ double ProcessCpuSeconds() {
 }
 
 Result Run(const std::string& mode, const StimulusSet& set, const std::filesystem::path& dir, int participants, double rate,
-           double seconds, int threads, bool warm_sessions) {
+           double seconds, int threads, bool warm_sessions, bool staggered) {
   const auto db_path = dir / ("bench_" + mode + ".sqlite");
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_path.string() + suffix);
   StudyConfig config;
@@ -73,7 +82,9 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   while (!server.IsRunning()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
 
   const auto period = std::chrono::duration<double>(participants / rate);
-  const auto start = Clock::now() + std::chrono::milliseconds(warm_sessions ? 15000 : 1500);
+  const auto hit_span = period * config.pairs_per_hit;  // one HIT's answers
+  const auto start = Clock::now() + std::chrono::milliseconds(warm_sessions ? 15000 : 1500) +
+                     std::chrono::duration_cast<Clock::duration>(staggered ? hit_span : period * 0);
   const auto stop = start + std::chrono::duration<double>(seconds);
   std::mutex mu;
   std::vector<double> latencies;
@@ -105,7 +116,12 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
       }
     };
     const std::string me = "bench-" + std::to_string(who);
-    auto next = start + std::chrono::duration_cast<Clock::duration>(period * (static_cast<double>(who) / participants));
+    std::mt19937_64 rng(static_cast<uint64_t>(who) + 1);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    // The first intended answer: within one period of the window's start (lockstep), or at a
+    // random point of the HIT's duration before it (staggered: mid-HIT when the window opens).
+    auto next = staggered ? start - std::chrono::duration_cast<Clock::duration>(hit_span * unit(rng))
+                          : start + std::chrono::duration_cast<Clock::duration>(period * (static_cast<double>(who) / participants));
     if (!warm_sessions) std::this_thread::sleep_until(next - std::chrono::duration_cast<Clock::duration>(period));  // arrivals spread out
     nlohmann::json hit;
     int position = 20;
@@ -127,19 +143,20 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
       // late because an earlier reply or the new HIT came late counts that delay too.
       const auto intended = next;
       if (intended >= stop) break;
-      next += std::chrono::duration_cast<Clock::duration>(period);
+      next += std::chrono::duration_cast<Clock::duration>(staggered ? period * (0.5 + unit(rng)) : period);
       const std::string id = me + "-" + std::to_string(k);
       const auto body = nlohmann::json{{"client_answer_id", id}, {"hit_id", hit["hit_id"]}, {"position", position},
                                        {"stimulus_id", hit["items"][position]["stimulus_id"]},
                                        {"chosen_side", k % 2 ? "left" : "right"}, {"response_ms", 900}}.dump();
       post("/api/answer", body, false);
       const auto acked_at = Clock::now();
+      ++position;
+      my_ids.push_back(id);  // every acknowledged answer is checked in the database
+      if (intended < start) continue;  // warm-up before the window: not in throughput or latency
       my_latencies.push_back(std::chrono::duration<double, std::milli>(acked_at - intended).count());
       for (auto seen = last_ack.load(); seen < acked_at && !last_ack.compare_exchange_weak(seen, acked_at);) {
       }
       my_seconds.push_back({static_cast<size_t>(std::chrono::duration<double>(intended - start).count()), my_latencies.back()});
-      my_ids.push_back(id);
-      ++position;
     }
     std::lock_guard lock(mu);
     latencies.insert(latencies.end(), my_latencies.begin(), my_latencies.end());
@@ -161,7 +178,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   Result r;
   r.mode = mode;
   r.cpu_s = cpu_s, r.commits = commits;
-  r.acked = static_cast<int64_t>(acked_ids.size());
+  r.acked = static_cast<int64_t>(latencies.size());  // inside the window
   r.answers_per_s = static_cast<double>(r.acked) / elapsed;
   std::sort(latencies.begin(), latencies.end());
   auto pct = [&](double q) { return latencies.empty() ? 0.0 : latencies[static_cast<size_t>(q * (latencies.size() - 1))]; };
@@ -193,7 +210,7 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   int participants = 500, threads = 600;
   double rate = 2500, seconds = 8;
-  bool warm_sessions = false;
+  bool warm_sessions = false, staggered = true;
   std::string modes = "per_answer,group";  // exploration: "group" alone
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--participants")) participants = std::atoi(argv[i + 1]);
@@ -202,6 +219,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--warm-sessions")) warm_sessions = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--modes")) modes = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--arrivals") && (!std::strcmp(argv[i + 1], "staggered") || !std::strcmp(argv[i + 1], "lockstep")))
+      staggered = !std::strcmp(argv[i + 1], "staggered");
     else return std::fprintf(stderr, "unknown option %s\n", argv[i]), 2;
   }
   const auto dir = percal::study_server::testing::FreshTempDir("bench_server");
@@ -210,11 +229,13 @@ int main(int argc, char** argv) {
   const auto set = StimulusSet::Load(percal::study_server::testing::WriteSyntheticSet(dir / "set", so));
   double load_before[3] = {0, 0, 0};
   getloadavg(load_before, 3);
-  std::printf("bench_server: %d participants, offered %.0f answers/s, %.0f s per mode, %d server threads, %u cores, warm sessions %d\n",
-              participants, rate, seconds, threads, std::thread::hardware_concurrency(), warm_sessions ? 1 : 0);
+  std::printf("bench_server: %d participants, offered %.0f answers/s, %.0f s per mode, %d server threads, %u cores, warm sessions %d, "
+              "arrivals %s\n",
+              participants, rate, seconds, threads, std::thread::hardware_concurrency(), warm_sessions ? 1 : 0,
+              staggered ? "staggered" : "lockstep");
   std::vector<Result> results;
   for (const char* mode : {"per_answer", "group"})
-    if (modes.find(mode) != std::string::npos) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions));
+    if (modes.find(mode) != std::string::npos) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions, staggered));
   std::printf("\n| mode | acked answers/s | p50 ms | p99 ms | max ms | lost | duplicated | stored unacked | retries | HITs | mean HIT start ms | answers/s vs baseline | p99 vs baseline |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& r : results)
