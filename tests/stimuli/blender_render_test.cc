@@ -146,7 +146,8 @@ TEST(BlenderRender, AlignmentMatchesContactPointAndHeight) {
 }
 
 // With a detail pass, the object's rectangle is the render one pass of all the samples gives
-// (same seed, one thread, no adaptive stopping), and the rest of the region has fewer samples.
+// (same seed, one thread, no adaptive stopping), the rest of the region has fewer samples, and
+// the object lies inside the rectangle.
 TEST(BlenderRender, ADetailPassRendersTheObjectsRectangleAsOnePassWould) {
   const auto dir = testing::TempDir("detail_pass");
   DesignPair pair;
@@ -180,9 +181,13 @@ TEST(BlenderRender, ADetailPassRendersTheObjectsRectangleAsOnePassWould) {
       }
   EXPECT_LT(largest, 1e-5) << "inside the detail rectangle the two-pass render should be the one-pass render";
   EXPECT_GT(outside, 1e-3) << "outside it the region pass has 4 samples, not 16: it should differ";
-  EXPECT_GT(MaskBounds(b).x0, d.x0 - 1);
-  EXPECT_LE(MaskBounds(b).x1, d.x1);
-  EXPECT_LE(MaskBounds(b).y1, d.y1);
+  // The whole object (as the one-pass render shows it) lies inside the rectangle.
+  const PixelRect object = MaskBounds(a, 0.001f);
+  ASSERT_FALSE(object.Empty());
+  EXPECT_GE(object.x0, d.x0);
+  EXPECT_GE(object.y0, d.y0);
+  EXPECT_LE(object.x1, d.x1);
+  EXPECT_LE(object.y1, d.y1);
 }
 
 }  // namespace
