@@ -100,7 +100,7 @@ double RegionFraction(const std::vector<RenderJob>& jobs, bool rendered = false)
   for (const auto& j : jobs) {
     PixelRect r = j.border.value_or(PixelRect{0, 0, kWidth, kHeight});
     if (rendered) r = RenderedRegion(j.output).value_or(r);
-    f += double(r.x1 - r.x0) * (r.y1 - r.y0) / (double(kWidth) * kHeight);
+    f += double(r.Area()) / (double(kWidth) * kHeight);
   }
   return f / jobs.size();
 }
@@ -109,7 +109,7 @@ double RegionFraction(const std::vector<RenderJob>& jobs, bool rendered = false)
 double DetailFraction(const std::vector<RenderJob>& jobs) {
   double f = 0;
   for (const auto& j : jobs)
-    if (j.detail) f += double(j.detail->x1 - j.detail->x0) * (j.detail->y1 - j.detail->y0) / (double(kWidth) * kHeight);
+    if (j.detail) f += double(j.detail->Area()) / (double(kWidth) * kHeight);
   return f / jobs.size();
 }
 

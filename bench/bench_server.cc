@@ -84,7 +84,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   const auto period = std::chrono::duration<double>(participants / rate);
   const auto hit_span = period * config.pairs_per_hit;  // one HIT's answers
   const auto start = Clock::now() + std::chrono::milliseconds(warm_sessions ? 15000 : 1500) +
-                     std::chrono::duration_cast<Clock::duration>(staggered ? hit_span : period * 0);
+                     (staggered ? std::chrono::duration_cast<Clock::duration>(hit_span) : Clock::duration::zero());
   const auto stop = start + std::chrono::duration<double>(seconds);
   std::mutex mu;
   std::vector<double> latencies;

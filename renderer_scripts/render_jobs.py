@@ -182,7 +182,7 @@ def apply_camera(cache, job):
 def set_region(scene, border, w, h, more_note=""):
     """Renders only `border` ([x0, y0, x1, y1] pixels, origin top-left; None: the full frame)
     and records it in the EXR header's Note, so the file says which pixels were rendered
-    (`more_note` is appended: the detail pass' rectangle and sample counts)."""
+    (`more_note` is appended: the rectangle a detail pass replaces)."""
     scene.render.use_stamp_note = True
     if border:
         x0, y0, x1, y1 = border  # Blender's border is bottom-up fractions

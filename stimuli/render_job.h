@@ -29,6 +29,8 @@ struct PixelRect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   bool Contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
   bool Empty() const { return x1 <= x0 || y1 <= y0; }
+  int Area() const { return Empty() ? 0 : (x1 - x0) * (y1 - y0); }
+  bool operator==(const PixelRect& o) const { return x0 == o.x0 && y0 == o.y0 && x1 == o.x1 && y1 == o.y1; }
 };
 
 struct ObjectSpec {

@@ -76,8 +76,6 @@ void Pixel(const RawLayers& raw, int x, int y, float* o) {
   for (int c = 0; c < kLayerChannels; ++c) o[c] = px[raw.index[c]];
 }
 
-bool SameRect(const PixelRect& a, const PixelRect& b) { return a.x0 == b.x0 && a.y0 == b.y0 && a.x1 == b.x1 && a.y1 == b.y1; }
-
 }  // namespace
 
 OIIO::ImageBuf LoadRenderLayers(const std::string& exr_path, const std::optional<PixelRect>& border) {
@@ -89,7 +87,7 @@ OIIO::ImageBuf LoadRenderLayers(const std::string& exr_path, const std::optional
     const std::string path = DetailPassPath(exr_path);
     if (!std::filesystem::exists(path)) throw std::runtime_error("render " + exr_path + " names a detail pass, but " + path + " is missing");
     extra = ReadRaw(path);
-    if (!extra->rendered || !SameRect(*extra->rendered, *detail) || extra->image.spec().width != spec.width ||
+    if (!extra->rendered || !(*extra->rendered == *detail) || extra->image.spec().width != spec.width ||
         extra->image.spec().height != spec.height)
       throw std::runtime_error("detail pass " + path + " is not the rectangle " + exr_path + " names");
   }

@@ -57,9 +57,10 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
   const RenderSetReport r = RenderStimulusSet(d, o);
   for (const auto& [id, why] : r.failures) ADD_FAILURE() << id << ": " << why;
   EXPECT_EQ(r.rendered, 4);
-  if (fs::exists(dir / "set" / ".work"))
+  if (fs::exists(dir / "set" / ".work")) {
     for (const auto& e : fs::directory_iterator(dir / "set" / ".work"))
       EXPECT_NE(e.path().extension(), ".exr") << "render left behind: " << e.path();
+  }
   const auto manifest = ReadManifest((dir / "set").string());
   ASSERT_EQ(manifest.size(), 4u);
   for (size_t i = 0; i < manifest.size(); ++i) {
