@@ -20,6 +20,9 @@ int RunRender(int argc, char** argv) {
   app.add_option("--base-samples", o.settings.base_samples,
                  "samples per pixel on the rest of the object's region, where only fainter shadow falls (0: --samples everywhere)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--base-scale", o.settings.base_scale,
+                 "the rest of the region renders at 1/N of the resolution, its soft shadow interpolated back up (1, 2 or 4)")
+      ->capture_default_str();
   app.add_option("--threads", o.settings.threads, "Cycles threads per Blender worker (0: this machine's cores / workers)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--adaptive-threshold", o.settings.adaptive_threshold, "Cycles adaptive sampling noise threshold")->capture_default_str();

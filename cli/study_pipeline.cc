@@ -76,6 +76,7 @@ std::vector<Stage> PlanBuildStages(const StudyFile& study) {
   std::vector<std::string> render = {"render", (w / "design.json").string(), "--out", (w / "stimuli").string(), "--resume"};
   static const std::pair<const char*, const char*> kRenderOptions[] = {
       {"workers", "--workers"}, {"samples", "--samples"}, {"base_samples", "--base-samples"},
+      {"base_scale", "--base-scale"},
       {"adaptive_threshold", "--adaptive-threshold"},
       {"timeout_s", "--timeout"}, {"retries", "--retries"}, {"blender", "--blender"}};
   for (const auto& [key, flag] : kRenderOptions) {

@@ -179,19 +179,26 @@ def apply_camera(cache, job):
     set_region(scene, job.get("border_px"), job["width"], job["height"])
 
 
-def set_region(scene, border, w, h, more_note=""):
-    """Renders only `border` ([x0, y0, x1, y1] pixels, origin top-left; None: the full frame)
-    and records it in the EXR header's Note, so the file says which pixels were rendered
-    (`more_note` is appended: the rectangle a detail pass replaces)."""
+def set_region(scene, border, w, h, more_note="", scale=1):
+    """Renders only `border` ([x0, y0, x1, y1] pixels of the w x h frame, origin top-left,
+    multiples of `scale`; None: the full frame) at 1 / `scale` of the resolution, and records it
+    in the EXR header's Note, so the file says which pixels were rendered (`more_note` is
+    appended: the rectangle a detail pass replaces; then " scale N" when N > 1)."""
     scene.render.use_stamp_note = True
+    scene.render.resolution_percentage = 100 // scale
+    if scale > 1:
+        more_note = ("%s scale %d" % (more_note, scale)).strip()
     if border:
-        x0, y0, x1, y1 = border  # Blender's border is bottom-up fractions
+        x0, y0, x1, y1 = border
+        sw, sh = w // scale, h // scale
+        # Blender's border is bottom-up fractions, and Blender truncates fraction * size to whole
+        # pixels: half a pixel in keeps float rounding from dropping an edge row or column.
         scene.render.use_border = True
         scene.render.use_crop_to_border = False
-        scene.render.border_min_x = max(0.0, x0 / w)
-        scene.render.border_max_x = min(1.0, x1 / w)
-        scene.render.border_min_y = max(0.0, 1.0 - y1 / h)
-        scene.render.border_max_y = min(1.0, 1.0 - y0 / h)
+        scene.render.border_min_x = max(0.0, (x0 // scale + 0.5) / sw)
+        scene.render.border_max_x = min(1.0, (x1 // scale + 0.5) / sw)
+        scene.render.border_min_y = max(0.0, (sh - y1 // scale + 0.5) / sh)
+        scene.render.border_max_y = min(1.0, (sh - y0 // scale + 0.5) / sh)
         scene.render.stamp_note_text = ("percal_region %d %d %d %d %s" % (x0, y0, x1, y1, more_note)).strip()
     else:
         scene.render.use_border = False
@@ -264,7 +271,8 @@ def render_job(cache, job, timer):
         timer.lap("render_detail")
         scene.cycles.adaptive_min_samples = min_samples
         scene.cycles.samples = base
-        set_region(scene, job.get("border_px"), job["width"], job["height"], "detail %d %d %d %d" % tuple(detail))
+        set_region(scene, job.get("border_px"), job["width"], job["height"], "detail %d %d %d %d" % tuple(detail),
+                   int(job.get("base_scale", 1)))
     render_to(scene, out, timer)
 
 

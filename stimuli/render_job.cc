@@ -139,8 +139,10 @@ EquirectWindow EquirectWindowFor(const Camera& cam, double oversample) {
   const double margin = 3.0 / px_per_rad;  // room for the resampling filter
   w.lon_min = std::max(-camera::kPi, lon_min - margin), w.lon_max = std::min(camera::kPi, lon_max + margin);
   w.lat_min = std::max(-camera::kPi / 2, lat_min - margin), w.lat_max = std::min(camera::kPi / 2, lat_max + margin);
-  w.width = int(std::ceil((w.lon_max - w.lon_min) * px_per_rad));
-  w.height = int(std::ceil((w.lat_max - w.lat_min) * px_per_rad));
+  // Multiples of 4, so a region pass can render at 1/2 or 1/4 of the size (RenderSettings).
+  auto multiple_of_4 = [](double v) { return 4 * int(std::ceil(v / 4)); };
+  w.width = multiple_of_4((w.lon_max - w.lon_min) * px_per_rad);
+  w.height = multiple_of_4((w.lat_max - w.lat_min) * px_per_rad);
   if (w.width > 16384 || w.height > 16384) throw std::invalid_argument("equirectangular render would be too large");
   return w;
 }
@@ -188,6 +190,7 @@ void PrepareJobGeometry(RenderJob& job) {
   if (job.cam.xi > 0) job.equirect = EquirectWindowFor(job.cam);
   job.border.reset();
   job.detail.reset();
+  job.region_scale = 1;
   if (!job.object || !job.settings.border) return;
   const Placement& pl = job.placement;
   const double r_obj = std::max(FootprintRadius(*job.object), pl.tilt != 0 ? 1.0 : 0.0) * pl.height_m;
@@ -227,7 +230,14 @@ void PrepareJobGeometry(RenderJob& job) {
   detail->x0 = std::max(detail->x0, border->x0), detail->y0 = std::max(detail->y0, border->y0);
   detail->x1 = std::min(detail->x1, border->x1), detail->y1 = std::min(detail->y1, border->y1);
   // A detail rectangle that is most of the region saves less than its second pass costs.
-  if (!detail->Empty() && detail->Area() < 0.8 * border->Area()) job.detail = detail;
+  if (detail->Empty() || detail->Area() >= 0.8 * border->Area()) return;
+  job.detail = detail;
+  const int scale = s.base_scale, w = job.RenderWidth(), h = job.RenderHeight();
+  if (scale <= 1 || w % scale != 0 || h % scale != 0) return;
+  job.region_scale = scale;
+  PixelRect& b = *job.border;
+  b.x0 -= b.x0 % scale, b.y0 -= b.y0 % scale;
+  b.x1 = std::min(w, (b.x1 + scale - 1) / scale * scale), b.y1 = std::min(h, (b.y1 + scale - 1) / scale * scale);
 }
 
 nlohmann::json RenderJob::ToJson() const {
@@ -262,6 +272,7 @@ nlohmann::json RenderJob::ToJson() const {
   if (detail) {
     j["detail_px"] = {detail->x0, detail->y0, detail->x1, detail->y1};
     j["base_samples"] = settings.base_samples;
+    j["base_scale"] = region_scale;
   }
   j["adaptive_threshold"] = settings.adaptive_threshold;
   j["adaptive_min_samples"] = settings.adaptive_min_samples;

@@ -77,9 +77,13 @@ Eigen::Matrix3d EquirectSourceFromCam();
 // around it does not need the object's sample count. Blender renders the detail rectangle with
 // `samples`, then the region with base_samples; inside the rectangle the detail pass replaces
 // the region pass (render_layers.h). Adaptive sampling (threshold, min samples) applies to both.
+// The region pass renders at 1 / base_scale of the resolution (1, 2 or 4): outside the object's
+// rectangle it holds only the soft shadow, which is smooth at that scale, and percal
+// interpolates it back up (bilinear). 2 costs a quarter of the full-resolution pass.
 struct RenderSettings {
   int samples = 160;
   int base_samples = 32;         // 0 or >= samples: one pass, `samples` everywhere
+  int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only)
   double detail_extent = 0;      // ground kept in the detail rectangle around the object, object heights
   double adaptive_threshold = 0.07;
   int threads = 0;               // 0: Blender decides
@@ -110,6 +114,7 @@ struct RenderJob {
   std::vector<Marker> markers;
   std::optional<PixelRect> border;  // in the render's pixels (equirect pixels for xi > 0)
   std::optional<PixelRect> detail;  // inside border: rendered with settings.samples (see RenderSettings)
+  int region_scale = 1;             // the region pass' resolution divisor; border is a multiple of it
   int seed = 0;
   RenderSettings settings;
 
@@ -121,6 +126,8 @@ struct RenderJob {
 // Fills equirect (when xi > 0), the border from the object's projected bounds and the ground
 // its shadow can reach under the job's environment (shadow_region.h), and the detail rectangle
 // (the object's projected bounds and a ground disc of detail_extent heights around its base).
+// With a detail rectangle the region pass renders at 1 / settings.base_scale (region_scale) when
+// the render's size is a multiple of it, and the border is widened to multiples of it.
 void PrepareJobGeometry(RenderJob& job);
 
 // Projection into the render's pixels (perspective image or equirect window).

@@ -4,6 +4,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
@@ -47,53 +48,70 @@ std::optional<PixelRect> DetailRectangle(const OIIO::ImageSpec& spec) {
   return d;
 }
 
-// The 7 layer channels of a render file, in pixel order, and the region its Note records.
+int RegionScale(const OIIO::ImageSpec& spec) {
+  const std::string note = spec.get_string_attribute("Note");
+  const auto at = note.find(" scale ");
+  return at == std::string::npos ? 1 : std::atoi(note.c_str() + at + 7);
+}
+
+// A render file's 7 layer channels (in kLayerChannels order) and what its Note records.
 struct RawLayers {
   OIIO::ImageBuf image;
-  int index[kLayerChannels];
-  std::optional<PixelRect> rendered;
+  std::optional<PixelRect> rendered;  // full-resolution pixels
+  int scale = 1;                      // the file holds 1 / scale of the resolution
+  int width = 0, height = 0;          // the frame, full resolution
 };
 
 RawLayers ReadRaw(const std::string& exr_path) {
-  RawLayers raw{OIIO::ImageBuf(exr_path), {}, std::nullopt};
-  if (!raw.image.read(0, 0, true, OIIO::TypeDesc::FLOAT))
-    throw std::runtime_error("cannot read render " + exr_path + ": " + raw.image.geterror());
-  const auto& spec = raw.image.spec();
+  OIIO::ImageBuf file(exr_path);
+  if (!file.read(0, 0, true, OIIO::TypeDesc::FLOAT)) throw std::runtime_error("cannot read render " + exr_path + ": " + file.geterror());
+  const auto& spec = file.spec();
   const char* names[kLayerChannels] = {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B", "ViewLayer.Combined.A",
                                        "ViewLayer.Shadow Catcher.R", "ViewLayer.Shadow Catcher.G", "ViewLayer.Shadow Catcher.B"};
+  int index[kLayerChannels];
   for (int c = 0; c < kLayerChannels; ++c) {
-    raw.index[c] = spec.channelindex(names[c]);
-    if (raw.index[c] < 0) throw std::runtime_error("render " + exr_path + " has no channel '" + names[c] + "'");
+    index[c] = spec.channelindex(names[c]);
+    if (index[c] < 0) throw std::runtime_error("render " + exr_path + " has no channel '" + names[c] + "'");
   }
-  raw.rendered = RenderedRegion(spec);
+  const int s = RegionScale(spec);
+  RawLayers raw{OIIO::ImageBufAlgo::channels(file, kLayerChannels, index), RenderedRegion(spec), s, spec.width * s, spec.height * s};
+  if (s != 1 && s != 2 && s != 4) throw std::runtime_error("render " + exr_path + ": unsupported scale " + std::to_string(s));
+  if (s > 1) {
+    // Interpolation reaches only pixels of the rendered region (clamped at its edges), never the zeros around it.
+    const PixelRect r = raw.rendered.value_or(PixelRect{0, 0, raw.width, raw.height});
+    if (r.x0 % s || r.y0 % s || r.x1 % s || r.y1 % s)
+      throw std::runtime_error("render " + exr_path + ": its region is not a multiple of its scale " + std::to_string(s));
+    raw.image = OIIO::ImageBufAlgo::crop(raw.image, OIIO::ROI(r.x0 / s, r.x1 / s, r.y0 / s, r.y1 / s));
+    raw.image.set_full(r.x0 / s, r.x1 / s, r.y0 / s, r.y1 / s, 0, 1);  // OIIO clamps to the display window
+  }
   return raw;
 }
 
+// The layers at full-resolution pixel (x, y): bilinear between the pixel centres of a scaled file.
 void Pixel(const RawLayers& raw, int x, int y, float* o) {
-  const auto& spec = raw.image.spec();
-  float px[64];
-  raw.image.getpixel(x + spec.x, y + spec.y, px, std::min(64, spec.nchannels));
-  for (int c = 0; c < kLayerChannels; ++c) o[c] = px[raw.index[c]];
+  if (raw.scale == 1)
+    raw.image.getpixel(x, y, 0, o, kLayerChannels);
+  else
+    raw.image.interppixel((x + 0.5f) / raw.scale, (y + 0.5f) / raw.scale, o, OIIO::ImageBuf::WrapClamp);
 }
 
 }  // namespace
 
 OIIO::ImageBuf LoadRenderLayers(const std::string& exr_path, const std::optional<PixelRect>& border) {
   const RawLayers region = ReadRaw(exr_path);
-  const auto& spec = region.image.spec();
-  const std::optional<PixelRect> detail = DetailRectangle(spec);
+  const std::optional<PixelRect> detail = DetailRectangle(region.image.spec());
   std::optional<RawLayers> extra;
   if (detail) {
     const std::string path = DetailPassPath(exr_path);
     if (!std::filesystem::exists(path)) throw std::runtime_error("render " + exr_path + " names a detail pass, but " + path + " is missing");
     extra = ReadRaw(path);
-    if (!extra->rendered || !(*extra->rendered == *detail) || extra->image.spec().width != spec.width ||
-        extra->image.spec().height != spec.height)
+    if (!extra->rendered || !(*extra->rendered == *detail) || extra->scale != 1 || extra->width != region.width ||
+        extra->height != region.height)
       throw std::runtime_error("detail pass " + path + " is not the rectangle " + exr_path + " names");
   }
-  OIIO::ImageBuf out = EmptyLayers(spec.width, spec.height);
-  for (int y = 0; y < spec.height; ++y)
-    for (int x = 0; x < spec.width; ++x) {
+  OIIO::ImageBuf out = EmptyLayers(region.width, region.height);
+  for (int y = 0; y < region.height; ++y)
+    for (int x = 0; x < region.width; ++x) {
       if ((border && !border->Contains(x, y)) || (region.rendered && !region.rendered->Contains(x, y))) continue;
       float o[kLayerChannels];
       Pixel(detail && detail->Contains(x, y) ? *extra : region, x, y, o);

@@ -11,6 +11,10 @@
 // "detail x0 y0 x1 y1", DetailPassPath(file) holds that rectangle rendered with more samples,
 // and LoadRenderLayers takes the rectangle's pixels from it. (Not a sample-weighted mean of the
 // two: Cycles' Shadow Catcher pass is a ratio of sums, and a mean of ratios is not one.)
+//
+// SCALED REGION PASS: a Note ending in "scale N" (N = 2 or 4) marks a region pass rendered at
+// 1 / N of the resolution; its region (in full-resolution pixels, multiples of N) is
+// interpolated back up bilinearly between its pixel centres, clamped at the region's edges.
 #pragma once
 
 #include <OpenImageIO/imagebuf.h>

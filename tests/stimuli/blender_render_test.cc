@@ -190,5 +190,28 @@ TEST(BlenderRender, ADetailPassRendersTheObjectsRectangleAsOnePassWould) {
   EXPECT_LE(object.y1, d.y1);
 }
 
+// Blender truncates border fraction x size to whole pixels; at sizes such as 100 px a fraction
+// computed as edge / size lands just below the edge and loses a row. Every pixel of the region
+// the file records must be rendered (Shadow Catcher > 0 on lit ground), and none outside it.
+TEST(BlenderRender, EveryPixelOfTheRecordedRegionIsRendered) {
+  const auto dir = testing::TempDir("border_edges");
+  RenderJob job;
+  job.id = "edges";
+  job.output = (dir / "edges.exr").string();
+  job.cam = testing::SmallCamera(100, 100, 60, 0.0, -60, 0, 0);  // all ground
+  job.environment_color = Vector3d(1, 1, 1);
+  job.settings.samples = 1;
+  PrepareJobGeometry(job);
+  job.border = PixelRect{41, 47, 59, 53};  // edges where edge / 100 x 100 rounds below the edge in float
+  testing::RenderOrFail({job}, dir);
+  OIIO::ImageBuf file(job.output);
+  ASSERT_TRUE(file.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+  const int sc = file.spec().channelindex("ViewLayer.Shadow Catcher.R");
+  ASSERT_GE(sc, 0);
+  for (int y = 40; y < 55; ++y)
+    for (int x = 40; x < 61; ++x)
+      EXPECT_EQ(file.getchannel(x, y, 0, sc) > 0, job.border->Contains(x, y)) << x << ", " << y;
+}
+
 }  // namespace
 }  // namespace percal::stimuli
