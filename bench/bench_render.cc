@@ -3,9 +3,10 @@
 // kept across the two renders of a pair, and only the region the object and its shadow can reach
 // rendered, the shadow's reach computed from the panorama's light: shadow_region.h).
 //
-// Equal noise is measured, not assumed: the table prints each path's RMSE against a
-// high-sample reference (Cycles' automatic adaptive threshold, 1 / samples) inside the reference's region, a generous one
-// (the object's bounds plus a ground disc of 3 object heights). Outside its own region a path
+// Equal noise is measured, not assumed: the table prints each path's RMSE (Combined RGBA and
+// (1 - A) x Shadow Catcher, what the composite uses) against a high-sample reference (Cycles'
+// automatic adaptive threshold, 1 / samples) inside the reference's region, a generous one (the
+// object's bounds plus a ground disc of 3 object heights). Outside its own region a path
 // counts as "no object, no shadow", so a region that misses shadow shows up as error. The naive
 // path renders `naive_samples` everywhere (Blender's adaptive sampling at its default threshold,
 // 0.01); percal renders `percal_samples` on the object's rectangle and `percal_base_samples` on
@@ -13,13 +14,17 @@
 //
 //   bench_render [pairs=2] [naive_samples=64] [reference_samples=512] [percal_samples]
 //                [percal_base_samples] [region_only=0: print the regions and stop] [detail_extent]
-//                [percal_threshold] [percal_min_samples] [workers=1]
+//                [percal_threshold] [percal_min_samples] [workers=1] [percal_base_scale] [runs=1]
 // (percal's settings default to RenderSettings' defaults, render_job.h).
 //
-// PERCAL_BENCH_DIR=DIR keeps the renders in DIR and reuses its reference and naive renders (and
-// the naive time) on the next run: for tuning percal's settings, not for the recorded table.
+// runs > 1 times both paths that many times, alternating, and reports medians: this machine's
+// speed drifts by 10-20 % over minutes.
+// PERCAL_BENCH_DIR=DIR keeps the renders in DIR and reuses its reference renders on the next
+// run, and with runs = 1 also its naive renders and time: for tuning percal's settings, not for
+// the recorded table.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -32,6 +37,7 @@
 #include <thread>
 
 #include "stimuli/blender_driver.h"
+#include "stimuli/composite.h"
 #include "stimuli/design.h"
 #include "stimuli/render_layers.h"
 #include "stimuli/stimulus_set.h"
@@ -76,21 +82,36 @@ void RunWorkersOrDie(const std::vector<RenderJob>& jobs, const fs::path& dir, in
   for (auto& t : threads) t.join();
 }
 
-// RMSE of the Combined RGBA and Shadow Catcher channels inside the reference's region.
-double Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref) {
-  double sum = 0;
+// What the composite uses of channel c (composite.h: out = C.rgb + (1 - A) * Bg * SC, SC
+// clamped): Combined RGBA as it is, the Shadow Catcher as (1 - A) * SC. Cycles' Shadow Catcher is
+// a ratio over the ground's share of a pixel's samples, so where the object covers nearly all of
+// a pixel it is mostly noise (137 at a pixel 99.8 % covered, in a 512-sample reference).
+double Composited(const OIIO::ImageBuf& layers, int x, int y, int c) {
+  const double v = layers.getchannel(x, y, 0, c);
+  return c < kShadow ? v : (1 - layers.getchannel(x, y, 0, kAlpha)) * std::min(v, double(kMaxShadowCatcher));
+}
+
+// RMSE of those channels inside the reference's region, and the share of its squared error
+// inside `rects` (percal's object rectangles).
+struct Error {
+  double rmse = 0, share_in_rects = 0;
+};
+Error Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref, const std::vector<RenderJob>& rects) {
+  double sum = 0, inside = 0;
   long n = 0;
   for (size_t i = 0; i < ref.size(); ++i) {
     const OIIO::ImageBuf a = LoadRenderLayers(test[i].output, test[i].border), b = LoadRenderLayers(ref[i].output, ref[i].border);
     const PixelRect r = ref[i].border.value_or(PixelRect{0, 0, kWidth, kHeight});
+    const PixelRect d = rects[i].detail.value_or(PixelRect{});
     for (int y = r.y0; y < r.y1; ++y)
       for (int x = r.x0; x < r.x1; ++x)
         for (int c = 0; c < kLayerChannels; ++c) {
-          const double d = a.getchannel(x, y, 0, c) - b.getchannel(x, y, 0, c);
-          sum += d * d, ++n;
+          const double e = Composited(a, x, y, c) - Composited(b, x, y, c);
+          sum += e * e, ++n;
+          if (d.Contains(x, y)) inside += e * e;
         }
   }
-  return std::sqrt(sum / std::max(1l, n));
+  return {std::sqrt(sum / std::max(1l, n)), sum > 0 ? inside / sum : 0};
 }
 
 // Mean fraction of the frame rendered: the job's border, or (after rendering) the region the
@@ -155,6 +176,12 @@ void AddCyclesTimes(const std::vector<RenderJob>& jobs, std::map<std::string, do
     }
 }
 
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+}
+
 std::string LoadAverage() {
   double l[3] = {0, 0, 0};
   if (getloadavg(l, 3) != 3) return "unknown";
@@ -199,6 +226,7 @@ int main(int argc, char** argv) {
   percal_s.detail_extent = arg(7, percal_s.detail_extent);
   percal_s.adaptive_threshold = arg(8, percal_s.adaptive_threshold);
   percal_s.adaptive_min_samples = int(arg(9, percal_s.adaptive_min_samples));
+  percal_s.base_scale = int(arg(11, percal_s.base_scale));
   const auto ref = WithSettings(base, dir / "ref", ref_s);
   const auto naive = WithSettings(base, dir / "naive", naive_s);
   auto t0 = std::chrono::steady_clock::now();
@@ -216,40 +244,64 @@ int main(int argc, char** argv) {
     return true;
   };
   const bool reuse = keep && *keep;
-  if (!(reuse && all_exist(ref))) {
-    std::cerr << "bench_render: reference renders (" << ref_samples << " samples, not timed)...\n";
-    RunOrDie(ref, dir / "ref");
+  std::vector<RenderJob> missing_refs;
+  for (const auto& j : ref)
+    if (!(reuse && fs::exists(j.output))) missing_refs.push_back(j);
+  if (!missing_refs.empty()) {
+    std::cerr << "bench_render: " << missing_refs.size() << " reference renders (" << ref_samples << " samples, not timed)...\n";
+    RunOrDie(missing_refs, dir / "ref");
   }
-  double t_naive = 0;
-  if (reuse && all_exist(naive) && fs::exists(dir / "naive_seconds.txt")) {
-    std::ifstream(dir / "naive_seconds.txt") >> t_naive;
-  } else {
-    std::cerr << "bench_render: naive, one Blender process per render, full frame...\n";
+  // This machine's speed drifts by 10-20 % over minutes: with runs > 1 both paths are timed
+  // alternately (naive, percal, naive, ...) and each run's speed-up compares neighbours.
+  const int runs = std::max(1, int(arg(12, 1)));
+  std::vector<double> naive_runs, fast_runs, speedups;
+  auto clear = [](const fs::path& d) {
+    for (const auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
+  };
+  for (int run = 0; run < runs; ++run) {
+    if (runs == 1 && reuse && all_exist(naive) && fs::exists(dir / "naive_seconds.txt")) {
+      naive_runs.push_back(0);
+      std::ifstream(dir / "naive_seconds.txt") >> naive_runs.back();
+    } else {
+      clear(dir / "naive");
+      std::cerr << "bench_render: run " << run + 1 << " of " << runs << ": naive, one Blender process per render, full frame...\n";
+      t0 = std::chrono::steady_clock::now();
+      for (const auto& j : naive) RunOrDie({j}, dir / "naive");
+      naive_runs.push_back(Seconds(t0));
+      std::ofstream(dir / "naive_seconds.txt") << naive_runs.back();
+    }
+    clear(dir / "percal");
+    std::cerr << "bench_render: run " << run + 1 << " of " << runs << ": percal, one process, region renders...\n";
     t0 = std::chrono::steady_clock::now();
-    for (const auto& j : naive) RunOrDie({j}, dir / "naive");
-    t_naive = Seconds(t0);
-    std::ofstream(dir / "naive_seconds.txt") << t_naive;
+    RunWorkersOrDie(fast, dir / "percal", workers);
+    fast_runs.push_back(Seconds(t0) + t_prepare);
+    speedups.push_back(naive_runs.back() / fast_runs.back());
   }
-  for (const auto& e : fs::directory_iterator(dir / "percal")) fs::remove_all(e.path());
-  std::cerr << "bench_render: percal, one process, region renders...\n";
-  t0 = std::chrono::steady_clock::now();
-  RunWorkersOrDie(fast, dir / "percal", workers);
-  const double t_fast = Seconds(t0) + t_prepare;
+  const double t_naive = Median(naive_runs), t_fast = Median(fast_runs), speedup = Median(speedups);
   const std::string load_after = LoadAverage();
 
   std::printf("\nbench_render: %d pairs (%zu renders) at %dx%d; naive %d samples everywhere, adaptive threshold %.3g; percal %d samples "
-              "on the object's rectangle, %d on the rest of its region, threshold %.3g, shadow threshold %.3g; reference %d samples, "
-              "Cycles' automatic adaptive threshold (1 / samples); max bounces 8 in all three\n",
-              pairs, base.size(), kWidth, kHeight, samples, threshold, percal_samples, percal_base_samples, percal_s.adaptive_threshold,
-              percal_s.shadow_threshold, ref_samples);
+              "on the object's rectangle, %d on the rest of its region at 1/%d resolution, threshold %.3g, min samples %d, shadow "
+              "threshold %.3g; reference %d samples, Cycles' automatic adaptive threshold (1 / samples); max bounces 8 in all three\n",
+              pairs, base.size(), kWidth, kHeight, samples, threshold, percal_samples, percal_base_samples, percal_s.base_scale,
+              percal_s.adaptive_threshold, percal_s.adaptive_min_samples, percal_s.shadow_threshold, ref_samples);
   std::printf("load average (1, 5, 15 min): before %s, after %s (2 cores)\n\n", load_before.c_str(), load_after.c_str());
   std::printf("| path | s / pair | speed-up | RMSE vs reference (object region) | rendered region (of frame) | object rectangle |\n");
   std::printf("|---|---:|---:|---:|---:|---:|\n");
-  std::printf("| naive: process per render, full frame | %.2f | 1.00x | %.4f | %.1f %% | - |\n", t_naive / pairs, Rmse(naive, ref),
+  const Error e_naive = Rmse(naive, ref, fast), e_fast = Rmse(fast, ref, fast);
+  std::printf("| naive: process per render, full frame | %.2f | 1.00x | %.4f | %.1f %% | - |\n", t_naive / pairs, e_naive.rmse,
               100 * RegionFraction(naive));
   std::printf("| percal: one process, light-bounded region, object rectangle pass | %.2f | %.2fx | %.4f | %.1f %% | %.1f %% |\n",
-              t_fast / pairs, t_naive / t_fast, Rmse(fast, ref), 100 * RegionFraction(fast, true), 100 * DetailFraction(fast));
-  std::printf("\nwhere the time goes, s / pair (Blender start-up from /proc, phases from the render script's timers, the render's "
+              t_fast / pairs, speedup, e_fast.rmse, 100 * RegionFraction(fast, true), 100 * DetailFraction(fast));
+  if (runs > 1) {
+    std::printf("\n%d alternating runs (the table: medians; speed-up: the median of each run's naive / percal):\n\n", runs);
+    std::printf("| run | naive s / pair | percal s / pair | speed-up |\n|---|---:|---:|---:|\n");
+    for (int run = 0; run < runs; ++run)
+      std::printf("| %d | %.2f | %.2f | %.2fx |\n", run + 1, naive_runs[run] / pairs, fast_runs[run] / pairs, speedups[run]);
+  }
+  std::printf("\nshare of the squared error inside percal's object rectangles: naive %.0f %%, percal %.0f %%\n", 100 * e_naive.share_in_rects,
+              100 * e_fast.share_in_rects);
+  std::printf("\nwhere the time goes in the last run, s / pair (Blender start-up from /proc, phases from the render script's timers, the render's "
               "split from Cycles' EXR header):\n\n");
   std::printf("| phase | naive | percal |\n|---|---:|---:|\n");
   auto tn = PhaseTimes(dir / "naive"), tf = PhaseTimes(dir / "percal");
@@ -262,8 +314,8 @@ int main(int argc, char** argv) {
     std::printf("| %s | %.2f | %.2f |\n", phase, a / pairs, b / pairs);
   }
   std::printf("| region analysis (percal, C++) | - | %.2f |\n", t_prepare / pairs);
-  std::printf("| rest (process exit, job files, driver) | %.2f | %.2f |\n", (t_naive - accounted_n) / pairs,
-              (t_fast - t_prepare - accounted_f) / pairs);
+  std::printf("| rest (process exit, job files, driver) | %.2f | %.2f |\n", (naive_runs.back() - accounted_n) / pairs,
+              (fast_runs.back() - t_prepare - accounted_f) / pairs);
   if (!reuse) fs::remove_all(dir);
   return 0;
 }

@@ -39,7 +39,7 @@ OIIO::ImageBuf CompositeLinear(const OIIO::ImageBuf& layers, const OIIO::ImageBu
   ForEachPixel(layers, [&](int x, int y, const float* l) {
     float b[16], o[3];
     background.getpixel(x, y, b, std::min(16, bs.nchannels));
-    for (int c = 0; c < 3; ++c) o[c] = l[c] + (1 - l[kAlpha]) * b[c] * l[kShadow + c];
+    for (int c = 0; c < 3; ++c) o[c] = l[c] + (1 - l[kAlpha]) * b[c] * std::min(l[kShadow + c], kMaxShadowCatcher);
     out.setpixel(x, y, o, 3);
   });
   return out;

@@ -85,7 +85,7 @@ struct RenderSettings {
   int base_samples = 32;         // 0 or >= samples: one pass, `samples` everywhere
   int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only)
   double detail_extent = 0;      // ground kept in the detail rectangle around the object, object heights
-  double adaptive_threshold = 0.07;
+  double adaptive_threshold = 0.06;
   int threads = 0;               // 0: Blender decides
   // The region's shadow allowance (shadow_region.h): ground points whose blocked irradiance
   // exceeds shadow_threshold, searched out to shadow_extent object heights from the object.

@@ -31,6 +31,18 @@ TEST(Composite, MatchesTheFormulaOnSyntheticLayers) {
       }
 }
 
+// A silhouette pixel's Shadow Catcher outlier (the ground seen by a few of its samples) is
+// clamped, not scaled into a bright dot.
+TEST(Composite, AShadowCatcherOutlierAtASilhouettePixelIsClamped) {
+  OIIO::ImageBuf layers = EmptyLayers(2, 1);
+  const float silhouette[kLayerChannels] = {0.3f, 0.3f, 0.3f, 0.98f, 76.0f, 76.0f, 76.0f};
+  layers.setpixel(0, 0, silhouette, kLayerChannels);
+  OIIO::ImageBuf bg = testing::MakeImage(2, 1, 3, [](int, int, int) { return 0.5f; });
+  const OIIO::ImageBuf out = CompositeLinear(layers, bg);
+  EXPECT_NEAR(out.getchannel(0, 0, 0, 0), 0.3f + 0.02f * 0.5f * kMaxShadowCatcher, 1e-5);
+  EXPECT_NEAR(out.getchannel(1, 0, 0, 0), 0.5f, 1e-6);  // no object, no shadow: the background
+}
+
 TEST(Composite, EmptyLayersLeaveTheBackground) {
   OIIO::ImageBuf bg = testing::MakeImage(5, 4, 3, [](int i, int j, int c) { return 0.1f * (i + j + c); });
   const OIIO::ImageBuf out = CompositeLinear(EmptyLayers(5, 4), bg);
