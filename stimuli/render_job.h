@@ -83,7 +83,7 @@ Eigen::Matrix3d EquirectSourceFromCam();
 struct RenderSettings {
   int samples = 160;
   int base_samples = 32;         // 0 or >= samples: one pass, `samples` everywhere
-  int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only)
+  int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only): IsBaseScale
   double detail_extent = 0;      // ground kept in the detail rectangle around the object, object heights
   double adaptive_threshold = 0.06;
   int threads = 0;               // 0: Blender decides
@@ -97,6 +97,8 @@ struct RenderSettings {
   int adaptive_min_samples = 8;
   int max_bounces = 8;
 };
+
+constexpr bool IsBaseScale(int scale) { return scale == 1 || scale == 2 || scale == 4; }
 
 struct RenderJob {
   std::string id;

@@ -4,7 +4,6 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
@@ -17,12 +16,31 @@ OIIO::ImageBuf EmptyLayers(int width, int height) {
   return buf;
 }
 
-std::optional<PixelRect> RenderedRegion(const OIIO::ImageSpec& spec) {
-  PixelRect r;
-  if (std::sscanf(spec.get_string_attribute("Note").c_str(), "percal_region %d %d %d %d", &r.x0, &r.y0, &r.x1, &r.y1) != 4)
-    return std::nullopt;
-  return r;
+namespace {
+
+// What render_jobs.py writes in a render's Note:
+// "percal_region x0 y0 x1 y1[ detail x0 y0 x1 y1][ scale N]".
+struct RenderNote {
+  std::optional<PixelRect> region, detail;
+  int scale = 1;
+};
+
+RenderNote ParseNote(const OIIO::ImageSpec& spec) {
+  const std::string note = spec.get_string_attribute("Note");
+  RenderNote n;
+  PixelRect r, d;
+  int used = 0;
+  if (std::sscanf(note.c_str(), "percal_region %d %d %d %d%n", &r.x0, &r.y0, &r.x1, &r.y1, &used) != 4) return n;
+  n.region = r;
+  const char* rest = note.c_str() + used;
+  if (int more = 0; std::sscanf(rest, " detail %d %d %d %d%n", &d.x0, &d.y0, &d.x1, &d.y1, &more) == 4) n.detail = d, rest += more;
+  std::sscanf(rest, " scale %d", &n.scale);
+  return n;
 }
+
+}  // namespace
+
+std::optional<PixelRect> RenderedRegion(const OIIO::ImageSpec& spec) { return ParseNote(spec).region; }
 
 std::optional<PixelRect> RenderedRegion(const std::string& exr_path) {
   auto in = OIIO::ImageInput::open(exr_path);
@@ -40,26 +58,11 @@ void RemoveRender(const std::string& exr_path) {
 
 namespace {
 
-std::optional<PixelRect> DetailRectangle(const OIIO::ImageSpec& spec) {
-  PixelRect r, d;
-  if (std::sscanf(spec.get_string_attribute("Note").c_str(), "percal_region %d %d %d %d detail %d %d %d %d", &r.x0, &r.y0, &r.x1, &r.y1,
-                  &d.x0, &d.y0, &d.x1, &d.y1) != 8)
-    return std::nullopt;
-  return d;
-}
-
-int RegionScale(const OIIO::ImageSpec& spec) {
-  const std::string note = spec.get_string_attribute("Note");
-  const auto at = note.find(" scale ");
-  return at == std::string::npos ? 1 : std::atoi(note.c_str() + at + 7);
-}
-
 // A render file's 7 layer channels (in kLayerChannels order) and what its Note records.
 struct RawLayers {
   OIIO::ImageBuf image;
-  std::optional<PixelRect> rendered;  // full-resolution pixels
-  int scale = 1;                      // the file holds 1 / scale of the resolution
-  int width = 0, height = 0;          // the frame, full resolution
+  RenderNote note;            // in full-resolution pixels; the file holds 1 / note.scale of the resolution
+  int width = 0, height = 0;  // the frame, full resolution
 };
 
 RawLayers ReadRaw(const std::string& exr_path) {
@@ -73,12 +76,13 @@ RawLayers ReadRaw(const std::string& exr_path) {
     index[c] = spec.channelindex(names[c]);
     if (index[c] < 0) throw std::runtime_error("render " + exr_path + " has no channel '" + names[c] + "'");
   }
-  const int s = RegionScale(spec);
-  RawLayers raw{OIIO::ImageBufAlgo::channels(file, kLayerChannels, index), RenderedRegion(spec), s, spec.width * s, spec.height * s};
-  if (s != 1 && s != 2 && s != 4) throw std::runtime_error("render " + exr_path + ": unsupported scale " + std::to_string(s));
+  const RenderNote note = ParseNote(spec);
+  const int s = note.scale;
+  RawLayers raw{OIIO::ImageBufAlgo::channels(file, kLayerChannels, index), note, spec.width * s, spec.height * s};
+  if (!IsBaseScale(s)) throw std::runtime_error("render " + exr_path + ": unsupported scale " + std::to_string(s));
   if (s > 1) {
     // Interpolation reaches only pixels of the rendered region (clamped at its edges), never the zeros around it.
-    const PixelRect r = raw.rendered.value_or(PixelRect{0, 0, raw.width, raw.height});
+    const PixelRect r = note.region.value_or(PixelRect{0, 0, raw.width, raw.height});
     if (r.x0 % s || r.y0 % s || r.x1 % s || r.y1 % s)
       throw std::runtime_error("render " + exr_path + ": its region is not a multiple of its scale " + std::to_string(s));
     raw.image = OIIO::ImageBufAlgo::crop(raw.image, OIIO::ROI(r.x0 / s, r.x1 / s, r.y0 / s, r.y1 / s));
@@ -89,30 +93,31 @@ RawLayers ReadRaw(const std::string& exr_path) {
 
 // The layers at full-resolution pixel (x, y): bilinear between the pixel centres of a scaled file.
 void Pixel(const RawLayers& raw, int x, int y, float* o) {
-  if (raw.scale == 1)
+  const int s = raw.note.scale;
+  if (s == 1)
     raw.image.getpixel(x, y, 0, o, kLayerChannels);
   else
-    raw.image.interppixel((x + 0.5f) / raw.scale, (y + 0.5f) / raw.scale, o, OIIO::ImageBuf::WrapClamp);
+    raw.image.interppixel((x + 0.5f) / s, (y + 0.5f) / s, o, OIIO::ImageBuf::WrapClamp);
 }
 
 }  // namespace
 
 OIIO::ImageBuf LoadRenderLayers(const std::string& exr_path, const std::optional<PixelRect>& border) {
   const RawLayers region = ReadRaw(exr_path);
-  const std::optional<PixelRect> detail = DetailRectangle(region.image.spec());
+  const std::optional<PixelRect>& detail = region.note.detail;
   std::optional<RawLayers> extra;
   if (detail) {
     const std::string path = DetailPassPath(exr_path);
     if (!std::filesystem::exists(path)) throw std::runtime_error("render " + exr_path + " names a detail pass, but " + path + " is missing");
     extra = ReadRaw(path);
-    if (!extra->rendered || !(*extra->rendered == *detail) || extra->scale != 1 || extra->width != region.width ||
+    if (!extra->note.region || !(*extra->note.region == *detail) || extra->note.scale != 1 || extra->width != region.width ||
         extra->height != region.height)
       throw std::runtime_error("detail pass " + path + " is not the rectangle " + exr_path + " names");
   }
   OIIO::ImageBuf out = EmptyLayers(region.width, region.height);
   for (int y = 0; y < region.height; ++y)
     for (int x = 0; x < region.width; ++x) {
-      if ((border && !border->Contains(x, y)) || (region.rendered && !region.rendered->Contains(x, y))) continue;
+      if ((border && !border->Contains(x, y)) || (region.note.region && !region.note.region->Contains(x, y))) continue;
       float o[kLayerChannels];
       Pixel(detail && detail->Contains(x, y) ? *extra : region, x, y, o);
       out.setpixel(x, y, o, kLayerChannels);

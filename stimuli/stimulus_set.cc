@@ -157,8 +157,7 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
   if (options.samples) settings.samples = *options.samples;
   if (settings.samples < 1) throw std::invalid_argument("--samples must be >= 1");
   if (settings.base_samples < 0) throw std::invalid_argument("--base-samples must be >= 0");
-  if (settings.base_scale != 1 && settings.base_scale != 2 && settings.base_scale != 4)
-    throw std::invalid_argument("--base-scale must be 1, 2 or 4");
+  if (!IsBaseScale(settings.base_scale)) throw std::invalid_argument("--base-scale must be 1, 2 or 4");
   if (!(settings.adaptive_threshold >= 0)) throw std::invalid_argument("adaptive threshold must be >= 0");
   FindBlender(options.blender);  // Blender missing or too old: fail before anything is written
   const fs::path out = fs::absolute(options.out_dir);
