@@ -13,7 +13,7 @@
 // the rest of its region (render_job.h), and must reach the same RMSE. Not run in CI.
 //
 //   bench_render [pairs=2] [naive_samples=64] [reference_samples=512] [percal_samples]
-//                [percal_base_samples] [region_only=0: print the regions and stop] [detail_extent]
+//                [percal_base_samples] [region_only=0: print the regions and stop]
 //                [percal_threshold] [percal_min_samples] [workers=1] [percal_base_scale] [runs=1]
 // (percal's settings default to RenderSettings' defaults, render_job.h).
 //
@@ -91,27 +91,50 @@ double Composited(const OIIO::ImageBuf& layers, int x, int y, int c) {
   return c < kShadow ? v : (1 - layers.getchannel(x, y, 0, kAlpha)) * std::min(v, double(kMaxShadowCatcher));
 }
 
-// RMSE of those channels inside the reference's region, and the share of its squared error
-// inside `rects` (percal's object rectangles).
+// RMSE of those channels inside the reference's region, with its squared error split by where
+// (percal's object rectangle, the rest of percal's region, outside it) and by what (colour,
+// alpha, Shadow Catcher), to show what a setting trades.
 struct Error {
+  static constexpr const char* kZones[3] = {"object rectangle", "rest of percal's region", "outside percal's region"};
+  static constexpr const char* kParts[3] = {"RGB", "alpha", "(1 - A) x SC"};
   double rmse = 0, share_in_rects = 0;
+  double mse[3][3] = {};  // [zone][part], each as a contribution to rmse^2
 };
-Error Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref, const std::vector<RenderJob>& rects) {
-  double sum = 0, inside = 0;
+Error Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref, const std::vector<RenderJob>& zones) {
+  Error out;
+  double sum = 0;
   long n = 0;
   for (size_t i = 0; i < ref.size(); ++i) {
     const OIIO::ImageBuf a = LoadRenderLayers(test[i].output, test[i].border), b = LoadRenderLayers(ref[i].output, ref[i].border);
     const PixelRect r = ref[i].border.value_or(PixelRect{0, 0, kWidth, kHeight});
-    const PixelRect d = rects[i].detail.value_or(PixelRect{});
+    const PixelRect d = zones[i].detail.value_or(PixelRect{});
+    const PixelRect region = RenderedRegion(zones[i].output).value_or(PixelRect{0, 0, kWidth, kHeight});
     for (int y = r.y0; y < r.y1; ++y)
-      for (int x = r.x0; x < r.x1; ++x)
+      for (int x = r.x0; x < r.x1; ++x) {
+        const int zone = d.Contains(x, y) ? 0 : region.Contains(x, y) ? 1 : 2;
         for (int c = 0; c < kLayerChannels; ++c) {
           const double e = Composited(a, x, y, c) - Composited(b, x, y, c);
           sum += e * e, ++n;
-          if (d.Contains(x, y)) inside += e * e;
+          out.mse[zone][c < kAlpha ? 0 : c == kAlpha ? 1 : 2] += e * e;
         }
+      }
   }
-  return {std::sqrt(sum / std::max(1l, n)), sum > 0 ? inside / sum : 0};
+  for (auto& zone : out.mse)
+    for (double& v : zone) v /= std::max(1l, n);
+  out.rmse = std::sqrt(sum / std::max(1l, n));
+  out.share_in_rects = sum > 0 ? (out.mse[0][0] + out.mse[0][1] + out.mse[0][2]) * n / sum : 0;
+  return out;
+}
+
+// The split as a table: each cell is that zone's and part's contribution to RMSE^2, naive / percal.
+void PrintErrorSplit(const Error& naive, const Error& percal) {
+  std::printf("\nsquared error by zone and channel, x 1e-6 of RMSE^2 (naive / percal):\n\n| zone | %s | %s | %s |\n|---|---:|---:|---:|\n",
+              Error::kParts[0], Error::kParts[1], Error::kParts[2]);
+  for (int z = 0; z < 3; ++z) {
+    std::printf("| %s |", Error::kZones[z]);
+    for (int p = 0; p < 3; ++p) std::printf(" %.1f / %.1f |", 1e6 * naive.mse[z][p], 1e6 * percal.mse[z][p]);
+    std::printf("\n");
+  }
 }
 
 // Mean fraction of the frame rendered: the job's border, or (after rendering) the region the
@@ -220,13 +243,12 @@ int main(int argc, char** argv) {
   ref_s.shadow_threshold = 0, ref_s.shadow_extent = 3;
   naive_s.samples = samples, naive_s.base_samples = 0, naive_s.adaptive_threshold = threshold, naive_s.adaptive_min_samples = 0;
   naive_s.border = false;
-  const int workers = int(arg(10, 1));
+  const int workers = int(arg(9, 1));
   percal_s.threads = std::max(1u, std::thread::hardware_concurrency() / workers);
   percal_s.samples = percal_samples, percal_s.base_samples = percal_base_samples;
-  percal_s.detail_extent = arg(7, percal_s.detail_extent);
-  percal_s.adaptive_threshold = arg(8, percal_s.adaptive_threshold);
-  percal_s.adaptive_min_samples = int(arg(9, percal_s.adaptive_min_samples));
-  percal_s.base_scale = int(arg(11, percal_s.base_scale));
+  percal_s.adaptive_threshold = arg(7, percal_s.adaptive_threshold);
+  percal_s.adaptive_min_samples = int(arg(8, percal_s.adaptive_min_samples));
+  percal_s.base_scale = int(arg(10, percal_s.base_scale));
   const auto ref = WithSettings(base, dir / "ref", ref_s);
   const auto naive = WithSettings(base, dir / "naive", naive_s);
   auto t0 = std::chrono::steady_clock::now();
@@ -253,7 +275,7 @@ int main(int argc, char** argv) {
   }
   // This machine's speed drifts by 10-20 % over minutes: with runs > 1 both paths are timed
   // alternately (naive, percal, naive, ...) and each run's speed-up compares neighbours.
-  const int runs = std::max(1, int(arg(12, 1)));
+  const int runs = std::max(1, int(arg(11, 1)));
   std::vector<double> naive_runs, fast_runs, speedups;
   auto clear = [](const fs::path& d) {
     for (const auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
@@ -301,6 +323,7 @@ int main(int argc, char** argv) {
   }
   std::printf("\nshare of the squared error inside percal's object rectangles: naive %.0f %%, percal %.0f %%\n", 100 * e_naive.share_in_rects,
               100 * e_fast.share_in_rects);
+  PrintErrorSplit(e_naive, e_fast);
   std::printf("\nwhere the time goes in the last run, s / pair (Blender start-up from /proc, phases from the render script's timers, the render's "
               "split from Cycles' EXR header):\n\n");
   std::printf("| phase | naive | percal |\n|---|---:|---:|\n");

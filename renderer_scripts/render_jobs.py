@@ -26,6 +26,7 @@ class SceneCache:
 
     def __init__(self):
         self.objects = {}
+        self.job_object = None  # the current job's object, if any
         self.markers = []
         self.images = {}
         scene = bpy.context.scene
@@ -209,10 +210,12 @@ def apply_object(cache, job):
     for o in cache.objects.values():
         o.hide_render = True
     spec = job.get("object")
+    cache.job_object = None
     if not spec:
         return
-    obj = cache.object(spec)
+    obj = cache.job_object = cache.object(spec)
     obj.hide_render = False
+    obj.visible_camera = True
     s = spec["height_m"]
     tilt = Matrix.Rotation(spec.get("tilt_rad", 0.0), 4, "X")
     obj.matrix_world = (Matrix.Translation(spec["location"]) @ Matrix.Rotation(spec.get("rotation_z_rad", 0.0), 4, "Z")
@@ -251,6 +254,7 @@ def render_job(cache, job, timer):
     if threads > 0:
         scene.render.threads = threads
     cache.ground.hide_render = not job.get("ground", True)
+    cache.ground.visible_camera = True
     scene.render.film_transparent = bool(job.get("film_transparent", True))
     cache.set_environment(job.get("environment", {}))
     cache.set_markers(job.get("markers", []))
@@ -260,19 +264,28 @@ def render_job(cache, job, timer):
     out = job["output"]
     detail = job.get("detail_px")
     if detail:
-        # The object's rectangle with all the samples; it replaces the region pass there
-        # (percal's LoadRenderLayers). Written first: the region file's existence marks the job done.
+        # Two passes (percal's render_layers.h, DETAIL PASS). First the object's rectangle with
+        # all the samples and the ground hidden from the camera, so its ground pixels cost next
+        # to nothing; then the region with base_samples at 1 / base_scale of the resolution and
+        # the object hidden from the camera, so the ground's Shadow Catcher is whole right up to
+        # (and behind) the silhouette. Hidden from the camera only: the object still casts its
+        # shadow, and the ground still occludes and lights the object.
+        # The detail file is written first: the region file's existence marks the job done.
         # No object pixel may stop before the region's sample count.
         base = int(job["base_samples"])
         min_samples = scene.cycles.adaptive_min_samples
         scene.cycles.adaptive_min_samples = max(min_samples, base)
         set_region(scene, detail, job["width"], job["height"])
+        cache.ground.visible_camera = False
         render_to(scene, out + ".detail.exr")
+        cache.ground.visible_camera = True
         timer.lap("render_detail")
         scene.cycles.adaptive_min_samples = min_samples
         scene.cycles.samples = base
         set_region(scene, job.get("border_px"), job["width"], job["height"], "detail %d %d %d %d" % tuple(detail),
                    int(job.get("base_scale", 1)))
+        if cache.job_object:
+            cache.job_object.visible_camera = False
     render_to(scene, out, timer)
 
 

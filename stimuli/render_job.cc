@@ -195,17 +195,15 @@ void PrepareJobGeometry(RenderJob& job) {
   const Placement& pl = job.placement;
   const double r_obj = std::max(FootprintRadius(*job.object), pl.tilt != 0 ? 1.0 : 0.0) * pl.height_m;
   const double r_shadow = job.settings.shadow_extent * pl.height_m;
-  const double r_contact = r_obj + job.settings.detail_extent * pl.height_m;
-  // The object's cylinder (border and detail rectangle), the ground around it the detail
-  // rectangle keeps, and (without the light analysis) the shadow disc.
-  std::vector<Vector3d> object_points, contact_points, points;
+  // The object's cylinder (border and detail rectangle) and (without the light analysis) the
+  // shadow disc.
+  std::vector<Vector3d> object_points, points;
   const int k = 24;
   for (int i = 0; i < k; ++i) {
     const double a = 2 * camera::kPi * i / k;
     const Vector3d dir(std::cos(a), std::sin(a), 0);
     if (job.settings.shadow_threshold <= 0) points.push_back(pl.ground_point + r_shadow * dir);
     for (double z : {0.0, 0.5, 1.0}) object_points.push_back(pl.ground_point + r_obj * dir + Vector3d(0, 0, pl.lift_m + z * pl.height_m));
-    if (job.ground) contact_points.push_back(pl.ground_point + r_contact * dir);
   }
   points.insert(points.end(), object_points.begin(), object_points.end());
   if (job.settings.shadow_threshold > 0 && job.ground) {
@@ -224,7 +222,6 @@ void PrepareJobGeometry(RenderJob& job) {
   job.border = border;
   const RenderSettings& s = job.settings;
   if (s.base_samples <= 0 || s.base_samples >= s.samples) return;
-  object_points.insert(object_points.end(), contact_points.begin(), contact_points.end());
   auto detail = ProjectedBounds(job, object_points, margin);
   if (!detail) return;
   detail->x0 = std::max(detail->x0, border->x0), detail->y0 = std::max(detail->y0, border->y0);

@@ -71,25 +71,23 @@ struct EquirectWindow {
 EquirectWindow EquirectWindowFor(const camera::Camera& cam, double oversample = 1.0);
 Eigen::Matrix3d EquirectSourceFromCam();
 
-// SAMPLES: the object and its contact shadow (the job's `detail` rectangle) get `samples` per
-// pixel; the rest of the region, where only fainter shadow falls, gets `base_samples`. Most of a
-// render's noise sits on the object (bench/bench_render.cc measures it), so the wide ground
-// around it does not need the object's sample count. Blender renders the detail rectangle with
-// `samples`, then the region with base_samples; inside the rectangle the detail pass replaces
-// the region pass (render_layers.h). Adaptive sampling (threshold, min samples) applies to both.
-// The region pass renders at 1 / base_scale of the resolution (1, 2 or 4): outside the object's
-// rectangle it holds only the soft shadow, which is smooth at that scale, and percal
-// interpolates it back up (bilinear). 2 costs a quarter of the full-resolution pass.
+// SAMPLES: the object (the job's `detail` rectangle, its projected bounds) gets `samples` per
+// pixel; the ground of the region, where only its shadow falls, gets `base_samples`. Blender
+// renders the detail rectangle with `samples` and the ground hidden from the camera, then the
+// region with base_samples and the object hidden from the camera (render_jobs.py); percal takes
+// the object from the first and the ground's Shadow Catcher from the second (render_layers.h).
+// So no sample of the detail pass is spent on ground. Adaptive sampling (threshold, min
+// samples) applies to both. The region pass renders at 1 / base_scale of the resolution (1, 2
+// or 4): it holds only the ground's shadow, which under a panorama's broad light is smooth at
+// that scale, and percal interpolates it back up (bilinear). 2 costs a quarter of the
+// full-resolution pass.
 struct RenderSettings {
   int samples = 160;
   int base_samples = 32;         // 0 or >= samples: one pass, `samples` everywhere
   int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only): IsBaseScale
-  double detail_extent = 0;      // ground kept in the detail rectangle around the object, object heights
-  // 0.06 matches the naive path's noise in bench_render (0.07: 2 % noisier), but at 0.06 the Slurm
-  // test's pair exp1-00005 renders one of two ways depending on the jobs a Blender process ran
-  // before it (persistent data), failing the sharded-equals-single-machine check in about half
-  // the runs; at 0.07 it passed every run. Kept at 0.07 until that order dependence is found.
-  double adaptive_threshold = 0.07;
+  // 0.06: the largest threshold at which percal's path is no noisier than the naive one in
+  // bench_render (README, docs/rendering.md).
+  double adaptive_threshold = 0.06;
   int threads = 0;               // 0: Blender decides
   // The region's shadow allowance (shadow_region.h): ground points whose blocked irradiance
   // exceeds shadow_threshold, searched out to shadow_extent object heights from the object.
@@ -131,7 +129,7 @@ struct RenderJob {
 
 // Fills equirect (when xi > 0), the border from the object's projected bounds and the ground
 // its shadow can reach under the job's environment (shadow_region.h), and the detail rectangle
-// (the object's projected bounds and a ground disc of detail_extent heights around its base).
+// (the object's projected bounds).
 // With a detail rectangle the region pass renders at 1 / settings.base_scale (region_scale) when
 // the render's size is a multiple of it, and the border is widened to multiples of it.
 void PrepareJobGeometry(RenderJob& job);

@@ -3,6 +3,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
@@ -119,7 +120,12 @@ OIIO::ImageBuf LoadRenderLayers(const std::string& exr_path, const std::optional
     for (int x = 0; x < region.width; ++x) {
       if ((border && !border->Contains(x, y)) || (region.note.region && !region.note.region->Contains(x, y))) continue;
       float o[kLayerChannels];
-      Pixel(detail && detail->Contains(x, y) ? *extra : region, x, y, o);
+      Pixel(region, x, y, o);
+      if (detail && detail->Contains(x, y)) {
+        float d[kLayerChannels];
+        Pixel(*extra, x, y, d);
+        std::copy(d, d + kShadow, o);  // the object from the detail pass, the ground's shadow from the region pass
+      }
       out.setpixel(x, y, o, kLayerChannels);
     }
   return out;

@@ -8,9 +8,12 @@
 // Note, "percal_region x0 y0 x1 y1", so a render says which pixels it holds).
 //
 // DETAIL PASS (render_job.h, RenderSettings): when a region file's Note goes on with
-// "detail x0 y0 x1 y1", DetailPassPath(file) holds that rectangle rendered with more samples,
-// and LoadRenderLayers takes the rectangle's pixels from it. (Not a sample-weighted mean of the
-// two: Cycles' Shadow Catcher pass is a ratio of sums, and a mean of ratios is not one.)
+// "detail x0 y0 x1 y1", DetailPassPath(file) holds that rectangle rendered with more samples
+// and the ground hidden from the camera, while the region pass hid the object from the camera.
+// LoadRenderLayers takes Combined (RGBA, the object) from the detail pass inside the rectangle
+// and the Shadow Catcher (the ground) from the region pass everywhere: each pass holds one
+// whole surface. (Not a sample-weighted mean of the two: Cycles' Shadow Catcher pass is a ratio
+// of sums, and a mean of ratios is not one.)
 //
 // SCALED REGION PASS: a Note ending in "scale N" (N = 2 or 4) marks a region pass rendered at
 // 1 / N of the resolution; its region (in full-resolution pixels, multiples of N) is

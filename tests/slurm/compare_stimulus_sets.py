@@ -3,23 +3,27 @@
 
 Byte-identical is expected, nearly always, when both sides render with the same threads
 per Blender worker (the test renders its reference with 1 thread per worker, like each 1-CPU
-task), but Cycles is not strictly deterministic run to run: with 1 thread a rare image
-differs by 1/255 on a few pixels; with several threads differences reach 4/255 on well under
-1% of the pixels (likely cause: on small render regions a pixel's samples are split between
-threads, whose float additions land in a different order), with mean_brightness off in the
-7th digit. So: same
-pairs in the same order, manifest lines equal with floats within 1e-6, every image
-byte-identical or within 6/255 per pixel with at most 2% of pixels differing by more than
-1e-6 (OpenImageIO's idiff). The count of byte-identical images is printed.
+task), but Cycles is not strictly deterministic run to run. The same job, alone in a fresh
+Blender process with 1 thread, gave 0.3-1.4 % of pixels off by up to 1e-4 (relative, linear)
+in every one of several runs, with Embree or BVH2, with the world's importance sampling on or
+off, with `blender -t 1` and with address randomisation off (setarch -R); an adaptive-sampling
+decision can flip with it. After tone mapping most images still come out byte-identical; a
+few differ by 1/255 on some pixels, and with several threads by up to 4/255 on well under 1 %.
+So: same pairs in the same order; manifest lines equal with floats within 1e-6, except
+mean_brightness (computed from the pixels), which may differ by what the image tolerance
+allows (6/255 on 2 % of the pixels: 4.7e-4); every image byte-identical or within 6/255 per
+pixel with at most 2 % of pixels differing by more than 1e-6 (OpenImageIO's idiff). The
+count of byte-identical images is printed.
 """
 import filecmp, json, math, os, subprocess, sys
 ref, got = sys.argv[1], sys.argv[2]
 load = lambda d: [json.loads(l) for l in open(os.path.join(d, "manifest.jsonl")) if l.strip()]
-def close(a, b):
+PIXEL_DERIVED_TOLERANCE = {"mean_brightness": 6 / 255 * 0.02}
+def close(a, b, abs_tol=1e-9):
     if isinstance(a, float) or isinstance(b, float):
-        return isinstance(a, (int, float)) and isinstance(b, (int, float)) and math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-9)
+        return isinstance(a, (int, float)) and isinstance(b, (int, float)) and math.isclose(a, b, rel_tol=1e-6, abs_tol=abs_tol)
     if isinstance(a, dict):
-        return isinstance(b, dict) and a.keys() == b.keys() and all(close(a[k], b[k]) for k in a)
+        return isinstance(b, dict) and a.keys() == b.keys() and all(close(a[k], b[k], PIXEL_DERIVED_TOLERANCE.get(k, 1e-9)) for k in a)
     if isinstance(a, list):
         return isinstance(b, list) and len(a) == len(b) and all(close(x, y) for x, y in zip(a, b))
     return a == b
@@ -29,8 +33,8 @@ identical_lines = sum(a == b for a, b in zip(r, g))
 identical = tolerated = 0
 for a, b in zip(r, g):
     if not close(a, b):
-        keys = [k for k in a if k not in b or not close(a[k], b[k])]
-        raise AssertionError(f"manifest line of {a['id']} differs beyond 1e-6 in {keys}: "
+        keys = [k for k in a if k not in b or not close(a[k], b[k], PIXEL_DERIVED_TOLERANCE.get(k, 1e-9))]
+        raise AssertionError(f"manifest line of {a['id']} differs beyond tolerance in {keys}: "
                              + "; ".join(f"{k}: {a.get(k)} vs {b.get(k)}" for k in keys))
     for rel in a["images"].values():
         x, y = os.path.join(ref, rel), os.path.join(got, rel)

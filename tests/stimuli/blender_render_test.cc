@@ -145,10 +145,12 @@ TEST(BlenderRender, AlignmentMatchesContactPointAndHeight) {
   EXPECT_LT((where - c_gt).norm(), 0.6 * 72) << "shadow far from the object's contact point";
 }
 
-// With a detail pass, the object's rectangle is the render one pass of all the samples gives
-// (same seed, one thread, no adaptive stopping), the rest of the region has fewer samples, and
-// the object lies inside the rectangle.
-TEST(BlenderRender, ADetailPassRendersTheObjectsRectangleAsOnePassWould) {
+// With a detail pass, the object (Combined RGBA) inside its rectangle is the render one pass
+// of all the samples gives (same seed, one thread, no adaptive stopping): hiding the ground from
+// the detail pass' camera changes nothing on the object. The region pass hides the object from
+// the camera only: its file has no object, yet the object's shadow, and the rest of the region
+// has fewer samples. The object lies inside the rectangle.
+TEST(BlenderRender, ADetailPassRendersTheObjectAsOnePassWouldAndTheRegionPassItsShadow) {
   const auto dir = testing::TempDir("detail_pass");
   DesignPair pair;
   pair.id = "detail";
@@ -162,7 +164,7 @@ TEST(BlenderRender, ADetailPassRendersTheObjectsRectangleAsOnePassWould) {
   s.samples = 16, s.adaptive_threshold = 0, s.threads = 1;
   s.base_samples = 0;
   RenderJob one = JobsForPair(pair, s).first;
-  s.base_samples = 4;
+  s.base_samples = 4, s.base_scale = 1;
   RenderJob two = JobsForPair(pair, s).first;
   ASSERT_FALSE(one.detail);
   ASSERT_TRUE(two.detail) << "the sphere's rectangle should be a small part of its region";
@@ -172,15 +174,28 @@ TEST(BlenderRender, ADetailPassRendersTheObjectsRectangleAsOnePassWould) {
   ASSERT_TRUE(std::filesystem::exists(DetailPassPath(two.output)));
   const OIIO::ImageBuf a = LoadRenderLayers(one.output, one.border), b = LoadRenderLayers(two.output, two.border);
   const PixelRect d = *two.detail;
-  double largest = 0, outside = 0;
+  double object_inside = 0, shadow_outside = 0;
   for (int y = 0; y < 72; ++y)
     for (int x = 0; x < 96; ++x)
       for (int c = 0; c < kLayerChannels; ++c) {
         const double diff = std::abs(a.getchannel(x, y, 0, c) - b.getchannel(x, y, 0, c));
-        (d.Contains(x, y) ? largest : outside) = std::max(d.Contains(x, y) ? largest : outside, diff);
+        if (c < kShadow && d.Contains(x, y)) object_inside = std::max(object_inside, diff);
+        if (c >= kShadow && !d.Contains(x, y)) shadow_outside = std::max(shadow_outside, diff);
       }
-  EXPECT_LT(largest, 1e-5) << "inside the detail rectangle the two-pass render should be the one-pass render";
-  EXPECT_GT(outside, 1e-3) << "outside it the region pass has 4 samples, not 16: it should differ";
+  EXPECT_LT(object_inside, 1e-5) << "inside the detail rectangle the object should be the one-pass render's";
+  EXPECT_GT(shadow_outside, 1e-3) << "outside it the region pass has 4 samples, not 16: it should differ";
+  // The region file alone: no object seen, but its shadow on the ground, under the object too.
+  OIIO::ImageBuf region(two.output);  // base_scale 1: the file's pixels are the frame's
+  ASSERT_TRUE(region.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+  const int region_alpha = region.spec().channelindex("ViewLayer.Combined.A"), region_shadow = region.spec().channelindex("ViewLayer.Shadow Catcher.R");
+  ASSERT_GE(std::min(region_alpha, region_shadow), 0);
+  double alpha = 0, darkest = 1;
+  for (int y = d.y0; y < d.y1; ++y)
+    for (int x = d.x0; x < d.x1; ++x)
+      alpha = std::max(alpha, double(region.getchannel(x, y, 0, region_alpha))),
+      darkest = std::min(darkest, double(region.getchannel(x, y, 0, region_shadow)));
+  EXPECT_LT(alpha, 1e-6) << "the region pass should not see the object";
+  EXPECT_LT(darkest, 0.5) << "the region pass should see the object's shadow";
   // The whole object (as the one-pass render shows it) lies inside the rectangle.
   const PixelRect object = MaskBounds(a, 0.001f);
   ASSERT_FALSE(object.Empty());

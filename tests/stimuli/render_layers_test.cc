@@ -1,6 +1,7 @@
 // LoadRenderLayers: outside the region a render's file records (its Note), and outside the
 // job's border, pixels read as "no object, no shadow" whatever Cycles left there; a region file
-// that names a detail pass takes that rectangle's pixels from it.
+// that names a detail pass takes that rectangle's Combined (the object) from it and keeps its own
+// Shadow Catcher (the ground).
 #include "stimuli/render_layers.h"
 
 #include <gtest/gtest.h>
@@ -41,7 +42,7 @@ TEST(RenderLayers, PixelsOutsideTheRecordedRegionAndTheBorderAreEmpty) {
     }
 }
 
-TEST(RenderLayers, ADetailPassReplacesTheRegionPassInsideItsRectangle) {
+TEST(RenderLayers, ADetailPassSuppliesTheObjectAndTheRegionPassTheGroundInsideItsRectangle) {
   const auto dir = testing::TempDir("render_layers_detail");
   const std::string path = (dir / "render.exr").string();
   const float region[7] = {0.2f, 0.2f, 0.2f, 0.4f, 0.6f, 0.6f, 0.6f}, detail[7] = {0.6f, 0.6f, 0.6f, 0.8f, 1.0f, 1.0f, 1.0f};
@@ -56,7 +57,8 @@ TEST(RenderLayers, ADetailPassReplacesTheRegionPassInsideItsRectangle) {
     for (int x = 0; x < 8; ++x) {
       const bool in_region = x >= 1 && x < 7 && y >= 1, in_detail = x >= 3 && x < 5 && y >= 2 && y < 4;
       const float alpha = in_detail ? 0.8f : in_region ? 0.4f : 0.0f;
-      const float shadow = in_detail ? 1.0f : in_region ? 0.6f : 1.0f;
+      const float red = in_detail ? 0.6f : in_region ? 0.2f : 0.0f, shadow = in_region ? 0.6f : 1.0f;
+      EXPECT_NEAR(layers.getchannel(x, y, 0, 0), red, 1e-6) << x << ", " << y;
       EXPECT_NEAR(layers.getchannel(x, y, 0, kAlpha), alpha, 1e-6) << x << ", " << y;
       EXPECT_NEAR(layers.getchannel(x, y, 0, kShadow + 2), shadow, 1e-6) << x << ", " << y;
     }
@@ -90,7 +92,7 @@ TEST(RenderLayers, AHalfResolutionRegionPassIsInterpolatedBetweenItsPixelCentres
       const bool in_detail = x >= 4 && x < 6 && y >= 2 && y < 4;
       // Full-resolution pixel x sits at (x + 0.5) / 2 half-resolution pixels; clamped to the region's centres 1.5-3.5.
       const float ramp = 0.1f * (std::clamp((x + 0.5f) / 2, 1.5f, 3.5f) - 0.5f);
-      const float shadow = x < 2 ? 1.0f : in_detail ? 0.9f : ramp;
+      const float shadow = x < 2 ? 1.0f : ramp;  // the detail pass' 0.9 is not the ground's
       EXPECT_NEAR(layers.getchannel(x, y, 0, kShadow), shadow, 1e-6) << x << ", " << y;
       EXPECT_NEAR(layers.getchannel(x, y, 0, kAlpha), in_detail ? 1.0f : 0.0f, 1e-6) << x << ", " << y;
     }
