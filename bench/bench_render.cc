@@ -97,8 +97,9 @@ double Composited(const OIIO::ImageBuf& layers, int x, int y, int c) {
 struct Error {
   static constexpr const char* kZones[3] = {"object rectangle", "rest of percal's region", "outside percal's region"};
   static constexpr const char* kParts[3] = {"RGB", "alpha", "(1 - A) x SC"};
-  double rmse = 0, share_in_rects = 0;
+  double rmse = 0;
   double mse[3][3] = {};  // [zone][part], each as a contribution to rmse^2
+  double ShareInRects() const { return rmse > 0 ? (mse[0][0] + mse[0][1] + mse[0][2]) / (rmse * rmse) : 0; }
 };
 Error Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref, const std::vector<RenderJob>& zones) {
   Error out;
@@ -122,7 +123,6 @@ Error Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref
   for (auto& zone : out.mse)
     for (double& v : zone) v /= std::max(1l, n);
   out.rmse = std::sqrt(sum / std::max(1l, n));
-  out.share_in_rects = sum > 0 ? (out.mse[0][0] + out.mse[0][1] + out.mse[0][2]) * n / sum : 0;
   return out;
 }
 
@@ -321,8 +321,8 @@ int main(int argc, char** argv) {
     for (int run = 0; run < runs; ++run)
       std::printf("| %d | %.2f | %.2f | %.2fx |\n", run + 1, naive_runs[run] / pairs, fast_runs[run] / pairs, speedups[run]);
   }
-  std::printf("\nshare of the squared error inside percal's object rectangles: naive %.0f %%, percal %.0f %%\n", 100 * e_naive.share_in_rects,
-              100 * e_fast.share_in_rects);
+  std::printf("\nshare of the squared error inside percal's object rectangles: naive %.0f %%, percal %.0f %%\n", 100 * e_naive.ShareInRects(),
+              100 * e_fast.ShareInRects());
   PrintErrorSplit(e_naive, e_fast);
   std::printf("\nwhere the time goes in the last run, s / pair (Blender start-up from /proc, phases from the render script's timers, the render's "
               "split from Cycles' EXR header):\n\n");

@@ -23,17 +23,19 @@ def close(a, b, abs_tol=1e-9):
     if isinstance(a, float) or isinstance(b, float):
         return isinstance(a, (int, float)) and isinstance(b, (int, float)) and math.isclose(a, b, rel_tol=1e-6, abs_tol=abs_tol)
     if isinstance(a, dict):
-        return isinstance(b, dict) and a.keys() == b.keys() and all(close(a[k], b[k], PIXEL_DERIVED_TOLERANCE.get(k, 1e-9)) for k in a)
+        return isinstance(b, dict) and a.keys() == b.keys() and all(field_close(k, a[k], b[k]) for k in a)
     if isinstance(a, list):
         return isinstance(b, list) and len(a) == len(b) and all(close(x, y) for x, y in zip(a, b))
     return a == b
+def field_close(key, a, b):
+    return close(a, b, PIXEL_DERIVED_TOLERANCE.get(key, 1e-9))
 r, g = load(ref), load(got)
 assert [x["id"] for x in g] == [x["id"] for x in r], "pairs or their order differ"
 identical_lines = sum(a == b for a, b in zip(r, g))
 identical = tolerated = 0
 for a, b in zip(r, g):
     if not close(a, b):
-        keys = [k for k in a if k not in b or not close(a[k], b[k], PIXEL_DERIVED_TOLERANCE.get(k, 1e-9))]
+        keys = [k for k in a if k not in b or not field_close(k, a[k], b[k])]
         raise AssertionError(f"manifest line of {a['id']} differs beyond tolerance in {keys}: "
                              + "; ".join(f"{k}: {a.get(k)} vs {b.get(k)}" for k in keys))
     for rel in a["images"].values():
