@@ -6,6 +6,7 @@
 #include "cli/run_cli.h"
 #include "measure/points_evaluation.h"
 #include "measure/reference_import.h"
+#include "measure/score_report.h"
 
 namespace percal::cli {
 
@@ -37,6 +38,7 @@ int RunMeasure(int argc, char** argv) {
       }
       measure::SaveMeasure(m, out_path);
       std::cerr << "wrote " << out_path << " (" << m.planes.size() << " planes)\n";
+      std::cerr << "note: " << measure::ErrorSignNote() << "\n";
       return;
     }
     const auto parameter = measure::ParseParameter(parameter_name);

@@ -1,8 +1,10 @@
 // percal score: score a calibration method's predictions with the perceptual measure.
+#include <filesystem>
 #include <iostream>
 
 #include "cli/commands.h"
 #include "cli/run_cli.h"
+#include "measure/method_presets.h"
 #include "measure/score_report.h"
 
 namespace percal::cli {
@@ -11,6 +13,7 @@ int RunScore(int argc, char** argv) {
   CLI::App app{"Score calibration predictions with the perceptual measure (per image, per method, compared)", "score"};
   std::string measure_path, predictions_path, ground_truth_path, out_dir, combination = "probability-summation";
   std::vector<std::string> gt_specs, est_specs;
+  std::string preset_name;
   measure::ScoringOptions options;
   double assume_xi = 0, assume_roll = 0;
   int resamples = 2000;
@@ -21,12 +24,17 @@ int RunScore(int argc, char** argv) {
   app.add_option("--ground-truth", ground_truth_path, "separate ground-truth CSV keyed by image id (else the predictions hold it)");
   app.add_option("--gt", gt_specs, std::string("ground-truth column: ") + measure::ColumnSpecHelp());
   app.add_option("--est", est_specs, "estimate column, same syntax; a parameter is scored when it has --gt and --est");
+  app.add_option("--preset", preset_name,
+                 "declare the estimate columns the way a published method writes them (columns it finds; "
+                 "sources in measure/README.md):\n" + measure::MethodPresetList());
   app.add_option("--id-column", options.id_column)->capture_default_str();
   app.add_option("--method-column", options.method_column, "(absent column: one method named 'predictions')")->capture_default_str();
   app.add_option("--width-column", options.width_column, "ground-truth image width (px)")->capture_default_str();
   app.add_option("--height-column", options.height_column, "ground-truth image height (px)")->capture_default_str();
   auto* xi_opt = app.add_option("--assume-gt-xi", assume_xi, "ground-truth xi for conversions when no gt xi column is declared");
   auto* roll_opt = app.add_option("--assume-gt-roll-deg", assume_roll, "ground-truth roll for pitch -> midpoint when no gt roll column");
+  app.add_flag("--lenient", options.lenient,
+               "score rows with text in a numeric column as undefined (not_a_number) instead of stopping with exit 2");
   app.add_flag("--fit-xi-to-k1", options.fit_xi_to_k1, "approximate a k1 by the least-squares xi (measure/k1_to_xi.h)");
   app.add_option("--combination", combination, "probability-summation | maximum (combined score rule)")->capture_default_str();
   app.add_option("--out", out_dir, "output folder: scores.csv, summary.csv, comparison.csv, cumulative.csv/.png/.svg")->required();
@@ -44,6 +52,8 @@ int RunScore(int argc, char** argv) {
     if (combination == "maximum") options.combination = measure::CombinationRule::kMaximum;
     else if (combination != "probability-summation") throw UsageError("unknown --combination '" + combination + "'");
     if (resamples < 0) throw UsageError("--resamples must be >= 0");
+    if (std::filesystem::exists(out_dir) && !std::filesystem::is_directory(out_dir))
+      throw UsageError("--out '" + out_dir + "' exists and is not a folder (it names the output folder)");
     measure::Measure m;
     measure::CsvTable predictions, ground_truth;
     try {
@@ -52,6 +62,16 @@ int RunScore(int argc, char** argv) {
       if (!ground_truth_path.empty()) ground_truth = measure::ReadCsv(ground_truth_path);
     } catch (const std::runtime_error& e) {
       throw UsageError(e.what());
+    }
+    if (!preset_name.empty()) {
+      const auto& preset = measure::FindMethodPreset(preset_name);
+      std::string declared;
+      for (auto& spec : measure::PresetEstimateSpecs(preset, predictions)) {
+        declared += " --est " + spec.text;
+        options.estimate.push_back(std::move(spec));
+      }
+      std::cerr << "preset " << preset.name << ":" << declared << "\n";
+      if (!preset.caveat.empty()) std::cerr << "warning: preset " << preset.name << ": " << preset.caveat << "\n";
     }
     const measure::MeasureEvaluator evaluator(m);
     const auto scored =

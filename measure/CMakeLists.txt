@@ -13,6 +13,8 @@ add_library(percal_measure
   column_spec.cc
   combination.cc
   k1_to_xi.cc
+  radial_lens.cc
+  method_presets.cc
   prediction_scoring.cc
   score_report.cc)
 target_include_directories(percal_measure PUBLIC ${PROJECT_SOURCE_DIR})

@@ -21,8 +21,9 @@ std::vector<std::string> Split(const std::string& s, char sep) {
 
 const char* ColumnSpecHelp() {
   return "COLUMN=QUANTITY[:UNIT][:SIGN] with QUANTITY:UNIT one of pitch:deg|rad[:down|up], "
-         "midpoint:measure|paper|fraction|pixels, roll:deg|rad[:right-up|right-down], hfov:deg|rad, vfov:deg|rad, "
-         "focal:px|35mm, xi, k1:brown|division (angles default to degrees; pitch down = positive tilts the camera down, "
+         "midpoint:measure|paper|fraction|pixels, roll:deg|rad[:right-up|right-down], hfov:deg|rad, vfov:deg|rad "
+         "(effective FoV of the lens), hfov_focal:deg|rad, vfov_focal:deg|rad (2 atan(size / 2f), the lens being the same "
+         "role's k1 or xi column, none = pinhole), focal:px|px@N|35mm, xi, k1:brown|division (angles default to degrees; pitch down = positive tilts the camera down, "
          "roll right-up = positive raises the camera's right side, both percal's defaults)";
 }
 
@@ -33,6 +34,8 @@ Parameter ColumnSpec::parameter() const {
     case Quantity::kRoll: return Parameter::kRoll;
     case Quantity::kHfov:
     case Quantity::kVfov:
+    case Quantity::kHfovFocal:
+    case Quantity::kVfovFocal:
     case Quantity::kFocal: return Parameter::kHfov;
     case Quantity::kXi:
     case Quantity::kK1: return Parameter::kXi;
@@ -83,10 +86,22 @@ ColumnSpec ParseColumnSpec(const std::string& text) {
     spec.quantity = q == "hfov" ? Quantity::kHfov : Quantity::kVfov;
     spec.radians = angle_unit();
     no_more(2);
+  } else if (q == "hfov_focal" || q == "vfov_focal") {
+    spec.quantity = q == "hfov_focal" ? Quantity::kHfovFocal : Quantity::kVfovFocal;
+    spec.radians = angle_unit();
+    no_more(2);
   } else if (q == "focal") {
     spec.quantity = Quantity::kFocal;
-    if (unit == "35mm") spec.focal_35mm = true;
-    else if (unit != "px") throw bad("focal unit '" + unit + "' (px or 35mm)");
+    if (unit == "35mm") {
+      spec.focal_35mm = true;
+    } else if (unit.rfind("px@", 0) == 0) {
+      const std::string n = unit.substr(3);
+      if (n.empty() || n.find_first_not_of("0123456789") != std::string::npos || n.size() > 6 || std::stoi(n) < 1)
+        throw bad("focal unit '" + unit + "' (px@N with N the reference image width in pixels, e.g. px@299)");
+      spec.focal_reference_width = std::stoi(n);
+    } else if (unit != "px") {
+      throw bad("focal unit '" + unit + "' (px, px@N or 35mm)");
+    }
     no_more(2);
   } else if (q == "xi") {
     spec.quantity = Quantity::kXi;

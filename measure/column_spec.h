@@ -9,8 +9,15 @@
 //   roll:deg|rad[:right-up|right-down]
 //                                 `right-up` (default, percal's): positive roll raises the
 //                                 camera's right side (the horizon descends to the right)
-//   hfov:deg|rad, vfov:deg|rad    full horizontal or vertical field of view
-//   focal:px|35mm                 focal length in pixels or 35 mm-equivalent (36 mm wide)
+//   hfov:deg|rad, vfov:deg|rad    full horizontal or vertical (effective) field of view of the
+//                                 lens: the angle between the edge midpoints' rays, exact for xi
+//   hfov_focal:deg|rad, vfov_focal:deg|rad
+//                                 the field of view of the focal alone, 2 atan(W or H / 2f), as
+//                                 methods with a separate distortion model report it (GeoCalib,
+//                                 Perspective Fields); the lens is that role's own k1 or xi
+//                                 column, none = pinhole. Exact: f = (H/2) / tan(vfov_focal/2).
+//   focal:px|px@N|35mm            focal length in pixels, in pixels of an image N px wide (a
+//                                 network's input, e.g. px@299), or 35 mm-equivalent (36 mm wide)
 //   xi                            unified spherical model distortion, [0, 1]
 //   k1:brown|division             first radial coefficient on focal-normalized coordinates:
 //                                 brown r_d = r_u (1 + k1 r_u^2), division r_u = r_d / (1 + k1 r_d^2).
@@ -25,7 +32,7 @@
 
 namespace percal::measure {
 
-enum class Quantity { kPitch, kMidpoint, kRoll, kHfov, kVfov, kFocal, kXi, kK1 };
+enum class Quantity { kPitch, kMidpoint, kRoll, kHfov, kVfov, kHfovFocal, kVfovFocal, kFocal, kXi, kK1 };
 
 struct ColumnSpec {
   std::string text;    // as declared, for messages
@@ -35,6 +42,7 @@ struct ColumnSpec {
   bool flip_sign = false;   // pitch `up`, roll `right-down`
   camera::MidpointUnit midpoint_unit = camera::MidpointUnit::kMeasure;
   bool focal_35mm = false;  // focal
+  int focal_reference_width = 0;  // focal px@N: N, else 0
   bool k1_division = false; // k1
 
   // The measure plane this column feeds: pitch|midpoint -> pitch, hfov|vfov|focal -> hfov, ...

@@ -1,5 +1,6 @@
 #include "measure/csv_table.h"
 
+#include <cctype>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -86,10 +87,40 @@ CsvTable ReadCsv(const std::string& path) {
   return ParseCsv(ss.str(), path);
 }
 
+namespace {
+
+// Decimal grammar only: [+-] digits [. digits] [e [+-] digits], or nan / inf / infinity in
+// any case. strtod alone would also take hexadecimal ("0x10" -> 16) and "1e" prefixes.
+bool IsDecimalNumber(const std::string& s) {
+  size_t k = 0;
+  if (k < s.size() && (s[k] == '+' || s[k] == '-')) ++k;
+  std::string word;
+  for (size_t j = k; j < s.size(); ++j) word += static_cast<char>(std::tolower(static_cast<unsigned char>(s[j])));
+  if (word == "nan" || word == "inf" || word == "infinity") return true;
+  size_t digits = 0;
+  while (k < s.size() && std::isdigit(static_cast<unsigned char>(s[k]))) ++k, ++digits;
+  if (k < s.size() && s[k] == '.') {
+    ++k;
+    while (k < s.size() && std::isdigit(static_cast<unsigned char>(s[k]))) ++k, ++digits;
+  }
+  if (digits == 0) return false;
+  if (k < s.size() && (s[k] == 'e' || s[k] == 'E')) {
+    ++k;
+    if (k < s.size() && (s[k] == '+' || s[k] == '-')) ++k;
+    size_t exponent_digits = 0;
+    while (k < s.size() && std::isdigit(static_cast<unsigned char>(s[k]))) ++k, ++exponent_digits;
+    if (exponent_digits == 0) return false;
+  }
+  return k == s.size();
+}
+
+}  // namespace
+
 std::optional<double> ParseNumber(const std::string& field) {
   size_t b = field.find_first_not_of(" \t"), e = field.find_last_not_of(" \t");
   if (b == std::string::npos) return std::nullopt;
   const std::string s = field.substr(b, e - b + 1);
+  if (!IsDecimalNumber(s)) return std::nullopt;
   char* end = nullptr;
   const double x = std::strtod(s.c_str(), &end);
   if (end != s.c_str() + s.size()) return std::nullopt;

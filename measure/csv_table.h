@@ -26,7 +26,8 @@ struct CsvTable {
 CsvTable ReadCsv(const std::string& path);
 CsvTable ParseCsv(const std::string& text, const std::string& source);
 
-// A strict number: the whole field must parse ("1e-3", "-0.5", "nan" are numbers; "", "1a" are not).
+// A strict decimal number: the whole field must parse, surrounding blanks aside ("1e-3", "-0.5",
+// "nan", "inf" are numbers; "", "1a", "0x10", "1e" are not).
 std::optional<double> ParseNumber(const std::string& field);
 
 // Quotes a field when needed.

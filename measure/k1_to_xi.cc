@@ -1,4 +1,5 @@
 #include "measure/k1_to_xi.h"
+#include "measure/radial_lens.h"
 
 #include <algorithm>
 #include <cmath>
@@ -38,28 +39,9 @@ std::optional<XiFit> FitXiToK1(double k1, bool division_model, double r_max, dou
   std::vector<double> theta, r_d;
   for (int k = 1; k <= kSamples; ++k) {
     const double rd = r_max * k / kSamples;
-    double ru;
-    if (division_model) {
-      const double denom = 1.0 + k1 * rd * rd;
-      if (!(denom > 0)) {
-        if (why) *why = "the division model with this k1 folds inside the image (1 + k1 r^2 <= 0)";
-        return std::nullopt;
-      }
-      ru = rd / denom;
-    } else {
-      // Newton on r_u (1 + k1 r_u^2) = r_d, which must stay monotonic (1 + 3 k1 r_u^2 > 0).
-      ru = rd;
-      for (int it = 0; it < 50; ++it) {
-        const double slope = 1.0 + 3.0 * k1 * ru * ru;
-        if (!(slope > 0)) break;
-        ru -= (ru * (1.0 + k1 * ru * ru) - rd) / slope;
-      }
-      if (!(1.0 + 3.0 * k1 * ru * ru > 0) || std::abs(ru * (1.0 + k1 * ru * ru) - rd) > 1e-9 * std::max(1.0, rd)) {
-        if (why) *why = "the Brown model with this k1 is not invertible inside the image";
-        return std::nullopt;
-      }
-    }
-    theta.push_back(std::atan(ru)), r_d.push_back(rd);
+    const auto ru = UndistortedRadius(k1, division_model, rd, why);
+    if (!ru) return std::nullopt;
+    theta.push_back(std::atan(*ru)), r_d.push_back(rd);
   }
   // Coarse scan, then golden-section refinement around the best node.
   double best_xi = 0, best = FitScale(theta, r_d, 0).sum_sq;

@@ -35,6 +35,12 @@ PlaneEvaluator::PlaneEvaluator(const Plane& plane, Parameter parameter) : parame
     lookup->origin = nodes->front();
     lookup->inverse_step = (lookup->last_cell + 1) / (nodes->back() - nodes->front());
   }
+  // scipy's tolerance (LinearNDInterpolator: eps = 100 * DBL_EPSILON, barycentric).
+  const double tolerance = 100 * std::numeric_limits<double>::epsilon();
+  value_low_ = value_nodes_.front() - tolerance * value_lookup_.widths.front();
+  value_high_ = value_nodes_.back() + tolerance * value_lookup_.widths.back();
+  error_low_ = error_nodes_.front() - tolerance * error_lookup_.widths.front();
+  error_high_ = error_nodes_.back() + tolerance * error_lookup_.widths.back();
   const int value_cells = value_lookup_.last_cell + 1;
   error_cells_ = error_lookup_.last_cell + 1;
   cells_.resize(static_cast<size_t>(value_cells) * error_cells_);
@@ -52,9 +58,10 @@ PlaneEvaluator::PlaneEvaluator(const Plane& plane, Parameter parameter) : parame
 template <bool kHasUndefinedNodes>
 inline double PlaneEvaluator::Interpolate(double value, double error) const {
   // Written so that NaN inputs fail the test too.
-  if (!(value >= value_nodes_.front() && value <= value_nodes_.back() && error >= error_nodes_.front() &&
-        error <= error_nodes_.back()))
-    return kNaN;
+  if (!(value >= value_low_ && value <= value_high_ && error >= error_low_ && error <= error_high_)) return kNaN;
+  // Within the edge tolerance: on the edge.
+  value = value < value_nodes_.front() ? value_nodes_.front() : (value > value_nodes_.back() ? value_nodes_.back() : value);
+  error = error < error_nodes_.front() ? error_nodes_.front() : (error > error_nodes_.back() ? error_nodes_.back() : error);
   const int i = value_lookup_.Cell(value);
   const int j = error_lookup_.Cell(error);
   const Cell& c = cells_[static_cast<size_t>(i) * error_cells_ + j];
@@ -85,10 +92,10 @@ std::string PlaneEvaluator::UndefinedReason(double value, double error) const {
   const char* unit = AxisUnit(parameter_);
   if (std::isnan(value) || std::isnan(error)) {
     s << "not a number (value " << value << ", error " << error << ")";
-  } else if (!(value >= value_min() && value <= value_max())) {
+  } else if (!InsideValueRange(value)) {
     s << "ground truth " << value << " " << unit << " is outside the study's range [" << value_min() << ", "
       << value_max() << "] of the " << ParameterName(parameter_) << " plane";
-  } else if (!(error >= error_min() && error <= error_max())) {
+  } else if (!InsideErrorRange(error)) {
     s << "error " << error << " " << unit << " is outside the study's range [" << error_min() << ", " << error_max()
       << "] of the " << ParameterName(parameter_) << " plane";
   } else if (std::isnan((*this)(value, error))) {

@@ -9,6 +9,9 @@
 //
 // Exact at the grid nodes. NaN (undefined) outside the grid (never clipped), for NaN
 // inputs, and inside a triangle touching an undefined node (except at the defined nodes).
+// The grid's edges are inclusive with a relative tolerance, as scipy's (100 DBL_EPSILON of
+// the edge cell's width, its barycentric tolerance): an hfov error of exactly 60 deg is
+// inside although the authors' edge node is 59.99999999999999 (radians * 180 / pi).
 #pragma once
 
 #include <cstddef>
@@ -32,6 +35,9 @@ class PlaneEvaluator {
   std::string UndefinedReason(double value, double error) const;
 
   Parameter parameter() const { return parameter_; }
+  // The ranges with the edge tolerance.
+  bool InsideValueRange(double value) const { return value >= value_low_ && value <= value_high_; }
+  bool InsideErrorRange(double error) const { return error >= error_low_ && error <= error_high_; }
   double value_min() const { return value_nodes_.front(); }
   double value_max() const { return value_nodes_.back(); }
   double error_min() const { return error_nodes_.front(); }
@@ -60,6 +66,7 @@ class PlaneEvaluator {
 
   Parameter parameter_;
   std::vector<double> value_nodes_, error_nodes_;
+  double value_low_ = 0, value_high_ = 0, error_low_ = 0, error_high_ = 0;  // edges +- tolerance
   AxisLookup value_lookup_, error_lookup_;
   std::vector<Cell> cells_;  // row-major over (value cell, error cell)
   int error_cells_ = 0;

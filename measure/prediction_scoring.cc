@@ -11,6 +11,7 @@
 #include "camera/field_of_view.h"
 #include "camera/horizon.h"
 #include "measure/k1_to_xi.h"
+#include "measure/radial_lens.h"
 
 namespace percal::measure {
 
@@ -52,6 +53,7 @@ Declarations Declare(const ScoringOptions& o) {
                                     ": '" + role->at(s.parameter())->text + "' and '" + s.text + "'");
       (*role)[s.parameter()] = &s;
       d.needs_size |= s.quantity == Quantity::kPitch || s.quantity == Quantity::kVfov || s.quantity == Quantity::kFocal ||
+                      s.quantity == Quantity::kHfovFocal || s.quantity == Quantity::kVfovFocal ||
                       s.quantity == Quantity::kK1 || (s.quantity == Quantity::kMidpoint && s.midpoint_unit == camera::MidpointUnit::kPixels);
     }
   for (const auto& [p, spec] : d.est)
@@ -144,13 +146,22 @@ class Row {
     if (!x.ok()) return x;
     if (spec.quantity == Quantity::kFocal) {
       if (!(x.x > 0)) return Fail("invalid", "focal " + Fmt(x.x) + " is not positive");
-      if (!spec.focal_35mm) return x;
+      if (!spec.focal_35mm && !spec.focal_reference_width) return x;
       const Num w = Size(true);
-      return w.ok() ? Ok(camera::PixelsFromFocal35mm(x.x, w.x)) : w;
+      if (!w.ok()) return w;
+      if (spec.focal_reference_width) return Ok(x.x * w.x / spec.focal_reference_width);
+      return Ok(camera::PixelsFromFocal35mm(x.x, w.x));
     }
-    const Num extent = Size(spec.quantity == Quantity::kHfov);
+    const bool horizontal = spec.quantity == Quantity::kHfov || spec.quantity == Quantity::kHfovFocal;
+    const Num extent = Size(horizontal);
     if (!extent.ok()) return extent;
     const double fov = spec.radians ? x.x : camera::Deg2Rad(x.x);
+    if (spec.quantity == Quantity::kHfovFocal || spec.quantity == Quantity::kVfovFocal) {
+      // The focal's own field of view: f = (size / 2) / tan(fov / 2), whatever the lens.
+      if (!(fov > 0 && fov < camera::kPi))
+        return Fail("invalid", "focal field of view " + Fmt(x.x) + (spec.radians ? " rad" : " deg") + " is not in (0, 180) deg");
+      return Ok(0.5 * extent.x / std::tan(0.5 * fov));
+    }
     if (!(fov > 0 && fov < camera::MaxFov(xi)))
       return Fail("invalid", "field of view " + Fmt(x.x) + (spec.radians ? " rad" : " deg") + " is impossible for xi " + Fmt(xi));
     return Ok(camera::FocalFromFov(fov, extent.x, xi));
@@ -172,6 +183,7 @@ class Row {
       if (!(deg > 0 && deg < 360)) return Fail("invalid", "hfov " + Fmt(deg) + " deg is impossible");
       return Ok(deg);
     }
+    if (spec.quantity == Quantity::kHfovFocal || spec.quantity == Quantity::kVfovFocal) return HfovOfOwnLens(spec, ground_truth, note);
     const Num xi = ground_truth ? GtXi(note) : EstXi(note);
     if (!xi.ok()) return xi;
     const Num f = FocalWith(spec, ground_truth, xi.x);
@@ -179,6 +191,36 @@ class Row {
     if (!f.ok()) return f;
     if (!w.ok()) return w;
     return Ok(camera::Rad2Deg(camera::FovFromFocal(f.x, w.x, xi.x)));
+  }
+
+  // hfov_focal / vfov_focal: the method's own camera, its focal with the lens of the same
+  // role's distortion column: a k1 (exact through the radial model: the edge midpoint's ray
+  // is atan(r_u((W/2)/f))), an xi (unified model), none = pinhole (for the ground truth,
+  // --assume-gt-xi when given).
+  Num HfovOfOwnLens(const ColumnSpec& spec, bool ground_truth, std::string* note) const {
+    const Num f = FocalWith(spec, ground_truth, 0.0);
+    const Num w = Size(true);
+    if (!f.ok()) return f;
+    if (!w.ok()) return w;
+    const auto& role = ground_truth ? d_.gt : d_.est;
+    const ColumnSpec* lens = role.count(Parameter::kXi) ? role.at(Parameter::kXi) : nullptr;
+    if (lens && lens->quantity == Quantity::kK1) {
+      const Num k1 = Field(lens->column, ground_truth);
+      if (!k1.ok()) return k1;
+      std::string why;
+      const auto ru = UndistortedRadius(k1.x, lens->k1_division, 0.5 * w.x / f.x, &why);
+      if (!ru) return Fail("invalid", why);
+      return Ok(camera::Rad2Deg(2.0 * std::atan(*ru)));
+    }
+    double xi = 0.0;  // pinhole
+    if (lens) {
+      const Num x = XiOf(*lens, ground_truth, note);
+      if (!x.ok()) return x;
+      xi = x.x;
+    } else if (ground_truth && o_.assume_gt_xi) {
+      xi = *o_.assume_gt_xi;
+    }
+    return Ok(camera::Rad2Deg(camera::FovFromFocal(f.x, w.x, xi)));
   }
 
   // The horizon midpoint in measure units.
@@ -229,6 +271,33 @@ class Row {
   const std::vector<std::string>& gt_row_;
 };
 
+// A file without data rows, or (unless lenient) a declared numeric cell holding text, is an
+// input error: it names the file, line and column, before anything is scored or written.
+void RequireRowsAndNumbers(const CsvTable& table, const ScoringOptions& o, const Declarations& d, bool has_ground_truth,
+                           bool has_estimates) {
+  if (table.rows.empty())
+    throw std::invalid_argument(table.source + ": no data rows (only a header)");
+  if (o.lenient) return;
+  std::vector<std::string> columns;
+  if (has_ground_truth) {
+    for (const auto& s : o.ground_truth) columns.push_back(s.column);
+    if (d.needs_size) columns.push_back(o.width_column), columns.push_back(o.height_column);
+  }
+  if (has_estimates)
+    for (const auto& s : o.estimate) columns.push_back(s.column);
+  for (const auto& column : columns) {
+    const auto k = table.Column(column);
+    if (!k) continue;  // RequireColumn reports it
+    for (size_t r = 0; r < table.rows.size(); ++r) {
+      const std::string& f = table.rows[r][*k];
+      if (f.find_first_not_of(" \t") == std::string::npos || ParseNumber(f)) continue;
+      throw std::invalid_argument(table.source + ":" + std::to_string(table.line_of_row[r]) + ": column '" + column +
+                                  "': '" + f + "' is not a number (only an empty cell or NaN marks a missing value; " +
+                                  "--lenient scores such rows as undefined instead)");
+    }
+  }
+}
+
 void Undefine(ParameterScore& s, const std::string& code, const std::string& why) {
   s.percent = kNaN;
   s.reason_code = code;
@@ -253,6 +322,9 @@ ScoredPredictions ScorePredictions(const MeasureEvaluator& measure, const CsvTab
   for (const auto& s : options.ground_truth) gt_table.RequireColumn(s.column);
   for (const auto& s : options.estimate) predictions.RequireColumn(s.column);
   if (d.needs_size) gt_table.RequireColumn(options.width_column), gt_table.RequireColumn(options.height_column);
+
+  RequireRowsAndNumbers(predictions, options, d, /*ground_truth_role=*/ground_truth == nullptr, true);
+  if (ground_truth) RequireRowsAndNumbers(*ground_truth, options, d, true, false);
 
   std::map<std::string, size_t> gt_index;
   if (ground_truth) {
@@ -304,8 +376,8 @@ ScoredPredictions ScorePredictions(const MeasureEvaluator& measure, const CsvTab
         const PlaneEvaluator& plane = measure.plane(s.parameter);
         s.percent = plane(s.value, s.error);
         if (!s.defined()) {
-          const bool value_out = !(s.value >= plane.value_min() && s.value <= plane.value_max());
-          const bool error_out = !(s.error >= plane.error_min() && s.error <= plane.error_max());
+          const bool value_out = !plane.InsideValueRange(s.value);
+          const bool error_out = !plane.InsideErrorRange(s.error);
           Undefine(s, value_out ? "outside_value_range" : error_out ? "outside_error_range" : "undefined_node",
                    plane.UndefinedReason(s.value, s.error));
         }

@@ -42,6 +42,10 @@ struct ScoringOptions {
   std::string width_column = "width", height_column = "height";
   std::optional<double> assume_gt_xi, assume_gt_roll_deg;
   bool fit_xi_to_k1 = false;
+  // Strict by default: text in a declared numeric column (or in width/height) is an error
+  // naming the file, line and column. Only empty cells and NaN mark a value as missing.
+  // lenient = such cells give the row an undefined score (`not_a_number`) instead.
+  bool lenient = false;
   CombinationRule combination = CombinationRule::kProbabilitySummation;
 };
 
@@ -75,7 +79,8 @@ struct ScoredPredictions {
 
 // Throws std::invalid_argument for problems with the declarations or the files' columns
 // (a declared column that is absent, a parameter with an estimate but no ground truth,
-// a plane missing from the measure); problems of single rows become per-row reasons.
+// a plane missing from the measure), for a file without data rows, and (unless lenient)
+// for a cell that is not a number; other problems of single rows become per-row reasons.
 ScoredPredictions ScorePredictions(const MeasureEvaluator& measure, const CsvTable& predictions,
                                    const ScoringOptions& options, const CsvTable* ground_truth = nullptr);
 

@@ -168,6 +168,25 @@ std::vector<CumulativePoint> CumulativeCurves(const ScoredPredictions& scored) {
   return out;
 }
 
+std::vector<BandShare> BandDistribution(const ScoredPredictions& scored) {
+  static const char* const kBands[] = {"50-60", "60-70", "70-80", "80-90", "90-100", "undefined"};
+  std::vector<BandShare> out;
+  for (const auto& method : scored.methods)
+    for (const auto& name : MetricNames(scored)) {
+      int counts[6] = {0, 0, 0, 0, 0, 0}, images = 0;
+      for (const auto& image : scored.images) {
+        if (image.method != method) continue;
+        ++images;
+        const double x = Metric(image, scored, name).first;
+        // 100 % belongs to the last band; scores are in [50, 100] by construction.
+        const int band = std::isnan(x) ? 5 : std::clamp(static_cast<int>(std::floor((x - 50.0) / 10.0)), 0, 4);
+        ++counts[band];
+      }
+      for (int b = 0; b < 6; ++b) out.push_back({method, name, kBands[b], counts[b], images ? double(counts[b]) / images : 0.0});
+    }
+  return out;
+}
+
 void WriteScoresCsv(const ScoredPredictions& scored, std::ostream& out) {
   WriteCsvRow(out, {"image_id", "method", "line", "parameter", "value", "error", "measure", "reason_code", "reason", "note"});
   for (const auto& image : scored.images) {
@@ -205,7 +224,19 @@ void WriteCumulativeCsv(const std::vector<CumulativePoint>& curves, std::ostream
   for (const auto& c : curves) WriteCsvRow(out, {c.method, c.parameter, Num(c.percent), Num(c.share)});
 }
 
+const char* ErrorSignNote() {
+  return "error = estimate - ground truth, in the measure's units (the paper, sec. 7.4, and the authors' grids; "
+         "their perceptual_measure.py docstrings say ground truth - estimate, which the grids contradict: "
+         "measure/README.md, 'The error sign')";
+}
+
+void WriteBandsCsv(const std::vector<BandShare>& bands, std::ostream& out) {
+  WriteCsvRow(out, {"method", "parameter", "band", "images", "share_of_images"});
+  for (const auto& b : bands) WriteCsvRow(out, {b.method, b.parameter, b.band, std::to_string(b.images), Num(b.share)});
+}
+
 void PrintSummary(const std::vector<MetricSummary>& summary, const std::vector<MethodDifference>& diffs, std::ostream& out) {
+  out << ErrorSignNote() << "\n\n";
   char line[512];
   std::snprintf(line, sizeof line, "%-20s %-9s %7s %7s %7s %7s %7s %7s %9s  %s\n", "method", "parameter", "images", "defined",
                 "mean", "median", "<60%", "<75%", "undefined", "why undefined");
@@ -250,16 +281,19 @@ ReportFiles WriteScoreReport(const ScoredPredictions& scored, const std::string&
   write("summary.csv", [&](std::ostream& o) { WriteSummaryCsv(summary, o); });
   write("comparison.csv", [&](std::ostream& o) { WriteComparisonCsv(diffs, resamples, seed, o); });
   write("cumulative.csv", [&](std::ostream& o) { WriteCumulativeCsv(CumulativeCurves(scored), o); });
+  write("bands.csv", [&](std::ostream& o) { WriteBandsCsv(BandDistribution(scored), o); });
   if (tables) PrintSummary(summary, diffs, *tables);
   if (plot) {
-    const auto prefix = std::filesystem::path(dir) / "cumulative";
-    const std::string cmd = "/usr/bin/python3 " + ShellQuote(PERCAL_MEASURE_SCRIPT_DIR "/plot_cumulative.py") + " " +
-                            ShellQuote(prefix.string() + ".csv") + " " + ShellQuote(prefix.string());
-    if (std::system(cmd.c_str()) != 0) {
-      files.figure_error = "drawing the figure failed: " + cmd;
-    } else {
-      files.written.push_back(prefix.string() + ".png");
-      files.written.push_back(prefix.string() + ".svg");
+    for (const char* figure : {"cumulative", "bands"}) {
+      const auto prefix = std::filesystem::path(dir) / figure;
+      const std::string cmd = "/usr/bin/python3 " + ShellQuote(std::string(PERCAL_MEASURE_SCRIPT_DIR "/plot_") + figure + ".py") +
+                              " " + ShellQuote(prefix.string() + ".csv") + " " + ShellQuote(prefix.string());
+      if (std::system(cmd.c_str()) != 0) {
+        files.figure_error += (files.figure_error.empty() ? "" : "; ") + std::string("drawing the figure failed: ") + cmd;
+      } else {
+        files.written.push_back(prefix.string() + ".png");
+        files.written.push_back(prefix.string() + ".svg");
+      }
     }
   }
   return files;

@@ -41,20 +41,33 @@ struct CumulativePoint {
 };
 std::vector<CumulativePoint> CumulativeCurves(const ScoredPredictions& scored);
 
+// Share of each method's images (all of them) whose score falls in each band of the measure:
+// [50, 60), [60, 70), [70, 80), [80, 90), [90, 100], and undefined -- the distribution of
+// visible error the paper's method comparison shows.
+struct BandShare {
+  std::string method, parameter, band;  // band: "50-60", ..., "90-100", "undefined"
+  int images = 0;                        // in this band
+  double share = 0;                      // of the method's images
+};
+std::vector<BandShare> BandDistribution(const ScoredPredictions& scored);
+
 void WriteScoresCsv(const ScoredPredictions& scored, std::ostream& out);
 void WriteSummaryCsv(const std::vector<MetricSummary>& summary, std::ostream& out);
 void WriteComparisonCsv(const std::vector<MethodDifference>& diffs, int resamples, std::uint64_t seed, std::ostream& out);
 void WriteCumulativeCsv(const std::vector<CumulativePoint>& curves, std::ostream& out);
-// Human-readable tables.
+void WriteBandsCsv(const std::vector<BandShare>& bands, std::ostream& out);
+// One line on the error sign, printed at the top of the tables (and by `percal measure import`).
+const char* ErrorSignNote();
+// Human-readable tables, after the error-sign note.
 void PrintSummary(const std::vector<MetricSummary>& summary, const std::vector<MethodDifference>& diffs, std::ostream& out);
 
 struct ReportFiles {
   std::vector<std::string> written;
   std::string figure_error;  // empty when the figures were drawn
 };
-// Writes scores.csv, summary.csv, comparison.csv, cumulative.csv (each atomically) and,
-// with `plot`, cumulative.png and cumulative.svg via measure/plot_cumulative.py run by
-// /usr/bin/python3 (matplotlib).
+// Writes scores.csv, summary.csv, comparison.csv, cumulative.csv, bands.csv (each atomically)
+// and, with `plot`, cumulative.png/.svg (measure/plot_cumulative.py) and bands.png/.svg
+// (measure/plot_bands.py), run by /usr/bin/python3 (matplotlib).
 ReportFiles WriteScoreReport(const ScoredPredictions& scored, const std::string& dir, int resamples, std::uint64_t seed,
                              bool plot, std::ostream* tables);
 

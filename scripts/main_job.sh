@@ -8,5 +8,6 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$here/scripts/setup.sh"
-"$here/scripts/build.sh" percal
+# percal and its Python module (build/percal.cpython-*.so: PYTHONPATH=build /usr/bin/python3 -c "import percal").
+"$here/scripts/build.sh" percal percal_python
 exec "$here/build/bin/percal" run "$here/studies/demo.json" --simulate "$@"

@@ -11,6 +11,7 @@
 #include "measure/combination.h"
 #include "measure/plane_evaluator.h"
 #include "measure/reference_import.h"
+#include "measure/method_presets.h"
 #include "measure/score_report.h"
 
 namespace py = pybind11;
@@ -95,12 +96,15 @@ class PyMeasure {
 py::dict ScorePredictionsPy(const PyMeasure& m, const std::string& predictions, const std::vector<std::string>& gt,
                             const std::vector<std::string>& est, const std::string& ground_truth,
                             std::optional<double> assume_gt_xi, std::optional<double> assume_gt_roll_deg, bool fit_xi_to_k1,
-                            int resamples, std::uint64_t seed) {
+                            int resamples, std::uint64_t seed, const std::string& preset, bool lenient) {
   measure::ScoringOptions o;
   for (const auto& s : gt) o.ground_truth.push_back(measure::ParseColumnSpec(s));
   for (const auto& s : est) o.estimate.push_back(measure::ParseColumnSpec(s));
   o.assume_gt_xi = assume_gt_xi, o.assume_gt_roll_deg = assume_gt_roll_deg, o.fit_xi_to_k1 = fit_xi_to_k1;
+  o.lenient = lenient;
   const auto table = measure::ReadCsv(predictions);
+  if (!preset.empty())
+    for (auto& spec : measure::PresetEstimateSpecs(measure::FindMethodPreset(preset), table)) o.estimate.push_back(spec);
   measure::CsvTable gt_table;
   if (!ground_truth.empty()) gt_table = measure::ReadCsv(ground_truth);
   const auto scored = measure::ScorePredictions(m.evaluator(), table, o, ground_truth.empty() ? nullptr : &gt_table);
@@ -184,10 +188,11 @@ PYBIND11_MODULE(percal, mod) {
       },
       py::arg("percents"), py::arg("rule") = "probability-summation",
       "Combined score of several parameters' measures (probability summation of d = 2 (p/100 - 0.5)).");
-  mod.def("score_predictions", &ScorePredictionsPy, py::arg("measure"), py::arg("predictions"), py::arg("gt"), py::arg("est"),
-          py::arg("ground_truth") = "", py::arg("assume_gt_xi") = py::none(), py::arg("assume_gt_roll_deg") = py::none(),
-          py::arg("fit_xi_to_k1") = false, py::arg("resamples") = 2000, py::arg("seed") = 1,
-          "Score a predictions CSV (see `percal score --help` for the column declarations).");
+  mod.def("score_predictions", &ScorePredictionsPy, py::arg("measure"), py::arg("predictions"), py::arg("gt"),
+          py::arg("est") = std::vector<std::string>{}, py::arg("ground_truth") = "", py::arg("assume_gt_xi") = py::none(),
+          py::arg("assume_gt_roll_deg") = py::none(), py::arg("fit_xi_to_k1") = false, py::arg("resamples") = 2000,
+          py::arg("seed") = 1, py::arg("preset") = "", py::arg("lenient") = false,
+          "Score a predictions CSV (see `percal score --help` for the column declarations and presets).");
   mod.def(
       "horizon_midpoint",
       [](int width, int height, double f_px, double xi, double pitch_rad, double roll_rad) {

@@ -1,6 +1,7 @@
 percal_add_test(measure
   SOURCES measure_model_test.cc plane_evaluator_test.cc reference_import_test.cc prediction_scoring_test.cc
           combination_test.cc score_report_test.cc support_test.cc measure_cli_test.cc
+          method_presets_test.cc
   LIBS percal_measure)
 
 # The Python module, tested from Python.

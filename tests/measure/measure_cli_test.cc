@@ -111,5 +111,54 @@ TEST(ScoreCli, ScoresAndReportsBadDeclarations) {
   EXPECT_NE(r.err.find("cannot open"), std::string::npos) << r.err;
 }
 
+// Bad input: exit 2, a message naming row and column, nothing written.
+TEST(ScoreCli, StrictInputExitsTwoAndWritesNothing) {
+  const auto measure = VMeasureFile();
+  const std::string declare = " --gt gt_roll=roll --est roll=roll --no-plot --resamples 10";
+  const auto out = testing::TempPath("cli_strict_out");
+  std::filesystem::remove_all(out);
+  struct Case {
+    std::string name, csv, expected;
+  };
+  for (const Case& c : {Case{"text", "image_id,method,gt_roll,roll\na,m,0,2\nb,m,0,two\n", ":3: column 'roll': 'two' is not a number"},
+                        Case{"hex", "image_id,method,gt_roll,roll\na,m,0x10,2\n", ":2: column 'gt_roll': '0x10' is not a number"},
+                        Case{"header_only", "image_id,method,gt_roll,roll\n", "no data rows"}}) {
+    const auto predictions = Write("cli_strict_" + c.name + ".csv", c.csv);
+    const CliRun r = Percal("score --measure " + measure + " --predictions " + predictions + declare + " --out " + out);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_EQ(r.out, "") << c.name;
+    EXPECT_FALSE(std::filesystem::exists(out)) << c.name;
+  }
+  // --lenient scores the text row as undefined instead.
+  const auto text = Write("cli_strict_lenient.csv", "image_id,method,gt_roll,roll\na,m,0,2\nb,m,0,two\n");
+  CliRun r = Percal("score --measure " + measure + " --predictions " + text + declare + " --lenient --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadCsv(out + "/summary.csv").rows[0][9].find("not_a_number:1"), std::string::npos);
+  // --out naming an existing file: exit 2, the file untouched.
+  const auto file = Write("cli_strict_existing.txt", "keep me\n");
+  r = Percal("score --measure " + measure + " --predictions " + text + declare + " --lenient --out " + file);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("exists and is not a folder"), std::string::npos) << r.err;
+  std::ifstream in(file);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "keep me\n");
+}
+
+// The error sign, said where users look: the score report and `percal measure import`.
+TEST(ScoreCli, ReportAndImportStateTheErrorSign) {
+  const auto predictions = Write("cli_sign.csv", "image_id,method,gt_roll,roll\na,m,0,2\n");
+  const auto out = testing::TempPath("cli_sign_out");
+  const CliRun r = Percal("score --measure " + VMeasureFile() + " --predictions " + predictions +
+                          " --gt gt_roll=roll --est roll=roll --no-plot --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("error = estimate - ground truth", 0), 0u) << r.out;
+  PERCAL_REQUIRE_REFERENCE_PLANES();
+  const CliRun import = Percal("measure import " + testing::ReferencePlanesDir() + " --out " + testing::TempPath("cli_sign.json"));
+  ASSERT_EQ(import.exit_code, 0) << import.err;
+  const auto note = import.err.find("note: error = estimate - ground truth");
+  ASSERT_NE(note, std::string::npos) << import.err;
+  EXPECT_EQ(import.err.find('\n', note), import.err.size() - 1) << "one line, at the end";
+}
+
 }  // namespace
 }  // namespace percal::measure

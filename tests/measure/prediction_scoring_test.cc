@@ -8,6 +8,7 @@
 #include "camera/camera.h"
 #include "camera/field_of_view.h"
 #include "camera/horizon.h"
+#include "measure/reference_import.h"
 #include "measure_test_util.h"
 
 namespace percal::measure {
@@ -121,6 +122,7 @@ TEST_F(ScoringTest, BadRowsGetReasonsNotZeros) {
   ScoringOptions o;
   o.ground_truth = Specs({"gt_roll=roll", "gt_xi=xi"});
   o.estimate = Specs({"roll=roll", "xi=xi"});
+  o.lenient = true;  // the text row is an error otherwise (StrictInput)
   const auto scored = ScorePredictions(eval_, ParseCsv(csv, "bad.csv"), o);
   const std::vector<std::pair<std::string, std::string>> expected_roll = {
       {"", ""}, {"nan", "NaN"}, {"not_a_number", "'abc'"}, {"missing", "empty 'roll'"},
@@ -138,6 +140,41 @@ TEST_F(ScoringTest, BadRowsGetReasonsNotZeros) {
   EXPECT_TRUE(std::isnan(scored.images[6].combined));
   EXPECT_NE(scored.images[6].combined_reason.find("xi"), std::string::npos);
   EXPECT_FALSE(std::isnan(scored.images[0].combined));
+}
+
+// Text in a numeric column, hexadecimal, a header-only file: an error naming file, line and
+// column (before anything is scored); NaN and empty cells stay per-row reasons.
+TEST_F(ScoringTest, StrictInput) {
+  ScoringOptions o;
+  o.ground_truth = Specs({"gt_roll=roll"});
+  o.estimate = Specs({"roll=roll"});
+  auto message = [&](const std::string& csv) {
+    try {
+      ScorePredictions(eval_, ParseCsv(csv, "p.csv"), o);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string header = "image_id,method,gt_roll,roll\n";
+  std::string m = message(header + "a,x,1,2\nb,x,1,abc\n");
+  EXPECT_NE(m.find("p.csv:3: column 'roll': 'abc' is not a number"), std::string::npos) << m;
+  m = message(header + "a,x,0x10,2\n");
+  EXPECT_NE(m.find("p.csv:2: column 'gt_roll': '0x10' is not a number"), std::string::npos) << m;
+  m = message(header);
+  EXPECT_NE(m.find("p.csv: no data rows"), std::string::npos) << m;
+  EXPECT_EQ(message(header + "a,x,1,nan\nb,x,1,\nc,x,1, 2 \n"), "no error");
+  // A separate ground-truth file is checked too, with its own name and lines.
+  const CsvTable gt = ParseCsv("image_id,gt_roll\na,1\nb,one\n", "gt.csv");
+  try {
+    ScorePredictions(eval_, ParseCsv("image_id,roll\na,2\nb,3\n", "p.csv"), o, &gt);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gt.csv:3: column 'gt_roll': 'one'"), std::string::npos) << e.what();
+  }
+  o.lenient = true;
+  const auto scored = ScorePredictions(eval_, ParseCsv(header + "a,x,1,abc\n", "p.csv"), o);
+  EXPECT_EQ(Score(scored.images[0], Parameter::kRoll).reason_code, "not_a_number");
 }
 
 TEST_F(ScoringTest, PhysicallyImpossibleValuesAreInvalid) {
@@ -257,6 +294,46 @@ TEST_F(ScoringTest, K1HasNoExactXiUnlessTheFitIsAskedFor) {
   ASSERT_TRUE(fitted.defined()) << fitted.reason;
   EXPECT_GT(fitted.error + 0.2, 0.05);  // barrel k1 -> a positive xi
   EXPECT_NE(fitted.note.find("rms"), std::string::npos);
+}
+
+// The error sign, on the authors' planes: percal scores error = estimate - ground truth. A
+// ground-truth roll of 15 deg estimated as 10 deg is an error of -5 deg: 53.35 %, not the
+// 62.34 % of the authors' README example roll(15, 5), which under their docstring's
+// "ground truth - estimate" would be this same image.
+TEST(ScoringSign, RollFifteenEstimatedTenIsMinusFive) {
+  PERCAL_REQUIRE_REFERENCE_PLANES();
+  const Measure m = ImportReferencePlanes(testing::ReferencePlanesDir());
+  const MeasureEvaluator eval(m);
+  ScoringOptions o;
+  o.ground_truth = Specs({"gt=roll"});
+  o.estimate = Specs({"est=roll"});
+  const auto scored = ScorePredictions(eval, ParseCsv("image_id,gt,est\na,15,10\n", "p.csv"), o);
+  const auto& s = Score(scored.images[0], Parameter::kRoll);
+  EXPECT_DOUBLE_EQ(s.error, -5.0);
+  EXPECT_NEAR(s.percent, 53.35, 0.005);  // scipy griddata on the same planes: 53.3518
+  EXPECT_NEAR(eval(Parameter::kRoll, 15, 5), 62.34, 0.005);  // the other sign
+}
+
+// The grid's edges are inclusive with scipy's relative tolerance: the authors' hfov edge
+// node is 59.99999999999999 deg, and an error of exactly 60 deg is inside.
+TEST(ScoringEdges, ErrorOfExactlySixtyDegreesIsInside) {
+  PERCAL_REQUIRE_REFERENCE_PLANES();
+  const Measure m = ImportReferencePlanes(testing::ReferencePlanesDir());
+  const MeasureEvaluator eval(m);
+  const PlaneEvaluator& hfov = eval.plane(Parameter::kHfov);
+  ASSERT_LT(hfov.error_max(), 60.0);  // the premise: the stored node is below 60
+  EXPECT_FALSE(std::isnan(hfov(30.0, 60.0)));
+  EXPECT_FALSE(std::isnan(hfov(30.0, -60.0)));
+  EXPECT_DOUBLE_EQ(hfov(30.0, 60.0), hfov(30.0, hfov.error_max()));
+  EXPECT_TRUE(hfov.UndefinedReason(30.0, 60.0).empty());
+  EXPECT_TRUE(std::isnan(hfov(30.0, 60.001)));
+  EXPECT_NE(hfov.UndefinedReason(30.0, 60.001).find("outside"), std::string::npos);
+  ScoringOptions o;
+  o.ground_truth = Specs({"gt=hfov"});
+  o.estimate = Specs({"est=hfov"});
+  const auto scored = ScorePredictions(eval, ParseCsv("image_id,gt,est\na,30,90\nb,30,90.01\n", "p.csv"), o);
+  EXPECT_TRUE(Score(scored.images[0], Parameter::kHfov).defined());
+  EXPECT_EQ(Score(scored.images[1], Parameter::kHfov).reason_code, "outside_error_range");
 }
 
 }  // namespace

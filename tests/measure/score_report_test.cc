@@ -92,6 +92,26 @@ TEST(ScoreReport, PairedBootstrapIsSeededAndCoversTheDifference) {
   EXPECT_LT(d1[0].median_low, d1[0].median_high);
 }
 
+// Bands of the measure: 53, 56 -> 50-60; 65 -> 60-70; 80 -> 80-90 (the lower edge belongs to the
+// band above); the undefined image is its own band; shares of all images sum to 1.
+TEST(ScoreReport, BandDistributionByHand) {
+  const MeasureEvaluator eval(testing::VMeasure());
+  const auto scored = ScorePredictions(
+      eval, ParseCsv("image_id,gt_roll,roll\na,0,1\nb,0,2\nc,0,5\nd,0,10\ne,0,30\nf,0,20\n", "s.csv"), RollOptions());
+  const auto bands = BandDistribution(scored);
+  ASSERT_EQ(bands.size(), 6u);
+  const std::vector<std::pair<std::string, int>> want = {{"50-60", 2}, {"60-70", 1}, {"70-80", 0},
+                                                         {"80-90", 1}, {"90-100", 1}, {"undefined", 1}};
+  double total = 0;
+  for (size_t k = 0; k < want.size(); ++k) {
+    EXPECT_EQ(bands[k].band, want[k].first);
+    EXPECT_EQ(bands[k].images, want[k].second) << want[k].first;
+    EXPECT_DOUBLE_EQ(bands[k].share, want[k].second / 6.0);
+    total += bands[k].share;
+  }
+  EXPECT_DOUBLE_EQ(total, 1.0);  // error 20 -> 110 % capped at 100: the last band, inclusive
+}
+
 TEST(ScoreReport, WritesAllFilesAndTheFigure) {
   const MeasureEvaluator eval(testing::VMeasure());
   const auto scored = TwoMethods(eval, 30, 1);
@@ -100,7 +120,8 @@ TEST(ScoreReport, WritesAllFilesAndTheFigure) {
   std::ostringstream tables;
   const auto files = WriteScoreReport(scored, dir, 200, 1, true, &tables);
   EXPECT_EQ(files.figure_error, "");
-  for (const char* name : {"scores.csv", "summary.csv", "comparison.csv", "cumulative.csv", "cumulative.png", "cumulative.svg"})
+  for (const char* name : {"scores.csv", "summary.csv", "comparison.csv", "cumulative.csv", "cumulative.png", "cumulative.svg",
+                           "bands.csv", "bands.png", "bands.svg"})
     EXPECT_GT(std::filesystem::file_size(std::filesystem::path(dir) / name), 100u) << name;
   const CsvTable scores = ReadCsv(dir + "/scores.csv");
   EXPECT_EQ(scores.rows.size(), 60u);

@@ -26,6 +26,14 @@ TEST(CsvTable, QuotesCrLfAndErrors) {
   EXPECT_FALSE(ParseNumber("1.5x").has_value());
   EXPECT_FALSE(ParseNumber("").has_value());
   EXPECT_TRUE(std::isnan(*ParseNumber("nan")));
+  // Decimal only: strtod alone would read "0x10" as 16 and take prefixes.
+  for (const char* bad : {"0x10", "0X1p3", "1e", "e5", ".", "-", "1,5", "1.5.2", "nanx", "1e+"})
+    EXPECT_FALSE(ParseNumber(bad).has_value()) << bad;
+  for (const auto& [text, want] : std::vector<std::pair<const char*, double>>{
+           {".5", 0.5}, {"5.", 5.0}, {"+3", 3.0}, {"1E5", 1e5}, {"-2.5e-3", -2.5e-3}, {" 12 ", 12.0}})
+    EXPECT_EQ(ParseNumber(text), want) << text;
+  EXPECT_TRUE(std::isinf(*ParseNumber("-Infinity")));
+  EXPECT_TRUE(std::isnan(*ParseNumber("NaN")));
   EXPECT_EQ(CsvField("a,b"), "\"a,b\"");
 }
 

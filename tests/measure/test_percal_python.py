@@ -79,10 +79,12 @@ class MeasureTest(unittest.TestCase):
     def test_score_predictions_example(self):
         m = reference_measure()
         csv = os.path.join(SOURCE_DIR, "measure", "examples", "geocalib_predictions.csv")
-        result = percal.score_predictions(
-            m, csv,
-            gt=["gt_roll_deg=roll:deg", "gt_pitch_deg=pitch:deg", "gt_vfov_deg=vfov:deg", "gt_xi=xi"],
-            est=["roll=roll:rad", "pitch=pitch:rad", "vfov=vfov:rad"], resamples=200)
+        gt = ["gt_roll_deg=roll:deg", "gt_pitch_deg=pitch:deg", "gt_vfov_deg=vfov:deg", "gt_xi=xi"]
+        result = percal.score_predictions(m, csv, gt=gt, preset="geocalib", resamples=200)
+        # The preset is GeoCalib's signs and focal FoV, written out by hand.
+        by_hand = percal.score_predictions(
+            m, csv, gt=gt, est=["roll=roll:rad:right-down", "pitch=pitch:rad:up", "vfov=vfov_focal:rad"], resamples=200)
+        self.assertEqual([s["mean"] for s in result["summary"]], [s["mean"] for s in by_hand["summary"]])
         images = result["images"]
         self.assertEqual(len(images), 32)
         self.assertEqual({i["method"] for i in images}, {"geocalib", "baseline_net"})
