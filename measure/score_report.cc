@@ -282,7 +282,11 @@ ReportFiles WriteScoreReport(const ScoredPredictions& scored, const std::string&
   write("comparison.csv", [&](std::ostream& o) { WriteComparisonCsv(diffs, resamples, seed, o); });
   write("cumulative.csv", [&](std::ostream& o) { WriteCumulativeCsv(CumulativeCurves(scored), o); });
   write("bands.csv", [&](std::ostream& o) { WriteBandsCsv(BandDistribution(scored), o); });
-  if (tables) PrintSummary(summary, diffs, *tables);
+  // The tables, with the error-sign note, on stdout and in report.txt.
+  std::ostringstream report;
+  PrintSummary(summary, diffs, report);
+  write("report.txt", [&](std::ostream& o) { o << report.str(); });
+  if (tables) *tables << report.str();
   if (plot) {
     for (const char* figure : {"cumulative", "bands"}) {
       const auto prefix = std::filesystem::path(dir) / figure;

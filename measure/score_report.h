@@ -65,7 +65,8 @@ struct ReportFiles {
   std::vector<std::string> written;
   std::string figure_error;  // empty when the figures were drawn
 };
-// Writes scores.csv, summary.csv, comparison.csv, cumulative.csv, bands.csv (each atomically)
+// Writes scores.csv, summary.csv, comparison.csv, cumulative.csv, bands.csv, report.txt (the
+// printed tables with the error-sign note; each file atomically)
 // and, with `plot`, cumulative.png/.svg (measure/plot_cumulative.py) and bands.png/.svg
 // (measure/plot_bands.py), run by /usr/bin/python3 (matplotlib).
 ReportFiles WriteScoreReport(const ScoredPredictions& scored, const std::string& dir, int resamples, std::uint64_t seed,

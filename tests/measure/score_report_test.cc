@@ -121,13 +121,16 @@ TEST(ScoreReport, WritesAllFilesAndTheFigure) {
   const auto files = WriteScoreReport(scored, dir, 200, 1, true, &tables);
   EXPECT_EQ(files.figure_error, "");
   for (const char* name : {"scores.csv", "summary.csv", "comparison.csv", "cumulative.csv", "cumulative.png", "cumulative.svg",
-                           "bands.csv", "bands.png", "bands.svg"})
+                           "bands.csv", "bands.png", "bands.svg", "report.txt"})
     EXPECT_GT(std::filesystem::file_size(std::filesystem::path(dir) / name), 100u) << name;
   const CsvTable scores = ReadCsv(dir + "/scores.csv");
   EXPECT_EQ(scores.rows.size(), 60u);
   const CsvTable summary = ReadCsv(dir + "/summary.csv");
   EXPECT_EQ(summary.rows.size(), 2u);
   EXPECT_NE(tables.str().find("paired differences"), std::string::npos);
+  std::ifstream report(dir + "/report.txt");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(report), {}), tables.str());
+  EXPECT_EQ(tables.str().rfind("error = estimate - ground truth", 0), 0u);
   const CsvTable scores_b = ReadCsv(dir + "/scores.csv");
   const int code = scores_b.RequireColumn("reason_code");
   EXPECT_EQ(scores_b.rows[30][code], "nan");  // b's first image
