@@ -48,7 +48,7 @@ def main():
         ax.set_xlabel("% of images")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(BANDS), fontsize="small", frameon=False,
-               title="perceptual measure (% of people who see the error; 50 % = invisible)", title_fontsize="small")
+               title="perceptual measure (% of people choosing the ground-truth image; 50 % = the error is invisible)", title_fontsize="small")
     fig.tight_layout(rect=(0, 0.16 if len(methods) < 4 else 0.1, 1, 1))
     fig.savefig(prefix + ".png", dpi=150)
     fig.savefig(prefix + ".svg")
