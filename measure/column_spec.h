@@ -44,6 +44,7 @@ struct ColumnSpec {
   bool focal_35mm = false;  // focal
   int focal_reference_width = 0;  // focal px@N: N, else 0
   bool k1_division = false; // k1
+  bool from_preset = false;  // declared by --preset: may feed conversions without a ground truth
 
   // The measure plane this column feeds: pitch|midpoint -> pitch, hfov|vfov|focal -> hfov, ...
   Parameter parameter() const;

@@ -45,7 +45,7 @@ const std::vector<MethodPreset>& MethodPresets() {
       {"hold-geoffroy",
        "the seed paper's network (Hold-Geoffroy et al.): horizon midpoint (paper units), roll (rad, the "
        "authors' crop convention), effective hFoV (rad), xi",
-       {"midpoint=midpoint:paper", "roll=roll:rad:right-down", "hfov=hfov:rad", "xi=xi"},
+       {"midpoint=midpoint:paper", "roll=roll:rad", "hfov=hfov:rad", "xi=xi"},
        "no public network code: the paper's equations (midpoint +1 top / -1 bottom; effective hFoV "
        "2 acos(w(u) - xi)) and the authors' crop generator (dompm/spherical-distortion-dataset; "
        "camera/reference_convention.h)",
@@ -73,6 +73,7 @@ std::vector<ColumnSpec> PresetEstimateSpecs(const MethodPreset& preset, const Cs
   std::string looked_for;
   for (const auto& text : preset.estimate) {
     ColumnSpec spec = ParseColumnSpec(text);
+    spec.from_preset = true;
     looked_for += (looked_for.empty() ? "" : ", ") + spec.column;
     if (predictions.Column(spec.column)) specs.push_back(spec);
   }

@@ -3,7 +3,9 @@
 // names it expects in the predictions CSV), the quantity, unit, sign and FoV definition of
 // each, checked against the method's own source code (file and line in measure/README.md).
 // A preset's column is declared when the CSV has it; the ground truth is declared with --gt
-// as usual (its convention is the dataset's, not the method's).
+// as usual (its convention is the dataset's, not the method's). A preset column whose
+// parameter has no ground truth is not scored; it still feeds conversions (GeoCalib's k1
+// converts its FoV without a ground-truth xi).
 #pragma once
 
 #include <string>

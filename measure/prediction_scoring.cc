@@ -57,7 +57,7 @@ Declarations Declare(const ScoringOptions& o) {
                       s.quantity == Quantity::kK1 || (s.quantity == Quantity::kMidpoint && s.midpoint_unit == camera::MidpointUnit::kPixels);
     }
   for (const auto& [p, spec] : d.est)
-    if (!d.gt.count(p))
+    if (!d.gt.count(p) && !spec->from_preset)
       throw std::invalid_argument(std::string("the estimate of ") + ParameterName(p) + " ('" + spec->text +
                                   "') has no ground-truth column: declare one with --gt");
   return d;
@@ -311,7 +311,7 @@ ScoredPredictions ScorePredictions(const MeasureEvaluator& measure, const CsvTab
   const Declarations d = Declare(options);
   ScoredPredictions out;
   for (Parameter p : kAllParameters)
-    if (d.est.count(p)) {
+    if (d.est.count(p) && d.gt.count(p)) {
       if (!measure.has(p)) throw std::invalid_argument(std::string("the measure has no ") + ParameterName(p) + " plane");
       out.parameters.push_back(p);
     }

@@ -158,7 +158,7 @@ TEST_F(PresetTest, PerspectiveFieldsParamNet) {
 
 // DeepCalib: the unified model on a 299 x 299 input; its focal is in that image's pixels.
 TEST_F(PresetTest, DeepCalib) {
-  const Camera gt = MakeCamera(560, 0.35, 0, 0), est = MakeCamera(610, 0.5, 0, 0);
+  const Camera gt = MakeCamera(1100, 0.35, 0, 0), est = MakeCamera(1200, 0.5, 0, 0);
   const std::string preset = GtHeader() + ",focal,xi\n" + GtRow(gt) + "," + Str(est.f_px * 299.0 / 1024.0) + "," + Str(est.xi) + "\n";
   const std::string own = GtHeader() + ",p_hfov,p_xi\n" + GtRow(gt) + "," +
                           Str(camera::Rad2Deg(camera::FovFromFocal(est.f_px, 1024, est.xi))) + "," + Str(est.xi) + "\n";
@@ -168,7 +168,7 @@ TEST_F(PresetTest, DeepCalib) {
 
 // AnyCalib's UCM: im = f b_xy / (xi + b_z) + c on unit bearings, percal's lens exactly.
 TEST_F(PresetTest, AnyCalibUcm) {
-  const Camera gt = MakeCamera(560, 0.35, 0, 0), est = MakeCamera(500, 0.2, 0, 0);
+  const Camera gt = MakeCamera(1100, 0.35, 0, 0), est = MakeCamera(1000, 0.2, 0, 0);
   // One bearing through the model, as AnyCalib's project() writes it, lands where percal projects it.
   const Eigen::Vector3d b = Eigen::Vector3d(0.4, -0.2, 0.9).normalized();
   const auto px = camera::Project(est, b);
@@ -195,8 +195,8 @@ TEST_F(PresetTest, UprightNetDeclaresRadiansAndSaysItsSignsAreUnverified) {
 // as the authors' crop generator defines it, effective hFoV, xi. Row a: level cameras with
 // roll (the crop generator's roll is percal's there); row b: no roll, pitched.
 TEST_F(PresetTest, HoldGeoffroySeedNetwork) {
-  const Camera gts[] = {MakeCamera(600, 0.3, 0.0, 0.09), MakeCamera(600, 0.3, 0.14, 0.0)};
-  const Camera ests[] = {MakeCamera(650, 0.4, 0.0, 0.05), MakeCamera(650, 0.4, 0.19, 0.0)};
+  const Camera gts[] = {MakeCamera(900, 0.3, 0.0, 0.09), MakeCamera(900, 0.3, 0.14, 0.0)};
+  const Camera ests[] = {MakeCamera(950, 0.4, 0.0, 0.05), MakeCamera(950, 0.4, 0.19, 0.0)};
   std::string preset = GtHeader() + ",midpoint,roll,hfov,xi\n", own = GtHeader() + ",p_mid,p_roll,p_hfov,p_xi\n";
   for (int k = 0; k < 2; ++k) {
     const Camera& e = ests[k];
@@ -233,7 +233,10 @@ TEST_F(PresetTest, HoldGeoffroySeedNetwork) {
     }
     return out;
   };
-  const auto gt_preset = Specs({"g_roll=roll:rad:right-down", "g_pitch=midpoint", "g_hfov=hfov", "g_xi=xi"});
+  // At zero pitch the crop generator's roll has percal's sign (camera/reference_convention.h).
+  const Camera level = MakeCamera(900, 0.3, 0.0, 0.09);
+  EXPECT_NEAR(camera::ReferenceAnglesOf(level).roll, level.roll, 1e-12);
+  const auto gt_preset = Specs({"g_roll=roll:rad", "g_pitch=midpoint", "g_hfov=hfov", "g_xi=xi"});
   const auto gt_own = Specs({"g_roll=roll:rad", "g_pitch=midpoint", "g_hfov=hfov", "g_xi=xi"});
   const auto a = ScorePreset("hold-geoffroy", with_gt_midpoint(preset, true), gt_preset);
   const auto b = Score(with_gt_midpoint(own, false), gt_own, Specs({"p_mid=midpoint", "p_roll=roll:rad", "p_hfov=hfov", "p_xi=xi"}));

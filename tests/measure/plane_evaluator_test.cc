@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -71,10 +72,18 @@ TEST(PlaneEvaluator, UndefinedOutsideTheGridNeverClipped) {
   const double v0 = plane.value_axis.nodes.front(), v1 = plane.value_axis.nodes.back();
   const double e0 = plane.error_axis.nodes.front(), e1 = plane.error_axis.nodes.back();
   const double inf = std::numeric_limits<double>::infinity();
-  for (auto [a, b] : {std::pair{std::nextafter(v0, -inf), e0}, {std::nextafter(v1, inf), e1}, {v0, std::nextafter(e0, -inf)},
-                      {v1, std::nextafter(e1, inf)}, {std::nan(""), e0}, {v0, std::nan("")}, {inf, 0.0}, {v0, -inf}}) {
+  // Beyond scipy's edge tolerance (100 DBL_EPSILON of the edge cell): undefined.
+  const double dv = 1e-10 * (v1 - v0), de = 1e-10 * (e1 - e0);
+  for (auto [a, b] : {std::pair{v0 - dv, e0}, {v1 + dv, e1}, {v0, e0 - de}, {v1, e1 + de}, {std::nan(""), e0},
+                      {v0, std::nan("")}, {inf, 0.0}, {v0, -inf}}) {
     EXPECT_TRUE(std::isnan(eval(a, b))) << a << ", " << b;
     EXPECT_FALSE(eval.UndefinedReason(a, b).empty());
+  }
+  // Within it: on the edge, as scipy's griddata.
+  for (auto [a, b] : {std::pair{std::nextafter(v0, -inf), e0}, {std::nextafter(v1, inf), e1}, {v0, std::nextafter(e0, -inf)},
+                      {v1, std::nextafter(e1, inf)}}) {
+    EXPECT_DOUBLE_EQ(eval(a, b), eval(std::clamp(a, v0, v1), std::clamp(b, e0, e1))) << a << ", " << b;
+    EXPECT_TRUE(eval.UndefinedReason(a, b).empty());
   }
   EXPECT_FALSE(std::isnan(eval(v1, e1)));  // the boundary itself is inside
   EXPECT_TRUE(eval.UndefinedReason(v1, e1).empty());

@@ -95,6 +95,13 @@ class MeasureTest(unittest.TestCase):
             self.assertGreaterEqual(s["mean"], 50.0)
         self.assertEqual(len(result["comparison"]), 4)
 
+    def test_main_job_builds_the_module(self):
+        # The Quick start runs only scripts/main_job.sh: it must build the module too.
+        with open(os.path.join(SOURCE_DIR, "scripts", "main_job.sh")) as f:
+            build_lines = [line for line in f if "scripts/build.sh" in line and not line.lstrip().startswith("#")]
+        self.assertEqual(len(build_lines), 1, build_lines)
+        self.assertIn("percal_python", build_lines[0].split())
+
     def test_horizon_midpoint(self):
         self.assertAlmostEqual(percal.horizon_midpoint(640, 480, 500.0, 0.0, 0.0), 0.0)
         self.assertGreater(percal.horizon_midpoint(640, 480, 500.0, 0.0, 0.1), 0.0)  # looks down: horizon up
