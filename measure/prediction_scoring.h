@@ -11,6 +11,9 @@
 //   hfov    from hfov, vfov or focal: vfov -> f with the image height, f -> hfov with the
 //           width, exact for the lens's xi (camera/field_of_view.h); the estimate uses its
 //           own xi when an estimate xi column is declared, otherwise the ground truth's.
+//           From hfov_focal / vfov_focal (2 atan(size / 2f)): f exactly, then the effective
+//           hFoV of that role's own lens: its k1 column (radial_lens.h, exact), its xi column,
+//           none = pinhole.
 //   pitch   the horizon midpoint in measure units. From a midpoint column: a change of unit
 //           (pixels need the height). From a pitch column: the exact midpoint of the
 //           ground-truth camera (width, height, focal, xi, roll from the ground-truth
