@@ -17,7 +17,8 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 add_compile_options(-Wall -Wextra)
 if(PERCAL_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -fno-sanitize-recover: undefined behaviour fails the test instead of only printing a line.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -44,12 +45,30 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # Where the shared reference data lives (tests only; never copied into the tree).
 set(PERCAL_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/reference")
 
+add_subdirectory(common)
 add_subdirectory(camera)
 add_subdirectory(measure)
 add_subdirectory(analysis)
 add_subdirectory(stimuli)
 add_subdirectory(study_server)
 add_subdirectory(cli)
+
+# Install: `cmake --install build --prefix P` gives P/bin/percal and its resources in
+# P/share/percal, laid out like the source tree (found at run time: common/resource_dir.h),
+# and the Python module where Python looks for P's packages.
+install(TARGETS percal RUNTIME DESTINATION bin)
+set(PERCAL_SHARE share/percal)
+install(DIRECTORY renderer_scripts/ DESTINATION ${PERCAL_SHARE}/renderer_scripts FILES_MATCHING PATTERN "*.py"
+  PATTERN "__pycache__" EXCLUDE)
+install(DIRECTORY study_server/web/ DESTINATION ${PERCAL_SHARE}/study_server/web)
+install(FILES analysis/plots.py DESTINATION ${PERCAL_SHARE}/analysis)
+install(FILES measure/plot_cumulative.py DESTINATION ${PERCAL_SHARE}/measure)
+install(DIRECTORY studies/ DESTINATION ${PERCAL_SHARE}/studies)
+# data/generated (the bunny mesh) is made by scripts/setup.sh; install what is there.
+install(DIRECTORY data/ DESTINATION ${PERCAL_SHARE}/data OPTIONAL)
+if(TARGET percal_python)
+  install(TARGETS percal_python LIBRARY DESTINATION ${PERCAL_PYTHON_INSTALL_DIR})
+endif()
 
 if(PERCAL_BUILD_TESTS)
   enable_testing()

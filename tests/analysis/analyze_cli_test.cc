@@ -1,13 +1,13 @@
 // percal analyze end to end through the real executable: exit codes for bad input, the
 // output folder (measure, data, figures in PNG and SVG, report) for good input.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "analysis_test_util.h"
+#include "test_kit/run_percal.h"
 #include "measure/measure_model.h"
 
 namespace percal::analysis {
@@ -15,11 +15,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int RunPercal(const std::string& args) {
-  const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/bin/percal analyze " + args + " > /dev/null 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+int RunPercal(const std::string& args) { return test_kit::RunPercal("analyze " + args).exit_code; }
 
 fs::path Dir(const std::string& name) { return FreshTestDir(name); }
 ResponseTable Small() { return SmallStudy(800, 11, 100, 9); }

@@ -1,6 +1,7 @@
 percal_add_test(cli
   SOURCES study_pipeline_test.cc
-  LIBS percal_cli_commands)
+  LIBS percal_cli_commands
+  SLOW)  # tiny studies rendered with Blender
 add_dependencies(test_cli percal)
 
 # The main job end to end: percal run on a tiny study file, Blender renders, a browser
@@ -8,5 +9,5 @@ add_dependencies(test_cli percal)
 find_program(NODE_EXECUTABLE node REQUIRED)
 add_test(NAME main_job_e2e
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/e2e/main_job_e2e.js $<TARGET_FILE:percal>)
-set_tests_properties(main_job_e2e PROPERTIES LABELS "cli;e2e" TIMEOUT 1200
+set_tests_properties(main_job_e2e PROPERTIES LABELS "cli;e2e;slow" TIMEOUT 1200
   ENVIRONMENT "NODE_PATH=${CMAKE_SOURCE_DIR}/tests/e2e/node_modules")

@@ -1,14 +1,15 @@
 percal_add_test(measure
   SOURCES measure_model_test.cc plane_evaluator_test.cc reference_import_test.cc prediction_scoring_test.cc
           combination_test.cc score_report_test.cc support_test.cc measure_cli_test.cc
-  LIBS percal_measure)
+  LIBS percal_measure percal_test_kit)
 
-# The Python module, tested from Python.
-if(TARGET percal_python)
+# The Python module, tested from Python (not in a sanitizer build: /usr/bin/python3 cannot
+# load a module built with ASan).
+if(TARGET percal_python AND NOT PERCAL_SANITIZE)
   add_test(NAME measure_python
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_percal_python.py
             ${CMAKE_SOURCE_DIR} ${PERCAL_SHARED_DIR} ${CMAKE_BINARY_DIR}/test_tmp/measure_python)
-  set_tests_properties(measure_python PROPERTIES LABELS measure ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}")
+  set_tests_properties(measure_python PROPERTIES LABELS "measure;fast" ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}")
 endif()
 
 # The CLI end to end (exit codes, output) needs the percal executable.

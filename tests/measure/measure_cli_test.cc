@@ -5,33 +5,17 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sys/wait.h>
 
 #include "measure/csv_table.h"
 #include "measure_test_util.h"
+#include "test_kit/run_percal.h"
 
 namespace percal::measure {
 namespace {
 
-struct CliRun {
-  int exit_code;
-  std::string out, err;
-};
-
-CliRun Percal(const std::string& args) {
-  const std::string err_path = testing::TempPath("cli_stderr.txt");
-  const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/bin/percal " + args + " 2>" + err_path;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  CliRun run{-1, "", ""};
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_path);
-  run.err.assign(std::istreambuf_iterator<char>(err), {});
-  return run;
-}
+using CliRun = test_kit::PercalRun;
+using test_kit::RunPercal;
+CliRun Percal(const std::string& args) { return RunPercal(args); }
 
 std::string Write(const std::string& name, const std::string& content) {
   const auto path = testing::TempPath(name);

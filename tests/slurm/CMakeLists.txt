@@ -14,4 +14,4 @@ add_test(NAME slurm_array_stand_in_renderer
 add_test(NAME slurm_array_blender
   COMMAND ${cluster} ${CMAKE_CURRENT_SOURCE_DIR}/slurm_render_test.sh blender $<TARGET_FILE:percal>)
 set_tests_properties(slurm_cluster_up slurm_array_stand_in_renderer slurm_array_blender PROPERTIES
-  LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+  LABELS "slurm;slow" SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)

@@ -1,35 +1,23 @@
 // The percal binary's crop, dataset, undistort and horizon commands: exit codes, messages,
 // and that bad input leaves no output behind.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "common/atomic_file.h"
 #include "stimuli/image_writer.h"
 #include "synthetic_panorama.h"
+#include "test_kit/run_percal.h"
 #include "temp_dir.h"
 
 namespace percal::stimuli {
 namespace {
 
-struct Result {
-  int code;
-  std::string output;  // stdout + stderr
-};
-
-Result Percal(const std::string& args) {
-  testing::TempDir log_dir;
-  const std::string log = log_dir / "log.txt";
-  const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/bin/percal " + args + " > " + log + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(log);
-  std::stringstream text;
-  text << in.rdbuf();
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
-}
+using test_kit::PercalRun;
+PercalRun Percal(const std::string& args) { return test_kit::RunPercal(args); }
 
 class PercalCli : public ::testing::Test {
  protected:
@@ -46,11 +34,11 @@ class PercalCli : public ::testing::Test {
 };
 
 TEST_F(PercalCli, CropWritesPngAndExr) {
-  const Result r = Percal(Crop("--out " + dir / "c.png" + " --exr " + dir / "c.exr" + " --filter bilinear --tonemap reinhard --exposure 1"));
-  EXPECT_EQ(r.code, 0) << r.output;
+  const PercalRun r = Percal(Crop("--out " + dir / "c.png" + " --exr " + dir / "c.exr" + " --filter bilinear --tonemap reinhard --exposure 1"));
+  EXPECT_EQ(r.exit_code, 0) << r.output();
   EXPECT_TRUE(std::filesystem::exists(dir / "c.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "c.exr"));
-  EXPECT_EQ(Percal(Crop("--out " + dir / "r.jpg --reference-compat")).code, 0);
+  EXPECT_EQ(Percal(Crop("--out " + dir / "r.jpg --reference-compat")).exit_code, 0);
   EXPECT_TRUE(std::filesystem::exists(dir / "r.jpg"));
 }
 
@@ -79,9 +67,9 @@ TEST_F(PercalCli, BadInputExitsWithTwoAndWritesNothing) {
       {"horizon " + pano + " --hfov 70 --pitch 95 --out " + out, "pitch"},
   };
   for (const auto& [args, needle] : cases) {
-    const Result r = Percal(args);
-    EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
-    EXPECT_NE(r.output.find(needle), std::string::npos) << args << "\n" << r.output;
+    const PercalRun r = Percal(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output();
+    EXPECT_NE(r.output().find(needle), std::string::npos) << args << "\n" << r.output();
   }
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_FALSE(std::filesystem::exists(dir / "ds"));
@@ -91,33 +79,33 @@ TEST_F(PercalCli, BadInputExitsWithTwoAndWritesNothing) {
 TEST_F(PercalCli, DatasetUndistortAndHorizonRun) {
   std::filesystem::create_directories(dir / "panos");
   std::filesystem::copy_file(pano, dir / "panos/p.exr");
-  Result r = Percal("dataset " + dir / "panos" + " --out " + dir / "ds" + " --per-pano 2 --seed 3 --height 16 --progress");
-  ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("ETA"), std::string::npos) << "--progress draws the bar";
+  PercalRun r = Percal("dataset " + dir / "panos" + " --out " + dir / "ds" + " --per-pano 2 --seed 3 --height 16 --progress");
+  ASSERT_EQ(r.exit_code, 0) << r.output();
+  EXPECT_NE(r.output().find("ETA"), std::string::npos) << "--progress draws the bar";
   EXPECT_TRUE(std::filesystem::exists(dir / "ds/p-1.jpg"));
   EXPECT_TRUE(std::filesystem::exists(dir / "ds/p-1.json"));
   r = Percal("dataset " + dir / "panos" + " --metadata " + dir / "ds" + " --out " + dir / "ds2");
-  EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_EQ(r.output.find("ETA"), std::string::npos) << "no bar when stderr is not a terminal";
+  EXPECT_EQ(r.exit_code, 0) << r.output();
+  EXPECT_EQ(r.output().find("ETA"), std::string::npos) << "no bar when stderr is not a terminal";
   EXPECT_TRUE(std::filesystem::exists(dir / "ds2/p-0.jpg"));
   // A sampler config: square crops only; --height overrides its height.
-  WriteTextAtomic(R"({"aspect_ratios": [{"w": 1, "h": 1, "p": 1}], "portrait_probability": 0, "height": 64})", dir / "sampler.json");
+  common::WriteFileAtomically(dir / "sampler.json", R"({"aspect_ratios": [{"w": 1, "h": 1, "p": 1}], "portrait_probability": 0, "height": 64})");
   r = Percal("dataset " + dir / "panos" + " --out " + dir / "ds3" + " --per-pano 1 --height 20 --config " + dir / "sampler.json");
-  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << r.output();
   OIIO::ImageBuf square(dir / "ds3/p-0.jpg");
   ASSERT_TRUE(square.init_spec(dir / "ds3/p-0.jpg", 0, 0));
   EXPECT_EQ(square.spec().width, 20);
   EXPECT_EQ(square.spec().height, 20);
-  WriteTextAtomic(R"({"heigth": 64})", dir / "typo.json");
+  common::WriteFileAtomically(dir / "typo.json", R"({"heigth": 64})");
   r = Percal("dataset " + dir / "panos" + " --out " + dir / "ds4 --config " + dir / "typo.json");
-  EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("heigth"), std::string::npos) << r.output;
+  EXPECT_EQ(r.exit_code, 2) << r.output();
+  EXPECT_NE(r.output().find("heigth"), std::string::npos) << r.output();
   EXPECT_FALSE(std::filesystem::exists(dir / "ds4"));
-  ASSERT_EQ(Percal(Crop("--out " + dir / "c.png")).code, 0);
+  ASSERT_EQ(Percal(Crop("--out " + dir / "c.png")).exit_code, 0);
   r = Percal("undistort " + dir / "c.png" + " --hfov 70 --xi 0.3 --out-hfov 60 --out " + dir / "u.png");
-  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.exit_code, 0) << r.output();
   r = Percal("horizon " + dir / "c.png" + " --hfov 70 --xi 0.3 --pitch 5 --roll 2 --out " + dir / "h.png");
-  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.exit_code, 0) << r.output();
   EXPECT_TRUE(std::filesystem::exists(dir / "u.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "h.png"));
 }

@@ -16,4 +16,4 @@ find_program(PERCAL_NODE node REQUIRED)
 add_test(NAME study_server_e2e
   COMMAND ${PERCAL_NODE} ${CMAKE_SOURCE_DIR}/tests/e2e/study_e2e.js $<TARGET_FILE:percal> $<TARGET_FILE:make_test_set>
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/e2e)
-set_tests_properties(study_server_e2e PROPERTIES LABELS study_server TIMEOUT 180)
+set_tests_properties(study_server_e2e PROPERTIES LABELS "study_server;e2e;slow" TIMEOUT 180)
