@@ -21,4 +21,3 @@ add_library(percal_analysis
 target_include_directories(percal_analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_analysis PUBLIC percal_measure percal_camera Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE SQLite::SQLite3 Threads::Threads PkgConfig::HTTPLIB)
-target_compile_definitions(percal_analysis PRIVATE PERCAL_PLOTS_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plots.py")

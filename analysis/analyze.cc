@@ -3,17 +3,9 @@
 #include <ctime>
 
 #include "analysis/parameter_axes.h"
+#include "common/utc_time.h"
 
 namespace percal::analysis {
-
-namespace {
-std::string TodayUtc() {
-  const std::time_t now = std::time(nullptr);
-  char buf[16];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d", std::gmtime(&now));
-  return buf;
-}
-}  // namespace
 
 measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const BootstrapResult& bootstrap,
                               const std::string& study, long answers, const std::string& source) {
@@ -43,7 +35,7 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
         {"study", study},
         {"answers", plane_answers},
         {"answers_total", answers},
-        {"date", TodayUtc()},
+        {"date", common::UtcToday()},
         {"fit", "binomial-ml piecewise-linear, lapse-corrected"},
         {"fit_details",
          "per ground-truth bin (7 bins): m(e) = min(1, 0.5 + s|e|), separate s for e<0 and e>0; share = lapse/2 + "

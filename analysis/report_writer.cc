@@ -1,5 +1,7 @@
 #include "analysis/report_writer.h"
-#include "measure/atomic_file.h"
+#include "common/atomic_file.h"
+#include "common/resource_dir.h"
+#include "common/shell_quote.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,15 +14,11 @@
 #include "analysis/parameter_axes.h"
 #include "analysis/robust_stats.h"
 
-#ifndef PERCAL_PLOTS_SCRIPT
-#define PERCAL_PLOTS_SCRIPT "analysis/plots.py"
-#endif
-
 namespace percal::analysis {
 
 namespace fs = std::filesystem;
 
-using measure::WriteFileAtomically;
+using common::WriteFileAtomically;
 
 namespace {
 
@@ -258,12 +256,13 @@ ReportOutcome WriteAnalysisReport(const AnalysisResult& r, const ResponseTable& 
 
   ReportOutcome outcome;
   if (options.figures) {
-    const std::string script = options.plots_script.empty() ? PERCAL_PLOTS_SCRIPT : options.plots_script;
+    const std::string script = options.plots_script.empty() ? common::ResourcePath("analysis/plots.py").string() : options.plots_script;
     if (!fs::exists(script)) {
       outcome.figures_message = "plotting script " + script + " not found";
     } else {
-      const std::string cmd = "'" + options.python + "' '" + script + "' '" + out_dir + "' > '" +
-                              (fs::path(out_dir) / "figures" / "plots.log").string() + "' 2>&1";
+      using common::ShellQuote;
+      const std::string cmd = ShellQuote(options.python) + " " + ShellQuote(script) + " " + ShellQuote(out_dir) + " > " +
+                              ShellQuote((fs::path(out_dir) / "figures" / "plots.log").string()) + " 2>&1";
       const int rc = std::system(cmd.c_str());
       outcome.figures_drawn = rc == 0;
       if (rc != 0) outcome.figures_message = "plots.py failed (see figures/plots.log); needs python3-matplotlib";

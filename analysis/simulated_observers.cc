@@ -1,5 +1,5 @@
 #include "analysis/simulated_observers.h"
-#include "measure/atomic_file.h"
+#include "common/atomic_file.h"
 
 #include <sqlite3.h>
 
@@ -216,11 +216,11 @@ void WriteSimulatedStimulusSet(const std::vector<StimulusInfo>& stimuli, const s
         {"images", {{"gt", gt}, {"perturbed", other}}}};
     manifest += j.dump() + "\n";
   }
-  measure::WriteFileAtomically((fs::path(dir) / "manifest.jsonl").string(), manifest);
+  common::WriteFileAtomically((fs::path(dir) / "manifest.jsonl").string(), manifest);
 }
 
 void WriteAnswersCsv(const ResponseTable& t, const std::string& path) {
-  measure::WriteFileAtomically(path, [&](std::ostream& out) {
+  common::WriteFileAtomically(path, [&](std::ostream& out) {
     std::string buf;
     for (int c = 0; c < kExportColumnCount; ++c) buf += std::string(c ? "," : "") + kExportColumns[c];
     buf += '\n';
@@ -237,9 +237,8 @@ void WriteAnswersCsv(const ResponseTable& t, const std::string& path) {
   });
 }
 
-void WriteAnswersDatabase(const ResponseTable& t, const std::string& path, const std::string& schema_version) {
-  const std::string tmp = path + ".tmp";
-  std::remove(tmp.c_str());
+// Writes the database at `tmp` (a fresh name: WriteAnswersDatabase moves it into place).
+static void WriteAnswersDatabaseAt(const ResponseTable& t, const std::string& tmp, const std::string& schema_version) {
   sqlite3* db = nullptr;
   if (sqlite3_open(tmp.c_str(), &db) != SQLITE_OK) throw std::runtime_error(tmp + ": cannot create");
   auto exec = [&](const std::string& sql) {
@@ -275,7 +274,10 @@ void WriteAnswersDatabase(const ResponseTable& t, const std::string& path, const
   sqlite3_finalize(st);
   exec("COMMIT");
   sqlite3_close(db);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename into place");
+}
+
+void WriteAnswersDatabase(const ResponseTable& t, const std::string& path, const std::string& schema_version) {
+  common::WriteAtomically(path, [&](const std::string& tmp) { WriteAnswersDatabaseAt(t, tmp, schema_version); });
 }
 
 }  // namespace percal::analysis

@@ -1,5 +1,5 @@
 // Samples crop cameras with the dataset distributions of the authors' public generator
-// (../shared/DESIGN.md). Every distribution is configurable: CropSamplerConfig::FromJson reads
+// (docs/design.md). Every distribution is configurable: CropSamplerConfig::FromJson reads
 // a config file whose keys mirror the fields below; missing keys keep the defaults.
 #pragma once
 
@@ -25,7 +25,7 @@ struct CropSamplerConfig {
   double sensor_height_landscape_mm = 24;  // sensor extent along the image height
   double sensor_height_portrait_mm = 36;
   // How the focal in pixels follows from the 35 mm focal: "width" f_px = f_mm * W / 36
-  // (../shared/DESIGN.md), or "sensor_height" f_px = f_mm * H / sensor height (what the
+  // (docs/design.md), or "sensor_height" f_px = f_mm * H / sensor height (what the
   // authors' published metadata shows: f_px = f_mm * H / 24 for a landscape crop).
   std::string focal_px_rule = "width";
   int yaw_sectors = 7;                  // crop i takes yaw uniform in sector i mod 7

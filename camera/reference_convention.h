@@ -1,5 +1,5 @@
 // The authors' public crop generator (`crop_distortion`) and its metadata, as facts to
-// interoperate with (see ../shared/DESIGN.md). percal's own conventions are in camera.h.
+// interoperate with (see docs/design.md). percal's own conventions are in camera.h.
 //
 // Reference camera frame: x right, y UP, z forward; a crop pixel with index (i, j) looks along
 //   the lifted ray of X = (i - W/2)/f, Y = -(j - H/2)/f (no half-pixel centre offset).

@@ -6,6 +6,7 @@
 
 #include "cli/commands.h"
 #include "cli/run_cli.h"
+#include "common/hex_token.h"
 #include "study_server/answers_export.h"
 #include "study_server/point_picker.h"
 #include "study_server/study_server.h"
@@ -14,12 +15,7 @@ namespace percal::cli {
 
 namespace {
 
-std::string RandomAdminToken() {
-  std::random_device rd;
-  std::string t;
-  for (int i = 0; i < 32; ++i) t += "0123456789abcdef"[rd() & 15u];
-  return t;
-}
+std::string RandomAdminToken() { return common::RandomHexToken(32); }
 
 // Blocks SIGINT/SIGTERM in every thread and stops `stop` from a thread that waits for them.
 template <typename Stoppable>
@@ -50,7 +46,7 @@ int RunServe(int argc, char** argv) {
   app.add_option("--port", port, "TCP port (0: any free port)")->capture_default_str();
   app.add_option("--host", host, "address to listen on")->capture_default_str();
   app.add_option("--admin-token", admin_token, "token for /admin (default: random, printed)");
-  app.add_option("--web-dir", web_dir, "web client folder (default: the source tree's study_server/web)");
+  app.add_option("--web-dir", web_dir, "web client folder (default: study_server/web in percal's resources)");
   return RunCli(app, argc, argv, [&] {
     using namespace percal::study_server;
     const auto config = StudyConfig::FromFile(config_path);

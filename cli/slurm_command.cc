@@ -10,6 +10,7 @@
 
 #include "cli/commands.h"
 #include "cli/run_cli.h"
+#include "common/self_executable.h"
 #include "stimuli/slurm/design_pairs.h"
 #include "stimuli/slurm/shard_merge.h"
 #include "stimuli/slurm/shard_status.h"
@@ -24,7 +25,7 @@ using namespace percal::stimuli;
 
 namespace {
 
-fs::path ThisExecutable() { return fs::read_symlink("/proc/self/exe"); }
+fs::path ThisExecutable() { return common::SelfExecutable(); }
 
 std::vector<std::string> SplitWords(const std::string& s) {
   std::istringstream in(s);
@@ -157,7 +158,7 @@ int RunSlurm(int argc, char** argv) {
       SaveShardPlan(run, plan);
       if (no_submit) {
         for (const char* sub : {"logs", "tasks", "shards"}) fs::create_directories(run.root / sub);
-        WriteFileAtomically(run.Script(), SbatchScript(run, plan, ThisExecutable()));
+        common::WriteFileAtomically(run.Script(), SbatchScript(run, plan, ThisExecutable()));
         std::cout << "wrote " << run.Script().string() << "\nsubmit with: sbatch --array="
                   << ArraySpec(InspectRun(run).ShardsToSubmit(), res.max_running) << " " << run.Script().string()
                   << "\n(or `percal slurm resubmit " << run.root.string() << "`, which records the job for status)\n";

@@ -12,7 +12,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "stimuli/atomic_file.h"
+#include "common/atomic_file.h"
+#include "common/self_executable.h"
 
 extern char** environ;
 
@@ -24,7 +25,7 @@ namespace {
 
 void WriteAtomically(const fs::path& path, const std::string& text) {
   fs::create_directories(path.parent_path());
-  stimuli::WriteFileAtomically(path.string(), text);
+  common::WriteFileAtomically(path.string(), text);
 }
 
 std::string ReadFile(const fs::path& path) {
@@ -96,7 +97,7 @@ std::vector<Stage> PlanBuildStages(const StudyFile& study) {
   return stages;
 }
 
-std::string SelfBinary() { return fs::read_symlink("/proc/self/exe").string(); }
+std::string SelfBinary() { return common::SelfExecutable().string(); }
 
 int SpawnPercal(const std::string& binary, const std::vector<std::string>& args) {
   std::vector<std::string> all = {binary};

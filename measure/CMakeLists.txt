@@ -1,8 +1,7 @@
 # percal_measure: the measure model (load/save/import), evaluation, scoring predictions,
-# method comparison. See ../shared/DESIGN.md.
+# method comparison. See docs/design.md.
 find_package(Qhull CONFIG REQUIRED)  # Debian libqhull-dev: reproduces scipy's Delaunay
 add_library(percal_measure
-  atomic_file.cc
   measure_model.cc
   plane_evaluator.cc
   delaunay_cells.cc
@@ -16,7 +15,7 @@ add_library(percal_measure
   prediction_scoring.cc
   score_report.cc)
 target_include_directories(percal_measure PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(percal_measure PUBLIC percal_camera Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Qhull::qhull_r)
-# The figure script lives next to the sources (run with /usr/bin/python3 + matplotlib).
-target_compile_definitions(percal_measure PRIVATE PERCAL_MEASURE_SCRIPT_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(percal_measure PUBLIC percal_common percal_camera Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Qhull::qhull_r)
+# The figure script (plot_cumulative.py, run with /usr/bin/python3 + matplotlib) is found
+# through common/resource_dir.h.
 add_subdirectory(python)

@@ -1,5 +1,5 @@
 #include "measure/measure_model.h"
-#include "measure/atomic_file.h"
+#include "common/atomic_file.h"
 
 #include <cmath>
 #include <cstdio>
@@ -251,7 +251,7 @@ void SaveMeasure(const Measure& m, const std::string& path) {
   for (const auto& [p, plane] : m.planes)
     if (const auto why = CheckPlane(plane, p); !why.empty())
       throw std::invalid_argument(std::string("refusing to save an invalid ") + ParameterName(p) + " plane: " + why);
-  WriteFileAtomically(path, MeasureToJson(m).dump(1) + "\n");
+  common::WriteFileAtomically(path, MeasureToJson(m).dump(1) + "\n");
 }
 
 }  // namespace percal::measure

@@ -1,5 +1,7 @@
 #include "measure/score_report.h"
-#include "measure/atomic_file.h"
+#include "common/atomic_file.h"
+#include "common/resource_dir.h"
+#include "common/shell_quote.h"
 
 #include <algorithm>
 #include <cmath>
@@ -57,11 +59,7 @@ std::string Num(double x, int precision = 6) {
   return s.str();
 }
 
-std::string ShellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+using common::ShellQuote;
 
 }  // namespace
 
@@ -243,7 +241,7 @@ ReportFiles WriteScoreReport(const ScoredPredictions& scored, const std::string&
     std::ostringstream s;
     f(s);
     const std::string path = (std::filesystem::path(dir) / name).string();
-    WriteFileAtomically(path, s.str());
+    common::WriteFileAtomically(path, s.str());
     files.written.push_back(path);
   };
   write("scores.csv", [&](std::ostream& o) { WriteScoresCsv(scored, o); });
@@ -253,7 +251,7 @@ ReportFiles WriteScoreReport(const ScoredPredictions& scored, const std::string&
   if (tables) PrintSummary(summary, diffs, *tables);
   if (plot) {
     const auto prefix = std::filesystem::path(dir) / "cumulative";
-    const std::string cmd = "/usr/bin/python3 " + ShellQuote(PERCAL_MEASURE_SCRIPT_DIR "/plot_cumulative.py") + " " +
+    const std::string cmd = "/usr/bin/python3 " + ShellQuote(common::ResourcePath("measure/plot_cumulative.py").string()) + " " +
                             ShellQuote(prefix.string() + ".csv") + " " + ShellQuote(prefix.string());
     if (std::system(cmd.c_str()) != 0) {
       files.figure_error = "drawing the figure failed: " + cmd;

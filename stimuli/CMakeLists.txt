@@ -1,6 +1,6 @@
 # percal_stimuli: panorama crops (the equirectangular sampler), image I/O, datasets, undistortion,
 # horizon overlays; object insertion (render jobs, Blender driver, lens warp, alignment,
-# compositing), designs and stimulus sets. See ../shared/DESIGN.md for what else belongs here.
+# compositing), designs and stimulus sets. See docs/design.md (Layout) for what else belongs here.
 add_library(percal_stimuli
   equirect_image.cc
   equirect_sampler.cc
@@ -20,14 +20,11 @@ add_library(percal_stimuli
   composite.cc
   camera_json.cc
   design.cc
-  atomic_file.cc
   stimulus_set.cc)
 target_include_directories(percal_stimuli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(percal_stimuli PUBLIC percal_camera OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Eigen3::Eigen Threads::Threads)
+target_link_libraries(percal_stimuli PUBLIC percal_common percal_camera OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Eigen3::Eigen Threads::Threads)
 # No errno from sqrt and no FP traps: lets the branch-free sampler loops vectorize.
 target_compile_options(percal_stimuli PRIVATE -fno-math-errno -fno-trapping-math)
-target_compile_definitions(percal_stimuli PRIVATE PERCAL_RENDERER_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/renderer_scripts"
-  PERCAL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 # Sharded renders on Slurm or by hand (percal slurm): its own target, it drives percal render.
 add_subdirectory(slurm)

@@ -20,6 +20,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/resource_dir.h"
+#include "common/shell_quote.h"
+
 namespace percal::stimuli {
 
 namespace fs = std::filesystem;
@@ -112,11 +115,7 @@ std::string CaptureOutput(const std::string& command) {
   return out;
 }
 
-std::string ShellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+using common::ShellQuote;
 
 }  // namespace
 
@@ -139,7 +138,7 @@ BlenderInstallation FindBlender(const BlenderOptions& options) {
   inst.script = options.script;
   if (inst.script.empty()) {
     const char* env = std::getenv("PERCAL_RENDERER_SCRIPTS");
-    inst.script = std::string(env && *env ? env : PERCAL_RENDERER_SCRIPTS_DIR) + "/render_jobs.py";
+    inst.script = (env && *env ? fs::path(env) : common::ResourcePath("renderer_scripts")).string() + "/render_jobs.py";
   }
   if (!fs::is_regular_file(inst.script)) throw std::invalid_argument("renderer script not found: " + inst.script);
   return inst;

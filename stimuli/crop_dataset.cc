@@ -8,6 +8,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "common/atomic_file.h"
 #include "stimuli/progress_bar.h"
 
 namespace percal::stimuli {
@@ -69,7 +70,7 @@ DatasetSummary RenderRecords(const std::vector<std::string>& panoramas,
       const fs::path image = fs::path(out_dir) / r->crop_name;
       WriteCrop(crop, image.string(), "", options.crop);
       if (write_metadata)
-        WriteTextAtomic(camera::ToReferenceJson(*r).dump() + "\n", fs::path(image).replace_extension(".json").string());
+        common::WriteFileAtomically(fs::path(image).replace_extension(".json").string(), camera::ToReferenceJson(*r).dump() + "\n");
       ++summary.crops;
       bar.Step();
     }

@@ -11,7 +11,7 @@
 #include "camera/field_of_view.h"
 #include "camera/horizon.h"
 #include "camera/reference_convention.h"
-#include "stimuli/atomic_file.h"
+#include "common/atomic_file.h"
 #include "stimuli/camera_json.h"
 #include "stimuli/render_job.h"
 
@@ -261,7 +261,7 @@ Design LoadDesign(const std::string& path) {
   }
 }
 
-void SaveDesign(const Design& design, const std::string& path) { WriteFileAtomically(path, design.ToJson().dump(1) + "\n"); }
+void SaveDesign(const Design& design, const std::string& path) { common::WriteFileAtomically(path, design.ToJson().dump(1) + "\n"); }
 
 // ---- drawing ----
 

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "common/atomic_file.h"
 #include "stimuli/equirect_image.h"
 
 namespace percal::stimuli {
@@ -38,13 +39,6 @@ float SrgbFromLinear(float x) {
   return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
 }
 
-std::string TemporarySibling(const std::string& path) {
-  static std::atomic<int> counter{0};
-  const fs::path p(path);
-  const std::string name = "." + p.stem().string() + ".tmp" + std::to_string(getpid()) + "-" +
-                           std::to_string(counter++) + p.extension().string();
-  return (p.parent_path() / name).string();
-}
 }  // namespace
 
 OIIO::ImageBuf ToDisplay(const OIIO::ImageBuf& linear, const DisplayEncoding& e) {
@@ -83,43 +77,15 @@ void CheckWritableImagePath(const std::string& path) {
     throw std::invalid_argument("output folder '" + parent.string() + "' does not exist");
 }
 
-void WriteImageAtomic(const OIIO::ImageBuf& image, const std::string& path) {
+void WriteImageAtomic(const OIIO::ImageBuf& image, const std::string& path, int jpeg_quality) {
   CheckWritableImagePath(path);
-  const std::string tmp = TemporarySibling(path);
   const OIIO::TypeDesc format = IsLinearImagePath(path) ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::UINT8;
   OIIO::ImageBuf copy;
   copy.copy(image, format == OIIO::TypeDesc::HALF && OIIO::Strutil::iends_with(path, ".hdr") ? OIIO::TypeDesc::FLOAT : format);
-  if (!copy.write(tmp)) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw std::runtime_error("cannot write '" + path + "': " + copy.geterror());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error("cannot move the written image into place at '" + path + "'");
-  }
-}
-
-void WriteTextAtomic(const std::string& text, const std::string& path) {
-  const std::string tmp = TemporarySibling(path);
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    f.flush();
-    if (!f) {
-      std::error_code ignored;
-      fs::remove(tmp, ignored);
-      throw std::runtime_error("cannot write '" + path + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error("cannot move '" + path + "' into place");
-  }
+  if (jpeg_quality > 0) copy.specmod().attribute("Compression", "jpeg:" + std::to_string(jpeg_quality));
+  common::WriteAtomically(path, [&](const std::string& tmp) {
+    if (!copy.write(tmp)) throw std::runtime_error("cannot write '" + path + "': " + copy.geterror());
+  });
 }
 
 OIIO::ImageBuf LoadLinearImage(const std::string& path) {

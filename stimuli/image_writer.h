@@ -37,11 +37,10 @@ void CheckWritableImagePath(const std::string& path);
 // True for file types stored as linear float (.exr, .hdr).
 bool IsLinearImagePath(const std::string& path);
 
-// Writes `image` to `path` atomically (temporary name + rename). Display paths get uint8,
-// linear paths half float. Throws std::runtime_error on failure (nothing left behind).
-void WriteImageAtomic(const OIIO::ImageBuf& image, const std::string& path);
-// Writes text atomically, same guarantees.
-void WriteTextAtomic(const std::string& text, const std::string& path);
+// Writes `image` to `path` atomically (common/atomic_file.h). Display paths get uint8,
+// linear paths half float; `jpeg_quality` 1-100 for JPEG files (0: OpenImageIO's default).
+// Throws std::runtime_error on failure (nothing left behind). Text files: common::WriteFileAtomically.
+void WriteImageAtomic(const OIIO::ImageBuf& image, const std::string& path, int jpeg_quality = 0);
 
 // Loads any image as linear float (sRGB-encoded files decoded); throws std::invalid_argument.
 OIIO::ImageBuf LoadLinearImage(const std::string& path);

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "camera/field_of_view.h"
+#include "common/resource_dir.h"
 #include "stimuli/shadow_region.h"
 
 namespace percal::stimuli {
@@ -42,7 +43,7 @@ const std::vector<std::string>& BuiltinObjects() {
 
 std::string StanfordBunnyMesh() {
   const char* env = std::getenv("PERCAL_BUNNY_MESH");
-  return env && *env ? env : std::string(PERCAL_DATA_DIR) + "/generated/stanford_bunny.obj";
+  return env && *env ? env : common::ResourcePath("data/generated/stanford_bunny.obj").string();
 }
 
 double FootprintRadius(const ObjectSpec& object) {

@@ -14,10 +14,11 @@
 #include <thread>
 
 #include "stimuli/align.h"
-#include "stimuli/atomic_file.h"
+#include "common/atomic_file.h"
 #include "stimuli/camera_json.h"
 #include "stimuli/composite.h"
 #include "stimuli/equirect_sampler.h"
+#include "stimuli/image_writer.h"
 #include "stimuli/lens_warp.h"
 #include "stimuli/progress_bar.h"
 #include "stimuli/render_layers.h"
@@ -100,8 +101,8 @@ void FinishPair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob
   const OIIO::ImageBuf gt_image = ToneMapEncode(CompositeLinear(gt, background), exposure);
   const OIIO::ImageBuf p_image = ToneMapEncode(CompositeLinear(pert, background), exposure);
   const std::string gt_rel = "images/" + pair.id + "_gt" + ext, p_rel = "images/" + pair.id + "_perturbed" + ext;
-  WriteImageAtomically((out / gt_rel).string(), gt_image);
-  WriteImageAtomically((out / p_rel).string(), p_image);
+  WriteImageAtomic(gt_image, (out / gt_rel).string(), 95);
+  WriteImageAtomic(p_image, (out / p_rel).string(), 95);
   json record = {{"id", pair.id}, {"kind", pair.kind}, {"experiment", pair.experiment},
                  {"panorama", fs::path(pair.panorama.path).filename().string()},
                  {"scene", {{"type", pair.panorama.scene.type}, {"indoor", pair.panorama.scene.indoor}, {"tags", pair.panorama.scene.tags}}},
@@ -112,7 +113,7 @@ void FinishPair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob
                  {"object_height_fraction", pair.height_fraction}, {"mean_brightness", MeanBrightness(gt_image)},
                  {"sentinel", pair.sentinel.empty() ? json(nullptr) : json(pair.sentinel)},
                  {"images", {{"gt", gt_rel}, {"perturbed", p_rel}}}};
-  WriteFileAtomically(PairRecordPath(out, pair.id), record.dump() + "\n");
+  common::WriteFileAtomically(PairRecordPath(out, pair.id), record.dump() + "\n");
 }
 
 void WriteManifest(const Design& design, const fs::path& out) {
@@ -122,7 +123,7 @@ void WriteManifest(const Design& design, const fs::path& out) {
     std::ifstream in(PairRecordPath(out, p.id));
     lines += json::parse(in).dump() + "\n";
   }
-  WriteFileAtomically((out / "manifest.jsonl").string(), lines);
+  common::WriteFileAtomically((out / "manifest.jsonl").string(), lines);
 }
 
 }  // namespace
@@ -275,7 +276,7 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
   std::sort(report.failures.begin(), report.failures.end());
   for (const auto& [id, reason] : report.failures) failures += json({{"id", id}, {"reason", reason}}).dump() + "\n";
   if (!failures.empty())
-    WriteFileAtomically((out / "failures.jsonl").string(), failures);
+    common::WriteFileAtomically((out / "failures.jsonl").string(), failures);
   else if (fs::exists(out / "failures.jsonl"))
     fs::remove(out / "failures.jsonl");
   return report;
@@ -318,10 +319,10 @@ int MergeStimulusSets(const std::vector<std::string>& sets, const std::string& o
       fs::create_hard_link(src, dst, ec);
       if (ec) fs::copy_file(src, dst);
     }
-    WriteFileAtomically((out / "pairs" / (id + ".json")).string(), r.dump() + "\n");
+    common::WriteFileAtomically((out / "pairs" / (id + ".json")).string(), r.dump() + "\n");
     lines += r.dump() + "\n";
   }
-  WriteFileAtomically((out / "manifest.jsonl").string(), lines);
+  common::WriteFileAtomically((out / "manifest.jsonl").string(), lines);
   return int(records.size());
 }
 

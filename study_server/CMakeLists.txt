@@ -14,5 +14,4 @@ add_library(percal_study_server
   study_server.cc
   point_picker.cc)
 target_include_directories(percal_study_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(percal_study_server PRIVATE PERCAL_STUDY_WEB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/web")
-target_link_libraries(percal_study_server PUBLIC SQLite::SQLite3 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(percal_study_server PUBLIC percal_common SQLite::SQLite3 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "common/atomic_file.h"
 #include "study_server/schema.h"
 
 namespace percal::study_server {
@@ -72,15 +73,7 @@ void ExportAnswersToFile(const std::string& db_path, ExportFormat format, const 
   const int version = SchemaVersion(db);
   if (version != kSchemaVersion)
     throw std::invalid_argument("'" + db_path + "' has schema version " + std::to_string(version) + "; run `percal serve` on it once to migrate (this percal writes " + std::to_string(kSchemaVersion) + ")");
-  const std::string tmp = out_path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw std::invalid_argument("cannot write '" + tmp + "'");
-    ExportAnswers(db, format, out);
-    out.flush();
-    if (!out) throw std::runtime_error("writing '" + tmp + "' failed");
-  }
-  std::filesystem::rename(tmp, out_path);
+  common::WriteFileAtomically(out_path, [&](std::ostream& out) { ExportAnswers(db, format, out); });
 }
 
 }  // namespace percal::study_server

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "common/atomic_file.h"
 #include "study_server/study_server.h"
 
 namespace percal::study_server {
@@ -79,15 +80,12 @@ int PointPicker::Bind(const std::string& host, int port) {
 }
 
 void PointPicker::Save() {
-  const auto tmp = points_path_.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    // crops_dir lets `percal design` find each crop's metadata (its camera and panorama).
-    out << nlohmann::json{{"format", "percal-points"}, {"version", 1},
-                          {"crops_dir", std::filesystem::absolute(crops_dir_).string()}, {"points", points_}}.dump(2) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-  }
-  std::filesystem::rename(tmp, points_path_);
+  // crops_dir lets `percal design` find each crop's metadata (its camera and panorama).
+  common::WriteFileAtomically(points_path_.string(),
+                              nlohmann::json{{"format", "percal-points"}, {"version", 1},
+                                             {"crops_dir", std::filesystem::absolute(crops_dir_).string()}, {"points", points_}}
+                                      .dump(2) +
+                                  "\n");
 }
 
 }  // namespace percal::study_server

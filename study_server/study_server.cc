@@ -3,15 +3,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/hex_token.h"
+#include "common/resource_dir.h"
 #include "study_server/answers_export.h"
-
-#ifndef PERCAL_STUDY_WEB_DIR
-#error "PERCAL_STUDY_WEB_DIR must be defined by the build"
-#endif
 
 namespace percal::study_server {
 
-std::filesystem::path DefaultWebDir() { return PERCAL_STUDY_WEB_DIR; }
+std::filesystem::path DefaultWebDir() { return common::ResourcePath("study_server/web"); }
 
 void ReplyJson(httplib::Response& res, int status, const nlohmann::json& body) {
   res.status = status;
@@ -64,7 +62,7 @@ std::string GetId(const nlohmann::json& j, const char* key, bool required) {
 }
 
 bool IsHitId(const std::string& s) {
-  return s.size() == 32 && s.find_first_not_of("0123456789abcdef") == std::string::npos;
+  return common::IsHexToken(s, 32);
 }
 
 bool ConstantTimeEquals(const std::string& a, const std::string& b) {

@@ -7,6 +7,8 @@
 #include <map>
 #include <unordered_set>
 
+#include "common/hex_token.h"
+#include "common/utc_time.h"
 #include "study_server/schema.h"
 
 namespace percal::study_server {
@@ -15,15 +17,7 @@ int64_t SystemNowMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-std::string IsoUtc(int64_t ms) {
-  const std::time_t secs = static_cast<std::time_t>(ms / 1000);
-  std::tm tm{};
-  gmtime_r(&secs, &tm);
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
-                tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms % 1000));
-  return buf;
-}
+std::string IsoUtc(int64_t ms) { return common::IsoUtcMillis(ms); }
 
 namespace {
 
@@ -120,10 +114,7 @@ std::map<std::string, int64_t> StudyStore::AssignmentCounts() {
 }
 
 std::string StudyStore::RandomToken(int hex_chars) {
-  static const char* kHex = "0123456789abcdef";
-  std::string s;
-  for (int i = 0; i < hex_chars; ++i) s += kHex[secure_() & 15u];
-  return s;
+  return common::HexToken(hex_chars, [this] { return static_cast<unsigned>(secure_()); });
 }
 
 void StudyStore::WithDatabase(const std::function<void(Database&)>& fn) {

@@ -87,7 +87,7 @@ MergeReport MergeShards(const RunLayout& run, const fs::path& out_arg) {
       }
       ++report.pairs_written;
     }
-    WriteFileAtomically(tmp / "manifest.jsonl", manifest.str());
+    common::WriteFileAtomically(tmp / "manifest.jsonl", manifest.str());
     fs::rename(tmp, out);
   } catch (...) {
     std::error_code ec;

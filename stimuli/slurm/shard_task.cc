@@ -92,7 +92,7 @@ int RunShardTask(const RunLayout& run, const ShardTaskOptions& options) {
   nlohmann::json record = {{"shard", k},         {"state", "running"},      {"job_id", options.job_id},
                            {"host", options.host}, {"cpus", options.cpus},  {"threads_per_worker", threads},
                            {"workers", plan.workers}, {"started_at", UtcNowIso8601()}, {"command", argv}};
-  WriteFileAtomically(run.TaskRecord(k), record.dump(1) + "\n");
+  common::WriteFileAtomically(run.TaskRecord(k), record.dump(1) + "\n");
   std::cerr << tag << ": " << options.cpus << " CPUs, " << plan.workers << " worker(s) x " << threads
             << " Blender thread(s) on " << options.host << "\n"
             << tag << ": " << CommandLineText(argv) << "\n";
@@ -129,7 +129,7 @@ int RunShardTask(const RunLayout& run, const ShardTaskOptions& options) {
       record["pairs"] = contents.done.size();
     }
   }
-  WriteFileAtomically(run.TaskRecord(k), record.dump(1) + "\n");
+  common::WriteFileAtomically(run.TaskRecord(k), record.dump(1) + "\n");
   std::cerr << tag << ": " << record["state"].get<std::string>()
             << (record.contains("message") ? " - " + record["message"].get<std::string>() : "") << "\n";
   return record["state"] == "complete" ? 0 : record["exit_code"].get<int>();

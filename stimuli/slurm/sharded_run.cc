@@ -120,7 +120,7 @@ ShardPlan LoadShardPlan(const RunLayout& run) {
 
 void SaveShardPlan(const RunLayout& run, const ShardPlan& plan) {
   fs::create_directories(run.root);
-  WriteFileAtomically(run.Plan(), plan.ToJson().dump(1) + "\n");
+  common::WriteFileAtomically(run.Plan(), plan.ToJson().dump(1) + "\n");
 }
 
 std::string ReadFile(const fs::path& path) {

@@ -18,7 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "stimuli/atomic_file.h"  // WriteFileAtomically, used with the run layout's paths
+#include "common/atomic_file.h"  // WriteFileAtomically, used with the run layout's paths
 
 namespace percal::stimuli {
 

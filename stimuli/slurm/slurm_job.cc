@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "common/shell_quote.h"
 #include "stimuli/slurm/subprocess.h"
 
 namespace percal::stimuli {
@@ -21,23 +22,9 @@ std::string Trim(std::string s) {
   return s;
 }
 
-// Single-quotes a word for the shell script.
-std::string ShellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+using common::ShellQuote;
 
 }  // namespace
-
-std::string UtcNowIso8601() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 std::string SbatchScript(const RunLayout& run, const ShardPlan& plan, const fs::path& percal_executable) {
   const auto& r = plan.resources;
@@ -81,7 +68,7 @@ Submission SubmitShards(const RunLayout& run, const ShardPlan& plan, const std::
   for (int k : shards)
     if (k < 1 || k > plan.shard_count) throw std::invalid_argument("no shard " + std::to_string(k));
   for (const char* sub : {"logs", "tasks", "shards"}) fs::create_directories(run.root / sub);
-  WriteFileAtomically(run.Script(), SbatchScript(run, plan, percal_executable));
+  common::WriteFileAtomically(run.Script(), SbatchScript(run, plan, percal_executable));
   const auto r = RunCapturingOutput(
       {"sbatch", "--parsable", "--array=" + ArraySpec(shards, plan.resources.max_running), run.Script().string()});
   if (r.exit_code == 127) throw std::runtime_error("sbatch not found: is this a Slurm login node?");

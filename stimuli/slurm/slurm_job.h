@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/utc_time.h"
 #include "stimuli/slurm/sharded_run.h"
 
 namespace percal::stimuli {
@@ -46,6 +47,6 @@ void WaitForJob(const RunLayout& run, double poll_seconds,
 // Sends `scancel` to one shard's task of an array job (tests and users stopping a task).
 void CancelShardTask(const std::string& job_id, int shard, const std::string& signal = "");
 
-std::string UtcNowIso8601();
+using common::UtcNowIso8601;  // the time stamps of submissions and task records
 
 }  // namespace percal::stimuli

@@ -13,7 +13,7 @@ namespace percal::camera {
 namespace {
 
 // The reference generator's pixel -> panorama (theta, phi), transcribed from its
-// documented steps (../shared/DESIGN.md), independently of percal's rotation code.
+// documented steps (docs/design.md), independently of percal's rotation code.
 Eigen::Vector2d ReferenceThetaPhi(double i, double j, int W, int H, double f, double xi, double az, double el, double roll) {
   const double X = (i - W / 2.0) / f, Y = -(j - H / 2.0) / f;
   const double r2 = X * X + Y * Y;

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "camera/field_of_view.h"
+#include "common/atomic_file.h"
 #include "stimuli/image_writer.h"
 #include "reference_crop.h"
 #include "synthetic_panorama.h"
@@ -145,21 +146,21 @@ TEST_F(Dataset, ReadsArraysOfRecordsAndNamesTheBadFile) {
   camera::Camera cam{32, 24, 30.0, 0.2, 0.1, 0.0, 0.5};
   all.push_back(camera::ToReferenceJson({"alpha", "one.png", cam}));
   all.push_back(camera::ToReferenceJson({"beta.png", "two.png", cam}));  // a full file name also resolves
-  WriteTextAtomic(all.dump(), out / "records.json");
+  common::WriteFileAtomically(out / "records.json", all.dump());
   EXPECT_EQ(RegenerateDataset(panos.path().string(), out / "records.json", again.path().string(), options).crops, 2);
   EXPECT_EQ(again.Entries(), (std::vector<std::string>{"one.png", "two.png"}));
 
   all.push_back(camera::ToReferenceJson({"gamma", "three.png", cam}));
-  WriteTextAtomic(all.dump(), out / "records.json");
+  common::WriteFileAtomically(out / "records.json", all.dump());
   EXPECT_THROW(RegenerateDataset(panos.path().string(), out / "records.json", again.path().string(), options), std::invalid_argument);
-  WriteTextAtomic("[\"alpha\", \"x.png\", {\"yaw\": 0}]", out / "broken.json");
+  common::WriteFileAtomically(out / "broken.json", "[\"alpha\", \"x.png\", {\"yaw\": 0}]");
   try {
     LoadMetadata(out / "broken.json");
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("broken.json"), std::string::npos);
   }
-  WriteTextAtomic(camera::ToReferenceJson({"alpha", "../escape.png", cam}).dump(), out / "escape.json");
+  common::WriteFileAtomically(out / "escape.json", camera::ToReferenceJson({"alpha", "../escape.png", cam}).dump());
   EXPECT_THROW(RegenerateDataset(panos.path().string(), out / "escape.json", again.path().string(), options), std::invalid_argument);
   EXPECT_THROW(ListPanoramas(out / "nope"), std::invalid_argument);
   WriteImageAtomic(SmoothPanorama(64, 32, 0.0f), panos / "alpha.hdr");  // a second "alpha"

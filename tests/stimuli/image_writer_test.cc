@@ -1,3 +1,4 @@
+#include "common/atomic_file.h"
 #include "stimuli/image_writer.h"
 
 #include <gtest/gtest.h>
@@ -55,7 +56,7 @@ TEST(ImageWriter, WritesAtomicallyAndLeavesNothingOnFailure) {
   EXPECT_THROW(WriteImageAtomic(img, dir / "x.notanimageformat"), std::invalid_argument);
   EXPECT_THROW(WriteImageAtomic(img, dir / "missing_folder/x.png"), std::invalid_argument);
   EXPECT_EQ(dir.Entries(), (std::vector<std::string>{"ok.png", "taken.png"}));
-  WriteTextAtomic("hello\n", dir / "t.json");
+  common::WriteFileAtomically(dir / "t.json", "hello\n");
   EXPECT_EQ(dir.Entries(), (std::vector<std::string>{"ok.png", "t.json", "taken.png"}));
 }
 
