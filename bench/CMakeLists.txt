@@ -13,7 +13,7 @@ target_link_libraries(bench_render PRIVATE percal_stimuli)
 # bench_server: 500 concurrent participants against the study server (per-answer commits vs group commit).
 # It reuses the tests' synthetic stimulus sets, so it needs PERCAL_BUILD_TESTS.
 if(TARGET percal_study_server_testing)
-  add_executable(bench_server bench_server.cc)
+  add_executable(bench_server bench_server.cc sync_timing_vfs.cc)
   target_link_libraries(bench_server PRIVATE percal_study_server percal_study_server_testing)
 endif()
 

@@ -16,10 +16,20 @@
 //              case that real participants do not produce.
 // usage: bench_server [--participants 500] [--rate 2500] [--seconds 8] [--threads 600] [--warm-sessions 0|1]
 //                     [--arrivals staggered|lockstep] [--modes per_answer,group]   (the ratio columns need the baseline first)
+//                     [--fsync-ms 0]
+// --fsync-ms X emulates a slower disk: every sync SQLite makes takes at least X ms (a sleep
+// after the real one, in a VFS over the default; see sync_timing_vfs.h). At X >= 5 the
+// per-answer baseline cannot keep up at all: run --modes group.
+// Yardstick: before the modes, an fsync probe (4 KiB write + fdatasync, 200 times, on the
+// benchmark's folder) tells a slow disk from a slow change; each mode also prints the WAL
+// syncs its commits made (timed in the VFS), the writer's CPU per answer and per HIT start,
+// and the distribution of group sizes.
 // --warm-sessions 1 creates every participant's first HIT before the timed window (the
 // answer path alone); 0 (default) lets HIT creation compete with answers inside it.
+#include <fcntl.h>
 #include <httplib.h>
 #include <pthread.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -37,6 +47,7 @@
 #include <vector>
 
 #include "study_server/study_server.h"
+#include "sync_timing_vfs.h"
 #include "synthetic_set.h"
 
 using namespace percal::study_server;
@@ -53,7 +64,33 @@ struct Result {
   std::vector<double> p99_by_second;  // by intended send time: where the tail comes from
   CommitterStats commits;  // group mode only
   double cpu_s = 0;        // process CPU (server and load generator) during the mode
+  std::vector<double> wal_sync_ms;  // every WAL sync of the mode, as timed in the VFS
 };
+
+// q-quantile of sorted values (0 when empty).
+double Quantile(const std::vector<double>& sorted, double q) {
+  return sorted.empty() ? 0.0 : sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))];
+}
+
+// The yardstick: `n` times a 4 KiB write at the end of a file and fdatasync, as a WAL commit
+// does; sorted durations in ms.
+std::vector<double> FsyncProbe(const std::filesystem::path& dir, int n) {
+  const auto path = dir / "fsync_probe";
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw std::runtime_error("fsync probe: cannot create " + path.string());
+  std::vector<char> page(4096, 'p');
+  std::vector<double> ms;
+  for (int i = 0; i < n; ++i) {
+    const auto t0 = Clock::now();
+    if (::pwrite(fd, page.data(), page.size(), static_cast<off_t>(i) * 4096) != 4096 || ::fdatasync(fd) != 0)
+      throw std::runtime_error("fsync probe: write or fdatasync failed");
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  ::close(fd);
+  std::filesystem::remove(path);
+  std::sort(ms.begin(), ms.end());
+  return ms;
+}
 
 double ProcessCpuSeconds() {
   timespec t{};
@@ -74,6 +111,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   config.commit_mode = mode == "group" ? CommitMode::kGroup : CommitMode::kPerAnswer;
   StudyStore store(db_path.string(), config);
   store.ImportStimuli(set);
+  percal::bench::TakeWalSyncTimes();  // from here on: this mode's syncs
   ServerOptions options;
   options.admin_token = "bench-admin-token";
   StudyServer server(store, set, options);
@@ -177,6 +215,8 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
 
   Result r;
   r.mode = mode;
+  r.wal_sync_ms = percal::bench::TakeWalSyncTimes();
+  std::sort(r.wal_sync_ms.begin(), r.wal_sync_ms.end());
   r.cpu_s = cpu_s, r.commits = commits;
   r.acked = static_cast<int64_t>(latencies.size());  // inside the window
   r.answers_per_s = static_cast<double>(r.acked) / elapsed;
@@ -209,7 +249,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   int participants = 500, threads = 600;
-  double rate = 2500, seconds = 8;
+  double rate = 2500, seconds = 8, fsync_ms = 0;
   bool warm_sessions = false, staggered = true;
   std::string modes = "per_answer,group";  // exploration: "group" alone
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -219,10 +259,12 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--warm-sessions")) warm_sessions = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--modes")) modes = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--fsync-ms") && std::atof(argv[i + 1]) >= 0) fsync_ms = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--arrivals") && (!std::strcmp(argv[i + 1], "staggered") || !std::strcmp(argv[i + 1], "lockstep")))
       staggered = !std::strcmp(argv[i + 1], "staggered");
     else return std::fprintf(stderr, "unknown option %s\n", argv[i]), 2;
   }
+  percal::bench::InstallSyncTimingVfs(fsync_ms);
   const auto dir = percal::study_server::testing::FreshTempDir("bench_server");
   percal::study_server::testing::SyntheticSetOptions so;
   so.trials = 3000, so.sentinels = 60, so.write_images = false;
@@ -233,17 +275,28 @@ int main(int argc, char** argv) {
               "arrivals %s\n",
               participants, rate, seconds, threads, std::thread::hardware_concurrency(), warm_sessions ? 1 : 0,
               staggered ? "staggered" : "lockstep");
+  const auto probe = FsyncProbe(dir, 200);
+  std::printf("yardstick: fsync probe (4 KiB write + fdatasync on the benchmark's folder, 200 times): median %.2f ms, p90 %.2f ms, "
+              "p99 %.2f ms; emulated minimum sync time (--fsync-ms) %.1f ms\n",
+              Quantile(probe, 0.5), Quantile(probe, 0.9), Quantile(probe, 0.99), fsync_ms);
   std::vector<Result> results;
   for (const char* mode : {"per_answer", "group"})
     if (modes.find(mode) != std::string::npos) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions, staggered));
-  std::printf("\n| mode | acked answers/s | p50 ms | p99 ms | max ms | lost | duplicated | stored unacked | retries | HITs | mean HIT start ms | answers/s vs baseline | p99 vs baseline |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-  for (const auto& r : results)
-    std::printf("| %s%s | %.0f | %.2f | %.2f | %.1f | %lld | %lld | %lld | %lld | %lld | %.1f | %.2fx | %.2fx |\n", r.mode.c_str(),
+  auto writer_us_per_answer = [](const Result& r) {
+    const auto& c = r.commits;
+    return c.costs.answers ? 1e3 * (c.cpu_ms - c.costs.start_cpu_ms) / static_cast<double>(c.costs.answers) : 0.0;
+  };
+  std::printf("\n| mode | acked answers/s | p50 ms | p99 ms | max ms | lost | duplicated | stored unacked | retries | HITs | mean HIT start ms "
+              "| writer CPU us/answer | WAL fsync p50 / p99 ms | answers/s vs baseline | p99 vs baseline |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const auto& r : results) {
+    const std::string cpu = r.commits.transactions ? std::to_string(static_cast<int>(std::lround(writer_us_per_answer(r)))) : "-";
+    std::printf("| %s%s | %.0f | %.2f | %.2f | %.1f | %lld | %lld | %lld | %lld | %lld | %.1f | %s | %.2f / %.2f | %.2fx | %.2fx |\n", r.mode.c_str(),
                 r.mode == "per_answer" ? " (baseline)" : "", r.answers_per_s, r.p50_ms, r.p99_ms, r.max_ms,
                 static_cast<long long>(r.lost), static_cast<long long>(r.duplicated), static_cast<long long>(r.unacknowledged_rows),
-                static_cast<long long>(r.retries), static_cast<long long>(r.hits), r.session_ms, r.answers_per_s / results[0].answers_per_s,
-                r.p99_ms / results[0].p99_ms);
+                static_cast<long long>(r.retries), static_cast<long long>(r.hits), r.session_ms, cpu.c_str(), Quantile(r.wal_sync_ms, 0.5),
+                Quantile(r.wal_sync_ms, 0.99), r.answers_per_s / results[0].answers_per_s, r.p99_ms / results[0].p99_ms);
+  }
   for (const auto& r : results)
     if (r.commits.transactions > 0)
       std::printf("%s: %lld transactions (one WAL fsync each), %.1f writes each, %.2f ms mean, %.1f ms max, writer busy %.0f ms (CPU %.0f ms); "
@@ -254,6 +307,28 @@ int main(int argc, char** argv) {
     else
       std::printf("%s: process CPU %.1f s\n", r.mode.c_str(), r.cpu_s);
   for (const auto& r : results) {
+    std::printf("%s: %zu WAL syncs, p50 %.2f ms, p90 %.2f ms, p99 %.2f ms, max %.2f ms (as timed in the VFS, emulated minimum included)\n",
+                r.mode.c_str(), r.wal_sync_ms.size(), Quantile(r.wal_sync_ms, 0.5), Quantile(r.wal_sync_ms, 0.9), Quantile(r.wal_sync_ms, 0.99),
+                r.wal_sync_ms.empty() ? 0.0 : r.wal_sync_ms.back());
+    const auto& c = r.commits;
+    if (!c.transactions) continue;
+    std::vector<double> commit_ms = c.commit_ms;
+    std::sort(commit_ms.begin(), commit_ms.end());
+    std::printf("%s: writer CPU %.1f us per answer (%lld answers), %.0f us per HIT start (%lld starts); COMMIT p50 %.2f ms, p99 %.2f ms\n",
+                r.mode.c_str(), writer_us_per_answer(r), static_cast<long long>(c.costs.answers),
+                c.costs.starts ? 1e3 * c.costs.start_cpu_ms / static_cast<double>(c.costs.starts) : 0.0, static_cast<long long>(c.costs.starts),
+                Quantile(commit_ms, 0.5), Quantile(commit_ms, 0.99));
+    // Group sizes in powers of two: share of transactions and of writes.
+    std::printf("%s: group sizes (writes per transaction): ", r.mode.c_str());
+    for (size_t lo = 1; lo < c.group_sizes.size(); lo *= 2) {
+      int64_t n = 0, w = 0;
+      for (size_t k = lo; k < std::min(2 * lo, c.group_sizes.size()); ++k) n += c.group_sizes[k], w += c.group_sizes[k] * static_cast<int64_t>(k);
+      if (n) std::printf("%zu-%zu: %.1f%% of transactions, %.1f%% of writes; ", lo, 2 * lo - 1, 100.0 * static_cast<double>(n) / static_cast<double>(c.transactions),
+                         100.0 * static_cast<double>(w) / static_cast<double>(c.writes));
+    }
+    std::printf("max %zu\n", c.group_sizes.empty() ? size_t{0} : c.group_sizes.size() - 1);
+  }
+  for (const auto& r : results) {
     std::printf("%s: p99 ms by second of the window:", r.mode.c_str());
     for (double ms : r.p99_by_second) std::printf(" %.1f", ms);
     std::printf("\n");
@@ -263,8 +338,10 @@ int main(int argc, char** argv) {
     std::printf("load average (1, 5, 15 min) before: %.2f %.2f %.2f, after the runs (counting this process' threads): %.2f %.2f %.2f\n",
                 load_before[0], load_before[1], load_before[2], load[0], load[1], load[2]);
   const auto& g = results.back();
-  const bool ok = g.answers_per_s >= 2000 && g.p99_ms < 50 && g.lost == 0 && g.duplicated == 0;
-  std::printf("\ntarget (group): >= 2000 answers/s, p99 < 50 ms, 0 lost, 0 duplicated: %s\n", ok ? "MET" : "NOT MET");
+  const bool cpu_ok = g.commits.transactions == 0 || writer_us_per_answer(g) <= 30;
+  const bool ok = g.answers_per_s >= 2000 && g.p99_ms < 50 && g.lost == 0 && g.duplicated == 0 && cpu_ok;
+  std::printf("\ntarget (%s): >= 2000 answers/s, p99 < 50 ms, 0 lost, 0 duplicated, writer CPU <= 30 us per answer: %s\n", g.mode.c_str(),
+              ok ? "MET" : "NOT MET");
   std::filesystem::remove_all(dir);
   return ok ? 0 : 1;
 }

@@ -6,6 +6,7 @@ add_library(percal_study_server
   study_config.cc
   stimulus_set.cc
   assignment_index.cc
+  answer_writer_state.cc
   study_store.cc
   wal_checkpointer.cc
   answer_committer.cc

@@ -14,16 +14,9 @@
 
 namespace percal::study_server {
 
-namespace {
-double ThreadCpuMs() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
-}
-}  // namespace
 
-AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_batch, size_t max_starts)
-    : store_(store), mode_(mode), max_batch_(max_batch), max_starts_(max_starts) {
+AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_starts)
+    : store_(store), mode_(mode), max_starts_(max_starts) {
   if (mode_ == CommitMode::kGroup) writer_ = std::thread([this] { WriterLoop(); });
 }
 
@@ -88,7 +81,8 @@ void AnswerCommitter::WriterLoop() {
       std::unique_lock lock(mu_);
       cv_.wait(lock, [&] { return stop_ || !answers_.empty() || !starts_.empty(); });
       if (answers_.empty() && starts_.empty()) return;  // stopping, nothing left
-      while (!answers_.empty() && batch.size() < max_batch_) batch.push_back(answers_.front()), answers_.pop_front();
+      batch.assign(answers_.begin(), answers_.end());  // everything pending
+      answers_.clear();
       for (size_t n = 0; n < max_starts_ && !starts_.empty(); ++n) batch.push_back(starts_.front()), starts_.pop_front();
     }
     std::vector<StoreWrite> writes;
@@ -96,8 +90,9 @@ void AnswerCommitter::WriterLoop() {
     for (auto* p : batch) writes.push_back(std::move(p->write));
     const auto t0 = std::chrono::steady_clock::now();
     const double cpu0 = ThreadCpuMs();
+    CommitCosts costs;
     try {
-      auto outcomes = store_.CommitWrites(writes);
+      auto outcomes = store_.CommitWrites(writes, &costs);
       for (size_t i = 0; i < batch.size(); ++i) batch[i]->done.set_value(std::move(outcomes[i]));
     } catch (const std::exception& e) {
       for (auto* p : batch) p->done.set_value(StorageFailure(e));
@@ -107,6 +102,11 @@ void AnswerCommitter::WriterLoop() {
     stats_.transactions++, stats_.writes += static_cast<int64_t>(batch.size()), stats_.busy_ms += ms;
     stats_.max_ms = std::max(stats_.max_ms, ms);
     stats_.cpu_ms += ThreadCpuMs() - cpu0;
+    stats_.costs.answers += costs.answers, stats_.costs.starts += costs.starts;
+    stats_.costs.start_cpu_ms += costs.start_cpu_ms, stats_.costs.commit_ms += costs.commit_ms;
+    if (stats_.group_sizes.size() <= batch.size()) stats_.group_sizes.resize(batch.size() + 1);
+    ++stats_.group_sizes[batch.size()];
+    if (stats_.commit_ms.size() < 100000) stats_.commit_ms.push_back(costs.commit_ms);
   }
 }
 

@@ -3,7 +3,8 @@
 // wakes each waiter with its own outcome. While it waits on the disk the next batch gathers, so the
 // cost of an fsync is shared by all answers that arrived meanwhile. No answer is
 // acknowledged before the COMMIT holding it has returned.
-// A transaction takes every queued answer but at most max_starts HIT starts (each costs
+// A transaction takes every queued answer, however many (the group grows with the disk's
+// fsync time, so a slow disk still carries the offered load), but at most max_starts HIT starts (each costs
 // several answers' work): when hundreds of participants finish a HIT at once, their next
 // HITs are spread over a few commits instead of holding up every answer behind them.
 // (An answer never waits for a start queued before it: it carries a HIT id, so the start
@@ -17,6 +18,7 @@
 #include <future>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "study_server/study_store.h"
 
@@ -29,11 +31,14 @@ struct CommitterStats {
   double busy_ms = 0;        // time spent in StudyStore::CommitWrites
   double max_ms = 0;         // longest single transaction
   double cpu_ms = 0;         // CPU time of the writer thread in them (busy - cpu: waiting for disk or CPU)
+  CommitCosts costs;         // answers, HIT starts, CPU in the starts, time in COMMIT
+  std::vector<int64_t> group_sizes;  // [n] = transactions of n writes
+  std::vector<double> commit_ms;     // COMMIT wall time of each transaction
 };
 
 class AnswerCommitter {
  public:
-  AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_batch = 1024, size_t max_starts = 64);
+  AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_starts = 64);
   ~AnswerCommitter();
   AnswerCommitter(const AnswerCommitter&) = delete;
   AnswerCommitter& operator=(const AnswerCommitter&) = delete;
@@ -56,7 +61,7 @@ class AnswerCommitter {
 
   StudyStore& store_;
   CommitMode mode_;
-  size_t max_batch_, max_starts_;
+  size_t max_starts_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<Pending*> answers_, starts_;

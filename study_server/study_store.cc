@@ -15,6 +15,12 @@ int64_t SystemNowMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
 std::string IsoUtc(int64_t ms) {
   const std::time_t secs = static_cast<std::time_t>(ms / 1000);
   std::tm tm{};
@@ -90,32 +96,38 @@ StudyStore::StudyStore(const std::string& db_path, StudyConfig config, std::func
   }
 }
 
-Statement& StudyStore::Stmt(const char* sql) {
-  auto& slot = statements_[sql];
-  if (!slot) slot = std::make_unique<Statement>(db_, sql);
-  return *slot;
+Statement& StudyStore::Stmt(std::string_view sql) {
+  const auto it = statements_.find(sql);
+  if (it != statements_.end()) return it->second->statement;
+  auto cached = std::make_unique<CachedStatement>(db_, sql);
+  const std::string_view key = cached->sql;
+  return statements_.emplace(key, std::move(cached)).first->second->statement;
+}
+
+void StudyStore::LoadMemoryIfStale() {
+  if (!memory_stale_) return;
+  assignment_.Load(db_);
+  writer_state_.Load(db_);
+  memory_stale_ = false;
 }
 
 template <class Fn>
 auto StudyStore::InTransaction(Fn&& fn) {
-  if (assignment_stale_) {
-    assignment_.Load(db_);
-    assignment_stale_ = false;
-  }
+  LoadMemoryIfStale();
   try {
     Transaction txn(db_);
     auto result = fn();
     txn.Commit();
     return result;
   } catch (...) {
-    assignment_stale_ = true;  // the rollback undid changes the index has already seen
+    memory_stale_ = true;  // the rollback undid changes the in-memory state has already seen
     throw;
   }
 }
 
 std::map<std::string, int64_t> StudyStore::AssignmentCounts() {
   std::lock_guard lock(mu_);
-  if (assignment_stale_) assignment_.Load(db_), assignment_stale_ = false;
+  LoadMemoryIfStale();
   return assignment_.Counts(now_ms_());
 }
 
@@ -164,7 +176,7 @@ void StudyStore::ImportStimuli(const StimulusSet& set) {
     insert.Step();
   }
   txn.Commit();
-  assignment_stale_ = true;  // new trial stimuli
+  memory_stale_ = true;  // new stimuli
 }
 
 std::string StudyStore::CreateHit(int64_t participant_id, int64_t now, std::vector<std::string>& items) {
@@ -190,9 +202,15 @@ std::string StudyStore::CreateHit(int64_t participant_id, int64_t now, std::vect
       .Bind(5, expires_at_ms).Bind(6, code).Run();
   auto& ins = Stmt("INSERT INTO hit_items(hit_id, position, stimulus_id, gt_side) VALUES(?,?,?,?)");
   std::bernoulli_distribution coin(0.5);
-  for (size_t p = 0; p < items.size(); ++p)
-    ins.Bind(1, hit_id).Bind(2, static_cast<int64_t>(p)).Bind(3, items[p]).Bind(4, coin(rng_) ? "left" : "right").Run();
+  std::vector<AnswerWriterState::Item> state_items;
+  state_items.reserve(items.size());
+  for (size_t p = 0; p < items.size(); ++p) {
+    const char* gt_side = coin(rng_) ? "left" : "right";
+    ins.Bind(1, hit_id).Bind(2, static_cast<int64_t>(p)).Bind(3, items[p]).Bind(4, gt_side).Run();
+    state_items.push_back({items[p], gt_side, writer_state_.IsSentinel(items[p])});
+  }
   assignment_.HitCreated(hit_id, expires_at_ms, items);
+  writer_state_.HitCreated(hit_id, participant_id, expires_at_ms, std::move(state_items));
   return hit_id;
 }
 
@@ -269,7 +287,12 @@ nlohmann::json StudyStore::StartOrResumeLocked(const ParticipantInfo& who, int64
   if (who.recruitment == "mturk")  // a returning worker submits to the assignment they hold now
     Stmt("UPDATE participants SET assignment_id = ?, turk_submit_to = ? WHERE id = ?")
         .Bind(1, who.assignment_id).Bind(2, who.turk_submit_to).Bind(3, pid).Run();
-  Stmt("UPDATE hits SET status = 'expired' WHERE participant_id = ? AND status = 'active' AND expires_at_ms <= ?").Bind(1, pid).Bind(2, now).Run();
+  {
+    auto& q = Stmt("UPDATE hits SET status = 'expired' WHERE participant_id = ? AND status = 'active' AND expires_at_ms <= ? RETURNING id");
+    StatementScope scope(q);
+    q.Bind(1, pid).Bind(2, now);
+    while (q.Step()) writer_state_.HitExpired(q.Text(0));
+  }
 
   nlohmann::json out;
   std::string active, last_completed;
@@ -335,17 +358,9 @@ void StudyStore::ApplySentinelFailure(const std::string& hit_id, int64_t partici
   for (const auto& [id, reason] : to_flag) FlagAnswer(id, reason, now);
 }
 
-void StudyStore::UpdateRejection(int64_t participant_id, int64_t now) {
-  int64_t n = 0, correct = 0;
-  {
-    auto& q = Stmt(
-        "SELECT count(*), COALESCE(sum(a.chose_gt), 0) FROM answers a JOIN stimuli s ON s.id = a.stimulus_id "
-        "WHERE a.participant_id = ? AND s.kind = 'sentinel'");
-    StatementScope scope(q);
-    q.Bind(1, participant_id);
-    q.Step();
-    n = q.Int(0), correct = q.Int(1);
-  }
+void StudyStore::UpdateRejection(int64_t participant_id, AnswerWriterState::Participant& p, int64_t now) {
+  if (p.rejected) return;  // once rejected, every answer of theirs is already invalid
+  const int64_t n = p.sentinels, correct = p.sentinels_correct;
   if (n < config_.min_sentinels_for_rejection) return;
   const double accuracy = static_cast<double>(correct) / static_cast<double>(n);
   if (accuracy >= config_.sentinel_accuracy_threshold) return;
@@ -354,6 +369,12 @@ void StudyStore::UpdateRejection(int64_t participant_id, int64_t now) {
                 static_cast<long long>(n), accuracy, config_.sentinel_accuracy_threshold, IsoUtc(now).c_str());
   Stmt("UPDATE participants SET rejected = 1, reject_reason = ? WHERE id = ? AND rejected = 0").Bind(1, reason).Bind(2, participant_id).Run();
   InvalidateAnswers("participant_id", participant_id);
+  p.rejected = true;
+}
+
+const std::string& StudyStore::AnsweredAt(int64_t now) {
+  if (answered_at_.first != now) answered_at_ = {now, IsoUtc(now)};
+  return answered_at_.second;
 }
 
 AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
@@ -364,108 +385,107 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
     if (done) body["completion"] = CompletionJson(a.hit_id);
     return AnswerOutcome{200, std::move(body)};
   };
-  int64_t existing = -1;
-  {
+  if (writer_state_.MaybeStored(a.client_answer_id)) {  // a retry (or a hash collision): the stored row decides
     auto& q = Stmt("SELECT id, hit_id, position, chosen_side FROM answers WHERE client_answer_id = ?");
     StatementScope scope(q);
     q.Bind(1, a.client_answer_id);
     if (q.Step()) {
       if (q.Text(1) != a.hit_id || q.Int(2) != a.position || q.Text(3) != a.chosen_side)
         throw ApiError(409, "client_answer_id '" + a.client_answer_id + "' was already used for a different answer");
-      existing = q.Int(0);
+      // The original acknowledgement again, with the HIT's progress now.
+      const auto* hit = writer_state_.FindHit(a.hit_id);
+      return ack(q.Int(0), true, hit ? hit->answered : 0, hit ? hit->n_items : 0);
     }
   }
-  if (existing >= 0) {  // a retry: the original acknowledgement again, with the HIT's progress now
-    auto& q = Stmt("SELECT n_items, (SELECT count(*) FROM answers WHERE hit_id = hits.id) FROM hits WHERE id = ?");
-    StatementScope scope(q);
-    q.Bind(1, a.hit_id);
-    q.Step();
-    return ack(existing, true, q.Int(1), q.Int(0));
-  }
-  // The HIT, its participant and the item at the answer's position, in one lookup.
-  int64_t pid = 0, n_items = 0, answered = 0;
-  bool failed_sentinel = false, rejected = false;
-  std::string gt_side, kind;
-  {
-    auto& q = Stmt(
-        "SELECT h.participant_id, h.status, h.n_items, h.expires_at_ms, h.failed_sentinel, "
-        "(SELECT count(*) FROM answers WHERE hit_id = h.id), p.rejected, i.stimulus_id, i.gt_side, s.kind "
-        "FROM hits h JOIN participants p ON p.id = h.participant_id "
-        "LEFT JOIN hit_items i ON i.hit_id = h.id AND i.position = ?2 LEFT JOIN stimuli s ON s.id = i.stimulus_id WHERE h.id = ?1");
-    StatementScope scope(q);
-    q.Bind(1, a.hit_id).Bind(2, a.position);
-    if (!q.Step()) throw ApiError(404, "unknown HIT '" + a.hit_id + "'");
-    const std::string status = q.Text(1);
-    if (status == "completed") throw ApiError(409, "this HIT is finished; it accepts no more answers");
-    if (status == "expired" || q.Int(3) <= now) throw ApiError(410, "this HIT has expired; reload the page to get a new one");
-    pid = q.Int(0), n_items = q.Int(2), failed_sentinel = q.Int(4) != 0, answered = q.Int(5), rejected = q.Int(6) != 0;
-    if (a.position < 0 || a.position >= n_items)
-      throw ApiError(400, "position " + std::to_string(a.position) + " is outside this HIT (0.." + std::to_string(n_items - 1) + ")");
-    if (a.position != answered)
-      throw ApiError(409, "out of order: the next answer of this HIT is position " + std::to_string(answered) + ", not " + std::to_string(a.position));
-    if (q.Text(7) != a.stimulus_id)
-      throw ApiError(409, "stimulus '" + a.stimulus_id + "' is not the pair assigned at position " + std::to_string(a.position));
-    gt_side = q.Text(8), kind = q.Text(9);
-  }
-  const bool chose_gt = a.chosen_side == gt_side;
+  // Validation, from memory; every refusal comes before any write.
+  AnswerWriterState::Hit* hit = writer_state_.FindHit(a.hit_id);
+  if (!hit) throw ApiError(404, "unknown HIT '" + a.hit_id + "'");
+  if (hit->status == AnswerWriterState::HitStatus::kCompleted) throw ApiError(409, "this HIT is finished; it accepts no more answers");
+  if (hit->status == AnswerWriterState::HitStatus::kExpired || hit->expires_at_ms <= now)
+    throw ApiError(410, "this HIT has expired; reload the page to get a new one");
+  if (a.position < 0 || a.position >= hit->n_items)
+    throw ApiError(400, "position " + std::to_string(a.position) + " is outside this HIT (0.." + std::to_string(hit->n_items - 1) + ")");
+  if (a.position != hit->answered)
+    throw ApiError(409, "out of order: the next answer of this HIT is position " + std::to_string(hit->answered) + ", not " + std::to_string(a.position));
+  const auto position = static_cast<size_t>(a.position);
+  if (position >= hit->items.size() || hit->items[position].stimulus_id != a.stimulus_id)
+    throw ApiError(409, "stimulus '" + a.stimulus_id + "' is not the pair assigned at position " + std::to_string(a.position));
+  const bool sentinel = hit->items[position].sentinel;
+  const bool chose_gt = a.chosen_side == hit->items[position].gt_side;
+  const int64_t pid = hit->participant_id;
+  auto& participant = writer_state_.ParticipantOf(pid);
+
+  // The answer's own flags are known before it is written, so it is written valid or not once.
+  const char* flags[3];
+  int n_flags = 0;
+  if (a.response_ms < config_.min_response_ms) flags[n_flags++] = "too_fast";
+  if (hit->failed_sentinel && config_.failed_sentinel_flags_hit) flags[n_flags++] = "failed_sentinel";
+  // Burst: a failed sentinel of this participant in another HIT within the window before now.
+  if (config_.burst_window_seconds > 0 &&
+      writer_state_.FailedSentinelSince(pid, a.hit_id, now - static_cast<int64_t>(config_.burst_window_seconds * 1000)))
+    flags[n_flags++] = "burst_near_failed_sentinel";
+  const bool valid = !participant.rejected && n_flags == 0;
+  const std::string& answered_at = AnsweredAt(now);
   Stmt("INSERT INTO answers(client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms, "
        "answered_at, answered_at_ms, valid) VALUES(?,?,?,?,?,?,?,?,?,?,?)")
       .Bind(1, a.client_answer_id).Bind(2, a.hit_id).Bind(3, a.position).Bind(4, pid).Bind(5, a.stimulus_id).Bind(6, a.chosen_side)
-      .Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms).Bind(9, IsoUtc(now)).Bind(10, now).Bind(11, rejected ? 0 : 1).Run();
+      .Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms).Bind(9, answered_at).Bind(10, now).Bind(11, valid ? 1 : 0).Run();
   const int64_t answer_id = db_.LastInsertRowId();
   Stmt("UPDATE hit_items SET answer_id = ? WHERE hit_id = ? AND position = ?").Bind(1, answer_id).Bind(2, a.hit_id).Bind(3, a.position).Run();
-  const bool hit_done = answered + 1 == n_items;
+  for (int f = 0; f < n_flags; ++f)
+    Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).Bind(2, flags[f]).Bind(3, answered_at).Run();
+  const bool hit_done = hit->answered + 1 == hit->n_items;
   const int64_t expires_at_ms = now + int64_t{config_.hit_timeout_minutes} * 60000;
-  assignment_.Answered(a.hit_id, a.stimulus_id, !rejected, expires_at_ms, hit_done);
+  assignment_.Answered(a.hit_id, a.stimulus_id, valid, expires_at_ms, hit_done);
+  writer_state_.Answered(*hit, a.client_answer_id, sentinel, chose_gt, expires_at_ms);  // a finished HIT drops its items
 
-  if (a.response_ms < config_.min_response_ms) FlagAnswer(answer_id, "too_fast", now);
-  if (failed_sentinel && config_.failed_sentinel_flags_hit) FlagAnswer(answer_id, "failed_sentinel", now);
-  if (config_.burst_window_seconds > 0) {
-    // Failed sentinels are found through the participant's HITs marked failed_sentinel (set
-    // with every failed sentinel answer), not by scanning all their recent answers.
-    auto& q = Stmt(
-        "SELECT count(*) FROM hits h CROSS JOIN answers a ON a.hit_id = h.id CROSS JOIN stimuli s ON s.id = a.stimulus_id "
-        "WHERE h.participant_id = ? AND h.id <> ? AND h.failed_sentinel = 1 "
-        "AND s.kind = 'sentinel' AND a.chose_gt = 0 AND a.answered_at_ms >= ?");
-    StatementScope scope(q);
-    q.Bind(1, pid).Bind(2, a.hit_id).Bind(3, now - static_cast<int64_t>(config_.burst_window_seconds * 1000));
-    q.Step();
-    if (q.Int(0) > 0) FlagAnswer(answer_id, "burst_near_failed_sentinel", now);
+  if (sentinel && !chose_gt) {
+    writer_state_.SentinelFailed(*hit, a.hit_id, now);
+    ApplySentinelFailure(a.hit_id, pid, now, now);  // rare: flags earlier answers, found in SQL
   }
-  if (kind == "sentinel" && !chose_gt) ApplySentinelFailure(a.hit_id, pid, now, now);
-  if (kind == "sentinel") UpdateRejection(pid, now);
+  if (sentinel) UpdateRejection(pid, participant, now);
 
   if (hit_done)
-    Stmt("UPDATE hits SET status = 'completed', completed_at = ? WHERE id = ?").Bind(1, IsoUtc(now)).Bind(2, a.hit_id).Run();
+    Stmt("UPDATE hits SET status = 'completed', completed_at = ? WHERE id = ?").Bind(1, answered_at).Bind(2, a.hit_id).Run();
   else
     Stmt("UPDATE hits SET expires_at_ms = ? WHERE id = ?").Bind(1, expires_at_ms).Bind(2, a.hit_id).Run();
-  return ack(answer_id, false, answered + 1, n_items);
+  return ack(answer_id, false, hit->answered, hit->n_items);
 }
 
 std::vector<AnswerOutcome> StudyStore::CommitAnswers(const std::vector<AnswerRequest>& batch) {
   return CommitWrites(std::vector<StoreWrite>(batch.begin(), batch.end()));
 }
 
-std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch) {
+std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs) {
   std::lock_guard lock(mu_);
   const int64_t now = now_ms_();
-  return InTransaction([&] {
-    std::vector<AnswerOutcome> out;
-    out.reserve(batch.size());
+  CommitCosts local;
+  std::vector<AnswerOutcome> out;
+  out.reserve(batch.size());
+  const auto t_commit = InTransaction([&] {
     for (const auto& write : batch) {
       if (const auto* who = std::get_if<ParticipantInfo>(&write)) {
+        const double cpu0 = costs ? ThreadCpuMs() : 0;
         out.push_back({200, StartOrResumeLocked(*who, now)});
+        if (costs) local.start_cpu_ms += ThreadCpuMs() - cpu0;
+        ++local.starts;
         continue;
       }
       const auto& a = std::get<AnswerRequest>(write);
+      ++local.answers;
       try {
         out.push_back(CommitOne(a, now));  // refusals (ApiError) come before any write of the answer
       } catch (const ApiError& e) {
         out.push_back({e.status, {{"ok", false}, {"error", e.what()}, {"client_answer_id", a.client_answer_id}}});
       }
     }
-    return out;
+    return std::chrono::steady_clock::now();
   });  // durable (synchronous=FULL) before anyone is acknowledged
+  if (costs) {
+    costs->answers += local.answers, costs->starts += local.starts, costs->start_cpu_ms += local.start_cpu_ms;
+    costs->commit_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_commit).count();
+  }
+  return out;
 }
 
 void StudyStore::SaveFeedback(const std::string& hit_id, const std::string& text) {

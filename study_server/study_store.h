@@ -14,6 +14,9 @@
 //             (WAL + synchronous=FULL).
 //             client_answer_id is UNIQUE: a retry returns the original acknowledgement.
 //             Answers must come in position order, to the caller's own active HIT.
+//             What an answer's checks read (HIT progress, items, participant state, the
+//             stored ids) is in memory (AnswerWriterState), so an answer costs its writes:
+//             the answer row, its item, its flags and the HIT's progress.
 // CHECKS      too_fast (response below checks.min_response_ms); failed_sentinel (a wrong
 //             sentinel flags every answer of its HIT); burst_near_failed_sentinel (the
 //             participant's answers within checks.burst_window_seconds of a failed sentinel);
@@ -31,10 +34,12 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <variant>
 #include <vector>
 
+#include "study_server/answer_writer_state.h"
 #include "study_server/assignment_index.h"
 #include "study_server/sqlite_database.h"
 #include "study_server/stimulus_set.h"
@@ -75,7 +80,15 @@ struct AnswerOutcome {
 // One write of a group commit: an answer, or a participant starting or resuming a HIT.
 using StoreWrite = std::variant<AnswerRequest, ParticipantInfo>;
 
+// Where a group commit's time went (the benchmark prints it); filled when asked for.
+struct CommitCosts {
+  int64_t answers = 0, starts = 0;
+  double start_cpu_ms = 0;  // writer thread CPU inside HIT starts
+  double commit_ms = 0;     // wall time of the COMMIT (WAL write and fsync)
+};
+
 int64_t SystemNowMs();
+double ThreadCpuMs();  // CPU time of the calling thread
 std::string IsoUtc(int64_t ms);
 
 class StudyStore {
@@ -91,7 +104,7 @@ class StudyStore {
   std::vector<AnswerOutcome> CommitAnswers(const std::vector<AnswerRequest>& batch);
   // Answers and HIT starts in one transaction, each with its own outcome (a refused answer
   // does not stop the others); throws only if the transaction itself fails.
-  std::vector<AnswerOutcome> CommitWrites(const std::vector<StoreWrite>& batch);
+  std::vector<AnswerOutcome> CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs = nullptr);
   void SaveFeedback(const std::string& hit_id, const std::string& text);
 
   // Relative image path of the pair at (hit, position) for side left|right; throws ApiError.
@@ -111,8 +124,11 @@ class StudyStore {
   const StudyConfig& config() const { return config_; }
 
  private:
-  Statement& Stmt(const char* sql);
-  // Runs `fn` in one transaction; if it does not commit, the assignment index is reloaded
+  // The prepared statement for this SQL text (prepared once, cached by its text).
+  Statement& Stmt(std::string_view sql);
+  // Rebuilds the in-memory state (assignment counts, writer state) if a transaction did not commit.
+  void LoadMemoryIfStale();
+  // Runs `fn` in one transaction; if it does not commit, the in-memory state is reloaded
   // from the database before the next use.
   template <class Fn>
   auto InTransaction(Fn&& fn);
@@ -128,7 +144,9 @@ class StudyStore {
   // the assignment index in step.
   void InvalidateAnswers(const char* column, int64_t value);
   void ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now);
-  void UpdateRejection(int64_t participant_id, int64_t now);
+  void UpdateRejection(int64_t participant_id, AnswerWriterState::Participant& p, int64_t now);
+  // answered_at text of `now`, formatted once per group commit.
+  const std::string& AnsweredAt(int64_t now);
   // Returns the new HIT's id and its stimuli by position in `items`; "" when targets are met.
   std::string CreateHit(int64_t participant_id, int64_t now, std::vector<std::string>& items);
   std::string RandomToken(int hex_chars);
@@ -138,8 +156,15 @@ class StudyStore {
   std::mutex mu_;
   Database db_;
   AssignmentIndex assignment_;
-  bool assignment_stale_ = true;  // reload before use (start-up, or a transaction rolled back)
-  std::unordered_map<const char*, std::unique_ptr<Statement>> statements_;
+  AnswerWriterState writer_state_;
+  bool memory_stale_ = true;  // reload both before use (start-up, or a transaction rolled back)
+  struct CachedStatement {
+    CachedStatement(const Database& db, std::string_view text) : sql(text), statement(db, sql) {}
+    std::string sql;
+    Statement statement;
+  };
+  std::unordered_map<std::string_view, std::unique_ptr<CachedStatement>> statements_;  // keys view their own sql
+  std::pair<int64_t, std::string> answered_at_{-1, ""};
   std::mt19937_64 rng_;       // study randomization: seeded, reproducible
   std::random_device secure_; // HIT ids and completion codes: unguessable
   std::unique_ptr<WalCheckpointer> checkpointer_;  // file databases: checkpoints off the commit path

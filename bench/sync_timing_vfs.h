@@ -1,0 +1,19 @@
+// A SQLite VFS over the default one ("unix") that times every xSync and can make each take
+// at least a given time, to emulate a slower disk. For the benchmark only: Install() makes it
+// the default VFS, so every connection opened afterwards (the store's, the checkpointer's)
+// goes through it. The emulated delay is a sleep after the real sync, so a commit is still
+// durable when it returns; it only returns later.
+#pragma once
+
+#include <vector>
+
+namespace percal::bench {
+
+// Registers the VFS as the default (once; later calls only change the minimum).
+void InstallSyncTimingVfs(double min_sync_ms);
+
+// Durations (ms) of the syncs of WAL files (one per COMMIT with synchronous=FULL) since the
+// last call, which clears them.
+std::vector<double> TakeWalSyncTimes();
+
+}  // namespace percal::bench

@@ -1,0 +1,119 @@
+#include "study_server/answer_writer_state.h"
+
+#include <functional>
+
+namespace percal::study_server {
+
+uint64_t AnswerWriterState::IdHash(const std::string& client_answer_id) {
+  return static_cast<uint64_t>(std::hash<std::string>{}(client_answer_id));
+}
+
+void AnswerWriterState::Load(Database& db) {
+  sentinels_.clear(), hits_.clear(), participants_.clear(), answer_ids_.clear();
+  {
+    Statement q(db, "SELECT id FROM stimuli WHERE kind = 'sentinel'");
+    while (q.Step()) sentinels_.insert(q.Text(0));
+  }
+  {
+    Statement q(db, "SELECT id, rejected FROM participants WHERE rejected <> 0");
+    while (q.Step()) participants_[q.Int(0)].rejected = true;
+  }
+  {
+    Statement q(db,
+                "SELECT a.participant_id, count(*), COALESCE(sum(a.chose_gt), 0) FROM answers a JOIN stimuli s ON s.id = a.stimulus_id "
+                "WHERE s.kind = 'sentinel' GROUP BY a.participant_id");
+    while (q.Step()) {
+      auto& p = participants_[q.Int(0)];
+      p.sentinels = q.Int(1), p.sentinels_correct = q.Int(2);
+    }
+  }
+  {
+    Statement q(db,
+                "SELECT a.participant_id, a.answered_at_ms, a.hit_id FROM answers a JOIN stimuli s ON s.id = a.stimulus_id "
+                "JOIN hits h ON h.id = a.hit_id WHERE s.kind = 'sentinel' AND a.chose_gt = 0 AND h.failed_sentinel = 1");
+    while (q.Step()) participants_[q.Int(0)].failed_sentinels.push_back({q.Int(1), q.Text(2)});
+  }
+  {
+    Statement q(db, "SELECT id, participant_id, status, n_items, expires_at_ms, failed_sentinel FROM hits");
+    while (q.Step()) {
+      Hit& h = hits_[q.Text(0)];
+      h.participant_id = q.Int(1);
+      const std::string status = q.Text(2);
+      h.status = status == "active" ? HitStatus::kActive : status == "completed" ? HitStatus::kCompleted : HitStatus::kExpired;
+      h.n_items = q.Int(3), h.expires_at_ms = q.Int(4), h.failed_sentinel = q.Int(5) != 0;
+    }
+  }
+  {
+    Statement q(db, "SELECT hit_id, count(*) FROM answers GROUP BY hit_id");
+    while (q.Step())
+      if (auto* h = FindHit(q.Text(0))) h->answered = q.Int(1);
+  }
+  {
+    Statement q(db,
+                "SELECT i.hit_id, i.position, i.stimulus_id, i.gt_side FROM hits h JOIN hit_items i ON i.hit_id = h.id "
+                "WHERE h.status = 'active' ORDER BY i.hit_id, i.position");
+    while (q.Step()) {
+      Hit& h = hits_[q.Text(0)];
+      const auto position = static_cast<size_t>(q.Int(1));
+      if (h.items.size() <= position) h.items.resize(position + 1);
+      h.items[position] = {q.Text(2), q.Text(3), IsSentinel(q.Text(2))};
+    }
+  }
+  Statement q(db, "SELECT client_answer_id FROM answers");
+  while (q.Step()) answer_ids_.insert(IdHash(q.Text(0)));
+}
+
+AnswerWriterState::Hit* AnswerWriterState::FindHit(const std::string& hit_id) {
+  const auto it = hits_.find(hit_id);
+  return it == hits_.end() ? nullptr : &it->second;
+}
+
+bool AnswerWriterState::MaybeStored(const std::string& client_answer_id) const {
+  return answer_ids_.count(IdHash(client_answer_id)) > 0;
+}
+
+bool AnswerWriterState::FailedSentinelSince(int64_t participant_id, const std::string& hit_id, int64_t since_ms) const {
+  const auto it = participants_.find(participant_id);
+  if (it == participants_.end()) return false;
+  for (const auto& [at_ms, hit] : it->second.failed_sentinels)
+    if (at_ms >= since_ms && hit != hit_id) return true;
+  return false;
+}
+
+void AnswerWriterState::HitCreated(const std::string& hit_id, int64_t participant_id, int64_t expires_at_ms, std::vector<Item> items) {
+  Hit& h = hits_[hit_id];
+  h = Hit{};
+  h.participant_id = participant_id;
+  h.n_items = static_cast<int64_t>(items.size());
+  h.expires_at_ms = expires_at_ms;
+  h.items = std::move(items);
+}
+
+void AnswerWriterState::HitExpired(const std::string& hit_id) {
+  if (Hit* h = FindHit(hit_id)) {
+    h->status = HitStatus::kExpired;
+    h->items = {};  // nothing more is accepted
+  }
+}
+
+void AnswerWriterState::Answered(Hit& hit, const std::string& client_answer_id, bool sentinel, bool chose_gt, int64_t expires_at_ms) {
+  answer_ids_.insert(IdHash(client_answer_id));
+  if (sentinel) {
+    auto& p = ParticipantOf(hit.participant_id);
+    ++p.sentinels;
+    p.sentinels_correct += chose_gt ? 1 : 0;
+  }
+  if (++hit.answered == hit.n_items) {
+    hit.status = HitStatus::kCompleted;
+    hit.items = {};
+  } else {
+    hit.expires_at_ms = expires_at_ms;
+  }
+}
+
+void AnswerWriterState::SentinelFailed(Hit& hit, const std::string& hit_id, int64_t answered_at_ms) {
+  hit.failed_sentinel = true;
+  ParticipantOf(hit.participant_id).failed_sentinels.push_back({answered_at_ms, hit_id});
+}
+
+}  // namespace percal::study_server

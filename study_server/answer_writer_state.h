@@ -1,0 +1,84 @@
+// What the answer writer needs to accept an answer and decide its flags, kept in memory so
+// that committing an answer runs only writes: per HIT its progress, expiry and items (the
+// stimulus, ground-truth side and kind at each position), per participant the rejection
+// state, sentinel tallies and the times of their failed sentinels, and the set of stored
+// client_answer_ids (as 64-bit hashes: a hit is confirmed in the database, a miss is certain).
+//
+// IN STEP WITH THE DATABASE  As AssignmentIndex: only StudyStore changes it, under its
+// mutex, inside the transaction that writes the same rows; when such a transaction does not
+// commit the store rebuilds it (Load). Every statement that changes hits.status,
+// hits.expires_at_ms, hits.failed_sentinel, participants.rejected or inserts answers must
+// tell this state in the same transaction.
+// MEMORY  Items are kept for active HITs only; a completed or expired HIT keeps its progress
+// (a retry of one of its answers is acknowledged with it). About 100 bytes per answer stored
+// (the id hash) and per HIT.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+#include <utility>
+#include <vector>
+
+#include "study_server/sqlite_database.h"
+
+namespace percal::study_server {
+
+class AnswerWriterState {
+ public:
+  enum class HitStatus { kActive, kCompleted, kExpired };
+  struct Item {
+    std::string stimulus_id;
+    std::string gt_side;  // left | right
+    bool sentinel = false;
+  };
+  struct Hit {
+    int64_t participant_id = 0;
+    HitStatus status = HitStatus::kActive;
+    int64_t n_items = 0;
+    int64_t answered = 0;  // answers stored: the next position
+    int64_t expires_at_ms = 0;
+    bool failed_sentinel = false;
+    std::vector<Item> items;  // by position, while active
+  };
+  struct Participant {
+    bool rejected = false;
+    int64_t sentinels = 0, sentinels_correct = 0;  // over all their HITs
+    // (answered_at_ms, hit id) of each wrong sentinel answer (in a HIT marked failed_sentinel).
+    std::vector<std::pair<int64_t, std::string>> failed_sentinels;
+  };
+
+  // Rebuilds everything from the tables.
+  void Load(Database& db);
+
+  // nullptr for an unknown HIT.
+  Hit* FindHit(const std::string& hit_id);
+  // A participant with no entry yet is one with no answers and not rejected.
+  Participant& ParticipantOf(int64_t participant_id) { return participants_[participant_id]; }
+  // False: no stored answer has this id. True: one may have (look it up).
+  bool MaybeStored(const std::string& client_answer_id) const;
+  // Whether the participant has a failed sentinel in a HIT other than `hit_id` answered at or
+  // after `since_ms` (the burst rule's condition for a new answer).
+  bool FailedSentinelSince(int64_t participant_id, const std::string& hit_id, int64_t since_ms) const;
+
+  void HitCreated(const std::string& hit_id, int64_t participant_id, int64_t expires_at_ms, std::vector<Item> items);
+  void HitExpired(const std::string& hit_id);
+  // An answer was stored at the HIT's next position: progress, expiry or completion, the
+  // answer's id, and the sentinel tallies.
+  void Answered(Hit& hit, const std::string& client_answer_id, bool sentinel, bool chose_gt, int64_t expires_at_ms);
+  // A wrong sentinel answer at `answered_at_ms` marked the HIT failed_sentinel.
+  void SentinelFailed(Hit& hit, const std::string& hit_id, int64_t answered_at_ms);
+
+  bool IsSentinel(const std::string& stimulus_id) const { return sentinels_.count(stimulus_id) > 0; }
+
+ private:
+  static uint64_t IdHash(const std::string& client_answer_id);
+
+  std::unordered_set<std::string> sentinels_;  // sentinel stimulus ids
+  std::unordered_map<std::string, Hit> hits_;
+  std::unordered_map<int64_t, Participant> participants_;
+  std::unordered_set<uint64_t> answer_ids_;  // IdHash of every stored client_answer_id
+};
+
+}  // namespace percal::study_server
