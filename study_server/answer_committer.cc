@@ -17,7 +17,10 @@ namespace percal::study_server {
 
 AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_starts)
     : store_(store), mode_(mode), max_starts_(max_starts) {
-  if (mode_ == CommitMode::kGroup) writer_ = std::thread([this] { WriterLoop(); });
+  if (mode_ == CommitMode::kGroup) {
+    notifier_ = std::thread([this] { NotifierLoop(); });
+    writer_ = std::thread([this] { WriterLoop(); });
+  }
 }
 
 AnswerCommitter::~AnswerCommitter() {
@@ -27,6 +30,28 @@ AnswerCommitter::~AnswerCommitter() {
   }
   cv_.notify_all();
   if (writer_.joinable()) writer_.join();
+  {
+    std::lock_guard lock(committed_mu_);
+    writer_done_ = true;
+  }
+  committed_cv_.notify_all();
+  if (notifier_.joinable()) notifier_.join();  // after every committed outcome is handed over
+}
+
+void AnswerCommitter::NotifierLoop() {
+  pthread_setname_np(pthread_self(), "percal-notifier");
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), -10);  // as the writer (see there); acks wait for it too
+  for (;;) {
+    std::deque<Committed> ready;
+    {
+      std::unique_lock lock(committed_mu_);
+      committed_cv_.wait(lock, [&] { return writer_done_ || !committed_.empty(); });
+      if (committed_.empty()) return;
+      ready.swap(committed_);
+    }
+    for (auto& c : ready)
+      for (size_t i = 0; i < c.batch.size(); ++i) c.batch[i]->done.set_value(std::move(c.outcomes[i]));
+  }
 }
 
 AnswerOutcome AnswerCommitter::StorageFailure(const std::exception& e) {
@@ -91,21 +116,28 @@ void AnswerCommitter::WriterLoop() {
     const auto t0 = std::chrono::steady_clock::now();
     const double cpu0 = ThreadCpuMs();
     CommitCosts costs;
+    Committed committed;
     try {
-      auto outcomes = store_.CommitWrites(writes, &costs);
-      for (size_t i = 0; i < batch.size(); ++i) batch[i]->done.set_value(std::move(outcomes[i]));
+      committed.outcomes = store_.CommitWrites(writes, &costs);
     } catch (const std::exception& e) {
-      for (auto* p : batch) p->done.set_value(StorageFailure(e));
+      committed.outcomes.assign(batch.size(), StorageFailure(e));
     }
+    const size_t n = batch.size();
+    committed.batch = std::move(batch);
+    {
+      std::lock_guard lock(committed_mu_);
+      committed_.push_back(std::move(committed));
+    }
+    committed_cv_.notify_one();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::lock_guard lock(mu_);
-    stats_.transactions++, stats_.writes += static_cast<int64_t>(batch.size()), stats_.busy_ms += ms;
+    stats_.transactions++, stats_.writes += static_cast<int64_t>(n), stats_.busy_ms += ms;
     stats_.max_ms = std::max(stats_.max_ms, ms);
     stats_.cpu_ms += ThreadCpuMs() - cpu0;
     stats_.costs.answers += costs.answers, stats_.costs.starts += costs.starts;
     stats_.costs.start_cpu_ms += costs.start_cpu_ms, stats_.costs.commit_ms += costs.commit_ms;
-    if (stats_.group_sizes.size() <= batch.size()) stats_.group_sizes.resize(batch.size() + 1);
-    ++stats_.group_sizes[batch.size()];
+    if (stats_.group_sizes.size() <= n) stats_.group_sizes.resize(n + 1);
+    ++stats_.group_sizes[n];
     if (stats_.commit_ms.size() < 100000) stats_.commit_ms.push_back(costs.commit_ms);
   }
 }

@@ -2,7 +2,8 @@
 // block; the writer commits everything queued so far in one transaction (one fsync) and
 // wakes each waiter with its own outcome. While it waits on the disk the next batch gathers, so the
 // cost of an fsync is shared by all answers that arrived meanwhile. No answer is
-// acknowledged before the COMMIT holding it has returned.
+// acknowledged before the COMMIT holding it has returned. Waking the waiters (a futex call
+// each) is left to a second thread, so the writer goes straight on to the next transaction.
 // A transaction takes every queued answer, however many (the group grows with the disk's
 // fsync time, so a slow disk still carries the offered load), but at most max_starts HIT starts (each costs
 // several answers' work): when hundreds of participants finish a HIT at once, their next
@@ -55,8 +56,13 @@ class AnswerCommitter {
     StoreWrite write;
     std::promise<AnswerOutcome> done;
   };
+  struct Committed {
+    std::vector<Pending*> batch;
+    std::vector<AnswerOutcome> outcomes;
+  };
   AnswerOutcome Enqueue(StoreWrite write, std::deque<Pending*>& queue);
   void WriterLoop();
+  void NotifierLoop();
   static AnswerOutcome StorageFailure(const std::exception& e);
 
   StudyStore& store_;
@@ -67,7 +73,11 @@ class AnswerCommitter {
   std::deque<Pending*> answers_, starts_;
   bool stop_ = false;
   CommitterStats stats_;  // guarded by mu_
-  std::thread writer_;
+  std::mutex committed_mu_;
+  std::condition_variable committed_cv_;
+  std::deque<Committed> committed_;  // guarded by committed_mu_
+  bool writer_done_ = false;         // guarded by committed_mu_
+  std::thread writer_, notifier_;
 };
 
 }  // namespace percal::study_server

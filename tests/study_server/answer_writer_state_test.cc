@@ -35,28 +35,28 @@ TEST(AnswerWriterState, ARestartRebuildsProgressDuplicatesAndChecks) {
   const auto dir = FreshTempDir("writer_state_restart");
   const auto db = dir / "study.sqlite";
   auto c = CheckedConfig();
-  c.min_sentinels_for_rejection = 3;
+  c.min_sentinels_for_rejection = 4;
   StoreFixture f(c, {30, 6}, db.string());
+  // Sentinels are answered wrong by `wrong_sentinels` (how many of this HIT's, first ones first).
+  auto answer = [&](const std::string& hit, int p, int wrong_sentinels) {
+    const auto gt = f.ItemColumn(hit, "gt_side");
+    int sentinels_before = 0;
+    for (int q = 0; q < p; ++q) sentinels_before += f.KindAt(hit, q) == "sentinel";
+    const bool wrong = f.KindAt(hit, p) == "sentinel" && sentinels_before < wrong_sentinels;
+    auto a = f.Request(hit, p, wrong ? Other(gt[static_cast<size_t>(p)]) : gt[static_cast<size_t>(p)]);
+    const auto out = f.Answer(a);
+    EXPECT_EQ(out.status, 200) << out.body.dump();
+    return a;
+  };
+  // The first HIT: one sentinel wrong (it fails the HIT), one right.
   const std::string first = f.Lab("p")["hit"]["hit_id"];
-  const auto gt = f.ItemColumn(first, "gt_side");
-  int sentinel = -1, trial = -1;  // a sentinel and a trial position of the first HIT
-  for (int p = 0; p < 6; ++p) (f.KindAt(first, p) == "sentinel" ? sentinel : trial) = p;
-  // The first HIT: every answer, the sentinel at `sentinel` wrong (it fails the HIT).
   std::vector<AnswerRequest> sent;
-  for (int p = 0; p < 6; ++p) {
-    sent.push_back(f.Request(first, p, p == sentinel ? Other(gt[p]) : gt[p]));
-    ASSERT_EQ(f.Answer(sent.back()).status, 200);
-  }
-  f.now += 10 * 1000;
-  const std::string second = f.Lab("p")["hit"]["hit_id"];
-  const auto gt2 = f.ItemColumn(second, "gt_side");
-  ASSERT_EQ(f.Answer(f.Request(second, 0, gt2[0])).status, 200);
-  ASSERT_EQ(f.Answer(f.Request(second, 1, gt2[1])).status, 200);
+  for (int p = 0; p < 6; ++p) sent.push_back(answer(first, p, 1));
 
   Restart(f, db);
   // Duplicates after the restart: the same answer is the original acknowledgement, with the
-  // HIT's progress; the same id for another answer is refused.
-  const auto retry = f.Answer(sent[static_cast<size_t>(trial)]);
+  // HIT's progress; the same id for another answer is refused; the finished HIT takes nothing.
+  const auto retry = f.Answer(sent[2]);
   EXPECT_EQ(retry.status, 200);
   EXPECT_EQ(retry.body["duplicate"], true);
   EXPECT_EQ(retry.body["answered"], 6);
@@ -64,31 +64,42 @@ TEST(AnswerWriterState, ARestartRebuildsProgressDuplicatesAndChecks) {
   auto reused = sent[0];
   reused.chosen_side = Other(reused.chosen_side);
   EXPECT_EQ(f.Answer(reused).status, 409);
-  // Progress: the finished HIT takes nothing, the second goes on at position 2.
   EXPECT_EQ(f.Answer(f.Request(first, 5, "left")).status, 409);
+  EXPECT_EQ(f.Count("SELECT count(*) FROM answers"), 6);
+
+  // The second HIT, 10 s later, with both its sentinels wrong; a restart after two answers.
+  f.now += 10 * 1000;
+  const std::string second = f.Lab("p")["hit"]["hit_id"];
+  answer(second, 0, 2), answer(second, 1, 2);
+  Restart(f, db);
   const auto skipped = f.Answer(f.Request(second, 3, "left"));
   EXPECT_EQ(skipped.status, 409);
   EXPECT_NE(skipped.body["error"].get<std::string>().find("position 2"), std::string::npos) << skipped.body.dump();
-  // The failed sentinel's time survives: an answer 10 s later in another HIT is a burst.
-  const auto third_answer = f.Answer(f.Request(second, 2, gt2[2]));
-  ASSERT_EQ(third_answer.status, 200);
-  EXPECT_EQ(f.Count("SELECT count(*) FROM answers_export WHERE hit_id = '" + second + "' AND flag_reasons = 'burst_near_failed_sentinel'"), 3);
-  // Sentinel tallies survive: with 2 of 3 right (0.67 < 0.75) the participant is rejected
-  // at the third sentinel; 1 wrong of the 2 answered before the restart.
-  ASSERT_EQ(f.Count("SELECT rejected FROM participants WHERE external_id = 'p'"), 0);
+  answer(second, 2, 2);
+  // The first HIT's failed sentinel survives both restarts: the answers of the second HIT
+  // within 60 s of it are bursts, the later ones not.
   for (int p = 3; p < 6; ++p) {
-    f.now += 70 * 1000;  // past the burst window
-    ASSERT_EQ(f.Answer(f.Request(second, p, gt2[p])).status, 200);
+    f.now += 70 * 1000;
+    answer(second, p, 2);
   }
+  EXPECT_EQ(f.Count("SELECT count(*) FROM answers_export WHERE hit_id = '" + second + "' AND flag_reasons LIKE '%burst_near_failed_sentinel%'"), 3);
+  // The sentinel tallies survive: 1 of 4 right, rejected at the fourth sentinel (without the
+  // first HIT's two the participant would have 0 of 2, below min_sentinels_for_rejection).
   EXPECT_EQ(f.Count("SELECT rejected FROM participants WHERE external_id = 'p'"), 1);
+  std::string reason;
+  f.store->WithDatabase([&](Database& d) {
+    Statement q(d, "SELECT reject_reason FROM participants WHERE external_id = 'p'");
+    q.Step();
+    reason = q.Text(0);
+  });
+  EXPECT_EQ(reason.rfind("sentinel accuracy 1/4 = 0.25 below 0.75", 0), 0u) << reason;
   EXPECT_EQ(f.Count("SELECT count(*) FROM answers WHERE valid = 1"), 0) << "a rejected participant's answers do not count";
   // Expiry survives a restart.
   const std::string third = f.Lab("q")["hit"]["hit_id"];
-  const auto gt3 = f.ItemColumn(third, "gt_side");
-  ASSERT_EQ(f.Answer(f.Request(third, 0, gt3[0])).status, 200);
+  answer(third, 0, 0);
   f.now += int64_t{c.hit_timeout_minutes} * 60000 + 1;
   Restart(f, db);
-  EXPECT_EQ(f.Answer(f.Request(third, 1, gt3[1])).status, 410);
+  EXPECT_EQ(f.Answer(f.Request(third, 1, "left")).status, 410);
   f.ExpectValidCountsConsistent();
   f.store.reset();
   std::filesystem::remove_all(dir);
@@ -206,13 +217,13 @@ TEST(AnswerWriterState, FlagsEqualTheSqlRulesOnARecordedSequence) {
     std::string code;
     double care;  // chance of answering a sentinel right
     std::string hit;
-    int next = 0;
+    int next = 0, total = 0;
     bool done = false;
     std::vector<AnswerRequest> sent;
   };
   std::vector<Person> people;
   const double care[] = {1.0, 0.95, 0.8, 0.6, 0.4, 0.0, 1.0};
-  for (int i = 0; i < 14; ++i) people.push_back({"seq-" + std::to_string(i), care[i % 7], "", 0, false, {}});
+  for (int i = 0; i < 14; ++i) people.push_back({"seq-" + std::to_string(i), care[i % 7], "", 0, 0, false, {}});
   int refused = 0, duplicates = 0, answers = 0;
   for (int step = 0; step < 260; ++step) {
     if (step == 130) Restart(f, db);
@@ -239,9 +250,9 @@ TEST(AnswerWriterState, FlagsEqualTheSqlRulesOnARecordedSequence) {
       a.client_answer_id = p.code + "-" + std::to_string(p.sent.size());
       batch.push_back(a);
       p.sent.push_back(a);
-      if (++p.next == c.pairs_per_hit) p.hit.clear(), p.next = 0;
+      if (++p.next == p.total) p.hit.clear(), p.next = 0;
       if (unit(rng) < 0.08) batch.push_back(p.sent[static_cast<size_t>(unit(rng) * static_cast<double>(p.sent.size()))]), ++duplicates;
-      if (unit(rng) < 0.05 && !p.hit.empty() && p.next + 1 < c.pairs_per_hit) {
+      if (unit(rng) < 0.05 && !p.hit.empty() && p.next + 1 < p.total) {
         auto skip = f.Request(p.hit, p.next + 1, "left");
         skip.client_answer_id = p.code + "-skip-" + std::to_string(step);
         batch.push_back(skip), ++refused;
@@ -252,8 +263,12 @@ TEST(AnswerWriterState, FlagsEqualTheSqlRulesOnARecordedSequence) {
     for (size_t i = 0, s = 0; i < batch.size(); ++i) {
       if (std::holds_alternative<ParticipantInfo>(batch[i])) {
         Person& p = *started[s++];
-        if (out[i].body["status"] == "active") p.hit = out[i].body["hit"]["hit_id"], p.next = out[i].body["hit"]["next_position"];
-        else p.done = true;  // rejected: no more HITs
+        if (out[i].body["status"] == "active") {
+          const auto& hit = out[i].body["hit"];
+          p.hit = hit["hit_id"], p.next = hit["next_position"], p.total = hit["total"];
+        } else {
+          p.done = true;  // rejected, or nothing left to show them
+        }
         continue;
       }
       const auto& a = std::get<AnswerRequest>(batch[i]);
