@@ -14,17 +14,13 @@
 
 namespace percal::study_server {
 
-namespace {
-double ThreadCpuMs() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
-}
-}  // namespace
 
-AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_batch, size_t max_starts)
-    : store_(store), mode_(mode), max_batch_(max_batch), max_starts_(max_starts) {
-  if (mode_ == CommitMode::kGroup) writer_ = std::thread([this] { WriterLoop(); });
+AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_starts)
+    : store_(store), mode_(mode), max_starts_(max_starts) {
+  if (mode_ == CommitMode::kGroup) {
+    notifier_ = std::thread([this] { NotifierLoop(); });
+    writer_ = std::thread([this] { WriterLoop(); });
+  }
 }
 
 AnswerCommitter::~AnswerCommitter() {
@@ -34,6 +30,28 @@ AnswerCommitter::~AnswerCommitter() {
   }
   cv_.notify_all();
   if (writer_.joinable()) writer_.join();
+  {
+    std::lock_guard lock(committed_mu_);
+    writer_done_ = true;
+  }
+  committed_cv_.notify_all();
+  if (notifier_.joinable()) notifier_.join();  // after every committed outcome is handed over
+}
+
+void AnswerCommitter::NotifierLoop() {
+  pthread_setname_np(pthread_self(), "percal-notifier");
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), -10);  // as the writer (see there); acks wait for it too
+  for (;;) {
+    std::deque<Committed> ready;
+    {
+      std::unique_lock lock(committed_mu_);
+      committed_cv_.wait(lock, [&] { return writer_done_ || !committed_.empty(); });
+      if (committed_.empty()) return;
+      ready.swap(committed_);
+    }
+    for (auto& c : ready)
+      for (size_t i = 0; i < c.batch.size(); ++i) c.batch[i]->done.set_value(std::move(c.outcomes[i]));
+  }
 }
 
 AnswerOutcome AnswerCommitter::StorageFailure(const std::exception& e) {
@@ -88,7 +106,8 @@ void AnswerCommitter::WriterLoop() {
       std::unique_lock lock(mu_);
       cv_.wait(lock, [&] { return stop_ || !answers_.empty() || !starts_.empty(); });
       if (answers_.empty() && starts_.empty()) return;  // stopping, nothing left
-      while (!answers_.empty() && batch.size() < max_batch_) batch.push_back(answers_.front()), answers_.pop_front();
+      batch.assign(answers_.begin(), answers_.end());  // everything pending
+      answers_.clear();
       for (size_t n = 0; n < max_starts_ && !starts_.empty(); ++n) batch.push_back(starts_.front()), starts_.pop_front();
     }
     std::vector<StoreWrite> writes;
@@ -96,17 +115,30 @@ void AnswerCommitter::WriterLoop() {
     for (auto* p : batch) writes.push_back(std::move(p->write));
     const auto t0 = std::chrono::steady_clock::now();
     const double cpu0 = ThreadCpuMs();
+    CommitCosts costs;
+    Committed committed;
     try {
-      auto outcomes = store_.CommitWrites(writes);
-      for (size_t i = 0; i < batch.size(); ++i) batch[i]->done.set_value(std::move(outcomes[i]));
+      committed.outcomes = store_.CommitWrites(writes, &costs);
     } catch (const std::exception& e) {
-      for (auto* p : batch) p->done.set_value(StorageFailure(e));
+      committed.outcomes.assign(batch.size(), StorageFailure(e));
     }
+    const size_t n = batch.size();
+    committed.batch = std::move(batch);
+    {
+      std::lock_guard lock(committed_mu_);
+      committed_.push_back(std::move(committed));
+    }
+    committed_cv_.notify_one();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::lock_guard lock(mu_);
-    stats_.transactions++, stats_.writes += static_cast<int64_t>(batch.size()), stats_.busy_ms += ms;
+    stats_.transactions++, stats_.writes += static_cast<int64_t>(n), stats_.busy_ms += ms;
     stats_.max_ms = std::max(stats_.max_ms, ms);
     stats_.cpu_ms += ThreadCpuMs() - cpu0;
+    stats_.costs.answers += costs.answers, stats_.costs.starts += costs.starts;
+    stats_.costs.start_cpu_ms += costs.start_cpu_ms, stats_.costs.commit_ms += costs.commit_ms;
+    if (stats_.group_sizes.size() <= n) stats_.group_sizes.resize(n + 1);
+    ++stats_.group_sizes[n];
+    if (stats_.commit_ms.size() < 100000) stats_.commit_ms.push_back(costs.commit_ms);
   }
 }
 
