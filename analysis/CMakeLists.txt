@@ -1,7 +1,10 @@
 # percal_analysis: answers -> summary, curves, 7x7 maps, the fitted measure with bootstrap
 # intervals, group comparisons, the combination check, figures and the HTML report.
+# fast_float (Debian libfast-float-dev, header-only): the CSV reader's number parser.
+find_package(FastFloat 3 REQUIRED)
 add_library(percal_analysis
   response_table_builder.cc
+  csv_table.cc
   load_responses.cc
   study_summary.cc
   robust_stats.cc
@@ -20,5 +23,5 @@ add_library(percal_analysis
   http_participants.cc)
 target_include_directories(percal_analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_analysis PUBLIC percal_measure percal_camera Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3 Threads::Threads PkgConfig::HTTPLIB)
+  PRIVATE SQLite::SQLite3 Threads::Threads PkgConfig::HTTPLIB FastFloat::fast_float)
 target_compile_definitions(percal_analysis PRIVATE PERCAL_PLOTS_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plots.py")

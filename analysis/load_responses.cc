@@ -1,106 +1,21 @@
 #include "analysis/load_responses.h"
 
-#include <fcntl.h>
 #include <sqlite3.h>
-#include <sys/mman.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <unordered_map>
 
+#include "analysis/csv_table.h"
 #include "analysis/response_table_builder.h"
 
 namespace percal::analysis {
 
 namespace {
-
-// The file mapped read-only (no copy of a few hundred MB of export).
-class MappedFile {
- public:
-  explicit MappedFile(const std::string& path) {
-    const int fd = ::open(path.c_str(), O_RDONLY);
-    if (fd < 0) throw InputError(path + ": cannot open the responses file");
-    struct stat st {};
-    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-      ::close(fd);
-      throw InputError(path + ": not a regular file");
-    }
-    size_ = static_cast<size_t>(st.st_size);
-    if (size_ > 0) {
-      void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
-      if (p == MAP_FAILED) {
-        ::close(fd);
-        throw InputError(path + ": cannot map the responses file");
-      }
-      ::madvise(p, size_, MADV_SEQUENTIAL);
-      data_ = static_cast<const char*>(p);
-    }
-    ::close(fd);
-  }
-  ~MappedFile() {
-    if (data_) ::munmap(const_cast<char*>(data_), size_);
-  }
-  MappedFile(const MappedFile&) = delete;
-  MappedFile& operator=(const MappedFile&) = delete;
-  std::string_view text() const { return {data_ ? data_ : "", size_}; }
-
- private:
-  const char* data_ = nullptr;
-  size_t size_ = 0;
-};
-
-// Splits one CSV record (RFC 4180: quotes, doubled quotes, CRLF) starting at `pos`.
-// Unquoted fields are views into `text`; quoted ones are unescaped into `scratch`.
-bool NextCsvRecord(std::string_view text, size_t& pos, std::vector<std::string_view>& fields,
-                   std::deque<std::string>& scratch, const std::string& path, size_t row) {
-  fields.clear();
-  if (pos >= text.size()) return false;
-  size_t used_scratch = 0;
-  while (true) {
-    if (pos < text.size() && text[pos] == '"') {
-      if (used_scratch == scratch.size()) scratch.emplace_back();
-      std::string& out = scratch[used_scratch++];
-      out.clear();
-      ++pos;
-      while (true) {
-        if (pos >= text.size()) throw InputError(path + ": row " + std::to_string(row) + ": unterminated quoted field");
-        if (text[pos] == '"') {
-          if (pos + 1 < text.size() && text[pos + 1] == '"') {
-            out += '"';
-            pos += 2;
-            continue;
-          }
-          ++pos;
-          break;
-        }
-        out += text[pos++];
-      }
-      fields.emplace_back(out);
-    } else {
-      const size_t start = pos;
-      const char* p = text.data() + pos;
-      const char* end = text.data() + text.size();
-      while (p < end && *p != ',' && *p != '\n' && *p != '\r') ++p;
-      pos = static_cast<size_t>(p - text.data());
-      fields.emplace_back(text.data() + start, pos - start);
-    }
-    if (pos >= text.size()) return true;
-    if (text[pos] == ',') {
-      ++pos;
-      continue;
-    }
-    if (text[pos] == '\r') ++pos;
-    if (pos < text.size() && text[pos] == '\n') ++pos;
-    return true;
-  }
-}
 
 struct SqliteCloser {
   void operator()(sqlite3* db) const { sqlite3_close(db); }
@@ -138,18 +53,9 @@ std::string MetaValue(sqlite3* db, const std::string& key, const std::string& pa
 }  // namespace
 
 ResponseTable LoadResponsesFromCsv(const std::string& path) {
-  const MappedFile file(path);
-  const std::string_view text = file.text();
-  size_t pos = 0, row = 0;
-  std::vector<std::string_view> fields;
-  std::deque<std::string> scratch;  // stable addresses: fields view into it
-  if (!NextCsvRecord(text, pos, fields, scratch, path, row)) throw InputError(path + ": empty file (no header row)");
-  const std::vector<std::string> header(fields.begin(), fields.end());
-  ResponseTableBuilder builder(header, path);
-  while (NextCsvRecord(text, pos, fields, scratch, path, ++row)) {
-    if (fields.size() == 1 && fields[0].empty()) continue;  // blank line
-    builder.AddRow(fields, row);
-  }
+  CsvReader csv(path);
+  ResponseTableBuilder builder(csv.header(), path);
+  while (csv.Next()) builder.AddRow(csv.fields(), csv.row());
   return builder.Finish();
 }
 

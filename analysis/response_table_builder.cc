@@ -1,9 +1,9 @@
 #include "analysis/response_table_builder.h"
 
-#include <charconv>
 #include <cmath>
 #include <limits>
 
+#include "analysis/csv_table.h"  // ParseDouble
 #include "analysis/load_responses.h"
 
 namespace percal::analysis {
@@ -54,8 +54,7 @@ double ResponseTableBuilder::Number(const std::vector<std::string_view>& f, int 
     return kNaN;
   }
   double x = 0;
-  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
-  if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(x)) Fail(row, kRequired[col].c_str(), v, "not a finite number");
+  if (!ParseDouble(v, &x) || !std::isfinite(x)) Fail(row, kRequired[col].c_str(), v, "not a finite number");
   return x;
 }
 
@@ -68,13 +67,7 @@ int ResponseTableBuilder::Flag(const std::vector<std::string_view>& f, int col, 
 }
 
 int32_t ResponseTableBuilder::Intern(IdIndex& ids, std::vector<std::string>& names, std::string_view key, bool& inserted) {
-  const auto it = ids.find(key);
-  inserted = it == ids.end();
-  if (!inserted) return it->second;
-  const int32_t index = static_cast<int32_t>(names.size());
-  names.emplace_back(key);
-  ids.emplace(std::string_view(key_storage_.emplace_back(key)), index);
-  return index;
+  return ids.Intern(key, names, &inserted);
 }
 
 void ResponseTableBuilder::AddRow(const std::vector<std::string_view>& f, size_t row) {

@@ -2,12 +2,11 @@
 // one place that maps column names, checks them and parses values.
 #pragma once
 
-#include <deque>
 #include <string>
 #include <string_view>
-#include <unordered_map>
 #include <vector>
 
+#include "analysis/id_index.h"
 #include "analysis/response_table.h"
 
 namespace percal::analysis {
@@ -28,14 +27,11 @@ class ResponseTableBuilder {
   [[noreturn]] void Fail(size_t row, const char* column, std::string_view value, const char* why) const;
   double Number(const std::vector<std::string_view>& f, int col, size_t row, bool allow_empty) const;
   int Flag(const std::vector<std::string_view>& f, int col, size_t row, bool allow_empty) const;
-  // Ids to indices without allocating per row: keys view into `key_storage_`.
-  using IdIndex = std::unordered_map<std::string_view, int32_t>;
   int32_t Intern(IdIndex& ids, std::vector<std::string>& names, std::string_view key, bool& inserted);
 
   std::string source_;
   size_t column_count_ = 0;
   std::vector<int> col_;  // required column -> position in header
-  std::deque<std::string> key_storage_;
   IdIndex participant_index_, hit_index_, stimulus_index_;
   std::vector<std::string> stimulus_ids_;
   AnswerRecord last_;  // the previous row's participant and HIT

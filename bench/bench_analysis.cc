@@ -1,12 +1,19 @@
 // bench_analysis: 1,000,000 simulated answers analysed end to end (load the export CSV,
 // filter, per-stimulus shares, curves, 7x7 maps, the fit, 200 bootstrap resamples, group
-// tests, combination check); target under 5 s. Baseline in the same run: the bootstrap
-// refitting the exact per-stimulus likelihood on one thread (no pooled sufficient
-// statistics), timed on a few resamples and extrapolated to 200.
+// tests, combination check); target under 5 s. Baselines in the same run:
+//   reference parse  the same file read the textbook way (std::getline, split at commas,
+//                    std::strtod on the numeric fields): the yardstick for the CSV load, which
+//                    tells a slow machine from a slow change
+//   exact refit      the bootstrap refitting the exact per-stimulus likelihood on one thread
+//                    (no pooled sufficient statistics), timed on a few resamples and
+//                    extrapolated to 200
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
+#include <fstream>
+#include <string>
 #include <thread>
 
 #include "analysis/analyze.h"
@@ -33,6 +40,33 @@ static double LoadAverage() {
   return load;
 }
 
+// The yardstick: a textbook parse of the same file, measured in the same run: std::getline,
+// split at commas (the export's quoted fields are rare; this yardstick ignores quoting),
+// std::strtod on every field that starts like a number. It tells a slow machine from a slow
+// change: the loader's rate is printed as a multiple of it.
+struct ReferenceParse {
+  long rows = 0;
+  double checksum = 0;  // keeps the compiler from dropping the parse
+};
+static ReferenceParse ParseReference(const std::string& path) {
+  ReferenceParse r;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    size_t start = 0;
+    while (start <= line.size()) {
+      size_t comma = line.find(',', start);
+      if (comma == std::string::npos) comma = line.size();
+      const char c = start < line.size() ? line[start] : ',';
+      if ((c >= '0' && c <= '9') || c == '-' || c == '.') r.checksum += std::strtod(line.c_str() + start, nullptr);
+      start = comma + 1;
+    }
+    ++r.rows;
+  }
+  return r;
+}
+
 int main(int argc, char** argv) {
   const long answers = argc > 1 ? std::atol(argv[1]) : 1000000;
   const std::string csv = (std::filesystem::temp_directory_path() / "percal_bench_analysis.csv").string();
@@ -45,6 +79,12 @@ int main(int argc, char** argv) {
               std::filesystem::file_size(csv) / 1e6, sim.stimuli, sim.answers_per_stimulus);
 
   const double load_before = LoadAverage();
+  // The yardstick first, so both parses find the file in the page cache alike.
+  const auto r0 = Clock::now();
+  const double rc0 = CpuSeconds();
+  const ReferenceParse reference = ParseReference(csv);
+  const auto r1 = Clock::now();
+  const double rc1 = CpuSeconds();
   const auto t0 = Clock::now();
   const double c0 = CpuSeconds();
   const ResponseTable table = LoadResponsesFromCsv(csv);
@@ -74,6 +114,14 @@ int main(int argc, char** argv) {
   const double baseline = time_bootstrap(exact, baseline_resamples, 1) * 200.0 / baseline_resamples;
 
   std::printf("\nload average %.1f on %u hardware threads\n", load_before, std::thread::hardware_concurrency());
+  const double rows = static_cast<double>(table.answers.size());
+  std::printf("\n%-52s %10s %10s %12s %10s\n", "CSV load", "wall s", "CPU s", "M rows/CPU-s", "speed-up");
+  std::printf("%-52s %10.3f %10.3f %12.2f %10s\n", "yardstick: reference parse (getline + strtod)", Seconds(r0, r1), rc1 - rc0,
+              reference.rows / 1e6 / (rc1 - rc0), "1.0");
+  std::printf("%-52s %10.3f %10.3f %12.2f %10.1f\n", "percal: CsvReader (mmap, SSE2 split, fast_float)", Seconds(t0, t1),
+              c1 - c0, rows / 1e6 / (c1 - c0), (rc1 - rc0) / (c1 - c0));
+  if (reference.rows != static_cast<long>(table.answers.size()))
+    std::printf("WARNING: the reference parse read %ld rows, the loader %zu\n", reference.rows, table.answers.size());
   std::printf("\n%-52s %10s %10s\n", "stage (1,000,000 answers)", "wall s", "CPU s");
   std::printf("%-52s %10.3f %10.3f\n", "load export CSV", Seconds(t0, t1), c1 - c0);
   std::printf("%-52s %10.3f %10.3f\n", "analyze (fit + 200 bootstrap + groups + checks)", Seconds(t1, t2), c2 - c1);
@@ -83,7 +131,8 @@ int main(int argc, char** argv) {
   std::printf("%-52s %10.2f %10s\n", "baseline: exact per-stimulus refit, 1 thread (x50 from 4)", baseline, "1.0");
   std::printf("%-52s %10.3f %10.1f\n", "pooled sufficient statistics, 1 thread", fast_one, baseline / fast_one);
   std::printf("%-52s %10.3f %10.1f\n", "pooled sufficient statistics, all threads (CPU sum)", fast_all, baseline / fast_all);
-  std::printf("\nused trial answers %ld, lapse pitch %.3f roll %.3f hfov %.3f xi %.3f\n", result.summary.trial_answers_used,
+  std::printf("\nreference parse checksum %.6g (keeps it from being optimized away)\n", reference.checksum);
+  std::printf("used trial answers %ld, lapse pitch %.3f roll %.3f hfov %.3f xi %.3f\n", result.summary.trial_answers_used,
               result.fits[0].lapse, result.fits[1].lapse, result.fits[2].lapse, result.fits[3].lapse);
   std::filesystem::remove(csv);
   return 0;
