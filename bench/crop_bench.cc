@@ -1,9 +1,12 @@
 // bench_crop: crop throughput (Mpixel/s) of stimuli::EquirectSampler for 1024x768 crops from a
-// synthetic 4096x2048 RGB panorama, xi = 0 and 0.5, one thread and all threads, bilinear and
-// antialiased. Baselines measured in the same run:
-//   plain remap  a straightforward bilinear remap over precomputed float maps (the yardstick for
-//                "within 2x": the sampler computes its maps on the fly)
+// synthetic 4096x2048 RGB panorama (xi = 0 and 0.5; mostly magnified) and for a minified
+// 512x384 crop, one thread and all threads, for each filter: bilinear, antialiased (the
+// default, up to 16 taps) and trilinear (bounded cost). Baselines measured in the same run:
+//   plain remap  a straightforward bilinear remap over precomputed float maps (the yardstick:
+//                it tells a slow machine from a slow change; the sampler computes its maps on
+//                the fly)
 //   NumPy        the reference generator's algorithm in NumPy (bench/reference_crop_numpy.py)
+// Then the quality table: each filter's error against a supersampled reference on a zone plate.
 // usage: bench_crop [--quick]
 #include <OpenImageIO/imagebuf.h>
 
@@ -74,10 +77,11 @@ stimuli::EquirectImage SynthesizePanorama() {
 // Compiled for the same ISAs as the sampler's hot loops (AVX2/FMA and baseline) so the
 // comparison is of algorithms, not of instruction sets.
 PERCAL_MULTIVERSION
-void RemapRows(const float* src, int sw, int sh, const float* mu, const float* mv, float* out, int begin, int end) {
+void RemapRows(const float* src, int sw, int sh, const float* mu, const float* mv, float* out, int width, int begin,
+               int end) {
   for (int j = begin; j < end; ++j)
-    for (int i = 0; i < kCropW; ++i) {
-      const size_t k = static_cast<size_t>(j) * kCropW + i;
+    for (int i = 0; i < width; ++i) {
+      const size_t k = static_cast<size_t>(j) * width + i;
       const float x = mu[k] - 0.5f, y = mv[k] - 0.5f;
       const float xf = std::floor(x), yf = std::floor(y), fx = x - xf, fy = y - yf;
       int i0 = static_cast<int>(xf), j0 = static_cast<int>(yf), i1 = i0 + 1, j1 = j0 + 1;
@@ -91,9 +95,9 @@ void RemapRows(const float* src, int sw, int sh, const float* mu, const float* m
 }
 
 void PlainRemap(const float* src, int sw, int sh, const std::vector<float>& mu, const std::vector<float>& mv,
-                float* out, int threads) {
-  stimuli::ParallelRows(kCropH, threads,
-                        [&](int begin, int end) { RemapRows(src, sw, sh, mu.data(), mv.data(), out, begin, end); });
+                float* out, int threads, int width, int height) {
+  stimuli::ParallelRows(height, threads,
+                        [&](int begin, int end) { RemapRows(src, sw, sh, mu.data(), mv.data(), out, width, begin, end); });
 }
 
 std::string LoadAverage() {
@@ -121,53 +125,147 @@ double NumpyMpixPerSecond(double xi, int repeats) {
   return mpix;
 }
 
+// A zone plate in texel space, centred on (lon 0, lat 0): 0.5 + 0.5 cos(pi r^2 / H), r the
+// distance in texels from the centre; its local frequency r / H cycles per texel reaches the
+// panorama's Nyquist limit at r = H / 2. RGB, the three channels equal.
+stimuli::EquirectImage ZonePlatePanorama() {
+  OIIO::ImageBuf buf(OIIO::ImageSpec(kPanoW, kPanoH, 3, OIIO::TypeDesc::FLOAT));
+  float* p = static_cast<float*>(buf.localpixels());
+  for (int j = 0; j < kPanoH; ++j)
+    for (int i = 0; i < kPanoW; ++i) {
+      const double x = i + 0.5 - kPanoW / 2, y = j + 0.5 - kPanoH / 2;
+      const float value = static_cast<float>(0.5 + 0.5 * std::cos(camera::kPi * (x * x + y * y) / kPanoH));
+      for (int c = 0; c < 3; ++c) p[(static_cast<size_t>(j) * kPanoW + i) * 3 + c] = value;
+    }
+  return stimuli::MakeEquirectImage(buf);
+}
+
+struct QualityView {
+  const char* name;
+  camera::Camera cam;
+  int supersample;  // per axis, for the reference
+};
+
+// Error of each filter against a supersampled reference: the same camera at `s` times the
+// resolution (f and size scaled, so s x s of its pixels tile one crop pixel), one bilinear tap
+// per fine pixel, box-averaged. RMSE over all pixels, and over the pixels where the reference
+// is flat (|ref - 0.5| < 0.05: the zone plate's rings there are finer than the crop's pixels
+// and average out), where any remaining pattern is aliasing.
+void PrintQuality() {
+  const stimuli::EquirectSampler sampler(ZonePlatePanorama());
+  auto view = [](const char* name, int w, int h, double hfov, double xi, double pitch, double yaw, int s) {
+    camera::Camera cam{w, h, 0, xi, camera::Deg2Rad(pitch), camera::Deg2Rad(3), camera::Deg2Rad(yaw)};
+    cam.f_px = camera::FocalFromFov(camera::Deg2Rad(hfov), w, xi);
+    return QualityView{name, cam, s};
+  };
+  const QualityView views[] = {
+      view("minified 4x, centre", 256, 192, 90, 0.0, 0, 0, 16),
+      view("minified 2x, xi 0.5", 512, 384, 100, 0.5, 5, 10, 8),
+      view("towards the pole", 256, 192, 90, 0.0, -65, 20, 16),
+      view("fisheye xi 0.9, 170 deg", 256, 192, 170, 0.9, 0, 0, 16),
+      view("bench view (magnified)", 1024, 768, 70, 0.0, 10, 30, 4),
+  };
+  std::printf("\nquality: zone plate panorama %dx%d (rings up to its Nyquist limit), error against a supersampled\n"
+              "reference (s x s bilinear taps per pixel, box-averaged); alias RMSE: over the pixels where the\n"
+              "reference is flat (|ref - 0.5| < 0.05), what is left there is aliasing\n\n", kPanoW, kPanoH);
+  std::printf("%-26s %4s %-14s %10s %10s %10s\n", "view", "s", "filter", "RMSE", "alias RMSE", "flat px %");
+  for (const QualityView& v : views) {
+    camera::Camera fine_cam = v.cam;
+    fine_cam.width *= v.supersample, fine_cam.height *= v.supersample, fine_cam.f_px *= v.supersample;
+    const OIIO::ImageBuf fine = sampler.RenderCamera(fine_cam, {stimuli::Filter::kBilinear, stimuli::PixelConvention::kPercal, 0});
+    const float* f = static_cast<const float*>(fine.localpixels());
+    const int w = v.cam.width, h = v.cam.height, s = v.supersample;
+    std::vector<double> ref(static_cast<size_t>(w) * h, 0.0);
+    for (int j = 0; j < h * s; ++j)
+      for (int i = 0; i < w * s; ++i) ref[static_cast<size_t>(j / s) * w + i / s] += f[(static_cast<size_t>(j) * w * s + i) * 3];
+    for (double& r : ref) r /= s * s;
+    for (const auto& [name, filter] : {std::pair{"bilinear", stimuli::Filter::kBilinear},
+                                       std::pair{"antialiased", stimuli::Filter::kAntialiased},
+                                       std::pair{"trilinear", stimuli::Filter::kTrilinear}}) {
+      const OIIO::ImageBuf crop = sampler.RenderCamera(v.cam, {filter, stimuli::PixelConvention::kPercal, 0});
+      const float* c = static_cast<const float*>(crop.localpixels());
+      double all = 0, flat = 0;
+      size_t flat_n = 0;
+      for (size_t k = 0; k < ref.size(); ++k) {
+        const double d = c[k * 3] - ref[k];
+        all += d * d;
+        if (std::abs(ref[k] - 0.5) < 0.05) flat += d * d, ++flat_n;
+      }
+      std::printf("%-26s %4d %-14s %10.4f %10.4f %10.1f\n", v.name, s, name, std::sqrt(all / ref.size()),
+                  flat_n ? std::sqrt(flat / flat_n) : 0.0, 100.0 * flat_n / ref.size());
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const int repeats = quick ? 2 : 5;
   const int all = stimuli::ResolveThreads(0);
-  std::printf("bench_crop: %dx%d crops from a %dx%d RGB float panorama, hfov 70 deg, pitch 10, roll 5, yaw 30;\n"
-              "best of >= %d runs; %d hardware threads\n\n", kCropW, kCropH, kPanoW, kPanoH, repeats, all);
+  std::printf("bench_crop: crops from a %dx%d RGB float panorama, pitch 10, roll 5, yaw 30: %dx%d at hfov 70 deg\n"
+              "(mostly magnified) and 512x384 at hfov 100 deg, xi 0.5 (minified 2-3x);\n"
+              "best of >= %d runs; %d hardware threads\n\n", kPanoW, kPanoH, kCropW, kCropH, repeats, all);
   const stimuli::EquirectSampler sampler(SynthesizePanorama());
-  const double mpix = kCropW * kCropH / 1e6;
   std::vector<float> out(static_cast<size_t>(kCropW) * kCropH * 3);
 
-  std::printf("%-26s %4s %8s %10s %14s %10s %12s\n", "path", "xi", "threads", "Mpix/s", "vs plain remap", "vs NumPy",
-              "Mpix/CPU-s");
-  for (const double xi : {0.0, 0.5}) {
-    camera::Camera cam{kCropW, kCropH, 0, xi, camera::Deg2Rad(10), camera::Deg2Rad(5), camera::Deg2Rad(30)};
-    cam.f_px = camera::FocalFromFov(camera::Deg2Rad(70), kCropW, xi);
+  std::printf("%-26s %-9s %4s %7s %8s %14s %11s %9s %11s\n", "path", "view", "xi", "threads", "Mpix/s", "vs plain remap",
+              "vs bilinear", "vs NumPy", "Mpix/CPU-s");
+  struct View {
+    const char* name;
+    int width, height;
+    double hfov_deg, xi;
+    bool numpy;  // the NumPy reference script renders the bench view only
+  };
+  const View views[] = {{"1024x768", kCropW, kCropH, 70, 0.0, true},
+                        {"1024x768", kCropW, kCropH, 70, 0.5, true},
+                        {"512x384", kCropW / 2, kCropH / 2, 100, 0.5, false}};
+  for (const View& view : views) {
+    const double mpix = view.width * view.height / 1e6;
+    camera::Camera cam{view.width, view.height, 0, view.xi, camera::Deg2Rad(10), camera::Deg2Rad(5), camera::Deg2Rad(30)};
+    cam.f_px = camera::FocalFromFov(camera::Deg2Rad(view.hfov_deg), view.width, view.xi);
     // Precomputed maps for the yardstick (double precision, outside the timing).
-    std::vector<float> mu(static_cast<size_t>(kCropW) * kCropH), mv(mu.size());
+    std::vector<float> mu(static_cast<size_t>(kCropW) * kCropH, 0.0f), mv(mu.size(), 0.0f);
     const Eigen::Matrix3d R = camera::WorldFromCamRotation(cam);
-    for (int j = 0; j < kCropH; ++j)
-      for (int i = 0; i < kCropW; ++i) {
+    for (int j = 0; j < view.height; ++j)
+      for (int i = 0; i < view.width; ++i) {
         const Eigen::Vector2d t = sampler.TexelOfDirection(R * camera::Unproject(cam, {i + 0.5, j + 0.5}));
-        mu[static_cast<size_t>(j) * kCropW + i] = static_cast<float>(t.x());
-        mv[static_cast<size_t>(j) * kCropW + i] = static_cast<float>(t.y());
+        mu[static_cast<size_t>(j) * view.width + i] = static_cast<float>(t.x());
+        mv[static_cast<size_t>(j) * view.width + i] = static_cast<float>(t.y());
       }
-    const double numpy = NumpyMpixPerSecond(xi, quick ? 1 : 3);
+    const double numpy = view.numpy ? NumpyMpixPerSecond(view.xi, quick ? 1 : 3) : std::nan("");
+    auto vs_numpy = [&](double rate) {
+      char text[32];
+      std::snprintf(text, sizeof text, view.numpy ? "%.1f" : "-", rate / numpy);
+      return std::string(text);
+    };
     for (const int threads : {1, all}) {
-      const Timing tr = Time([&] { PlainRemap(sampler.source().data(), kPanoW, kPanoH, mu, mv, out.data(), threads); }, repeats);
+      const Timing tr = Time([&] { PlainRemap(sampler.source().data(), kPanoW, kPanoH, mu, mv, out.data(), threads, view.width, view.height); }, repeats);
       const double remap = mpix / tr.wall;
-      std::printf("%-26s %4.1f %8d %10.1f %14s %10.1f %12.1f\n", "plain remap (yardstick)", xi, threads, remap, "1.00",
-                  remap / numpy, mpix / tr.cpu);
+      std::printf("%-26s %-9s %4.1f %7d %8.1f %14s %11s %9s %11.1f\n", "plain remap (yardstick)", view.name, view.xi, threads,
+                  remap, "1.00", "", vs_numpy(remap).c_str(), mpix / tr.cpu);
+      double bilinear = 0, bilinear_cpu = 0;
       for (const auto& [name, filter] : {std::pair{"sampler bilinear", stimuli::Filter::kBilinear},
-                                         std::pair{"sampler antialiased", stimuli::Filter::kAntialiased}}) {
-        const Eigen::Matrix3d world_from_cam = camera::WorldFromCamRotation(cam);
+                                         std::pair{"sampler antialiased", stimuli::Filter::kAntialiased},
+                                         std::pair{"sampler trilinear", stimuli::Filter::kTrilinear}}) {
         OIIO::ImageBuf crop;  // reused across runs, as the yardstick reuses `out`
-        const Timing t = Time([&] { sampler.RenderInto(cam, world_from_cam, {filter, stimuli::PixelConvention::kPercal, threads}, &crop); }, repeats);
+        const Timing t = Time([&] { sampler.RenderInto(cam, R, {filter, stimuli::PixelConvention::kPercal, threads}, &crop); }, repeats);
         const double rate = mpix / t.wall;
-        char ratio[32];
+        if (filter == stimuli::Filter::kBilinear) bilinear = rate, bilinear_cpu = mpix / t.cpu;
+        char ratio[32], vs_bilinear[48];
         std::snprintf(ratio, sizeof ratio, "%.2f", rate / remap);
-        std::printf("%-26s %4.1f %8d %10.1f %14s %10.1f %12.1f\n", name, xi, threads, rate, ratio, rate / numpy, mpix / t.cpu);
+        // Wall and CPU-time ratios: on a loaded machine the second is the steadier one.
+        std::snprintf(vs_bilinear, sizeof vs_bilinear, "%.2f/%.2f", rate / bilinear, mpix / t.cpu / bilinear_cpu);
+        std::printf("%-26s %-9s %4.1f %7d %8.1f %14s %11s %9s %11.1f\n", name, view.name, view.xi, threads, rate, ratio,
+                    filter == stimuli::Filter::kBilinear ? "" : vs_bilinear, vs_numpy(rate).c_str(), mpix / t.cpu);
       }
     }
-    std::printf("%-26s %4.1f %8d %10.2f %14s %10s\n", "reference NumPy", xi, 1, numpy, "", "1.0");
+    if (view.numpy) std::printf("%-26s %-9s %4.1f %7d %8.2f %14s %11s %9s\n", "reference NumPy", view.name, view.xi, 1, numpy, "", "", "1.0");
   }
-  std::printf("\ntarget: one-thread sampler bilinear >= 100 Mpix/s and >= 0.5 x plain remap (within 2x)\n"
+  std::printf("\ntargets: one-thread sampler bilinear >= 100 Mpix/s and >= 0.5 x plain remap (within 2x);\n"
+              "antialiased (the default) >= 0.5 x bilinear (vs bilinear: wall / CPU-time ratio)\n"
               "Mpix/CPU-s: pixels per second of CPU time the process used (all threads), a load-independent view\n"
-              "load average at the end: %s\n", LoadAverage().c_str());
+              "load average after the timings: %s\n", LoadAverage().c_str());
+  if (!quick) PrintQuality();
   return 0;
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # bench_startup: where a short percal command's time goes (docs/startup.md). For each command,
 # the best of N runs: wall and CPU seconds (user + sys), the shared objects it loads and the
-# dynamic loader's own share (LD_DEBUG=statistics). Yardsticks in the same run: /bin/true (a
+# dynamic loader's cycles (LD_DEBUG=statistics, summed over percal and the percal-image it
+# may exec; "objects" counts the first executable's). Yardsticks in the same run: /bin/true (a
 # process start) and `oiiotool --version` (OpenImageIO's start-up alone).
 # usage: bench/startup_bench.sh BUILD/bin/percal [runs]
 set -euo pipefail
@@ -24,7 +25,7 @@ best() {  # best wall, CPU of N runs of "$@": prints "wall cpu"
   echo "$best_wall $best_cpu"
 }
 loader_share() {  # the dynamic loader's cycles, as a share of the run's (both from one run)
-  LD_DEBUG=statistics "$@" 2>&1 >/dev/null | awk '/total startup time in dynamic loader/ {print $(NF-1); exit}'
+  LD_DEBUG=statistics "$@" 2>&1 >/dev/null | awk '/total startup time in dynamic loader/ {c += $(NF-1)} END {print c}'
 }
 objects() { LD_TRACE_LOADED_OBJECTS=1 "$1" 2>/dev/null | wc -l; }
 
@@ -44,7 +45,6 @@ row "percal crop --help (runs percal-image)" "$percal" crop --help
 row "percal-image --help (what every command paid before)" "$bin/percal-image" --help
 row "percal crop 4096x2048 EXR -> 1024x768 JPEG" "$percal" crop "$tmp/pano.exr" --out "$tmp/crop.jpg" --width 1024 --height 768 --hfov 70
 echo
-echo "one crop, stages (PERCAL_TIMINGS=1, best of $runs by total):"
-for ((k = 0; k < runs; ++k)); do PERCAL_TIMINGS=1 "$percal" crop "$tmp/pano.exr" --out "$tmp/crop.jpg" --width 1024 --height 768 --hfov 70 2>&1 | grep timings; done |
-  awk '{t = $8 + $11 + $13 + $17; if (!best || t < bt) {best = $0; bt = t}} END {print best}'
+echo "one crop, CPU seconds by stage (PERCAL_TIMINGS=1; start-up: the CPU time before main's work began):"
+for ((k = 0; k < runs; ++k)); do PERCAL_TIMINGS=1 "$percal" crop "$tmp/pano.exr" --out "$tmp/crop.jpg" --width 1024 --height 768 --hfov 70 2>&1 | grep "CPU s"; done
 echo "load average: $(cat /proc/loadavg)"

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #include "camera/unified_spherical.h"
@@ -12,11 +13,17 @@ namespace percal::stimuli {
 
 namespace {
 
-constexpr int kMaxAnisotropicTaps = 16;
+// Trilinear taps along a footprint's major axis: kTrilinear's cap bounds its cost per pixel.
+constexpr int kAntialiasedTaps = 16;
+constexpr int kTrilinearTaps = 4;
+// kTrilinear filters a footprint whose axes are within this ratio with one trilinear tap.
+constexpr float kIsotropicRatio = 2.0f;
 constexpr int kSupersamples = 4;  // per axis, for footprints over a pole
 constexpr double kTwoPi = 2 * camera::kPi;
 
 using Level = EquirectSampler::Level;
+
+int MaxTaps(Filter filter) { return filter == Filter::kTrilinear ? kTrilinearTaps : kAntialiasedTaps; }
 
 inline int WrapIndex(int i, int n) {
   if (i >= 0 && i < n) return i;
@@ -27,22 +34,35 @@ inline int WrapIndex(int i, int n) {
 }
 inline int ClampIndex(int i, int n) { return i < 0 ? 0 : (i >= n ? n - 1 : i); }
 
-// Box-filters `fine` by 2 in each direction (odd sizes round up; u wraps when periodic).
+// Box-filters `fine` by 2 in each direction (odd sizes round up; u wraps when periodic). The
+// columns whose two taps are inside go through a loop without index checks.
 Level Downsample(const Level& fine, int nc, bool wrap) {
   Level coarse;
   coarse.width = std::max(1, (fine.width + 1) / 2);
   coarse.height = std::max(1, (fine.height + 1) / 2);
   coarse.texels.assign(static_cast<size_t>(coarse.width) * coarse.height * nc, 0.0f);
+  const int inside = fine.width / 2;  // coarse columns i with 2 i + 1 < fine.width
   for (int j = 0; j < coarse.height; ++j) {
     const int j0 = ClampIndex(2 * j, fine.height), j1 = ClampIndex(2 * j + 1, fine.height);
-    for (int i = 0; i < coarse.width; ++i) {
+    const float* r0 = &fine.texels[static_cast<size_t>(j0) * fine.width * nc];
+    const float* r1 = &fine.texels[static_cast<size_t>(j1) * fine.width * nc];
+    float* out = &coarse.texels[static_cast<size_t>(j) * coarse.width * nc];
+    for (int i = 0; i < inside; ++i) {
+      const float *a = r0 + 2 * i * nc, *b = a + nc, *c = r1 + 2 * i * nc, *d = c + nc;
+      for (int k = 0; k < nc; ++k) {
+        float sum = 0.0f;  // the same order as the general case below: (j0, i0), (j0, i1), (j1, i0), (j1, i1)
+        sum += 0.25f * a[k];
+        sum += 0.25f * b[k];
+        sum += 0.25f * c[k];
+        sum += 0.25f * d[k];
+        out[i * nc + k] = sum;
+      }
+    }
+    for (int i = inside; i < coarse.width; ++i) {
       const int i0 = 2 * i, i1 = wrap ? WrapIndex(2 * i + 1, fine.width) : ClampIndex(2 * i + 1, fine.width);
-      float* out = &coarse.texels[(static_cast<size_t>(j) * coarse.width + i) * nc];
-      for (const int jj : {j0, j1})
-        for (const int ii : {ClampIndex(i0, fine.width), i1}) {
-          const float* in = &fine.texels[(static_cast<size_t>(jj) * fine.width + ii) * nc];
-          for (int c = 0; c < nc; ++c) out[c] += 0.25f * in[c];
-        }
+      for (const float* row : {r0, r1})
+        for (const int ii : {ClampIndex(i0, fine.width), i1})
+          for (int k = 0; k < nc; ++k) out[i * nc + k] += 0.25f * row[static_cast<size_t>(ii) * nc + k];
     }
   }
   return coarse;
@@ -50,30 +70,40 @@ Level Downsample(const Level& fine, int nc, bool wrap) {
 
 // Adds weight * bilinear(level, u, v) to acc; (u, v) in the level's continuous texel units.
 // With `wrap` (a full 2 pi of longitude, even width) u is periodic and a row beyond a pole
-// continues on the other side of it: row -1 is row 0 shifted by half a turn.
+// continues on the other side of it: row -1 is row 0 shifted by half a turn. NC > 0 fixes the
+// channel count at compile time (the common 3 and 4), NC = 0 takes `nc`.
+template <int NC = 0>
 inline void AddBilinearTap(const Level& level, int nc, bool wrap, float u, float v, float weight, float* acc) {
+  if constexpr (NC > 0) nc = NC;
   const float x = u - 0.5f, y = v - 0.5f;
   const float xf = std::floor(x), yf = std::floor(y);
   const float fx = x - xf, fy = y - yf;
   const int i0 = static_cast<int>(xf), j0 = static_cast<int>(yf);
   const int w = level.width, h = level.height;
-  const bool over_pole = wrap && w % 2 == 0;
-  auto texel = [&](int i, int j) {
-    if (over_pole && (j < 0 || j >= h)) {
-      j = j < 0 ? -1 - j : 2 * h - 1 - j;
-      i += w / 2;
-    }
-    i = wrap ? WrapIndex(i, w) : ClampIndex(i, w);
-    j = ClampIndex(j, h);
-    return level.texels.data() + (static_cast<size_t>(j) * w + i) * nc;
-  };
-  const float *p00 = texel(i0, j0), *p10 = texel(i0 + 1, j0), *p01 = texel(i0, j0 + 1), *p11 = texel(i0 + 1, j0 + 1);
+  const float *p00, *p10, *p01, *p11;
+  if (i0 >= 0 && i0 + 1 < w && j0 >= 0 && j0 + 1 < h) {  // inside: no wrapping, no pole
+    p00 = level.texels.data() + (static_cast<size_t>(j0) * w + i0) * nc;
+    p10 = p00 + nc, p01 = p00 + static_cast<size_t>(w) * nc, p11 = p01 + nc;
+  } else {
+    const bool over_pole = wrap && w % 2 == 0;
+    auto texel = [&](int i, int j) {
+      if (over_pole && (j < 0 || j >= h)) {
+        j = j < 0 ? -1 - j : 2 * h - 1 - j;
+        i += w / 2;
+      }
+      i = wrap ? WrapIndex(i, w) : ClampIndex(i, w);
+      j = ClampIndex(j, h);
+      return level.texels.data() + (static_cast<size_t>(j) * w + i) * nc;
+    };
+    p00 = texel(i0, j0), p10 = texel(i0 + 1, j0), p01 = texel(i0, j0 + 1), p11 = texel(i0 + 1, j0 + 1);
+  }
   const float w00 = (1 - fx) * (1 - fy) * weight, w10 = fx * (1 - fy) * weight;
   const float w01 = (1 - fx) * fy * weight, w11 = fx * fy * weight;
   for (int c = 0; c < nc; ++c) acc[c] += w00 * p00[c] + w10 * p10[c] + w01 * p01[c] + w11 * p11[c];
 }
 
 // Adds weight * the trilinear MIP lookup at level-0 coordinates (u, v) and level `lod`.
+template <int NC = 0>
 inline void AddTrilinearTap(const std::vector<Level>& levels, int nc, bool wrap, float u, float v, float lod,
                             float weight, float* acc) {
   const int top = static_cast<int>(levels.size()) - 1;
@@ -84,7 +114,7 @@ inline void AddTrilinearTap(const std::vector<Level>& levels, int nc, bool wrap,
   for (const auto& [l, wl] : {std::pair{l0, 1.0f - fl}, std::pair{l1, fl}}) {
     if (wl <= 0.0f) continue;
     const Level& level = levels[l];
-    AddBilinearTap(level, nc, wrap, u * su * level.width, v * sv * level.height, wl * weight, acc);
+    AddBilinearTap<NC>(level, nc, wrap, u * su * level.width, v * sv * level.height, wl * weight, acc);
   }
 }
 
@@ -178,6 +208,106 @@ PERCAL_MULTIVERSION void BilinearRowFullSphere(const Level& base, const float* u
   }
 }
 
+// One row of pixels of a footprint filter and the texel coordinates it needs: row j at the
+// pixel centres x = i + 0.5, i in [0, W] (u0, v0) and row j + 1 (u1, v1).
+struct FootprintRow {
+  const TexelMap& map;
+  int j, width, max_taps;
+  const float *u0, *v0, *u1, *v1;
+};
+
+// Per-pixel footprint of one row, from a branch-free pass that vectorizes: `lod` is the MIP
+// level of an isotropic trilinear tap covering the footprint (0 when it is within a texel),
+// `simple` says that tap is the whole filter.
+PERCAL_MULTIVERSION
+void ClassifyFootprints(const FootprintRow& r, float wf, float hf, bool wrap, bool full, float isotropic_ratio2,
+                        float* lod, std::uint8_t* simple) {
+  const float half = 0.5f * wf, pole_span = 0.125f * wf;
+  for (int i = 0; i < r.width; ++i) {
+    const float u = r.u0[i], v = r.v0[i];
+    float ax = r.u0[i + 1] - u, bx = r.u1[i] - u;
+    if (wrap) {
+      ax = ax > half ? ax - wf : (ax < -half ? ax + wf : ax);
+      bx = bx > half ? bx - wf : (bx < -half ? bx + wf : bx);
+    }
+    const float ay = r.v0[i + 1] - v, by = r.v1[i] - v;
+    const float la2 = ax * ax + ay * ay, lb2 = bx * bx + by * by;
+    const float major2 = la2 > lb2 ? la2 : lb2, minor2 = la2 > lb2 ? lb2 : la2;
+    const float v_extent = std::fabs(ay) > std::fabs(by) ? std::fabs(ay) : std::fabs(by);
+    const float u_extent = std::fabs(ax) > std::fabs(bx) ? std::fabs(ax) : std::fabs(bx);
+    const bool pole = u_extent > pole_span || v - v_extent < 0.0f || v + v_extent > hf;
+    const bool inside = full || (u >= 0 && u <= wf && v >= 0 && v <= hf);
+    const bool isotropic = major2 <= 1.0f || major2 <= isotropic_ratio2 * minor2;
+    simple[i] = static_cast<std::uint8_t>(inside && !pole && isotropic);
+    lod[i] = major2 > 1.0f ? 0.5f * FastLog2(major2) : 0.0f;
+  }
+}
+
+// The footprint filters (kAntialiased, kTrilinear) over one row. The footprint's axes in
+// level-0 texels are the steps of the pixel -> texel map one pixel right (a) and down (b):
+//   both at most a texel       one bilinear tap at level 0 (magnification, the common case)
+//   kTrilinear, axes within 2:1
+//                              one trilinear tap at the level of the major axis
+//   otherwise                  n = min(max_taps, ceil(major / minor)) trilinear taps spaced
+//                              along the major axis, at the level of max(minor, major / max_taps)
+//   reaching a pole, or spanning more than 1/8 of the longitudes: the texel-space Jacobian
+//                              means nothing there, so the pixel is supersampled 4 x 4, each
+//                              sample trilinear at the level of the latitude extent.
+template <int NC>
+void FilterFootprintRow(const std::vector<Level>& levels, int nc, bool wrap, bool full, const FootprintRow& r,
+                        float* lod_buffer, std::uint8_t* simple, float* row) {
+  if constexpr (NC > 0) nc = NC;
+  const Level& base = levels[0];
+  const float wf = static_cast<float>(base.width), hf = static_cast<float>(base.height);
+  const float isotropic_ratio2 = r.max_taps == kTrilinearTaps ? kIsotropicRatio * kIsotropicRatio : 0.0f;
+  ClassifyFootprints(r, wf, hf, wrap, full, isotropic_ratio2, lod_buffer, simple);
+  const int top = static_cast<int>(levels.size()) - 1;
+  for (int i = 0; i < r.width; ++i) {
+    float* px = row + static_cast<size_t>(i) * nc;
+    std::fill(px, px + nc, 0.0f);
+    const float u = r.u0[i], v = r.v0[i];
+    if (simple[i]) {
+      const float lod = std::min(lod_buffer[i], static_cast<float>(top));
+      if (lod <= 0.0f) {
+        AddBilinearTap<NC>(base, nc, wrap, u, v, 1.0f, px);
+        continue;
+      }
+      const int l0 = static_cast<int>(lod), l1 = std::min(l0 + 1, top);
+      const float fl = lod - static_cast<float>(l0);
+      const Level &a = levels[l0], &b = levels[l1];
+      AddBilinearTap<NC>(a, nc, wrap, u * (a.width / wf), v * (a.height / hf), 1.0f - fl, px);
+      if (fl > 0.0f) AddBilinearTap<NC>(b, nc, wrap, u * (b.width / wf), v * (b.height / hf), fl, px);
+      continue;
+    }
+    if (!full && !(u >= 0 && u <= wf && v >= 0 && v <= hf)) continue;
+    const float ax = WrapDelta(r.u0[i + 1] - u, wf, wrap), ay = r.v0[i + 1] - v;
+    const float bx = WrapDelta(r.u1[i] - u, wf, wrap), by = r.v1[i] - v;
+    const float la = std::sqrt(ax * ax + ay * ay), lb = std::sqrt(bx * bx + by * by);
+    const float major = std::max(la, lb), minor = std::min(la, lb);
+    const float v_extent = std::max(std::abs(ay), std::abs(by));
+    if (std::max(std::abs(ax), std::abs(bx)) > 0.125f * wf || v - v_extent < 0.0f || v + v_extent > hf) {
+      const float lod = std::log2(std::max(v_extent / kSupersamples, 1.0f));
+      float su[kSupersamples], sv[kSupersamples];
+      for (int sj = 0; sj < kSupersamples; ++sj) {
+        r.map.Row(static_cast<float>(i) + 0.5f / kSupersamples, static_cast<float>(r.j) + (sj + 0.5f) / kSupersamples,
+                  kSupersamples, su, sv, 1.0f / kSupersamples);
+        for (int si = 0; si < kSupersamples; ++si)
+          AddTrilinearTap<NC>(levels, nc, wrap, su[si], sv[si], lod, 1.0f / (kSupersamples * kSupersamples), px);
+      }
+    } else if (major <= 1.0f) {
+      AddBilinearTap<NC>(base, nc, wrap, u, v, 1.0f, px);
+    } else {
+      const int taps = std::min(r.max_taps, static_cast<int>(std::ceil(major / std::max(minor, 1e-6f))));
+      const float lod = std::log2(std::max(std::max(minor, major / static_cast<float>(r.max_taps)), 1.0f));
+      const float mx = la >= lb ? ax : bx, my = la >= lb ? ay : by;
+      for (int t = 0; t < taps; ++t) {
+        const float s = (static_cast<float>(t) + 0.5f) / static_cast<float>(taps) - 0.5f;
+        AddTrilinearTap<NC>(levels, nc, wrap, u + s * mx, v + s * my, lod, 1.0f / static_cast<float>(taps), px);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 EquirectSampler::EquirectSampler(EquirectImage source) : source_(std::move(source)) {
@@ -238,11 +368,13 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
   const float wf = static_cast<float>(base.width), hf = static_cast<float>(base.height);
   const TexelMap map(cam, source_from_cam, source_.window, base.width, base.height);
   const bool full = source_.window.IsFullSphere();
-  const bool aa = options.filter == Filter::kAntialiased;
+  const bool aa = options.filter != Filter::kBilinear;
+  const int max_taps = MaxTaps(options.filter);
   // Row j's coordinates at the pixel centres x = i + 0.5, i in [0, W]; for AA also row j + 1.
   std::vector<float> u0(W + 1), v0(W + 1), u1(W + 1), v1(W + 1);
-  std::vector<float> acc(nc);
   std::vector<int> index(2 * static_cast<size_t>(W));
+  std::vector<float> lod(aa ? W : 0);
+  std::vector<std::uint8_t> simple(aa ? W : 0);
   for (int j = row_begin; j < row_end; ++j) {
     if (!aa) {
       map.Row(0.5f, static_cast<float>(j) + 0.5f, W, u0.data(), v0.data());
@@ -259,49 +391,19 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
       else BilinearRowFullSphere<4>(base, u0.data(), v0.data(), W, index.data(), u1.data(), v1.data(), row);
       continue;
     }
-    for (int i = 0; i < W; ++i) {
-      float* px = row + static_cast<size_t>(i) * nc;
-      const float u = u0[i], v = v0[i];
-      if (!full && !(u >= 0 && u <= wf && v >= 0 && v <= hf)) {
+    if (!aa) {
+      for (int i = 0; i < W; ++i) {
+        float* px = row + static_cast<size_t>(i) * nc;
+        const float u = u0[i], v = v0[i];
         std::fill(px, px + nc, 0.0f);
-        continue;
+        if (full || (u >= 0 && u <= wf && v >= 0 && v <= hf)) AddBilinearTap(base, nc, wrap_lon_, u, v, 1.0f, px);
       }
-      std::fill(acc.begin(), acc.end(), 0.0f);
-      if (!aa) {
-        AddBilinearTap(base, nc, wrap_lon_, u, v, 1.0f, acc.data());
-      } else {
-        // Footprint axes in level-0 texels: one pixel step right (a) and down (b).
-        const float ax = WrapDelta(u0[i + 1] - u, wf, wrap_lon_), ay = v0[i + 1] - v;
-        const float bx = WrapDelta(u1[i] - u, wf, wrap_lon_), by = v1[i] - v;
-        const float la = std::sqrt(ax * ax + ay * ay), lb = std::sqrt(bx * bx + by * by);
-        const float major = std::max(la, lb), minor = std::min(la, lb);
-        const float v_extent = std::max(std::abs(ay), std::abs(by));
-        if (std::max(std::abs(ax), std::abs(bx)) > 0.125f * wf || v - v_extent < 0.0f || v + v_extent > hf) {
-          // The footprint reaches a pole (or wraps far around it): the texel-space Jacobian
-          // breaks down there, so supersample the pixel and filter each sample isotropically.
-          const float lod = std::log2(std::max(v_extent / kSupersamples, 1.0f));
-          float su[kSupersamples], sv[kSupersamples];
-          for (int sj = 0; sj < kSupersamples; ++sj) {
-            map.Row(static_cast<float>(i) + 0.5f / kSupersamples, static_cast<float>(j) + (sj + 0.5f) / kSupersamples,
-                    kSupersamples, su, sv, 1.0f / kSupersamples);
-            for (int si = 0; si < kSupersamples; ++si)
-              AddTrilinearTap(levels_, nc, wrap_lon_, su[si], sv[si], lod, 1.0f / (kSupersamples * kSupersamples), acc.data());
-          }
-        } else if (major <= 1.0f) {
-          AddBilinearTap(base, nc, wrap_lon_, u, v, 1.0f, acc.data());
-        } else {
-          // Anisotropic: taps along the major axis, each at the level of the minor axis.
-          const int taps = std::min(kMaxAnisotropicTaps, static_cast<int>(std::ceil(major / std::max(minor, 1e-6f))));
-          const float lod = std::log2(std::max(std::max(minor, major / kMaxAnisotropicTaps), 1.0f));
-          const float mx = la >= lb ? ax : bx, my = la >= lb ? ay : by;
-          for (int t = 0; t < taps; ++t) {
-            const float s = (static_cast<float>(t) + 0.5f) / static_cast<float>(taps) - 0.5f;
-            AddTrilinearTap(levels_, nc, wrap_lon_, u + s * mx, v + s * my, lod, 1.0f / static_cast<float>(taps), acc.data());
-          }
-        }
-      }
-      std::copy(acc.begin(), acc.end(), px);
+      continue;
     }
+    const FootprintRow rows{map, j, W, max_taps, u0.data(), v0.data(), u1.data(), v1.data()};
+    if (nc == 3) FilterFootprintRow<3>(levels_, nc, wrap_lon_, full, rows, lod.data(), simple.data(), row);
+    else if (nc == 4) FilterFootprintRow<4>(levels_, nc, wrap_lon_, full, rows, lod.data(), simple.data(), row);
+    else FilterFootprintRow<0>(levels_, nc, wrap_lon_, full, rows, lod.data(), simple.data(), row);
   }
 }
 

@@ -23,11 +23,16 @@
 //               on texel indices (no wrap across the seam, coordinates outside [0, W-1] x [0, H-1]
 //               give 0, the last row/column interpolates with weight 1 from the cell before it);
 //               double precision. Always bilinear (the reference has no antialiasing).
-// Filters:
+// Filters (docs/stimuli.md has their cost and their error against a supersampled reference):
 //   kBilinear     one bilinear tap at the pixel centre (fast path, aliases when minifying).
-//   kAntialiased  anisotropic trilinear MIP filtering over the pixel footprint (the Jacobian
-//                 of the pixel -> texel map from finite differences): up to 16 trilinear taps
-//                 along the footprint's major axis at the level of its minor axis.
+//   kAntialiased  the default: anisotropic trilinear MIP filtering over the pixel footprint
+//                 (the Jacobian of the pixel -> texel map from finite differences): a footprint
+//                 within one texel is one bilinear tap, otherwise up to 16 trilinear taps along
+//                 the footprint's major axis at the level of its minor axis; footprints over a
+//                 pole are supersampled 4 x 4.
+//   kTrilinear    the same with a bounded cost: one trilinear tap at the level of the major
+//                 axis when the axes are within 2:1, up to 4 taps beyond. About 2.3x faster
+//                 than kAntialiased when minifying, 10-13 % more error there.
 #pragma once
 
 #include <OpenImageIO/imagebuf.h>
@@ -40,7 +45,7 @@
 
 namespace percal::stimuli {
 
-enum class Filter { kBilinear, kAntialiased };
+enum class Filter { kBilinear, kAntialiased, kTrilinear };
 enum class PixelConvention { kPercal, kReference };
 
 struct SampleOptions {

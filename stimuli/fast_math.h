@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 // Marks a hot loop to be compiled twice: for x86-64-v3 (AVX2, FMA: 8 lanes) and for the baseline
 // ISA; the loader picks one for the CPU at start-up (GCC function multi-versioning).
@@ -31,6 +33,24 @@ inline float FastAtan2(float y, float x) {
   r = ay > ax ? 1.57079632679f - r : r;
   r = x < 0.0f ? 3.14159265359f - r : r;
   return y < 0.0f ? -r : r;
+}
+
+// log2(x) for finite x >= 1 (MIP levels), |error| < 3e-5: the exponent from the float's bits,
+// log2 of the mantissa m in [1, 2) by a degree-5 polynomial in m - 1 (least-squares, our own).
+inline float FastLog2(float x) {
+  std::uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const float exponent = static_cast<float>(static_cast<int>(bits >> 23) - 127);
+  bits = (bits & 0x007fffffu) | 0x3f800000u;
+  float m;
+  std::memcpy(&m, &bits, sizeof m);
+  const float t = m - 1.0f;
+  float r = 0.0458855267f;
+  r = r * t - 0.194422672f;
+  r = r * t + 0.415421949f;
+  r = r * t - 0.708682101f;
+  r = r * t + 1.4418258f;
+  return exponent + r * t;
 }
 
 }  // namespace percal::stimuli

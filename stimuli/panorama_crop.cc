@@ -1,6 +1,6 @@
 #include "stimuli/panorama_crop.h"
 
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
@@ -44,23 +44,26 @@ void WriteCrop(const OIIO::ImageBuf& crop, const std::string& out_path, const st
 void CropPanoramaFile(const std::string& panorama_path, const camera::Camera& cam, const std::string& out_path,
                       const std::string& exr_path, const CropOptions& options) {
   // PERCAL_TIMINGS=1 prints where one crop's time goes (docs/startup.md).
-  using Clock = std::chrono::steady_clock;
+  // Process CPU seconds (all threads): on a loaded machine the wall clock measures the neighbours.
+  auto cpu = [] {
+    timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  };
   const bool timings = std::getenv("PERCAL_TIMINGS") != nullptr;
-  const auto t0 = Clock::now();
+  const double t0 = cpu();
   CheckCropInputs(cam, out_path, exr_path);
   EquirectImage panorama = LoadPanorama(panorama_path, options.SourceEncoding());
-  const auto t1 = Clock::now();
+  const double t1 = cpu();
   const EquirectSampler sampler(std::move(panorama));
-  const auto t2 = Clock::now();
+  const double t2 = cpu();
   const OIIO::ImageBuf crop = sampler.RenderCamera(cam, options.Sampling());
-  const auto t3 = Clock::now();
+  const double t3 = cpu();
   WriteCrop(crop, out_path, exr_path, options);
-  const auto t4 = Clock::now();
-  if (timings) {
-    auto s = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
-    std::fprintf(stderr, "percal crop timings (s): load and decode %.3f, MIP pyramid %.3f, sample %.3f, encode and write %.3f\n",
-                 s(t0, t1), s(t1, t2), s(t2, t3), s(t3, t4));
-  }
+  const double t4 = cpu();
+  if (timings)
+    std::fprintf(stderr, "percal crop CPU s: start-up %.3f, load and decode %.3f, MIP pyramid %.3f, sample %.3f, encode and write %.3f\n",
+                 t0, t1 - t0, t2 - t1, t3 - t2, t4 - t3);
 }
 
 }  // namespace percal::stimuli
