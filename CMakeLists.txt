@@ -56,7 +56,7 @@ add_subdirectory(cli)
 # Install: `cmake --install build --prefix P` gives P/bin/percal and its resources in
 # P/share/percal, laid out like the source tree (found at run time: common/resource_dir.h),
 # and the Python module where Python looks for P's packages.
-install(TARGETS percal RUNTIME DESTINATION bin)
+install(TARGETS percal percal-image RUNTIME DESTINATION bin)
 set(PERCAL_SHARE share/percal)
 install(DIRECTORY renderer_scripts/ DESTINATION ${PERCAL_SHARE}/renderer_scripts FILES_MATCHING PATTERN "*.py"
   PATTERN "__pycache__" EXCLUDE)
