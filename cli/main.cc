@@ -12,9 +12,11 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 
 #include "cli/commands.h"
+#include "common/self_executable.h"
 
 #ifdef PERCAL_WITH_IMAGE_IO
 #define PERCAL_IMAGE_COMMAND(fn) fn
@@ -60,9 +62,13 @@ void PrintUsage(std::ostream& out) {
 
 // Replaces this process with percal-image from this executable's folder, same arguments.
 int RunInImageBinary(char** argv) {
-  std::error_code ec;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const std::filesystem::path image = (ec ? std::filesystem::path(argv[0]).parent_path() : self.parent_path()) / "percal-image";
+  std::filesystem::path folder;
+  try {
+    folder = common::SelfExecutable().parent_path();
+  } catch (const std::runtime_error&) {  // no /proc: the folder this was started from
+    folder = std::filesystem::path(argv[0]).parent_path();
+  }
+  const std::filesystem::path image = folder / "percal-image";
   const std::string path = image.string();
   argv[0] = const_cast<char*>(path.c_str());
   ::execv(path.c_str(), argv);
