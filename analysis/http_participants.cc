@@ -59,7 +59,8 @@ std::unordered_map<std::string, ManifestEntry> ReadManifest(const std::string& d
 
 class Api {
  public:
-  Api(const std::string& url, HttpParticipantsReport& report) : client_(url), report_(report) {
+  Api(const std::string& url, const std::string& admin_token, HttpParticipantsReport& report) : client_(url), report_(report) {
+    if (!admin_token.empty()) client_.set_bearer_token_auth(admin_token.c_str());
     client_.set_connection_timeout(5);
     client_.set_read_timeout(30);
   }
@@ -102,7 +103,7 @@ HttpParticipantsReport RunHttpParticipants(const HttpParticipantsOptions& o) {
   std::optional<measure::MeasureEvaluator> measure;
   if (!o.measure_path.empty()) measure.emplace(measure::LoadMeasure(o.measure_path));
   HttpParticipantsReport report;
-  Api api(o.url, report);
+  Api api(o.url, o.admin_token, report);
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0, 1);
 
@@ -123,9 +124,11 @@ HttpParticipantsReport RunHttpParticipants(const HttpParticipantsOptions& o) {
   for (int i = 0; i < o.participants; ++i) {
     const std::string who = o.id_prefix + "-" + std::to_string(o.seed) + "-" + std::to_string(i);
     const bool clicker = u(rng) < o.random_clicker_share;
+    std::string secret;  // the participant's resume secret (a page makes its own the same way)
+    for (int k = 0; k < 32; ++k) secret += "0123456789abcdef"[static_cast<int>(u(rng) * 16) & 15];
     ++report.participants;
     for (int h = 0; h < o.hits_per_participant; ++h) {
-      const auto session = api.Post("/api/session", {{"recruitment", "lab"}, {"participant", who}});
+      const auto session = api.Post("/api/session", {{"recruitment", "lab"}, {"participant", who}, {"secret", secret}});
       if (session.value("status", "") != "active") break;  // done, rejected or targets met
       const auto& hit = session.at("hit");
       const std::string hit_id = hit.at("hit_id").get<std::string>();
@@ -147,7 +150,8 @@ HttpParticipantsReport RunHttpParticipants(const HttpParticipantsOptions& o) {
                                  {"position", position},
                                  {"stimulus_id", stimulus},
                                  {"chosen_side", side},
-                                 {"response_ms", 1200.0 + 3000.0 * u(rng)}});
+                                 {"response_ms", 1200.0 + 3000.0 * u(rng)},
+                                 {"secret", secret}});
         ++report.answers;
         report.choices.emplace_back(stimulus, choose_gt);
       }

@@ -25,6 +25,10 @@ struct HttpParticipantsOptions {
   TruthSurface truth;
   uint64_t seed = 1;
   std::string id_prefix = "sim";
+  // The server's admin token: sent as a bearer token, it marks the participants as the study's
+  // own simulation (exempt from the per-address limit on new participants; the server keeps
+  // their reported response times instead of timing their instant answers itself).
+  std::string admin_token;
 };
 
 struct HttpParticipantsReport {

@@ -70,6 +70,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   config.max_hits_per_participant = 100000;
   config.min_response_ms = 0, config.sentinel_accuracy_threshold = 0;
   config.rate_ip_per_second = 0, config.rate_participant_per_second = 0;
+  config.new_sessions_ip_per_minute = 0, config.max_connections_per_address = 0;  // every participant is on 127.0.0.1
   config.threads = threads;
   config.commit_mode = mode == "group" ? CommitMode::kGroup : CommitMode::kPerAnswer;
   StudyStore store(db_path.string(), config);
@@ -124,16 +125,27 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
                           : start + std::chrono::duration_cast<Clock::duration>(period * (static_cast<double>(who) / participants));
     if (!warm_sessions) std::this_thread::sleep_until(next - std::chrono::duration_cast<Clock::duration>(period));  // arrivals spread out
     nlohmann::json hit;
+    std::string secret;  // the resume secret of the first session: later sessions and answers carry it
+    auto session_body = [&] {
+      nlohmann::json b{{"recruitment", "lab"}, {"participant", me}};
+      if (!secret.empty()) b["secret"] = secret;
+      return b.dump();
+    };
+    auto new_hit = [&] {
+      const auto s = post("/api/session", session_body(), true);
+      secret = s["secret"].get<std::string>();
+      return s["hit"];
+    };
     int position = 20;
     if (warm_sessions) {  // the first HIT is created before the timed window
-      hit = post("/api/session", nlohmann::json{{"recruitment", "lab"}, {"participant", me}}.dump(), true)["hit"];
+      hit = new_hit();
       position = hit["next_position"];
       ++hits;
     }
     for (int k = 0;; ++k) {
       if (position >= static_cast<int>(hit.is_null() ? 0 : hit["total"].get<int>())) {
         const auto s0 = Clock::now();
-        hit = post("/api/session", nlohmann::json{{"recruitment", "lab"}, {"participant", me}}.dump(), true)["hit"];
+        hit = new_hit();
         session_us += std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - s0).count();
         position = hit["next_position"];
         ++hits;
@@ -147,7 +159,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
       const std::string id = me + "-" + std::to_string(k);
       const auto body = nlohmann::json{{"client_answer_id", id}, {"hit_id", hit["hit_id"]}, {"position", position},
                                        {"stimulus_id", hit["items"][position]["stimulus_id"]},
-                                       {"chosen_side", k % 2 ? "left" : "right"}, {"response_ms", 900}}.dump();
+                                       {"chosen_side", k % 2 ? "left" : "right"}, {"response_ms", 900}, {"secret", secret}}.dump();
       post("/api/answer", body, false);
       const auto acked_at = Clock::now();
       ++position;

@@ -88,7 +88,7 @@ int RunStudy(int argc, char** argv) {
       std::vector<std::string> sim = {"simulate", "--url", "http://127.0.0.1:" + std::to_string(port),
                                       "--set", (study.work_dir / "stimuli").string(),
                                       "--participants", std::to_string(participants),
-                                      "--seed", std::to_string(study.simulate.value("seed", 1))};
+                                      "--seed", std::to_string(study.simulate.value("seed", 1)), "--admin-token", token};
       if (study.simulate.contains("measure")) sim.insert(sim.end(), {"--measure", study.simulate["measure"].get<std::string>()});
       if (study.simulate.contains("random_clickers")) sim.insert(sim.end(), {"--random-clickers", study.simulate["random_clickers"].dump()});
       if (run(sim) != 0) throw std::runtime_error("simulated participants failed");

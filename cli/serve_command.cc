@@ -44,6 +44,7 @@ int RunServe(int argc, char** argv) {
   CLI::App app{"Run the 2AFC study server on a stimulus set", "serve"};
   std::string set_dir, db_path, config_path, host = "127.0.0.1", web_dir, admin_token;
   int port = 8080;
+  bool allow_added = false;
   app.add_option("SET", set_dir, "stimulus set folder (manifest.jsonl + images/)")->required();
   app.add_option("--db", db_path, "SQLite study database (created if missing)")->required();
   app.add_option("--config", config_path, "study config JSON (see study_server/README.md)")->required();
@@ -51,12 +52,13 @@ int RunServe(int argc, char** argv) {
   app.add_option("--host", host, "address to listen on")->capture_default_str();
   app.add_option("--admin-token", admin_token, "token for /admin (default: random, printed)");
   app.add_option("--web-dir", web_dir, "web client folder (default: the source tree's study_server/web)");
+  app.add_flag("--allow-added-stimuli", allow_added, "accept a set that adds stimuli to those of a used database (a superset)");
   return RunCli(app, argc, argv, [&] {
     using namespace percal::study_server;
     const auto config = StudyConfig::FromFile(config_path);
     const auto set = StimulusSet::Load(set_dir);
     StudyStore store(db_path, config);
-    store.ImportStimuli(set);
+    store.ImportStimuli(set, allow_added);
     ServerOptions options;
     if (!web_dir.empty()) options.web_dir = web_dir;
     const bool generated = admin_token.empty();

@@ -30,6 +30,7 @@ int RunSimulate(int argc, char** argv) {
   app.add_option("--participants", http.participants, "with --url: participants")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--hits-per-participant", http.hits_per_participant, "with --url: HITs each")->capture_default_str();
   app.add_option("--random-clickers", http.random_clicker_share, "with --url: share answering at random")->capture_default_str();
+  app.add_option("--admin-token", http.admin_token, "with --url: the server's admin token (marks the participants as simulated)");
   app.add_option("--measure", http.measure_path, "with --url: truth from this measure file (combined by probability summation)");
   return RunCli(app, argc, argv, [&] {
     if (*url_opt) {

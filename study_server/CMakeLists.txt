@@ -10,6 +10,10 @@ add_library(percal_study_server
   wal_checkpointer.cc
   answer_committer.cc
   answers_export.cc
+  utf8_text.cc
+  client_address.cc
+  submit_url.cc
+  response_clock.cc
   keep_alive_server.cc
   study_server.cc
   point_picker.cc)

@@ -88,6 +88,28 @@ CREATE INDEX hit_items_of_stimulus ON hit_items(stimulus_id);
     R"sql(
 DROP INDEX hit_items_of_stimulus;
 )sql",
+    // 4 -> 5: the resume secret of a participant (session hardening), the server's own
+    // response time beside the client's, and that time in the export (last column).
+    R"sql(
+ALTER TABLE participants ADD COLUMN resume_secret TEXT;
+ALTER TABLE answers ADD COLUMN server_response_ms REAL;
+DROP VIEW answers_export;
+CREATE VIEW answers_export AS
+SELECT a.id AS answer_id, a.client_answer_id, a.participant_id, p.recruitment, p.external_id AS worker_id,
+  a.hit_id, a.stimulus_id, s.kind, s.experiment, a.position, i.gt_side, a.chosen_side, a.chose_gt, a.response_ms,
+  a.answered_at,
+  EXISTS(SELECT 1 FROM answer_flags f WHERE f.answer_id = a.id) AS flagged,
+  COALESCE((SELECT group_concat(reason, ';') FROM (SELECT reason FROM answer_flags f WHERE f.answer_id = a.id ORDER BY reason)), '') AS flag_reasons,
+  p.rejected AS participant_rejected,
+  s.gt_pitch_deg, s.gt_roll_deg, s.gt_hfov_deg, s.gt_xi, s.gt_horizon_midpoint,
+  s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi, s.d_horizon_midpoint,
+  s.perturbed, s.object, s.object_height_fraction, s.mean_brightness, s.scene_type, s.indoor,
+  s.insertion_x, s.insertion_y, s.panorama, a.server_response_ms
+FROM answers a
+JOIN hit_items i ON i.hit_id = a.hit_id AND i.position = a.position
+JOIN participants p ON p.id = a.participant_id
+JOIN stimuli s ON s.id = a.stimulus_id;
+)sql",
 };
 
 }  // namespace

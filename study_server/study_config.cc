@@ -4,6 +4,9 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "study_server/client_address.h"
+#include "study_server/submit_url.h"
+
 namespace percal::study_server {
 
 nlohmann::json DefaultTexts() {
@@ -85,6 +88,7 @@ StudyConfig StudyConfig::FromJson(const nlohmann::json& j) {
       .Field("sentinels_per_hit", c.sentinels_per_hit)
       .Field("target_answers_per_stimulus", c.target_answers_per_stimulus)
       .Field("hit_timeout_minutes", c.hit_timeout_minutes)
+      .Field("reservation_minutes", c.reservation_minutes)
       .Field("max_hits_per_participant", c.max_hits_per_participant)
       .Field("seed", c.seed)
       .Done();
@@ -106,13 +110,21 @@ StudyConfig StudyConfig::FromJson(const nlohmann::json& j) {
       .Field("prolific_completion_url", c.prolific_completion_url)
       .Field("prolific_completion_code", c.prolific_completion_code)
       .Field("prolific_failed_code", c.prolific_failed_code)
-      .Field("mturk_submit_prefixes", c.mturk_submit_prefixes)
+      .Field("mturk_submit_origins", c.mturk_submit_origins)
+      .Field("mturk_submit_prefixes", c.mturk_submit_origins)
       .Done();
   std::string mode = "group";
   SectionReader(j, "server")
       .Field("commit_mode", mode)
       .Field("threads", c.threads)
       .Field("max_body_bytes", c.max_body_bytes)
+      .Field("max_connections_per_address", c.max_connections_per_address)
+      .Field("request_timeout_seconds", c.request_timeout_seconds)
+      .Field("keep_alive_seconds", c.keep_alive_seconds)
+      .Field("keep_alive_requests", c.keep_alive_requests)
+      .Field("trusted_proxies", c.trusted_proxies)
+      .Field("new_sessions_ip_per_minute", c.new_sessions_ip_per_minute)
+      .Field("new_sessions_ip_burst", c.new_sessions_ip_burst)
       .Field("rate_ip_per_second", c.rate_ip_per_second)
       .Field("rate_ip_burst", c.rate_ip_burst)
       .Field("rate_participant_per_second", c.rate_participant_per_second)
@@ -152,6 +164,7 @@ std::string StudyConfig::Check() const {
   if (sentinels_per_hit < 0 || sentinels_per_hit >= pairs_per_hit) return "hit.sentinels_per_hit must be in [0, pairs_per_hit)";
   if (target_answers_per_stimulus < 1) return "hit.target_answers_per_stimulus must be >= 1";
   if (hit_timeout_minutes < 1) return "hit.hit_timeout_minutes must be >= 1";
+  if (reservation_minutes < 1) return "hit.reservation_minutes must be >= 1";
   if (max_hits_per_participant < 1) return "hit.max_hits_per_participant must be >= 1";
   if (min_response_ms < 0) return "checks.min_response_ms must be >= 0";
   if (sentinel_accuracy_threshold < 0 || sentinel_accuracy_threshold > 1) return "checks.sentinel_accuracy_threshold must be in [0, 1]";
@@ -160,10 +173,17 @@ std::string StudyConfig::Check() const {
   if (retry_initial_ms < 10 || retry_max_ms < retry_initial_ms) return "client.retry_initial_ms must be >= 10 and <= client.retry_max_ms";
   if (threads < 1 || threads > 4096) return "server.threads must be in [1, 4096]";
   if (max_body_bytes < 256) return "server.max_body_bytes must be >= 256";
+  if (max_connections_per_address < 0) return "server.max_connections_per_address must be >= 0 (0: no limit)";
+  if (request_timeout_seconds < 1 || request_timeout_seconds > 600) return "server.request_timeout_seconds must be in [1, 600]";
+  if (keep_alive_seconds < 1 || keep_alive_seconds > 600) return "server.keep_alive_seconds must be in [1, 600]";
+  if (keep_alive_requests < 1) return "server.keep_alive_requests must be >= 1";
+  if (new_sessions_ip_per_minute < 0 || new_sessions_ip_burst < 0) return "server.new_sessions_ip_* must be >= 0 (0 per minute disables)";
+  for (const auto& a : trusted_proxies)
+    if (!IsIpAddress(a)) return "server.trusted_proxies: '" + a + "' is not a numeric IP address";
   if (rate_ip_per_second < 0 || rate_participant_per_second < 0 || rate_ip_burst < 0 || rate_participant_burst < 0)
     return "server.rate_* must be >= 0 (0 disables)";
-  for (const auto& p : mturk_submit_prefixes)
-    if (p.rfind("https://", 0) != 0 && p.rfind("http://", 0) != 0) return "recruitment.mturk_submit_prefixes must be http(s) URLs";
+  for (const auto& o : mturk_submit_origins)
+    if (const auto why = CheckSubmitOrigin(o); !why.empty()) return "recruitment.mturk_submit_origins: " + why;
   return "";
 }
 

@@ -21,6 +21,7 @@ struct StudyConfig {
   int sentinels_per_hit = 2;
   int target_answers_per_stimulus = 11;   // valid answers wanted per trial stimulus
   int hit_timeout_minutes = 60;           // an in-flight HIT stops counting after this much inactivity
+  int reservation_minutes = 10;           // ... and a new HIT with no answer yet after this long
   int max_hits_per_participant = 1;       // 1: one person takes the study once
   uint64_t seed = 1;                      // assignment, positions and sides
 
@@ -42,14 +43,21 @@ struct StudyConfig {
   std::string prolific_completion_url = "https://app.prolific.com/submissions/complete";
   std::string prolific_completion_code = "C0MPLETE";
   std::string prolific_failed_code = "CHECKFAIL";
-  std::vector<std::string> mturk_submit_prefixes = {"https://www.mturk.com", "https://workersandbox.mturk.com"};
+  // Origins (https://host[:port]) turkSubmitTo may name; the old key mturk_submit_prefixes is read as an alias.
+  std::vector<std::string> mturk_submit_origins = {"https://www.mturk.com", "https://workersandbox.mturk.com"};
 
   // server
   CommitMode commit_mode = CommitMode::kGroup;
-  int threads = 64;
+  int threads = 512;                      // one per open connection (asleep in poll() while idle)
   int max_body_bytes = 16 * 1024;
+  int max_connections_per_address = 128;  // 0: no limit; trusted proxies are not limited
+  int request_timeout_seconds = 10;       // a request must arrive within this from its first byte
+  int keep_alive_seconds = 2;             // idle time before a keep-alive connection closes
+  int keep_alive_requests = 100;          // requests per connection
+  std::vector<std::string> trusted_proxies;  // peers whose X-Forwarded-For is believed
   double rate_ip_per_second = 30, rate_ip_burst = 120;           // 0 disables
   double rate_participant_per_second = 10, rate_participant_burst = 40;
+  double new_sessions_ip_per_minute = 2, new_sessions_ip_burst = 30;  // sessions without a secret
 
   // Texts shown to participants (plain text; paragraphs are arrays).
   nlohmann::json texts = DefaultTexts();

@@ -3,7 +3,12 @@
 #include <fstream>
 #include <sstream>
 
+#include <cmath>
+
 #include "study_server/answers_export.h"
+#include "study_server/client_address.h"
+#include "study_server/submit_url.h"
+#include "study_server/utf8_text.h"
 
 #ifndef PERCAL_STUDY_WEB_DIR
 #error "PERCAL_STUDY_WEB_DIR must be defined by the build"
@@ -16,12 +21,18 @@ std::filesystem::path DefaultWebDir() { return PERCAL_STUDY_WEB_DIR; }
 void ReplyJson(httplib::Response& res, int status, const nlohmann::json& body) {
   res.status = status;
   res.set_header("Cache-Control", "no-store");
-  res.set_content(body.dump(), "application/json");
+  // Replace mode: a reply never throws on text that is not valid UTF-8 (e.g. rows stored by
+  // an older percal); nothing a client sent is echoed raw anyway.
+  res.set_content(body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), "application/json");
 }
 
 namespace {
 
 void ReplyError(httplib::Response& res, int status, const std::string& message) { ReplyJson(res, status, {{"error", message}}); }
+
+int64_t SteadyNowMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 std::string ContentType(const std::filesystem::path& p) {
   const auto ext = p.extension().string();
@@ -34,12 +45,16 @@ std::string ContentType(const std::filesystem::path& p) {
   return "application/octet-stream";
 }
 
-nlohmann::json ParseBody(const httplib::Request& req) {
+// The parser's messages quote the input, so they are not passed on: only where it failed.
+nlohmann::json ParseBody(const std::string& body) {
+  if (body.find('\0') != std::string::npos) throw ApiError(400, "malformed JSON body: it contains a NUL byte");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(req.body);
+    j = nlohmann::json::parse(body);
   } catch (const nlohmann::json::parse_error& e) {
-    throw ApiError(400, std::string("malformed JSON body: ") + e.what());
+    throw ApiError(400, "malformed JSON body (syntax error or invalid UTF-8 near byte " + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::json::exception&) {
+    throw ApiError(400, "malformed JSON body: a number is out of range");
   }
   if (!j.is_object()) throw ApiError(400, "the request body must be a JSON object");
   return j;
@@ -73,17 +88,18 @@ bool ConstantTimeEquals(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
-bool AllowedSubmitTarget(const std::string& url, const std::vector<std::string>& prefixes) {
-  for (const auto& p : prefixes)
-    if (url.rfind(p, 0) == 0 && (url.size() == p.size() || p.back() == '/' || p.back() == ':' || url[p.size()] == '/' || url[p.size()] == ':'))
-      return url.find_first_of("\"'<> \\") == std::string::npos;
-  return false;
+// The resume secret, if the body has one: 32 hex digits.
+std::string GetSecret(const nlohmann::json& j) {
+  const auto s = GetString(j, "secret", false);
+  if (!s.empty() && !IsHitId(s)) throw ApiError(400, "field 'secret' is not a session secret (32 hex digits)");
+  return s;
 }
 
 ParticipantInfo ParticipantFromJson(const nlohmann::json& j, const StudyConfig& config, const httplib::Request& req) {
   ParticipantInfo p;
   p.recruitment = GetString(j, "recruitment", true);
-  p.user_agent = req.get_header_value("User-Agent");
+  p.secret = GetSecret(j);
+  p.user_agent = SafeUtf8(req.get_header_value("User-Agent"), 300);
   if (p.recruitment == "mturk") {
     p.assignment_id = GetString(j, "assignment_id", true);
     if (p.assignment_id == "ASSIGNMENT_ID_NOT_AVAILABLE") throw ApiError(400, "MTurk preview: accept the HIT before starting");
@@ -91,8 +107,8 @@ ParticipantInfo ParticipantFromJson(const nlohmann::json& j, const StudyConfig& 
     p.external_id = GetId(j, "worker_id", true);
     p.mturk_hit_id = GetId(j, "hit_id", false);
     p.turk_submit_to = GetString(j, "turk_submit_to", true, 200);
-    if (!AllowedSubmitTarget(p.turk_submit_to, config.mturk_submit_prefixes))
-      throw ApiError(400, "turkSubmitTo '" + p.turk_submit_to + "' is not an allowed MTurk submit host");
+    if (!AllowedSubmitUrl(p.turk_submit_to, config.mturk_submit_origins))
+      throw ApiError(400, "turkSubmitTo is not an allowed MTurk submit host (https, no user info, a host of recruitment.mturk_submit_origins)");
   } else if (p.recruitment == "prolific") {
     p.external_id = GetId(j, "prolific_pid", true);
     p.study_id = GetId(j, "study_id", false);
@@ -108,6 +124,7 @@ ParticipantInfo ParticipantFromJson(const nlohmann::json& j, const StudyConfig& 
 AnswerRequest AnswerFromJson(const nlohmann::json& j) {
   AnswerRequest a;
   a.client_answer_id = GetId(j, "client_answer_id", true);
+  a.secret = GetSecret(j);
   if (a.client_answer_id.size() < 8) throw ApiError(400, "field 'client_answer_id' must have at least 8 characters");
   a.hit_id = GetString(j, "hit_id", true);
   if (!IsHitId(a.hit_id)) throw ApiError(400, "field 'hit_id' is not a HIT id (32 hex digits)");
@@ -149,13 +166,16 @@ StudyServer::StudyServer(StudyStore& store, const StimulusSet& set, ServerOption
       options_(std::move(options)),
       committer_(store, store.config().commit_mode),
       per_ip_(store.config().rate_ip_per_second, store.config().rate_ip_burst),
-      per_participant_(store.config().rate_participant_per_second, store.config().rate_participant_burst) {
+      per_participant_(store.config().rate_participant_per_second, store.config().rate_participant_burst),
+      new_sessions_per_ip_(store.config().new_sessions_ip_per_minute / 60.0, store.config().new_sessions_ip_burst),
+      clock_(int64_t{store.config().hit_timeout_minutes} * 60000) {
   if (options_.admin_token.size() < 8) throw std::invalid_argument("the admin token must have at least 8 characters");
   if (!std::filesystem::is_regular_file(options_.web_dir / "index.html"))
     throw std::invalid_argument("web client not found: " + (options_.web_dir / "index.html").string() + " (use --web-dir)");
-  const int threads = store.config().threads;
-  http_.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<size_t>(threads)); };
-  http_.set_payload_max_length(static_cast<size_t>(store.config().max_body_bytes));
+  const auto& config = store.config();
+  http_.set_thread_count(static_cast<size_t>(config.threads));
+  http_.set_payload_max_length(static_cast<size_t>(config.max_body_bytes));  // covers Content-Length only; see PostJson
+  http_.set_connection_limits({config.max_connections_per_address, config.request_timeout_seconds * 1000, config.trusted_proxies});
   // cpp-httplib (Debian's build) listens with a backlog of 5, which drops SYNs when hundreds
   // of participants connect at once; remember the socket and raise the backlog after bind.
   http_.set_socket_options([this](socket_t sock) {
@@ -163,8 +183,8 @@ StudyServer::StudyServer(StudyStore& store, const StimulusSet& set, ServerOption
     listen_socket_ = sock;
   });
   http_.set_tcp_nodelay(true);  // small JSON replies: no Nagle delay
-  http_.set_keep_alive_max_count(1000);
-  http_.set_keep_alive_timeout(2);
+  http_.set_keep_alive_max_count(static_cast<size_t>(config.keep_alive_requests));
+  http_.set_keep_alive_timeout(config.keep_alive_seconds);
   Routes();
 }
 
@@ -184,6 +204,36 @@ int StudyServer::Bind(const std::string& host, int port) {
 
 bool StudyServer::Run() { return http_.listen_after_bind(); }
 void StudyServer::Stop() { http_.Stop(); }
+
+bool StudyServer::Trusted(const httplib::Request& req) const {
+  const auto auth = req.get_header_value("Authorization");
+  return auth.rfind("Bearer ", 0) == 0 && ConstantTimeEquals(auth.substr(7), options_.admin_token);
+}
+
+std::string StudyServer::Client(const httplib::Request& req) const {
+  return ClientAddress(req.remote_addr, req.get_header_value("X-Forwarded-For"), store_.config().trusted_proxies);
+}
+
+void StudyServer::PostJson(const std::string& path,
+                           std::function<void(const httplib::Request&, const std::string&, httplib::Response&)> handler) {
+  const auto max = static_cast<size_t>(store_.config().max_body_bytes);
+  http_.Post(path, [this, max, handler](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& reader) {
+    std::string body;
+    bool too_large = false;
+    const bool read = reader([&](const char* data, size_t n) {
+      if (body.size() + n > max) return !(too_large = true);
+      body.append(data, n);
+      return true;
+    });
+    if (too_large || !read) {
+      KeepAliveServer::CloseAfterReply();  // the rest of the body is still on the wire
+      return too_large ? ReplyError(res, 413, "request body too large (server.max_body_bytes = " + std::to_string(max) + ")")
+                       : ReplyError(res, 400, "the request body could not be read");
+    }
+    if (!per_ip_.Allow(Client(req))) return ReplyError(res, 429, "too many requests from this address; slow down and retry");
+    handler(req, body, res);
+  });
+}
 
 bool StudyServer::AdminAllowed(const httplib::Request& req, httplib::Response& res) const {
   std::string token = req.get_param_value("token");
@@ -218,17 +268,43 @@ void StudyServer::Routes() {
   });
   http_.set_error_handler(httplib::Server::HandlerWithResponse([](const Request& req, Response& res) {
     if (!res.body.empty()) return HR::Unhandled;
-    if (res.status == 404) ReplyError(res, 404, "no such route: " + req.method + " " + req.path);
+    if (res.status == 400 || res.status == 413) KeepAliveServer::CloseAfterReply();  // httplib gave up on this request's bytes
+    if (res.status == 404) ReplyError(res, 404, "no such route (" + req.method + "); see the routes in study_server/study_server.h");
     else if (res.status == 413) ReplyError(res, 413, "request body too large");
     else if (res.status == 400) ReplyError(res, 400, "malformed request");
     else ReplyError(res, res.status, "request failed");
     return HR::Handled;
   }));
-  // Per-IP limit on state-changing requests.
+  // Before any body is read: refuse what has no route or no bounded body, and close those
+  // connections (their bytes are unread). The per-IP limit is in PostJson, after the body.
   http_.set_pre_routing_handler([this](const Request& req, Response& res) {
-    if (req.method == "POST" && !per_ip_.Allow(req.remote_addr)) {
-      ReplyError(res, 429, "too many requests from this address; slow down and retry");
+    const auto refuse = [&](int status, const std::string& message) {
+      KeepAliveServer::CloseAfterReply();
+      ReplyError(res, status, message);
       return HR::Handled;
+    };
+    // Decoded paths with a NUL or invalid UTF-8 name nothing here (and a NUL would cut a file name short).
+    if (req.path.find('\0') != std::string::npos || !IsValidUtf8(req.path)) return refuse(400, "malformed path");
+    const bool chunked = req.has_header("Transfer-Encoding");
+    const bool has_length = req.has_header("Content-Length");
+    if (req.method == "GET" || req.method == "HEAD") {
+      if (chunked || (has_length && req.get_header_value("Content-Length") != "0")) return refuse(400, "GET requests take no body");
+      return HR::Unhandled;
+    }
+    if (req.method != "POST") return refuse(405, "method not allowed (GET and POST only)");
+    if (req.path != "/api/session" && req.path != "/api/answer" && req.path != "/api/feedback")
+      return refuse(404, "no such route (POST); see the routes in study_server/study_server.h");
+    if (req.has_header("Content-Encoding") && req.get_header_value("Content-Encoding") != "identity")
+      return refuse(415, "compressed request bodies are not accepted");
+    if (chunked && req.get_header_value("Transfer-Encoding") != "chunked") return refuse(400, "unsupported Transfer-Encoding");
+    if (chunked && has_length) return refuse(400, "Content-Length and Transfer-Encoding together");
+    if (!chunked && !has_length) return refuse(411, "a POST needs Content-Length or chunked encoding");
+    if (has_length) {
+      const auto length = req.get_header_value("Content-Length");
+      if (length.empty() || length.size() > 12 || length.find_first_not_of("0123456789") != std::string::npos)
+        return refuse(400, "malformed Content-Length");
+      if (std::stoull(length) > static_cast<unsigned long long>(store_.config().max_body_bytes))
+        return refuse(413, "request body too large (server.max_body_bytes = " + std::to_string(store_.config().max_body_bytes) + ")");
     }
     return HR::Unhandled;
   });
@@ -242,33 +318,46 @@ void StudyServer::Routes() {
 
   http_.Get("/api/config", [this](const Request&, Response& res) { ReplyJson(res, 200, store_.config().PublicJson()); });
 
-  http_.Post("/api/session", [this](const Request& req, Response& res) {
-    const auto who = ParticipantFromJson(ParseBody(req), store_.config(), req);
+  PostJson("/api/session", [this](const Request& req, const std::string& body, Response& res) {
+    auto who = ParticipantFromJson(ParseBody(body), store_.config(), req);
     if (!per_participant_.Allow(who.recruitment + ":" + who.external_id))
       return ReplyError(res, 429, "too many requests for this participant; slow down and retry");
+    // New participants are limited per address, so one address cannot reserve the study's
+    // capacity; resuming is not limited by it.
+    const auto address = Client(req);
+    const bool limited = !Trusted(req);
+    who.may_create = !limited || new_sessions_per_ip_.Available(address);
     const auto outcome = committer_.Start(who);
+    if (limited && outcome.status == 200 && outcome.body.value("new_participant", false)) new_sessions_per_ip_.Allow(address);
+    if (outcome.status == 200 && outcome.body.value("status", "") == "active")
+      clock_.HitDelivered(outcome.body["hit"]["hit_id"].get<std::string>(), SteadyNowMs());
     ReplyJson(res, outcome.status, outcome.body);
   });
 
-  http_.Post("/api/answer", [this](const Request& req, Response& res) {
-    const auto answer = AnswerFromJson(ParseBody(req));
+  PostJson("/api/answer", [this](const Request& req, const std::string& body, Response& res) {
+    const int64_t arrived = SteadyNowMs();
+    auto answer = AnswerFromJson(ParseBody(body));
     if (!per_participant_.Allow("hit:" + answer.hit_id))
       return ReplyError(res, 429, "too many answers for this HIT; slow down and retry");
+    answer.server_response_ms = Trusted(req) ? std::nan("") : clock_.Elapsed(answer.hit_id, answer.position, arrived);
     const auto outcome = committer_.Submit(answer);
+    if (outcome.status == 200 && !outcome.body.value("duplicate", true)) clock_.Answered(answer.hit_id, answer.position, arrived);
     ReplyJson(res, outcome.status, outcome.body);
   });
 
-  http_.Post("/api/feedback", [this](const Request& req, Response& res) {
-    const auto j = ParseBody(req);
+  PostJson("/api/feedback", [this](const Request&, const std::string& body, Response& res) {
+    const auto j = ParseBody(body);
     const auto hit = GetString(j, "hit_id", true);
     if (!IsHitId(hit)) throw ApiError(400, "field 'hit_id' is not a HIT id (32 hex digits)");
-    store_.SaveFeedback(hit, GetString(j, "text", true, 2000));
+    store_.SaveFeedback(hit, GetSecret(j), GetString(j, "text", true, 2000));
     ReplyJson(res, 200, {{"ok", true}});
   });
 
   http_.Get(R"(/api/image/([0-9a-f]{32})/([0-9]{1,5})/(left|right))", [this](const Request& req, Response& res) {
-    const auto rel = store_.ImageForItem(req.matches[1], std::stoi(req.matches[2]), req.matches[3]);
+    const int position = std::stoi(req.matches[2]);
+    const auto rel = store_.ImageForItem(req.matches[1], position, req.matches[3]);
     ReplyFile(res, set_root_, rel, true);
+    if (res.status == 200) clock_.ImageServed(req.matches[1], position, req.matches[3] == "left", SteadyNowMs());
   });
   http_.Get(R"(/api/image/.*)", [](const Request&, Response& res) {
     ReplyError(res, 400, "image URLs are /api/image/<hit id: 32 hex>/<position>/<left|right>");
@@ -289,8 +378,8 @@ void StudyServer::Routes() {
     ExportFormat format;
     try {
       format = ParseExportFormat(name);
-    } catch (const std::invalid_argument& e) {
-      return ReplyError(res, 400, e.what());
+    } catch (const std::invalid_argument&) {
+      return ReplyError(res, 400, "unknown export format (csv or json)");  // not echoed
     }
     std::ostringstream out;
     store_.WithDatabase([&](Database& db) { ExportAnswers(db, format, out); });

@@ -8,6 +8,7 @@
 #include <unordered_set>
 
 #include "study_server/schema.h"
+#include "study_server/utf8_text.h"
 
 namespace percal::study_server {
 
@@ -55,6 +56,12 @@ void BindManifestValue(Statement& s, const ManifestColumn& c, const nlohmann::js
   else if (v && c.type == ManifestType::kNumber && v->is_number()) s.Bind(c.parameter, v->get<double>());
   else if (v && c.type == ManifestType::kBool && v->is_boolean()) s.Bind(c.parameter, v->get<bool>() ? 1 : 0);
   else s.BindNull(c.parameter);
+}
+
+bool ConstantTimeEqual(const std::string& a, const std::string& b) {
+  unsigned diff = a.size() != b.size();
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) diff |= static_cast<unsigned>(a[i] ^ b[i]);
+  return diff == 0;
 }
 
 nlohmann::json ColumnJson(const Statement& s, int col) {
@@ -131,9 +138,39 @@ void StudyStore::WithDatabase(const std::function<void(Database&)>& fn) {
   fn(db_);
 }
 
-void StudyStore::ImportStimuli(const StimulusSet& set) {
+namespace {
+
+std::string FirstIds(const std::vector<std::string>& ids) {
+  std::string out;
+  for (size_t i = 0; i < ids.size() && i < 5; ++i) out += (i ? ", " : "") + ids[i];
+  return out + (ids.size() > 5 ? ", ..." : "");
+}
+
+}  // namespace
+
+void StudyStore::ImportStimuli(const StimulusSet& set, bool allow_added) {
   std::lock_guard lock(mu_);
   Transaction txn(db_);
+  {
+    // The same set (or, on request, a superset) as the one this database was used with.
+    std::unordered_set<std::string> in_set, stored;
+    for (const auto& st : set.stimuli) in_set.insert(st.id);
+    Statement all(db_, "SELECT id FROM stimuli ORDER BY id");
+    std::vector<std::string> missing, added;
+    while (all.Step()) {
+      stored.insert(all.Text(0));
+      if (!in_set.count(all.Text(0))) missing.push_back(all.Text(0));
+    }
+    for (const auto& st : set.stimuli)
+      if (!stored.empty() && !stored.count(st.id)) added.push_back(st.id);
+    std::sort(added.begin(), added.end());
+    if (!missing.empty())
+      throw std::invalid_argument("the database holds " + std::to_string(missing.size()) + " stimuli that this set lacks (" +
+                                  FirstIds(missing) + "): it was used with another stimulus set; use a new database for this set");
+    if (!added.empty() && !allow_added)
+      throw std::invalid_argument("this set has " + std::to_string(added.size()) + " stimuli that the database (used with a smaller set) lacks (" +
+                                  FirstIds(added) + "); pass --allow-added-stimuli to add them to the study");
+  }
   Statement find(db_, "SELECT manifest_json FROM stimuli WHERE id=?");
   Statement insert(db_,
                    "INSERT INTO stimuli(id, kind, experiment, panorama, scene_type, indoor, gt_pitch_deg, gt_roll_deg, "
@@ -184,7 +221,9 @@ std::string StudyStore::CreateHit(int64_t participant_id, int64_t now, std::vect
   const std::string hit_id = RandomToken(32);
   std::string code;
   for (int i = 0; i < 10; ++i) code += "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"[secure_() % 32];
-  const int64_t expires_at_ms = now + int64_t{config_.hit_timeout_minutes} * 60000;
+  // Reserved for reservation_minutes: a session that never answers frees its items soon; the
+  // first answer extends the HIT to hit_timeout_minutes (CommitOne).
+  const int64_t expires_at_ms = now + int64_t{config_.reservation_minutes} * 60000;
   Stmt("INSERT INTO hits(id, participant_id, status, n_items, created_at, expires_at_ms, completion_code) VALUES(?,?,'active',?,?,?,?)")
       .Bind(1, hit_id).Bind(2, participant_id).Bind(3, static_cast<int64_t>(items.size())).Bind(4, IsoUtc(now))
       .Bind(5, expires_at_ms).Bind(6, code).Run();
@@ -251,20 +290,31 @@ nlohmann::json StudyStore::StartOrResume(const ParticipantInfo& who) {
 }
 
 nlohmann::json StudyStore::StartOrResumeLocked(const ParticipantInfo& who, int64_t now) {
-  Stmt("INSERT OR IGNORE INTO participants(recruitment, external_id, assignment_id, mturk_hit_id, turk_submit_to, study_id, "
-       "session_id, user_agent, created_at) VALUES(?,?,?,?,?,?,?,?,?)")
-      .Bind(1, who.recruitment).Bind(2, who.external_id).Bind(3, who.assignment_id).Bind(4, who.mturk_hit_id)
-      .Bind(5, who.turk_submit_to).Bind(6, who.study_id).Bind(7, who.session_id).Bind(8, who.user_agent.substr(0, 300))
-      .Bind(9, IsoUtc(now)).Run();
   int64_t pid = 0;
-  bool rejected = false;
+  bool rejected = false, created = false;
+  std::string secret;
   {
-    auto& q = Stmt("SELECT id, rejected FROM participants WHERE recruitment = ? AND external_id = ?");
+    auto& q = Stmt("SELECT id, rejected, resume_secret FROM participants WHERE recruitment = ? AND external_id = ?");
     StatementScope scope(q);
     q.Bind(1, who.recruitment).Bind(2, who.external_id);
-    q.Step();
-    pid = q.Int(0);
-    rejected = q.Int(1) != 0;
+    if (q.Step()) pid = q.Int(0), rejected = q.Int(1) != 0, secret = q.IsNull(2) ? "" : q.Text(2);
+  }
+  if (pid != 0 && !secret.empty() && !ConstantTimeEqual(secret, who.secret))  // refused before anything is written
+    throw ApiError(409, "this participant id has already started the study in another browser or session; continue there");
+  if (pid == 0 && !who.may_create) throw ApiError(429, "too many new participants from this address; retry in a minute");
+  // A new participant, or one stored before schema 5: the client's secret (the page makes one
+  // before its first session, so a retry after a lost reply is the same session), else a new one.
+  if (secret.empty()) secret = who.secret.empty() ? RandomToken(32) : who.secret;
+  if (pid == 0) {
+    Stmt("INSERT INTO participants(recruitment, external_id, assignment_id, mturk_hit_id, turk_submit_to, study_id, "
+         "session_id, user_agent, created_at, resume_secret) VALUES(?,?,?,?,?,?,?,?,?,?)")
+        .Bind(1, who.recruitment).Bind(2, who.external_id).Bind(3, who.assignment_id).Bind(4, who.mturk_hit_id)
+        .Bind(5, who.turk_submit_to).Bind(6, who.study_id).Bind(7, who.session_id).Bind(8, SafeUtf8(who.user_agent, 300))
+        .Bind(9, IsoUtc(now)).Bind(10, secret).Run();
+    pid = db_.LastInsertRowId();
+    created = true;
+  } else {
+    Stmt("UPDATE participants SET resume_secret = ? WHERE id = ? AND resume_secret IS NULL").Bind(1, secret).Bind(2, pid).Run();
   }
   if (who.recruitment == "mturk")  // a returning worker submits to the assignment they hold now
     Stmt("UPDATE participants SET assignment_id = ?, turk_submit_to = ? WHERE id = ?")
@@ -295,6 +345,8 @@ nlohmann::json StudyStore::StartOrResumeLocked(const ParticipantInfo& who, int64
     if (hit.empty()) out = {{"status", "targets_met"}};
     else out = {{"status", "active"}, {"resumed", false}, {"hit", HitJson(hit, items, 0)}};
   }
+  out["secret"] = secret;
+  out["new_participant"] = created;
   return out;
 }
 
@@ -364,6 +416,7 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
     if (done) body["completion"] = CompletionJson(a.hit_id);
     return AnswerOutcome{200, std::move(body)};
   };
+  CheckHitSecret(a.hit_id, a.secret);
   int64_t existing = -1;
   {
     auto& q = Stmt("SELECT id, hit_id, position, chosen_side FROM answers WHERE client_answer_id = ?");
@@ -408,17 +461,23 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
     gt_side = q.Text(8), kind = q.Text(9);
   }
   const bool chose_gt = a.chosen_side == gt_side;
-  Stmt("INSERT INTO answers(client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms, "
-       "answered_at, answered_at_ms, valid) VALUES(?,?,?,?,?,?,?,?,?,?,?)")
-      .Bind(1, a.client_answer_id).Bind(2, a.hit_id).Bind(3, a.position).Bind(4, pid).Bind(5, a.stimulus_id).Bind(6, a.chosen_side)
-      .Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms).Bind(9, IsoUtc(now)).Bind(10, now).Bind(11, rejected ? 0 : 1).Run();
+  auto& insert = Stmt(
+      "INSERT INTO answers(client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms, "
+      "answered_at, answered_at_ms, valid, server_response_ms) VALUES(?,?,?,?,?,?,?,?,?,?,?,?)");
+  insert.Bind(1, a.client_answer_id).Bind(2, a.hit_id).Bind(3, a.position).Bind(4, pid).Bind(5, a.stimulus_id).Bind(6, a.chosen_side)
+      .Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms).Bind(9, IsoUtc(now)).Bind(10, now).Bind(11, rejected ? 0 : 1);
+  if (std::isnan(a.server_response_ms)) insert.BindNull(12);
+  else insert.Bind(12, a.server_response_ms);
+  insert.Run();
   const int64_t answer_id = db_.LastInsertRowId();
   Stmt("UPDATE hit_items SET answer_id = ? WHERE hit_id = ? AND position = ?").Bind(1, answer_id).Bind(2, a.hit_id).Bind(3, a.position).Run();
   const bool hit_done = answered + 1 == n_items;
   const int64_t expires_at_ms = now + int64_t{config_.hit_timeout_minutes} * 60000;
   assignment_.Answered(a.hit_id, a.stimulus_id, !rejected, expires_at_ms, hit_done);
 
-  if (a.response_ms < config_.min_response_ms) FlagAnswer(answer_id, "too_fast", now);
+  // The server's figure when it has one: the client's can be anything the client likes.
+  if ((std::isnan(a.server_response_ms) ? a.response_ms : a.server_response_ms) < config_.min_response_ms)
+    FlagAnswer(answer_id, "too_fast", now);
   if (failed_sentinel && config_.failed_sentinel_flags_hit) FlagAnswer(answer_id, "failed_sentinel", now);
   if (config_.burst_window_seconds > 0) {
     // Failed sentinels are found through the participant's HITs marked failed_sentinel (set
@@ -442,6 +501,15 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   return ack(answer_id, false, answered + 1, n_items);
 }
 
+void StudyStore::CheckHitSecret(const std::string& hit_id, const std::string& secret) {
+  auto& q = Stmt("SELECT p.resume_secret FROM hits h JOIN participants p ON p.id = h.participant_id WHERE h.id = ?");
+  StatementScope scope(q);
+  q.Bind(1, hit_id);
+  if (!q.Step()) throw ApiError(404, "unknown HIT '" + hit_id + "'");
+  if (!q.IsNull(0) && !ConstantTimeEqual(q.Text(0), secret))
+    throw ApiError(403, "this HIT belongs to another session (missing or wrong 'secret'); reload the page in the browser that started it");
+}
+
 std::vector<AnswerOutcome> StudyStore::CommitAnswers(const std::vector<AnswerRequest>& batch) {
   return CommitWrites(std::vector<StoreWrite>(batch.begin(), batch.end()));
 }
@@ -454,7 +522,11 @@ std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite
     out.reserve(batch.size());
     for (const auto& write : batch) {
       if (const auto* who = std::get_if<ParticipantInfo>(&write)) {
-        out.push_back({200, StartOrResumeLocked(*who, now)});
+        try {
+          out.push_back({200, StartOrResumeLocked(*who, now)});
+        } catch (const ApiError& e) {  // refused before any write (a session without its secret)
+          out.push_back({e.status, {{"ok", false}, {"error", e.what()}}});
+        }
         continue;
       }
       const auto& a = std::get<AnswerRequest>(write);
@@ -468,9 +540,10 @@ std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite
   });  // durable (synchronous=FULL) before anyone is acknowledged
 }
 
-void StudyStore::SaveFeedback(const std::string& hit_id, const std::string& text) {
+void StudyStore::SaveFeedback(const std::string& hit_id, const std::string& secret, const std::string& text) {
   std::lock_guard lock(mu_);
   Transaction txn(db_);
+  CheckHitSecret(hit_id, secret);
   int64_t pid = 0;
   {
     auto& q = Stmt("SELECT participant_id, status FROM hits WHERE id = ?");
@@ -539,12 +612,23 @@ nlohmann::json StudyStore::AdminSummary() {
     out["participants"] = Rows(q);
   }
   {
+    // Reserved but idle: active, unexpired HITs without any answer. Each holds its items
+    // until it lapses (hit.reservation_minutes after it was created).
+    Statement q(db_,
+                "SELECT h.id AS hit_id, p.recruitment, p.external_id AS worker_id, h.created_at, h.n_items, "
+                "(h.expires_at_ms - ?1) / 1000 AS lapses_in_seconds FROM hits h JOIN participants p ON p.id = h.participant_id "
+                "WHERE h.status = 'active' AND h.expires_at_ms > ?1 AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = h.id) "
+                "ORDER BY h.created_at");
+    q.Bind(1, now);
+    out["idle_reservations"] = Rows(q);
+  }
+  {
     Statement q(db_, "SELECT reason, count(*) AS answers FROM answer_flags GROUP BY reason ORDER BY reason");
     out["flag_counts"] = Rows(q);
   }
   {
     Statement q(db_,
-                "SELECT answer_id, worker_id, hit_id, stimulus_id, position, response_ms, flag_reasons, participant_rejected "
+                "SELECT answer_id, worker_id, hit_id, stimulus_id, position, response_ms, server_response_ms, flag_reasons, participant_rejected "
                 "FROM answers_export WHERE flagged = 1 OR participant_rejected = 1 ORDER BY answer_id DESC LIMIT 500");
     out["flagged_answers"] = Rows(q);
   }

@@ -14,7 +14,13 @@
 //             (WAL + synchronous=FULL).
 //             client_answer_id is UNIQUE: a retry returns the original acknowledgement.
 //             Answers must come in position order, to the caller's own active HIT.
-// CHECKS      too_fast (response below checks.min_response_ms); failed_sentinel (a wrong
+// IDENTITY    A participant's first session stores its resume secret (the client's, else a
+//             random one) and every session reply returns it; a later session, an answer or
+//             feedback for that participant without it is refused (409 for a session, 403
+//             otherwise) before anything is written or shown.
+// RESERVATION A new HIT holds its items for hit.reservation_minutes; its first answer
+//             extends it to hit.hit_timeout_minutes after each answer.
+// CHECKS      too_fast (the server's response time, else the client's, below checks.min_response_ms); failed_sentinel (a wrong
 //             sentinel flags every answer of its HIT); burst_near_failed_sentinel (the
 //             participant's answers within checks.burst_window_seconds of a failed sentinel);
 //             a participant whose sentinel accuracy over all HITs falls below the threshold
@@ -25,6 +31,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -51,10 +58,12 @@ struct ApiError : std::runtime_error {
 
 struct ParticipantInfo {
   std::string recruitment;  // mturk | prolific | lab
+  std::string secret;       // resume secret (the page makes one; empty: the store makes one for a new participant)
+  bool may_create = true;   // false: refuse to create a new participant (per-address limit reached)
   std::string external_id;  // workerId, PROLIFIC_PID or the lab code
   std::string assignment_id, mturk_hit_id, turk_submit_to;  // MTurk
   std::string study_id, session_id;                          // Prolific
-  std::string user_agent;
+  std::string user_agent;   // valid UTF-8, at most 300 bytes (the HTTP layer cuts it)
 };
 
 struct AnswerRequest {
@@ -63,7 +72,9 @@ struct AnswerRequest {
   int position = -1;
   std::string stimulus_id;
   std::string chosen_side;  // left | right
-  double response_ms = 0;
+  double response_ms = 0;         // as the client measured it
+  std::string secret;             // the participant's resume secret
+  double server_response_ms = std::numeric_limits<double>::quiet_NaN();  // measured by the server (ResponseClock); NaN: unknown
 };
 
 // The outcome of one write: an HTTP status and the JSON body to send.
@@ -82,8 +93,10 @@ class StudyStore {
  public:
   StudyStore(const std::string& db_path, StudyConfig config, std::function<int64_t()> now_ms = SystemNowMs);
 
-  // Inserts the set's stimuli; throws std::invalid_argument if a stored stimulus differs.
-  void ImportStimuli(const StimulusSet& set);
+  // Inserts the set's stimuli; throws std::invalid_argument if a stored stimulus differs, if
+  // the database holds stimuli the set lacks, or if the database already holds stimuli and
+  // the set adds new ones (unless `allow_added`).
+  void ImportStimuli(const StimulusSet& set, bool allow_added = false);
 
   // Creates or resumes the participant's HIT. Returns {"status": "active", "hit": ...},
   // "already_done", "targets_met" or "rejected" (with "completion" where one applies).
@@ -92,7 +105,7 @@ class StudyStore {
   // Answers and HIT starts in one transaction, each with its own outcome (a refused answer
   // does not stop the others); throws only if the transaction itself fails.
   std::vector<AnswerOutcome> CommitWrites(const std::vector<StoreWrite>& batch);
-  void SaveFeedback(const std::string& hit_id, const std::string& text);
+  void SaveFeedback(const std::string& hit_id, const std::string& secret, const std::string& text);
 
   // Relative image path of the pair at (hit, position) for side left|right; throws ApiError.
   std::string ImageForItem(const std::string& hit_id, int position, const std::string& side);
@@ -121,6 +134,9 @@ class StudyStore {
   nlohmann::json HitJson(const std::string& hit_id, const std::vector<std::string>& items, int answered);
   nlohmann::json CompletionJson(const std::string& hit_id);
   AnswerOutcome CommitOne(const AnswerRequest& a, int64_t now);
+  // Throws ApiError unless `secret` is the resume secret of the HIT's participant (404 for an
+  // unknown HIT). Participants stored before schema 5 have none: anything passes.
+  void CheckHitSecret(const std::string& hit_id, const std::string& secret);
   void FlagAnswer(int64_t answer_id, const std::string& reason, int64_t now);
   // Steps an "UPDATE answers SET valid = 0 ... RETURNING stimulus_id" bound to `value`.
   void RunInvalidation(Statement& update, int64_t value);

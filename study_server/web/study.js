@@ -56,6 +56,18 @@
   }
   const who = identity();
   const whoKey = 'percal:' + who.recruitment + ':' + (who.worker_id || who.prolific_pid || who.participant);
+  // The resume secret the server issued with this participant's first session: resuming,
+  // answering and feedback need it, so only this browser can continue the HIT.
+  const secretKey = whoKey + ':secret';
+  // Made here before the first session, so a retry after a lost reply is the same session.
+  const secret = () => {
+    let s = localStorage.getItem(secretKey);
+    if (!s) {
+      s = randomId().replace(/-/g, '').slice(0, 32).padEnd(32, '0');
+      localStorage.setItem(secretKey, s);
+    }
+    return s;
+  };
 
   async function postJson(url, body) {
     const res = await fetch(url, {method: 'POST', headers: {'Content-Type': 'application/json'}, body: JSON.stringify(body)});
@@ -107,7 +119,7 @@
         if (!q.length) break;
         let r;
         try {
-          r = await postJson('/api/answer', q[0]);
+          r = await postJson('/api/answer', Object.assign({}, q[0], {secret: secret()}));
         } catch (e) {
           r = {status: 0, data: {error: String(e)}};
         }
@@ -236,12 +248,13 @@
     $('loading-text').textContent = texts.loading;
     let r;
     try {
-      r = await postJson('/api/session', who);
+      r = await postJson('/api/session', Object.assign({}, who, {secret: secret()}));
     } catch (e) {
       return fatal(texts.offline);
     }
     if (r.status !== 200) return fatal(r.data.error || ('error ' + r.status));
     const s = r.data;
+    if (s.secret) localStorage.setItem(secretKey, s.secret);
     if (s.status === 'already_done') return endPage(s.completion, texts.already_done_message);
     if (s.status === 'targets_met') return endPage(null, texts.targets_met_message);
     if (s.status === 'rejected') return endPage(s.completion, texts.rejected_message);
@@ -271,7 +284,7 @@
   $('choice-right').addEventListener('click', () => answer('right'));
   $('start').addEventListener('click', start);
   $('feedback-send').addEventListener('click', async () => {
-    const r = await postJson('/api/feedback', {hit_id: hit.hit_id, text: $('feedback').value});
+    const r = await postJson('/api/feedback', {hit_id: hit.hit_id, secret: secret(), text: $('feedback').value});
     $('feedback-status').textContent = r.status === 200 ? 'Thank you.' : (r.data.error || 'not sent');
   });
 

@@ -81,6 +81,7 @@ TEST(HttpClosedLoop, AnswersThroughTheServerArriveIntactAndRecoverTheSurface) {
   o.stimulus_set = (dir / "set").string();
   o.participants = 130;  // more than needed: the server stops assigning once targets are met
   o.seed = 5;
+  o.admin_token = "test-token-123";  // simulated participants: no per-address limit, their own response times
   const HttpParticipantsReport report = RunHttpParticipants(o);
   server.Stop();
   std::printf("%d participants, %d HITs, %d answers over HTTP (%d retries)\n", report.participants, report.hits,

@@ -111,7 +111,7 @@ async function main() {
     checks: {min_response_ms: 0},
     client: {min_window_width: 800, min_window_height: 500},
     recruitment: {prolific_completion_url: `http://127.0.0.1:${platform.port}/prolific/complete`,
-                  mturk_submit_prefixes: [`http://127.0.0.1:${platform.port}`]},
+                  mturk_submit_origins: [`http://127.0.0.1:${platform.port}`]},
     server: {rate_ip_per_second: 0},
   }));
   const db = path.join(work, 'study.sqlite');

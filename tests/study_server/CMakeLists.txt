@@ -7,7 +7,7 @@ add_executable(make_test_set make_test_set_main.cc)
 target_link_libraries(make_test_set PRIVATE percal_study_server_testing)
 
 percal_add_test(study_server
-  SOURCES study_store_test.cc server_api_test.cc crash_test.cc schema_config_test.cc keep_alive_server_test.cc
+  SOURCES study_store_test.cc server_api_test.cc crash_test.cc schema_config_test.cc keep_alive_server_test.cc hardening_test.cc
   LIBS percal_study_server percal_study_server_testing)
 add_dependencies(test_study_server percal)
 
@@ -17,3 +17,8 @@ add_test(NAME study_server_e2e
   COMMAND ${PERCAL_NODE} ${CMAKE_SOURCE_DIR}/tests/e2e/study_e2e.js $<TARGET_FILE:percal> $<TARGET_FILE:make_test_set>
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/e2e)
 set_tests_properties(study_server_e2e PROPERTIES LABELS study_server TIMEOUT 180)
+
+# The standing bad-input suite (issue 14), fast tier: every route x every kind of bad input
+# against a live server, plus the hardening tests; seconds, no Blender.
+add_test(NAME study_server_bad_input COMMAND test_study_server --gtest_filter=BadInput.*:Hardening.*:SubmitUrl.*:ClientAddress.*:StimulusSetCheck.*:Utf8Text.*)
+set_tests_properties(study_server_bad_input PROPERTIES LABELS "study_server;fast" TIMEOUT 120)

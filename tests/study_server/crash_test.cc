@@ -84,7 +84,8 @@ TEST(CrashTest, KillNineUnderLoadLosesNoAcknowledgedAnswer) {
   std::ofstream(config) << R"({"hit": {"pairs_per_hit": 20, "sentinels_per_hit": 2, "target_answers_per_stimulus": 1000,
                                "max_hits_per_participant": 2},
                                "checks": {"sentinel_accuracy_threshold": 0},
-                               "server": {"rate_ip_per_second": 0, "rate_participant_per_second": 0}})";
+                               "server": {"rate_ip_per_second": 0, "rate_participant_per_second": 0,
+                                          "new_sessions_ip_per_minute": 0, "max_connections_per_address": 0}})";
 
   auto server = std::make_unique<ServeProcess>(set, db, config);
   std::atomic<int> port{server->port()};
@@ -110,15 +111,17 @@ TEST(CrashTest, KillNineUnderLoadLosesNoAcknowledgedAnswer) {
         std::this_thread::sleep_for(std::chrono::milliseconds(std::min(200, 10 << std::min(attempt, 5))));
       }
     };
+    char secret[33];
+    std::snprintf(secret, sizeof secret, "%032x", who + 1);  // the client's resume secret: a retried first session is the same one
     for (int h = 0; h < kHitsEach; ++h) {
-      const auto s = post("/api/session", {{"recruitment", "lab"}, {"participant", "crash-" + std::to_string(who)}});
+      const auto s = post("/api/session", {{"recruitment", "lab"}, {"participant", "crash-" + std::to_string(who)}, {"secret", secret}});
       ASSERT_EQ(s["status"], "active") << s.dump();
       const auto& hit = s["hit"];
       for (int p = hit["next_position"]; p < kPairs; ++p) {
         const std::string id = "crash-" + std::to_string(who) + "-" + hit["hit_id"].get<std::string>().substr(0, 8) + "-" + std::to_string(p);
         const auto ack = post("/api/answer", {{"client_answer_id", id}, {"hit_id", hit["hit_id"]}, {"position", p},
                                               {"stimulus_id", hit["items"][p]["stimulus_id"]}, {"chosen_side", p % 2 ? "left" : "right"},
-                                              {"response_ms", 800}});
+                                              {"response_ms", 800}, {"secret", secret}});
         ASSERT_EQ(ack["position"], p);
         std::lock_guard lock(mu);
         acked.insert(id);

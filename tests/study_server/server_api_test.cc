@@ -20,13 +20,14 @@ const std::vector<std::string> kExportColumns = {
     "experiment", "position", "gt_side", "chosen_side", "chose_gt", "response_ms", "answered_at", "flagged", "flag_reasons",
     "participant_rejected", "gt_pitch_deg", "gt_roll_deg", "gt_hfov_deg", "gt_xi", "gt_horizon_midpoint", "d_pitch_deg",
     "d_roll_deg", "d_hfov_deg", "d_xi", "d_horizon_midpoint", "perturbed", "object", "object_height_fraction",
-    "mean_brightness", "scene_type", "indoor", "insertion_x", "insertion_y", "panorama"};
+    "mean_brightness", "scene_type", "indoor", "insertion_x", "insertion_y", "panorama", "server_response_ms"};
 
 StudyConfig ApiConfig() {
   StudyConfig c;
   c.pairs_per_hit = 6, c.sentinels_per_hit = 2, c.target_answers_per_stimulus = 3;
   c.rate_ip_per_second = 0;  // the rate-limit test turns it on
-  c.mturk_submit_prefixes = {"https://workersandbox.mturk.com", "http://127.0.0.1:"};
+  c.mturk_submit_origins = {"https://workersandbox.mturk.com"};
+  c.new_sessions_ip_per_minute = 0;  // the limit tests turn it on
   return c;
 }
 
@@ -60,13 +61,14 @@ class ServerApi : public ::testing::Test {
     EXPECT_NE(j["error"].get<std::string>().find(words), std::string::npos) << j["error"];
   }
   nlohmann::json LabSession(const std::string& code) {
-    auto r = Post("/api/session", nlohmann::json{{"recruitment", "lab"}, {"participant", code}});
+    auto r = Post("/api/session", nlohmann::json{{"recruitment", "lab"}, {"participant", code}, {"secret", StoreFixture::SecretFor("lab:" + code)}});
     EXPECT_EQ(r->status, 200) << r->body;
     return Body(r);
   }
   nlohmann::json AnswerJson(const std::string& hit, int pos, const std::string& side, const std::string& id) {
     return {{"client_answer_id", id}, {"hit_id", hit}, {"position", pos},
-            {"stimulus_id", fixture->ItemColumn(hit, "stimulus_id").at(pos)}, {"chosen_side", side}, {"response_ms", 1234.5}};
+            {"stimulus_id", fixture->ItemColumn(hit, "stimulus_id").at(pos)}, {"chosen_side", side}, {"response_ms", 1234.5},
+            {"secret", fixture->SecretOfHit(hit)}};
   }
 
   std::unique_ptr<StoreFixture> fixture;
@@ -246,11 +248,11 @@ TEST_F(ServerApi, ExportHasTheDocumentedColumnsJoinedWithMetadata) {
 
 TEST_F(ServerApi, FeedbackOnlyAfterTheHitAndStoredVerbatim) {
   const std::string hit = LabSession("lab-6")["hit"]["hit_id"];
-  ExpectError(Post("/api/feedback", nlohmann::json{{"hit_id", hit}, {"text", "hi"}}), 409, "once the HIT is finished");
+  ExpectError(Post("/api/feedback", nlohmann::json{{"hit_id", hit}, {"secret", fixture->SecretOfHit(hit)}, {"text", "hi"}}), 409, "once the HIT is finished");
   fixture->AnswerAll(hit);
   const std::string text = "<img src=x onerror=alert(1)> & \"quotes\"";
-  EXPECT_EQ(Post("/api/feedback", nlohmann::json{{"hit_id", hit}, {"text", text}})->status, 200);
-  ExpectError(Post("/api/feedback", nlohmann::json{{"hit_id", hit}, {"text", std::string(3000, 'x')}}), 400, "longer than");
+  EXPECT_EQ(Post("/api/feedback", nlohmann::json{{"hit_id", hit}, {"secret", fixture->SecretOfHit(hit)}, {"text", text}})->status, 200);
+  ExpectError(Post("/api/feedback", nlohmann::json{{"hit_id", hit}, {"secret", fixture->SecretOfHit(hit)}, {"text", std::string(3000, 'x')}}), 400, "longer than");
   EXPECT_EQ(fixture->store->AdminSummary()["participants"][0]["feedback"], text);
 }
 

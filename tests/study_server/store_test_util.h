@@ -22,16 +22,25 @@ struct StoreFixture {
   }
   ~StoreFixture() { std::filesystem::remove_all(set_dir); }
 
+  // Sessions as the participant's page makes them: with the participant's own secret.
+  static std::string SecretFor(const std::string& who) {
+    std::string s = std::to_string(std::hash<std::string>{}(who));
+    while (s.size() < 32) s += s;
+    s.resize(32);
+    return s;  // decimal digits are hex digits
+  }
   nlohmann::json Lab(const std::string& code) {
     ParticipantInfo p;
     p.recruitment = "lab";
     p.external_id = code;
+    p.secret = SecretFor("lab:" + code);
     return store->StartOrResume(p);
   }
   nlohmann::json Prolific(const std::string& pid) {
     ParticipantInfo p;
     p.recruitment = "prolific";
     p.external_id = pid;
+    p.secret = SecretFor("prolific:" + pid);
     return store->StartOrResume(p);
   }
   // Column of hit_items for a HIT, by position.
@@ -87,7 +96,18 @@ struct StoreFixture {
     a.stimulus_id = ItemColumn(hit_id, "stimulus_id").at(static_cast<size_t>(position));
     a.chosen_side = side;
     a.response_ms = ms;
+    a.secret = SecretOfHit(hit_id);
     return a;
+  }
+  // The resume secret of the HIT's participant (what their page would send).
+  std::string SecretOfHit(const std::string& hit_id) {
+    std::string secret;
+    store->WithDatabase([&](Database& db) {
+      Statement q(db, "SELECT p.resume_secret FROM hits h JOIN participants p ON p.id = h.participant_id WHERE h.id = ?");
+      q.Bind(1, hit_id);
+      if (q.Step() && !q.IsNull(0)) secret = q.Text(0);
+    });
+    return secret;
   }
   AnswerOutcome Answer(const AnswerRequest& a) { return store->CommitAnswers({a}).at(0); }
   // Answers every remaining pair of the HIT: correctly, except sentinels when `fail_sentinels`.
