@@ -53,6 +53,8 @@ AnswerOutcome AnswerCommitter::Start(const ParticipantInfo& who) {
   if (mode_ == CommitMode::kGroup) return Enqueue(who, starts_);
   try {
     return {200, store_.StartOrResume(who)};
+  } catch (const ApiError& e) {  // refused (e.g. a session without its secret), nothing written
+    return {e.status, {{"ok", false}, {"error", e.what()}}};
   } catch (const std::exception& e) {
     return StorageFailure(e);
   }

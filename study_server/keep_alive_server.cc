@@ -77,7 +77,8 @@ class BufferedSocketStream final : public httplib::Stream {
       if (fds[0].revents != 0) return true;  // a closed peer reads as EOF: the parser ends
       if (give_way()) return false;
       if (left == 0) return false;
-      ::poll(nullptr, 0, 1);  // the pressure is being cleared: do not spin on it
+      uint64_t count;  // no connection waits any more: clear the stale signal instead of spinning on it
+      [[maybe_unused]] const ssize_t n = ::read(pressure_fd, &count, sizeof count);
     }
   }
 
@@ -206,7 +207,10 @@ void KeepAliveServer::set_thread_count(size_t threads) {
   new_task_queue = [this, threads] { return new CountingPool(threads, *this); };
 }
 
-void KeepAliveServer::CloseAfterReply() { t_close_after_reply = true; }
+void KeepAliveServer::CloseAfterReply(httplib::Response& res) {
+  t_close_after_reply = true;
+  res.set_header("Connection", "close");
+}
 
 bool KeepAliveServer::Admit(const std::string& address) {
   if (limits_.max_per_address <= 0) return true;

@@ -47,8 +47,8 @@ class KeepAliveServer : public httplib::Server {
   // Worker threads (one per open connection); call before listening.
   void set_thread_count(size_t threads);
   void set_connection_limits(ConnectionLimits limits) { limits_ = std::move(limits); }
-  // From a handler: close this connection once the reply is written.
-  static void CloseAfterReply();
+  // From a handler: close this connection once `res` is written (and say so in its headers).
+  static void CloseAfterReply(httplib::Response& res);
   // Connections accepted but not yet given a worker thread (tests, diagnostics).
   int waiting_connections() const { return waiting_.load(); }
 

@@ -226,7 +226,7 @@ void StudyServer::PostJson(const std::string& path,
       return true;
     });
     if (too_large || !read) {
-      KeepAliveServer::CloseAfterReply();  // the rest of the body is still on the wire
+      KeepAliveServer::CloseAfterReply(res);  // the rest of the body is still on the wire
       return too_large ? ReplyError(res, 413, "request body too large (server.max_body_bytes = " + std::to_string(max) + ")")
                        : ReplyError(res, 400, "the request body could not be read");
     }
@@ -268,7 +268,7 @@ void StudyServer::Routes() {
   });
   http_.set_error_handler(httplib::Server::HandlerWithResponse([](const Request& req, Response& res) {
     if (!res.body.empty()) return HR::Unhandled;
-    if (res.status == 400 || res.status == 413) KeepAliveServer::CloseAfterReply();  // httplib gave up on this request's bytes
+    if (res.status == 400 || res.status == 413) KeepAliveServer::CloseAfterReply(res);  // httplib gave up on this request's bytes
     if (res.status == 404) ReplyError(res, 404, "no such route (" + req.method + "); see the routes in study_server/study_server.h");
     else if (res.status == 413) ReplyError(res, 413, "request body too large");
     else if (res.status == 400) ReplyError(res, 400, "malformed request");
@@ -279,7 +279,7 @@ void StudyServer::Routes() {
   // connections (their bytes are unread). The per-IP limit is in PostJson, after the body.
   http_.set_pre_routing_handler([this](const Request& req, Response& res) {
     const auto refuse = [&](int status, const std::string& message) {
-      KeepAliveServer::CloseAfterReply();
+      KeepAliveServer::CloseAfterReply(res);
       ReplyError(res, status, message);
       return HR::Handled;
     };

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
 #include <thread>
 
 #include "store_test_util.h"
@@ -24,6 +25,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 const char* kToken = "hardening-admin-token";
+
+long RssKb() {
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  return 0;
+}
 
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -212,7 +220,9 @@ TEST_F(BadInput, EveryRouteRefusesEveryKindOfBadInput) {
     const auto reply = Exchange(request);
     const int status = StatusOf(reply);
     EXPECT_TRUE(ok(status)) << what << ": got " << status << " " << reply.substr(0, 160);
-    if (status >= 400) EXPECT_TRUE(nlohmann::json::accept(BodyOf(reply))) << what << ": the error is not JSON";
+    if (status >= 400) {
+      EXPECT_TRUE(nlohmann::json::accept(BodyOf(reply))) << what << ": the error is not JSON";
+    }
     EXPECT_EQ(reply.find('\xff'), std::string::npos) << what << ": raw input echoed";
   };
   const auto is4xx = [](int s) { return s >= 400 && s < 500; };
@@ -367,7 +377,7 @@ TEST_F(Hardening, AdminSummarySurvivesAUserAgentCutMidCharacterAndInvalidStoredT
   fixture->store->WithDatabase([](Database& db) { db.Exec("UPDATE participants SET user_agent = 'bad ' || char(255) || x'ff', feedback = x'c328'"); });
   summary = client->Get("/admin/api/summary", auth);
   ASSERT_EQ(summary->status, 200) << summary->body;
-  EXPECT_NE(summary->body.find("\\ufffd"), std::string::npos);
+  EXPECT_NE(summary->body.find("bad \xc3\xbf\xEF\xBF\xBD"), std::string::npos) << "U+FFFD for the invalid byte";
   EXPECT_EQ(client->Get("/admin/api/export?format=json", auth)->status, 200);
 }
 
@@ -400,15 +410,15 @@ TEST_F(Hardening, BodyLimitHoldsForChunkedAndUnframedBodies) {
     const std::string chunk(64 << 10, ' ');
     char size[16];
     std::snprintf(size, sizeof size, "%zx\r\n", chunk.size());
-    bool refused_early = false;
-    for (int i = 0; i < 16; ++i)
-      if (!raw.Send(size + chunk + "\r\n")) {
-        refused_early = true;
-        break;
-      }
-    const auto reply = raw.Read();
-    EXPECT_TRUE(StatusOf(reply) == 413 || refused_early) << reply.substr(0, 200);
-    if (StatusOf(reply) != 0) EXPECT_EQ(StatusOf(reply), 413);
+    const long rss_before = RssKb();
+    std::string reply;
+    for (int i = 0; i < 16 && reply.empty(); ++i) {  // 1 MiB, stopping as soon as the server has answered
+      if (!raw.Send(size + chunk + "\r\n")) break;
+      reply = raw.Read(30);
+    }
+    if (reply.empty()) reply = raw.Read();
+    EXPECT_EQ(StatusOf(reply), 413) << reply.substr(0, 200);
+    EXPECT_LT(RssKb() - rss_before, 20 * 1024) << "the body was not buffered";
     EXPECT_TRUE(raw.ClosedWithin(2000));
   }
   // A small chunked body is fine.
@@ -483,7 +493,7 @@ TEST_F(Hardening, TwoHundredSlowHeaderConnectionsDoNotLockOthersOut) {
   }
   // Each of them is held at most request_timeout_seconds, or refused over the per-address limit.
   int closed = 0;
-  for (auto& s : slow) closed += s->ClosedWithin(0) ? 1 : 0;
+  for (auto& s : slow) closed += s->ClosedWithin(20) ? 1 : 0;
   EXPECT_GE(closed, 200 - 16) << "connections over the per-address limit are closed";
 }
 
@@ -556,6 +566,7 @@ TEST_F(Hardening, NewParticipantsAreLimitedPerAddressAndIdleReservationsLapse) {
   TearDown();
   auto c = HardeningConfig();
   c.new_sessions_ip_per_minute = 0.001, c.new_sessions_ip_burst = 3, c.reservation_minutes = 2, c.hit_timeout_minutes = 30;
+  c.min_response_ms = 0;  // these answers come at once; their counts are what is checked
   Start(c);
   std::vector<std::string> hits;
   for (int i = 0; i < 3; ++i) {

@@ -172,11 +172,11 @@ TEST_F(ServerApi, AnswerRejectsBadInput) {
   ExpectError(Post("/api/answer", with("chosen_side", "up")), 400, "left or right");
   ExpectError(Post("/api/answer", with("response_ms", -3)), 400, "response_ms");
   ExpectError(Post("/api/answer", with("response_ms", "fast")), 400, "response_ms");
-  // Another participant's HIT: their pairs are not yours, and the HIT id is the only handle.
+  // Another participant's HIT: refused on the resume secret before anything else.
   const std::string other = LabSession("lab-3")["hit"]["hit_id"];
   auto foreign = good;
   foreign["hit_id"] = other;
-  ExpectError(Post("/api/answer", foreign), 409, "not the pair assigned");
+  ExpectError(Post("/api/answer", foreign), 403, "belongs to another session");
   EXPECT_EQ(fixture->Count("SELECT count(*) FROM answers"), 0);
   EXPECT_EQ(Post("/api/answer", good)->status, 200);
 }
