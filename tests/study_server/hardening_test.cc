@@ -8,6 +8,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -707,6 +708,31 @@ TEST(StimulusSetCheck, AUsedDatabaseRefusesAnotherSetAndASupersetNeedsTheFlag) {
   store.ImportStimuli(larger, true);
   EXPECT_EQ(store.AssignmentCounts().size(), 14u);
   EXPECT_THROW(store.ImportStimuli(small), std::invalid_argument) << "now the smaller set lacks stimuli";
+  std::filesystem::remove_all(dir);
+}
+
+TEST(StimulusSetCheck, PercalServeRefusesAnotherSetOnAUsedDatabaseWithExitStatus2) {
+  const auto dir = FreshTempDir("setcheck_cli");
+  const auto a = WriteSyntheticSet(dir / "a", {10, 2});
+  const auto b = WriteSyntheticSet(dir / "b", {14, 2});
+  const auto db = dir / "study.sqlite";
+  {
+    StudyStore store(db.string(), StudyConfig{});
+    store.ImportStimuli(StimulusSet::Load(a));
+  }
+  std::ofstream(dir / "study.json") << "{}";
+  const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/bin/percal serve '" + b.string() + "' --db '" + db.string() +
+                          "' --config '" + (dir / "study.json").string() + "' --port 0 --admin-token cli-test-token 2>&1";
+  FILE* out = popen(cmd.c_str(), "r");
+  ASSERT_NE(out, nullptr);
+  std::string text;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, out)) text += buf;
+  const int status = pclose(out);
+  ASSERT_TRUE(WIFEXITED(status)) << text;
+  EXPECT_EQ(WEXITSTATUS(status), 2) << text;
+  EXPECT_NE(text.find("stimuli that this set lacks (sent-0010, sent-0011)"), std::string::npos) << text;
+  EXPECT_EQ(text.find("listening"), std::string::npos) << "it must not start";
   std::filesystem::remove_all(dir);
 }
 
