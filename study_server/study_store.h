@@ -25,7 +25,8 @@
 //             extends it to hit.hit_timeout_minutes after each answer.
 // CHECKS      too_fast (the server's response time, else the client's, below
 //             checks.min_response_ms); failed_sentinel (a wrong sentinel flags every
-//             answer of its HIT); burst_near_failed_sentinel (the participant's answers within checks.burst_window_seconds of a failed sentinel);
+//             answer of its HIT); burst_near_failed_sentinel (the participant's answers
+//             within checks.burst_window_seconds of a failed sentinel);
 //             a participant whose sentinel accuracy over all HITs falls below the threshold
 //             is rejected. Nothing is deleted; reasons are rows of answer_flags.
 #pragma once
