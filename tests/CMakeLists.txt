@@ -37,3 +37,6 @@ endforeach()
 
 # `cmake --build build --target fast_tests` builds the fast tier only (the sanitizer build).
 add_custom_target(fast_tests DEPENDS ${PERCAL_FAST_TESTS})
+if(TARGET percal_python AND NOT PERCAL_SANITIZE)
+  add_dependencies(fast_tests percal_python)  # measure_python
+endif()

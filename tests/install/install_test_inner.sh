@@ -6,7 +6,8 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 step() { echo "== $*"; }
 
 cd "$work"
-for d in "$src" "$build"; do mount -t tmpfs -o size=1m percal-hidden "$d"; done
+# The build tree first: it is usually inside the source tree, which hides it once covered.
+for d in "$build" "$src"; do mount -t tmpfs -o size=1m percal-hidden "$d"; done
 [ ! -e "$src/renderer_scripts" ] && [ ! -e "$build/bin/percal" ] || fail "the source or build tree is still visible"
 unset PERCAL_SHARE_DIR PERCAL_RENDERER_SCRIPTS
 percal="$prefix/bin/percal"
@@ -42,7 +43,7 @@ done
 /usr/bin/python3 - "$url" <<'PY' || fail "the study page or a script of the web client was not served"
 import sys, urllib.request
 base = sys.argv[1]
-for page, needle in (("", b"<html"), ("study.js", b"function")):
+for page, needle in (("", b"<html"), ("static/study.js", b"function")):
     with urllib.request.urlopen(base + page, timeout=10) as r:
         body = r.read()
         assert r.status == 200 and needle in body.lower(), (page, r.status, body[:200])
