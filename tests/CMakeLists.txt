@@ -29,7 +29,7 @@ function(percal_add_test module)
   endif()
 endfunction()
 
-foreach(module camera measure analysis stimuli study_server cli slurm install)
+foreach(module common camera measure analysis stimuli study_server cli slurm install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -36,8 +36,9 @@ TEST(AnalyzeCli, BadInputExitsWithTwoAndWritesNothing) {
 TEST(AnalyzeCli, WritesMeasureDataFiguresAndReport) {
   const fs::path d = Dir("cli_good");
   WriteAnswersDatabase(Small(), (d / "study.sqlite").string());
-  ASSERT_EQ(RunPercal("--db " + (d / "study.sqlite").string() + " --out " + (d / "out").string() + " --bootstrap 20 --seed 3"), 0);
-  const fs::path out = d / "out";
+  // A ' in the output folder: the plotting command quotes every path (figures are checked below).
+  const fs::path out = d / "it's out";
+  ASSERT_EQ(RunPercal("--db " + (d / "study.sqlite").string() + " --out \"" + out.string() + "\" --bootstrap 20 --seed 3"), 0);
   for (const char* f : {"measure.json", "analysis.json", "stimulus_shares.csv", "group_tests.csv", "report.html"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   for (const char* fig : {"curves", "joint_map_pitch", "joint_map_xi", "fit_roll", "measure_grids", "groups_indoor_outdoor",
