@@ -29,7 +29,7 @@ function(percal_add_test module)
   endif()
 endfunction()
 
-foreach(module camera measure analysis stimuli study_server cli slurm install)
+foreach(module common camera measure analysis stimuli study_server cli slurm install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
@@ -37,3 +37,6 @@ endforeach()
 
 # `cmake --build build --target fast_tests` builds the fast tier only (the sanitizer build).
 add_custom_target(fast_tests DEPENDS ${PERCAL_FAST_TESTS})
+if(TARGET percal_python AND NOT PERCAL_SANITIZE)
+  add_dependencies(fast_tests percal_python)  # measure_python
+endif()
