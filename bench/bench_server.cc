@@ -314,10 +314,11 @@ int main(int argc, char** argv) {
     if (!c.transactions) continue;
     std::vector<double> commit_ms = c.commit_ms;
     std::sort(commit_ms.begin(), commit_ms.end());
-    std::printf("%s: writer CPU %.1f us per answer (%lld answers), %.0f us per HIT start (%lld starts); COMMIT p50 %.2f ms, p99 %.2f ms\n",
+    std::printf("%s: writer CPU %.1f us per answer (%lld answers; of which %.1f us in COMMIT, writing the WAL), %.0f us per HIT start "
+                "(%lld starts); COMMIT p50 %.2f ms, p99 %.2f ms\n",
                 r.mode.c_str(), writer_us_per_answer(r), static_cast<long long>(c.costs.answers),
-                c.costs.starts ? 1e3 * c.costs.start_cpu_ms / static_cast<double>(c.costs.starts) : 0.0, static_cast<long long>(c.costs.starts),
-                Quantile(commit_ms, 0.5), Quantile(commit_ms, 0.99));
+                c.costs.answers ? 1e3 * c.costs.commit_cpu_ms / static_cast<double>(c.costs.answers) : 0.0, c.costs.starts ? 1e3 * c.costs.start_cpu_ms / static_cast<double>(c.costs.starts) : 0.0,
+                static_cast<long long>(c.costs.starts), Quantile(commit_ms, 0.5), Quantile(commit_ms, 0.99));
     // Group sizes in powers of two: share of transactions and of writes.
     std::printf("%s: group sizes (writes per transaction): ", r.mode.c_str());
     for (size_t lo = 1; lo < c.group_sizes.size(); lo *= 2) {

@@ -9,6 +9,7 @@ add_library(percal_study_server
   answer_writer_state.cc
   study_store.cc
   wal_checkpointer.cc
+  wal_write_coalescing_vfs.cc
   answer_committer.cc
   answers_export.cc
   keep_alive_server.cc

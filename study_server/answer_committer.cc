@@ -136,6 +136,7 @@ void AnswerCommitter::WriterLoop() {
     stats_.cpu_ms += ThreadCpuMs() - cpu0;
     stats_.costs.answers += costs.answers, stats_.costs.starts += costs.starts;
     stats_.costs.start_cpu_ms += costs.start_cpu_ms, stats_.costs.commit_ms += costs.commit_ms;
+    stats_.costs.commit_cpu_ms += costs.commit_cpu_ms;
     if (stats_.group_sizes.size() <= n) stats_.group_sizes.resize(n + 1);
     ++stats_.group_sizes[n];
     if (stats_.commit_ms.size() < 100000) stats_.commit_ms.push_back(costs.commit_ms);

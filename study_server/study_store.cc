@@ -8,6 +8,7 @@
 #include <unordered_set>
 
 #include "study_server/schema.h"
+#include "study_server/wal_write_coalescing_vfs.h"
 
 namespace percal::study_server {
 
@@ -84,10 +85,16 @@ nlohmann::json Rows(Statement& s) {
   return rows;
 }
 
+// The path, once the VFS that writes a commit's WAL frames in one call is the default.
+const std::string& WithWalWriteCoalescing(const std::string& db_path) {
+  InstallWalWriteCoalescing();
+  return db_path;
+}
+
 }  // namespace
 
 StudyStore::StudyStore(const std::string& db_path, StudyConfig config, std::function<int64_t()> now_ms)
-    : config_(std::move(config)), now_ms_(std::move(now_ms)), db_(db_path), rng_(config_.seed) {
+    : config_(std::move(config)), now_ms_(std::move(now_ms)), db_(WithWalWriteCoalescing(db_path)), rng_(config_.seed) {
   ConfigureDurability(db_);
   Migrate(db_);
   if (db_path != ":memory:" && !db_path.empty()) {
@@ -479,11 +486,12 @@ std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite
         out.push_back({e.status, {{"ok", false}, {"error", e.what()}, {"client_answer_id", a.client_answer_id}}});
       }
     }
-    return std::chrono::steady_clock::now();
+    return std::make_pair(std::chrono::steady_clock::now(), costs ? ThreadCpuMs() : 0.0);
   });  // durable (synchronous=FULL) before anyone is acknowledged
   if (costs) {
     costs->answers += local.answers, costs->starts += local.starts, costs->start_cpu_ms += local.start_cpu_ms;
-    costs->commit_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_commit).count();
+    costs->commit_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_commit.first).count();
+    costs->commit_cpu_ms += ThreadCpuMs() - t_commit.second;
   }
   return out;
 }

@@ -85,6 +85,7 @@ struct CommitCosts {
   int64_t answers = 0, starts = 0;
   double start_cpu_ms = 0;  // writer thread CPU inside HIT starts
   double commit_ms = 0;     // wall time of the COMMIT (WAL write and fsync)
+  double commit_cpu_ms = 0; // writer thread CPU inside the COMMIT (writing the WAL frames)
 };
 
 int64_t SystemNowMs();

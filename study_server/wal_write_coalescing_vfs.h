@@ -1,0 +1,19 @@
+// A SQLite VFS over the default one that hands the frames of a WAL commit to the kernel in one
+// write instead of two per page (SQLite writes each frame's 24-byte header and its page
+// separately): about half the writer's CPU per answer went to those write calls. (It writes
+// in pieces of 64 KiB, as the unix VFS takes at most 128 KiB per write.)
+// Consecutive appends to a WAL file are gathered in memory and written, in order, before
+// anything else is done with that file (sync, read, size, truncate, lock, close, a write
+// elsewhere) and before any shared-memory call made by the same thread (the wal-index is
+// published through xShmBarrier/xShmLock, so no reader can see a frame not yet written).
+// Durability is unchanged: a COMMIT's xSync writes the gathered frames first, then syncs; a
+// failed write fails the COMMIT.
+#pragma once
+
+namespace percal::study_server {
+
+// Makes the VFS the process' default (once; later calls do nothing). Connections opened
+// afterwards use it.
+void InstallWalWriteCoalescing();
+
+}  // namespace percal::study_server
