@@ -31,7 +31,7 @@
 //                 the footprint's major axis at the level of its minor axis; footprints over a
 //                 pole are supersampled 4 x 4.
 //   kTrilinear    the same with a bounded cost: one trilinear tap at the level of the major
-//                 axis when the axes are within 2:1, up to 4 taps beyond. About 2.3x faster
+//                 axis when the axes are within 2:1, up to 4 taps beyond. About 2x faster
 //                 than kAntialiased when minifying, 10-13 % more error there.
 #pragma once
 
