@@ -64,7 +64,7 @@ void PrintUsage(std::ostream& out) {
 int RunInImageBinary(char** argv) {
   std::filesystem::path folder;
   try {
-    folder = common::SelfExecutable().parent_path();
+    folder = percal::common::SelfExecutable().parent_path();
   } catch (const std::runtime_error&) {  // no /proc: the folder this was started from
     folder = std::filesystem::path(argv[0]).parent_path();
   }
