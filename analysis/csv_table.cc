@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fast_float/fast_float.h>
@@ -95,8 +96,20 @@ CsvReader::CsvReader(const std::string& path) : path_(path) {
     data_ = static_cast<const char*>(p);
   }
   ::close(fd);
-  if (!SplitRecord()) {
-    if (data_) ::munmap(const_cast<char*>(data_), size_);  // no destructor runs when the constructor throws
+  // No destructor runs when the constructor throws: release the mapping here.
+  auto unmap = [this] {
+    if (data_) ::munmap(const_cast<char*>(data_), size_);
+    data_ = nullptr;
+  };
+  bool has_header = false;
+  try {
+    has_header = SplitRecord();
+  } catch (...) {
+    unmap();
+    throw;
+  }
+  if (!has_header) {
+    unmap();
     throw InputError(path + ": empty file (no header row)");
   }
   header_.assign(fields_.begin(), fields_.end());
