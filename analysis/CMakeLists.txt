@@ -15,6 +15,10 @@ add_library(percal_analysis
   group_comparison.cc
   combination_check.cc
   simulated_observers.cc
+  design_stimuli.cc
+  attention_rules.cc
+  lapse_estimate.cc
+  recovery_metrics.cc
   analyze.cc
   report_writer.cc
   http_participants.cc)

@@ -16,7 +16,8 @@ std::string TodayUtc() {
 }  // namespace
 
 measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const BootstrapResult& bootstrap,
-                              const std::string& study, long answers, const std::string& source) {
+                              const std::string& study, long answers, const std::string& source,
+                              const std::string& lapse_source) {
   measure::Measure m;
   for (Parameter p : measure::kAllParameters) {
     const int i = ParameterIndex(p);
@@ -31,30 +32,37 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
       plane.percent_upper = bootstrap.planes[i].upper;
     }
     long plane_answers = 0;
-    nlohmann::json slopes = nlohmann::json::array();
+    nlohmann::json centres = nlohmann::json::array();
     for (size_t b = 0; b < fit.bin_centres.size(); ++b) {
       plane_answers += static_cast<long>(fit.answers[b][0] + fit.answers[b][1]);
-      auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
-      slopes.push_back({{"value", fit.bin_centres[b]}, {"slope_negative", num(fit.slope[b][0])},
-                        {"slope_positive", num(fit.slope[b][1])}, {"answers_negative", fit.answers[b][0]},
-                        {"answers_positive", fit.answers[b][1]}});
+      nlohmann::json sides = nlohmann::json::object();
+      for (int side = 0; side < 2; ++side) {
+        const RampParameters& r = fit.centre[b][side];
+        sides[side ? "positive" : "negative"] =
+            fit.defined[side] ? nlohmann::json{{"tolerance", r.tolerance}, {"ramp", r.ramp}, {"plateau_percent", 100 * r.plateau},
+                                               {"answers", fit.answers[b][side]}}
+                              : nlohmann::json();
+      }
+      centres.push_back({{"value", fit.bin_centres[b]}, {"negative", sides["negative"]}, {"positive", sides["positive"]}});
     }
     plane.provenance = {
         {"study", study},
         {"answers", plane_answers},
         {"answers_total", answers},
         {"date", TodayUtc()},
-        {"fit", "binomial-ml piecewise-linear, lapse-corrected"},
+        {"fit", "binomial-ml piecewise-linear (tolerance, ramp, plateau), lapse from sentinels"},
         {"fit_details",
-         "per ground-truth bin (7 bins): m(e) = min(1, 0.5 + s|e|), separate s for e<0 and e>0; share = lapse/2 + "
-         "(1-lapse) m; binomial maximum likelihood on per-stimulus counts; log-slope interpolated between bin centres "
-         "by monotone cubic (PCHIP), constant beyond; percent is m (lapse removed)"},
+         "per error sign and ground-truth bin centre (7 bins): m = 50 % up to |e| = tolerance, a linear ramp over `ramp`, "
+         "then the plateau (<= 100 %); parameters interpolated linearly between bin centres; share = lapse/2 + (1-lapse) m; "
+         "penalised binomial maximum likelihood on per-stimulus counts (smoothness shared across bins); percent is m"},
         {"lapse", fit.lapse},
-        {"bins", slopes},
+        {"lapse_source", lapse_source},
+        {"bins", centres},
         {"bootstrap", bootstrap.resamples > 0
                           ? nlohmann::json{{"resamples", bootstrap.resamples},
                                            {"scheme", "participants and stimuli (stratified by parameter) with replacement, "
-                                                      "answer weight a_p * b_s, percentile 95 %"},
+                                                      "answer weight a_p * b_s, percentile distances scaled by interval_scale"},
+                                           {"interval_scale", bootstrap.interval_scale},
                                            {"lapse_95", {bootstrap.planes[i].lapse_lower, bootstrap.planes[i].lapse_upper}}}
                           : nlohmann::json()},
         {"source", source},
@@ -64,25 +72,46 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
   return m;
 }
 
-AnalysisResult Analyze(const ResponseTable& table, const AnalyzeOptions& options) {
+AnalysisResult Analyze(const ResponseTable& input, const AnalyzeOptions& options) {
   AnalysisResult r;
+  // The attention rules rewrite the flags of a copy; the input stays as read.
+  const bool apply = options.attention == AttentionMode::kAlways ||
+                     (options.attention == AttentionMode::kAuto && !input.server_flags);
+  ResponseTable filtered;
+  if (apply) {
+    filtered = input;
+    r.attention = ApplyAttentionRules(filtered, options.rules);
+  }
+  const ResponseTable& table = apply ? filtered : input;
+  r.attention_source = table.attention_source;
+
   const std::vector<size_t> used = FilterAnswers(table, options.filter);
   r.summary = Summarize(table, used, options.filter);
   r.shares = ComputeStimulusShares(table, used);
   r.curves = ComputeSensitivityCurves(table, r.shares);
   r.maps = ComputeJointMaps(table, r.shares);
 
+  LapseInput lapse;
+  lapse.from_sentinels = options.fixed_lapse < 0;
+  lapse.fixed = std::max(0.0, options.fixed_lapse);
+  lapse.sentinels = CountAcceptedSentinels(table);
+  r.sentinel_answers = lapse.sentinels.Answered();
+  r.sentinel_wrong = lapse.sentinels.Wrong();
+  r.lapse = lapse.from_sentinels ? LapseFromSentinels(r.sentinel_answers, r.sentinel_wrong) : lapse.fixed;
+  const std::string lapse_source =
+      lapse.from_sentinels ? "2 x wrong / answered over " + std::to_string(static_cast<long>(r.sentinel_answers)) +
+                                 " sentinel answers of accepted participants"
+                           : "fixed by the user";
+
   const FitLayout layout = MakeFitLayout(table, options.fit);
   std::vector<double> k, n;
   CountPerStimulus(table, used, k, n);
   const auto cells = BuildCells(layout, k, n);
-  for (int p = 0; p < 4; ++p) r.fits[p] = FitPlane(cells[p], options.fit);
-  if (options.bootstrap.resamples > 0) r.bootstrap = BootstrapMeasure(table, used, layout, options.bootstrap);
+  for (int p = 0; p < 4; ++p) r.fits[p] = FitPlane(cells[p], options.fit, r.lapse);
+  if (options.bootstrap.resamples > 0) r.bootstrap = BootstrapMeasure(table, used, layout, r.fits, lapse, options.bootstrap);
   if (options.groups) r.groups = CompareGroups(table, r.shares);
-  r.measure = BuildMeasure(r.fits, r.bootstrap, options.study_name, r.summary.trial_answers_used, table.source);
-  double lapse = 0;
-  for (const auto& f : r.fits) lapse += f.lapse / r.fits.size();
-  r.combination = CheckCombinationRule(table, r.shares, measure::MeasureEvaluator(r.measure), lapse);
+  r.measure = BuildMeasure(r.fits, r.bootstrap, options.study_name, r.summary.trial_answers_used, table.source, lapse_source);
+  r.combination = CheckCombinationRule(table, r.shares, measure::MeasureEvaluator(r.measure), r.lapse);
   return r;
 }
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/attention_rules.h"
 #include "analysis/bootstrap.h"
 #include "analysis/combination_check.h"
 #include "analysis/group_comparison.h"
@@ -19,7 +20,18 @@
 
 namespace percal::analysis {
 
+// When analyze applies the attention rules itself.
+enum class AttentionMode {
+  kAuto,    // when the input lacks the server's flagged / participant_rejected columns
+  kAlways,  // always, replacing the server's verdicts
+  kNever,   // trust the input's flags (none: nothing filtered)
+};
+
 struct AnalyzeOptions {
+  AttentionMode attention = AttentionMode::kAuto;
+  AttentionRules rules;
+  // Lapse: from the accepted participants' sentinels (default), or fixed (lapse >= 0).
+  double fixed_lapse = -1;
   FilterOptions filter;
   FitOptions fit;
   BootstrapOptions bootstrap;  // resamples = 0 skips the intervals
@@ -28,6 +40,10 @@ struct AnalyzeOptions {
 };
 
 struct AnalysisResult {
+  std::string attention_source;    // whose flags the filter used
+  AttentionOutcome attention;      // when analyze applied the rules
+  double lapse = 0;                // used by every plane
+  double sentinel_answers = 0, sentinel_wrong = 0;  // of accepted participants
   StudySummary summary;
   std::vector<StimulusShare> shares;
   std::vector<SensitivityCurve> curves;
@@ -44,6 +60,7 @@ AnalysisResult Analyze(const ResponseTable& table, const AnalyzeOptions& options
 
 // The fitted planes sampled on the 15 x 15 grids, with intervals when bootstrapped.
 measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const BootstrapResult& bootstrap,
-                              const std::string& study, long answers, const std::string& source);
+                              const std::string& study, long answers, const std::string& source,
+                              const std::string& lapse_source = "");
 
 }  // namespace percal::analysis

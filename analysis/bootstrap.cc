@@ -20,7 +20,7 @@ uint64_t SplitMix(uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// The fit's answers, sorted by stimulus, with participants renumbered compactly.
+// The fit's answers, sorted by stimulus (participants keep the table's numbering).
 struct CompactAnswers {
   std::vector<int32_t> participant;
   std::vector<uint8_t> chose_gt;
@@ -32,12 +32,11 @@ CompactAnswers Compact(const ResponseTable& table, const std::vector<size_t>& us
   CompactAnswers c;
   const size_t S = table.stimuli.size();
   std::vector<int64_t> count(S + 1, 0);
-  std::vector<int32_t> renumber(table.participant_ids.size(), -1);
+  c.participants = static_cast<int>(table.participant_ids.size());
   for (size_t i : used) {
     const auto& a = table.answers[i];
     if (layout.plane[a.stimulus] < 0) continue;
     ++count[a.stimulus + 1];
-    if (renumber[a.participant] < 0) renumber[a.participant] = c.participants++;
   }
   for (size_t s = 0; s < S; ++s) count[s + 1] += count[s];
   c.stimulus_begin = count;
@@ -48,7 +47,7 @@ CompactAnswers Compact(const ResponseTable& table, const std::vector<size_t>& us
     const auto& a = table.answers[i];
     if (layout.plane[a.stimulus] < 0) continue;
     const int64_t at = cursor[a.stimulus]++;
-    c.participant[at] = renumber[a.participant];
+    c.participant[at] = a.participant;
     c.chose_gt[at] = a.chose_gt;
   }
   return c;
@@ -68,6 +67,7 @@ void CountPerStimulus(const ResponseTable& table, const std::vector<size_t>& use
 }
 
 BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<size_t>& used, const FitLayout& layout,
+                                 const std::array<PlaneFit, 4>& fits, const LapseInput& lapse_input,
                                  const BootstrapOptions& options) {
   const CompactAnswers answers = Compact(table, used, layout);
   const size_t S = table.stimuli.size();
@@ -108,9 +108,16 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
         }
         k[s] = b[s] * ks, n[s] = b[s] * ns;
       }
+      double lapse = lapse_input.fixed;
+      if (lapse_input.from_sentinels) {
+        double answered = 0, wrong = 0;
+        const auto& sc = lapse_input.sentinels;
+        for (size_t q = 0; q < sc.answered.size() && q < a.size(); ++q) answered += a[q] * sc.answered[q], wrong += a[q] * sc.wrong[q];
+        lapse = LapseFromSentinels(answered, wrong);
+      }
       const auto cells = BuildCells(layout, k, n);
       for (int p = 0; p < 4; ++p) {
-        const PlaneFit fit = FitPlane(cells[p], layout.options);
+        const PlaneFit fit = FitPlane(cells[p], layout.options, lapse, &fits[p]);
         grids[p][r] = fit.SampleGrid(value_nodes[p], error_nodes[p]);
         lapses[p][r] = fit.lapse;
       }
@@ -124,11 +131,14 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
 
   BootstrapResult result;
   result.resamples = R;
+  result.interval_scale = options.interval_scale;
   for (int p = 0; p < 4; ++p) {
     const int rows = kGridNodes, cols = kGridNodes;
     PlaneIntervals& out = result.planes[p];
     out.lower = Eigen::MatrixXd::Constant(rows, cols, std::nan(""));
     out.upper = out.lower;
+    const Eigen::MatrixXd estimate = fits[p].SampleGrid(value_nodes[p], error_nodes[p]);
+    const double c = options.interval_scale;
     std::vector<double> values;
     for (int i = 0; i < rows; ++i)
       for (int j = 0; j < cols; ++j) {
@@ -136,8 +146,10 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
         for (int r = 0; r < R; ++r)
           if (std::isfinite(grids[p][r](i, j))) values.push_back(grids[p][r](i, j));
         if (values.size() * 2 <= static_cast<size_t>(R) || values.empty()) continue;  // mostly undefined
-        out.lower(i, j) = Quantile(values, 0.025);
-        out.upper(i, j) = Quantile(values, 0.975);
+        const double lo = Quantile(values, 0.025), hi = Quantile(values, 0.975), e = estimate(i, j);
+        if (!std::isfinite(e)) continue;
+        out.lower(i, j) = std::clamp(e - c * std::max(0.0, e - lo), 50.0, 100.0);
+        out.upper(i, j) = std::clamp(e + c * std::max(0.0, hi - e), 50.0, 100.0);
       }
     out.lapse_lower = Quantile(lapses[p], 0.025);
     out.lapse_upper = Quantile(lapses[p], 0.975);

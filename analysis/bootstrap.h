@@ -5,9 +5,15 @@
 // independently and stratified by parameter, the fit's stimuli with replacement (counts
 // b_s within each plane's single-parameter stimuli). An answer of participant p to stimulus
 // s gets weight a_p * b_s; the per-stimulus weighted counts are pooled into the fit's cells
-// and the whole fit (slopes and lapse) is redone. Intervals are the 2.5 and 97.5 percentiles
-// over resamples. Resample r uses its own generator seeded from (seed, r), so results do
-// not depend on the number of threads.
+// and the whole fit is redone, from the full-data fit (warm start). The lapse follows the
+// resampled participants' sentinels (lapse_estimate.h) unless it is fixed.
+//
+// Intervals: the 2.5 and 97.5 percentiles over resamples give the distances below and above
+// the point estimate; both are multiplied by `interval_scale` (calibrated against replicate
+// simulated studies, analysis/README.md "Intervals": the two-way bootstrap counts the
+// binomial noise of each answer once through the people and once through the images, so
+// it runs wide), then clipped to [50, 100]. Resample r uses its own generator seeded from
+// (seed, r), so results do not depend on the number of threads.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,6 +21,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "analysis/lapse_estimate.h"
 #include "analysis/piecewise_fit.h"
 
 namespace percal::analysis {
@@ -23,6 +30,14 @@ struct BootstrapOptions {
   int resamples = 200;
   uint64_t seed = 1;
   int threads = 0;  // 0: all hardware threads
+  double interval_scale = 1.0;
+};
+
+// Where each resample's lapse comes from.
+struct LapseInput {
+  bool from_sentinels = true;
+  double fixed = 0;               // when !from_sentinels
+  SentinelCounts sentinels;       // per table participant
 };
 
 struct PlaneIntervals {
@@ -32,10 +47,13 @@ struct PlaneIntervals {
 
 struct BootstrapResult {
   int resamples = 0;
+  double interval_scale = 1.0;
   std::array<PlaneIntervals, 4> planes;
 };
 
+// `fits`: the full-data fit (point estimates and warm starts).
 BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<size_t>& used, const FitLayout& layout,
+                                 const std::array<PlaneFit, 4>& fits, const LapseInput& lapse,
                                  const BootstrapOptions& options);
 
 // Per-stimulus counts (k chose the ground truth of n) of the used answers.

@@ -74,8 +74,15 @@ nlohmann::json FitJson(const AnalysisResult& r, const ResponseTable& t) {
       }
       for (double e : Linspace(ax.error_min, ax.error_max, 121))
         curve.push_back({e, Num(fit.ObservedShare(fit.bin_centres[b], e))});
-      jb.push_back({{"value", fit.bin_centres[b]}, {"slope_negative", Num(fit.slope[b][0])},
-                    {"slope_positive", Num(fit.slope[b][1])}, {"answers_negative", fit.answers[b][0]},
+      nlohmann::json sides = nlohmann::json::object();
+      for (int side = 0; side < 2; ++side) {
+        const RampParameters& rp = fit.centre[b][side];
+        sides[side ? "positive" : "negative"] = fit.defined[side] ? nlohmann::json{{"tolerance", rp.tolerance}, {"ramp", rp.ramp},
+                                                                                   {"plateau_percent", 100 * rp.plateau}}
+                                                                  : nlohmann::json();
+      }
+      jb.push_back({{"value", fit.bin_centres[b]}, {"negative", sides["negative"]},
+                    {"positive", sides["positive"]}, {"answers_negative", fit.answers[b][0]},
                     {"answers_positive", fit.answers[b][1]}, {"observed", observed}, {"fitted_share", curve}});
     }
     planes.push_back({{"parameter", measure::ParameterName(p)}, {"unit", ax.unit}, {"lapse", fit.lapse},
@@ -169,30 +176,34 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
     h << Figure(std::string("joint_map_") + measure::ParameterName(m.parameter),
                 std::string("Joint map, ") + measure::ParameterName(m.parameter), figs.figures_drawn);
 
-  h << "<h2>The fitted measure</h2><p>Per ground-truth bin, m(e) = min(1, 0.5 + s|e|) with separate slopes for negative "
-       "and positive errors; the share choosing the ground truth is lapse/2 + (1 &minus; lapse) m. Binomial maximum "
-       "likelihood on per-stimulus counts; slopes interpolated between bins in log-slope (monotone cubic). "
+  h << "<h2>The fitted measure</h2><p>Per error sign and ground-truth bin centre, m(|e|) stays at 50 % up to a tolerance, "
+       "rises linearly over a ramp and levels off at a plateau (at most 100 %); the parameters are interpolated "
+       "linearly between bin centres. The share choosing the ground truth is lapse/2 + (1 &minus; lapse) m, with the lapse "
+       "measured from the sentinels of accepted participants (" << Fixed(r.sentinel_wrong, 0) << " wrong of "
+    << Fixed(r.sentinel_answers, 0) << "). Penalised binomial maximum likelihood on per-stimulus counts; attention filtering: "
+    << r.attention_source << ". "
        "The measure file (<a href=measure.json>measure.json</a>) holds m on the authors' 15 &times; 15 grids";
   if (r.bootstrap.resamples > 0)
     h << " with bootstrap 95 % intervals (" << r.bootstrap.resamples
       << " resamples of participants and stimuli; answer weight = product of the two resampling counts)";
   h << ".</p><table><tr><th>parameter</th><th>answers in fit</th><th>lapse</th><th>lapse 95 %</th>"
-       "<th>saturation |e| (median over bins), e&lt;0</th><th>e&gt;0</th></tr>";
+       "<th>tolerance |e| (median over bins), e&lt;0</th><th>e&gt;0</th><th>plateau (median), e&lt;0</th><th>e&gt;0</th></tr>";
   for (Parameter p : measure::kAllParameters) {
     const PlaneFit& f = r.fits[ParameterIndex(p)];
-    std::vector<double> sat[2];
+    std::vector<double> sat[2], plateau[2];
     double answers = 0;
     for (size_t b = 0; b < f.bin_centres.size(); ++b)
       for (int side = 0; side < 2; ++side) {
         answers += f.answers[b][side];
-        if (std::isfinite(f.slope[b][side])) sat[side].push_back(0.5 / f.slope[b][side]);
+        if (f.defined[side]) sat[side].push_back(f.centre[b][side].tolerance), plateau[side].push_back(100 * f.centre[b][side].plateau);
       }
     const auto& bi = r.bootstrap.planes[ParameterIndex(p)];
     h << "<tr><td class=l>" << measure::ParameterName(p) << "</td><td>" << static_cast<long>(answers) << "</td><td>"
       << Fixed(f.lapse, 3) << "</td><td>"
       << (r.bootstrap.resamples > 0 ? Fixed(bi.lapse_lower, 3) + " &ndash; " + Fixed(bi.lapse_upper, 3) : "&ndash;")
       << "</td><td>" << Fixed(Quantile(sat[0], 0.5), 3) << " " << AxesOf(p).unit << "</td><td>"
-      << Fixed(Quantile(sat[1], 0.5), 3) << " " << AxesOf(p).unit << "</td></tr>";
+      << Fixed(Quantile(sat[1], 0.5), 3) << " " << AxesOf(p).unit << "</td><td>" << Fixed(Quantile(plateau[0], 0.5), 1)
+      << " %</td><td>" << Fixed(Quantile(plateau[1], 0.5), 1) << " %</td></tr>";
   }
   h << "</table>\n";
   for (Parameter p : measure::kAllParameters) {

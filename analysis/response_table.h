@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,7 @@ struct AnswerRecord {
   uint8_t flagged = 0;
   uint8_t participant_rejected = 0;
   float response_ms = 0;
+  double answered_at_ms = std::numeric_limits<double>::quiet_NaN();  // ms since the epoch, NaN if unknown
 };
 
 struct ResponseTable {
@@ -64,6 +66,10 @@ struct ResponseTable {
   std::vector<AnswerRecord> answers;
   bool simulated = false;  // the source says its answers are simulated (DB meta `simulated`)
   std::string source;      // path it was read from
+  // The source carried the server's `flagged` and `participant_rejected` columns; when it
+  // did not, analyze applies the attention rules itself (attention_rules.h).
+  bool server_flags = true;
+  std::string attention_source = "the study server's flags";
 };
 
 }  // namespace percal::analysis

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "analysis/load_responses.h"
@@ -12,9 +13,12 @@ namespace {
 // Order matches the Column enum below.
 const std::vector<std::string> kRequired = {
     "participant_id", "hit_id", "stimulus_id", "kind", "experiment", "chose_gt", "response_ms",
-    "flagged", "participant_rejected", "gt_horizon_midpoint", "gt_roll_deg", "gt_hfov_deg", "gt_xi",
+    "gt_horizon_midpoint", "gt_roll_deg", "gt_hfov_deg", "gt_xi",
     "d_horizon_midpoint", "d_roll_deg", "d_hfov_deg", "d_xi", "perturbed", "object",
     "object_height_fraction", "mean_brightness", "scene_type", "indoor", "insertion_x", "panorama"};
+// Optional: the server's verdicts (without them analyze applies the attention rules) and
+// the answer time (for the burst rule and the order of the sentinels).
+const std::vector<std::string> kOptional = {"flagged", "participant_rejected", "answered_at"};
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool IsNull(std::string_view v) { return v.empty() || v == "NULL" || v == "null" || v == "NaN" || v == "nan"; }
@@ -22,10 +26,38 @@ bool IsNull(std::string_view v) { return v.empty() || v == "NULL" || v == "null"
 
 const std::vector<std::string>& RequiredAnswerColumns() { return kRequired; }
 
+namespace {
+const char* ColumnName(int col) {
+  return col < static_cast<int>(kRequired.size()) ? kRequired[col].c_str() : kOptional[col - kRequired.size()].c_str();
+}
+
+// ISO 8601 UTC `YYYY-MM-DDTHH:MM:SS[.fff][Z]` (the server's answered_at), or a plain number
+// of milliseconds (e.g. a jsPsych time stamp); NaN when neither.
+double ParseTimeMs(std::string_view v) {
+  if (v.empty()) return kNaN;
+  double ms = 0;
+  if (const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), ms); ec == std::errc() && end == v.data() + v.size())
+    return ms;
+  int Y, M, D, h, m;
+  double sec;
+  if (v.size() < 19 || std::sscanf(std::string(v.substr(0, 32)).c_str(), "%4d-%2d-%2dT%2d:%2d:%lf", &Y, &M, &D, &h, &m, &sec) != 6)
+    return kNaN;
+  // Days from the civil date (proleptic Gregorian), Howard Hinnant's algorithm.
+  const int y = Y - (M <= 2);
+  const int era = (y >= 0 ? y : y - 399) / 400;
+  const int yoe = y - era * 400;
+  const int doy = (153 * (M + (M > 2 ? -3 : 9)) + 2) / 5 + D - 1;
+  const int doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  const double days = era * 146097.0 + doe - 719468;
+  return ((days * 24 + h) * 60 + m) * 60000.0 + sec * 1000.0;
+}
+}  // namespace
+
 enum ResponseTableBuilder::Column : int {
-  kParticipant, kHit, kStimulus, kKind, kExperiment, kChoseGt, kResponseMs, kFlagged, kRejected,
+  kParticipant, kHit, kStimulus, kKind, kExperiment, kChoseGt, kResponseMs,
   kGtMidpoint, kGtRoll, kGtHfov, kGtXi, kDMidpoint, kDRoll, kDHfov, kDXi, kPerturbed, kObject,
-  kObjectHeight, kBrightness, kSceneType, kIndoor, kInsertionX, kPanorama};
+  kObjectHeight, kBrightness, kSceneType, kIndoor, kInsertionX, kPanorama,
+  kFlagged, kRejected, kAnsweredAt};  // optional ones, in kOptional order
 
 ResponseTableBuilder::ResponseTableBuilder(const std::vector<std::string>& header, std::string source)
     : source_(std::move(source)), column_count_(header.size()) {
@@ -39,7 +71,18 @@ ResponseTableBuilder::ResponseTableBuilder(const std::vector<std::string>& heade
   }
   if (!missing.empty())
     throw InputError(source_ + ": not an answers export (docs/formats.md): missing column(s) " + missing);
+  for (const auto& name : kOptional) {
+    int found = -1;
+    for (size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) found = static_cast<int>(i);
+    col_.push_back(found);
+  }
+  if ((col_[kFlagged] < 0) != (col_[kRejected] < 0))
+    throw InputError(source_ + ": give both columns flagged and participant_rejected, or neither (then analyze applies "
+                               "the attention rules itself)");
   table_.source = source_;
+  table_.server_flags = col_[kFlagged] >= 0;
+  if (!table_.server_flags) table_.attention_source = "none yet (the source has no server flags)";
 }
 
 void ResponseTableBuilder::Fail(size_t row, const char* column, std::string_view value, const char* why) const {
@@ -50,12 +93,12 @@ void ResponseTableBuilder::Fail(size_t row, const char* column, std::string_view
 double ResponseTableBuilder::Number(const std::vector<std::string_view>& f, int col, size_t row, bool allow_empty) const {
   const std::string_view v = f[col_[col]];
   if (IsNull(v)) {
-    if (!allow_empty) Fail(row, kRequired[col].c_str(), v, "a number is required");
+    if (!allow_empty) Fail(row, ColumnName(col), v, "a number is required");
     return kNaN;
   }
   double x = 0;
   const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
-  if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(x)) Fail(row, kRequired[col].c_str(), v, "not a finite number");
+  if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(x)) Fail(row, ColumnName(col), v, "not a finite number");
   return x;
 }
 
@@ -64,7 +107,7 @@ int ResponseTableBuilder::Flag(const std::vector<std::string_view>& f, int col, 
   if (v == "0" || v == "false") return 0;
   if (v == "1" || v == "true") return 1;
   if (allow_empty && IsNull(v)) return -1;
-  Fail(row, kRequired[col].c_str(), v, "expected 0 or 1");
+  Fail(row, ColumnName(col), v, "expected 0 or 1");
 }
 
 int32_t ResponseTableBuilder::Intern(IdIndex& ids, std::vector<std::string>& names, std::string_view key, bool& inserted) {
@@ -92,8 +135,16 @@ void ResponseTableBuilder::AddRow(const std::vector<std::string_view>& f, size_t
   if (table_.answers.empty() || hit != table_.hit_ids[last_.hit]) last_.hit = Intern(hit_index_, table_.hit_ids, hit, inserted);
   a.participant = last_.participant, a.hit = last_.hit;
   a.chose_gt = static_cast<uint8_t>(Flag(f, kChoseGt, row, false));
-  a.flagged = static_cast<uint8_t>(Flag(f, kFlagged, row, false));
-  a.participant_rejected = static_cast<uint8_t>(Flag(f, kRejected, row, false));
+  if (table_.server_flags) {
+    a.flagged = static_cast<uint8_t>(Flag(f, kFlagged, row, false));
+    a.participant_rejected = static_cast<uint8_t>(Flag(f, kRejected, row, false));
+  }
+  if (col_[kAnsweredAt] >= 0) {
+    const std::string_view at = f[col_[kAnsweredAt]];
+    a.answered_at_ms = ParseTimeMs(at);
+    if (!IsNull(at) && !std::isfinite(a.answered_at_ms))
+      Fail(row, "answered_at", at, "expected ISO 8601 (2026-12-13T12:00:00Z) or milliseconds");
+  }
   a.response_ms = static_cast<float>(Number(f, kResponseMs, row, true));
 
   const std::string_view stimulus_id = f[col_[kStimulus]];

@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <fstream>
@@ -57,6 +58,17 @@ constexpr int kExportColumnCount = sizeof(kExportColumns) / sizeof(kExportColumn
 
 // The export's fields for one answer, in kExportColumns order. Pitch in degrees is not part
 // of the simulation (the analysis reads the horizon midpoint), so those fields stay empty.
+std::string IsoTime(double ms) {
+  if (!std::isfinite(ms)) return "";
+  const std::time_t secs = static_cast<std::time_t>(std::floor(ms / 1000));
+  std::tm tm{};
+  gmtime_r(&secs, &tm);
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%06.3fZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour,
+                tm.tm_min, tm.tm_sec + (ms - 1000.0 * static_cast<double>(secs)) / 1000.0);
+  return buf;
+}
+
 std::vector<std::string> ExportFields(const ResponseTable& t, size_t i) {
   const AnswerRecord& a = t.answers[i];
   const StimulusInfo& s = t.stimuli[a.stimulus];
@@ -69,12 +81,18 @@ std::vector<std::string> ExportFields(const ResponseTable& t, size_t i) {
   const std::string chosen = (a.chose_gt != 0) == gt_left ? "left" : "right";
   return {std::to_string(i + 1), "c" + std::to_string(i + 1), t.participant_ids[a.participant], "lab",
           "w-" + t.participant_ids[a.participant], t.hit_ids[a.hit], s.id, s.kind, s.experiment, std::to_string(i % 100),
-          gt_left ? "left" : "right", chosen, std::to_string(a.chose_gt), num(a.response_ms), "2026-12-13T12:00:00Z",
+          gt_left ? "left" : "right", chosen, std::to_string(a.chose_gt), num(a.response_ms), IsoTime(a.answered_at_ms),
           std::to_string(a.flagged), a.flagged ? "too_fast" : "", std::to_string(a.participant_rejected), "",
           num(s.gt_value[1]), num(s.gt_value[2]), num(s.gt_value[3]), num(s.gt_value[0]), "", num(s.error[1]),
           num(s.error[2]), num(s.error[3]), num(s.error[0]), PerturbedNames(s), s.object, num(s.object_height_fraction),
           num(s.mean_brightness), s.scene_type, s.indoor < 0 ? "" : std::to_string(s.indoor), num(s.insertion_x),
           "200", s.panorama};
+}
+
+// Whether column c is written: without server flags an export has no verdict columns.
+bool Written(const ResponseTable& t, int c) {
+  const std::string name = kExportColumns[c];
+  return t.server_flags || (name != "flagged" && name != "flag_reasons" && name != "participant_rejected");
 }
 
 void CsvField(std::string& out, const std::string& f) {
@@ -89,9 +107,36 @@ void CsvField(std::string& out, const std::string& f) {
 
 }  // namespace
 
+TruthSurface TruthFromMeasure(const measure::Measure& m, double lapse) {
+  TruthSurface t;
+  t.family = TruthFamily::kMeasure;
+  t.measure = std::make_shared<const measure::Measure>(m);
+  t.evaluator = std::make_shared<const measure::MeasureEvaluator>(*t.measure);
+  t.lapse = lapse;
+  return t;
+}
+
 double TruthSurface::Percent(Parameter p, double value, double error) const {
   if (error == 0) return 50.0;
   const ParameterAxes& ax = AxesOf(p);
+  if (family == TruthFamily::kMeasure) {
+    const measure::Plane& plane = measure->plane(p);
+    const auto& vn = plane.value_axis.nodes;
+    const auto& en = plane.error_axis.nodes;
+    const double v = std::clamp(value, vn.front(), vn.back()), e = std::clamp(error, en.front(), en.back());
+    const double x = (*evaluator)(p, v, e);
+    return std::isfinite(x) ? std::clamp(x, 50.0, 100.0) : 50.0;
+  }
+  if (family == TruthFamily::kWeibull) {
+    const auto& w = weibull[ParameterIndex(p)][error > 0 ? 1 : 0];
+    const double t = std::clamp(2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1, -1.0, 1.0);
+    auto quad = [t](double at_m1, double at_0, double at_1) {
+      return at_0 + 0.5 * (at_1 - at_m1) * t + 0.5 * (at_1 + at_m1 - 2 * at_0) * t * t;
+    };
+    const double range = std::max(std::abs(ax.error_min), std::abs(ax.error_max));
+    const double plateau = quad(w[0], w[1], w[2]), a = range * quad(w[3], w[4], w[5]);
+    return 100.0 * (0.5 + (plateau - 0.5) * (1 - std::exp(-std::pow(std::abs(error) / a, 3.0))));
+  }
   const auto& [w0, b, c] = width[ParameterIndex(p)][error > 0 ? 1 : 0];
   const double t = 2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1;
   const double range = std::max(std::abs(ax.error_min), std::abs(ax.error_max));
@@ -109,6 +154,13 @@ double TruthSurface::ChoiceProbability(const StimulusInfo& s, double sensitivity
   }
   return lapse / 2 + (1 - lapse) * (0.5 + 0.5 * (1 - miss));
 }
+
+namespace {
+int AnswersFor(const SimulationOptions& o, const std::string& experiment) {
+  const auto it = o.answers_per_experiment.find(experiment);
+  return it == o.answers_per_experiment.end() ? o.answers_per_stimulus : it->second;
+}
+}  // namespace
 
 std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& o) {
   std::mt19937_64 rng(o.seed);
@@ -152,17 +204,20 @@ std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& o) {
   return stimuli;
 }
 
-ResponseTable SimulateStudy(const SimulationOptions& o) {
+ResponseTable SimulateStudy(const SimulationOptions& o) { return SimulateAnswers(SimulateStimuli(o), o); }
+
+ResponseTable SimulateAnswers(std::vector<StimulusInfo> stimuli, const SimulationOptions& o) {
   ResponseTable t;
   t.simulated = true;
   t.source = "simulation";
-  t.stimuli = SimulateStimuli(o);
+  t.server_flags = o.server_flags;
+  if (!o.server_flags) t.attention_source = "none yet (the source has no server flags)";
+  t.stimuli = std::move(stimuli);
   std::mt19937_64 rng(o.seed ^ 0x5eedULL);
   // Answer slots: every stimulus answers_per_stimulus times, shuffled, cut into HITs.
   std::vector<int32_t> slots;
-  slots.reserve(static_cast<size_t>(o.stimuli) * o.answers_per_stimulus);
-  for (int s = 0; s < o.stimuli; ++s)
-    for (int k = 0; k < o.answers_per_stimulus; ++k) slots.push_back(s);
+  for (size_t s = 0; s < t.stimuli.size(); ++s)
+    for (int k = 0, n = AnswersFor(o, t.stimuli[s].experiment); k < n; ++k) slots.push_back(static_cast<int32_t>(s));
   std::shuffle(slots.begin(), slots.end(), rng);
   int participant = -1, hits_left = 0;
   bool clicker = false;
@@ -181,12 +236,14 @@ ResponseTable SimulateStudy(const SimulationOptions& o) {
       AnswerRecord a;
       a.participant = participant, a.hit = hit, a.stimulus = slots[i];
       const StimulusInfo& s = t.stimuli[a.stimulus];
-      a.participant_rejected = clicker;
-      a.flagged = Uniform(rng, 0, 1) < o.flagged_answer_share;
-      double p = s.IsTrial() ? o.truth.ChoiceProbability(s, s.indoor == 1 ? o.indoor_sensitivity : 1.0) : 0.97;
-      if (clicker || a.flagged) p = 0.5;
+      const bool too_fast = Uniform(rng, 0, 1) < o.flagged_answer_share;
+      a.participant_rejected = o.server_flags && clicker;
+      a.flagged = o.server_flags && too_fast;
+      double p = s.IsTrial() ? o.truth.ChoiceProbability(s, s.indoor == 1 ? o.indoor_sensitivity : 1.0) : 1 - o.truth.lapse / 2;
+      if (clicker || too_fast) p = 0.5;
       a.chose_gt = Uniform(rng, 0, 1) < p;
-      a.response_ms = static_cast<float>(a.flagged ? 300.0 : 1500.0 + 4000.0 * Uniform(rng, 0, 1));
+      a.response_ms = static_cast<float>(too_fast ? 300.0 : 1500.0 + 4000.0 * Uniform(rng, 0, 1));
+      a.answered_at_ms = 1.8e12 + 1000.0 * static_cast<double>(i);  // one answer a second, in slot order
       t.answers.push_back(a);
     }
   }
@@ -222,12 +279,17 @@ void WriteSimulatedStimulusSet(const std::vector<StimulusInfo>& stimuli, const s
 void WriteAnswersCsv(const ResponseTable& t, const std::string& path) {
   measure::WriteFileAtomically(path, [&](std::ostream& out) {
     std::string buf;
-    for (int c = 0; c < kExportColumnCount; ++c) buf += std::string(c ? "," : "") + kExportColumns[c];
+    bool first = true;
+    for (int c = 0; c < kExportColumnCount; ++c)
+      if (Written(t, c)) buf += std::string(first ? "" : ",") + kExportColumns[c], first = false;
     buf += '\n';
     for (size_t i = 0; i < t.answers.size(); ++i) {
       const auto fields = ExportFields(t, i);
+      first = true;
       for (size_t c = 0; c < fields.size(); ++c) {
-        if (c) buf += ',';
+        if (!Written(t, static_cast<int>(c))) continue;
+        if (!first) buf += ',';
+        first = false;
         CsvField(buf, fields[c]);
       }
       buf += '\n';
@@ -255,19 +317,23 @@ void WriteAnswersDatabase(const ResponseTable& t, const std::string& path, const
   exec("INSERT INTO meta VALUES('schema_version', '" + schema_version + "')");
   if (t.simulated) exec("INSERT INTO meta VALUES('simulated', '1')");
   std::string create = "CREATE TABLE answers_export(", insert = "INSERT INTO answers_export VALUES(";
-  for (int c = 0; c < kExportColumnCount; ++c) {
-    create += std::string(c ? "," : "") + kExportColumns[c];
-    insert += c ? ",?" : "?";
-  }
+  std::vector<int> columns;
+  for (int c = 0; c < kExportColumnCount; ++c)
+    if (Written(t, c)) {
+      create += std::string(columns.empty() ? "" : ",") + kExportColumns[c];
+      insert += columns.empty() ? "?" : ",?";
+      columns.push_back(c);
+    }
   exec(create + ")");
   exec("BEGIN");
   sqlite3_stmt* st = nullptr;
   sqlite3_prepare_v2(db, (insert + ")").c_str(), -1, &st, nullptr);
   for (size_t i = 0; i < t.answers.size(); ++i) {
     const auto fields = ExportFields(t, i);
-    for (int c = 0; c < kExportColumnCount; ++c) {
-      if (fields[c].empty()) sqlite3_bind_null(st, c + 1);
-      else sqlite3_bind_text(st, c + 1, fields[c].c_str(), -1, SQLITE_TRANSIENT);
+    for (size_t k = 0; k < columns.size(); ++k) {
+      const std::string& f = fields[columns[k]];
+      if (f.empty()) sqlite3_bind_null(st, static_cast<int>(k) + 1);
+      else sqlite3_bind_text(st, static_cast<int>(k) + 1, f.c_str(), -1, SQLITE_TRANSIENT);
     }
     sqlite3_step(st);
     sqlite3_reset(st);

@@ -1,21 +1,36 @@
 // Simulated observers for closed-loop validation and demos. Their chance of choosing the
-// ground-truth image follows a known measure surface plus a lapse rate:
-//   share = lapse / 2 + (1 - lapse) m(parameter, value, error),
-//   m = min(1, 0.5 + |e| / (2 w(v)))   with w(v) = w0 R exp(b t + c t^2) per error sign,
-// where R is the larger end of the error range and t in [-1, 1] the normalised value, so
-// w(v) is the |error| at which people always notice. Several perturbed parameters combine
-// by probability summation over the per-parameter detection rates d = 2 m - 1.
+// ground-truth image follows a known measure surface m (lapse-free, a share in [0.5, 1]) plus
+// a lapse rate:   share = lapse / 2 + (1 - lapse) m(parameter, value, error).
+// Families of m (TruthFamily), with R the larger end of the error range and t in [-1, 1] the
+// normalised value:
+//   kSlopes    m = min(1, 0.5 + |e| / (2 w(v))), w(v) = w0 R exp(b t + c t^2) per error sign
+//              (no tolerance zone, every row reaches 100 %);
+//   kWeibull   m = 0.5 + (P(v) - 0.5) (1 - exp(-(|e| / a(v))^k)), k = 3: a soft tolerance
+//              zone, a ramp and a plateau P(v) below 100 % that changes with the value;
+//   kMeasure   a measure file (e.g. the authors' planes), evaluated as measure/ does, with
+//              value and error clamped into the grid's range (the edge rows continue).
+// Sentinels are answered right with probability 1 - lapse / 2 (they are obvious), random
+// clickers answer everything at random. Several perturbed parameters combine by probability
+// summation over the per-parameter detection rates d = 2 m - 1.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <map>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "analysis/response_table.h"
+#include "measure/measure_model.h"
+#include "measure/plane_evaluator.h"
 
 namespace percal::analysis {
 
+enum class TruthFamily { kSlopes, kWeibull, kMeasure };
+
 struct TruthSurface {
+  TruthFamily family = TruthFamily::kSlopes;
   // [parameter][side: 0 negative, 1 positive] = {w0, b, c}
   std::array<std::array<std::array<double, 3>, 2>, 4> width = {{
       {{{0.6, 0.3, 0.2}, {0.5, -0.3, 0.1}}},    // pitch
@@ -23,6 +38,16 @@ struct TruthSurface {
       {{{1.2, 0.2, 0.2}, {0.7, -0.2, 0.0}}},    // hfov
       {{{1.0, 0.3, 0.0}, {0.6, 0.2, 0.1}}},     // xi
   }};
+  // kWeibull: [parameter][side] = {P at t = -1, 0, 1 (quadratic through them), a / R at
+  // t = -1, 0, 1}.
+  std::array<std::array<std::array<double, 6>, 2>, 4> weibull = {{
+      {{{0.80, 0.92, 0.72, 0.35, 0.25, 0.40}, {0.75, 0.90, 0.80, 0.40, 0.22, 0.30}}},  // pitch
+      {{{0.97, 0.90, 0.82, 0.30, 0.35, 0.45}, {0.82, 0.90, 0.97, 0.45, 0.35, 0.30}}},  // roll
+      {{{0.70, 0.78, 0.88, 0.55, 0.45, 0.35}, {0.90, 0.80, 0.72, 0.35, 0.40, 0.50}}},  // hfov
+      {{{0.85, 0.80, 0.75, 0.50, 0.45, 0.40}, {0.78, 0.88, 0.95, 0.45, 0.35, 0.30}}},  // xi
+  }};
+  std::shared_ptr<const measure::Measure> measure;            // kMeasure
+  std::shared_ptr<const measure::MeasureEvaluator> evaluator;  // kMeasure, built from `measure`
   double lapse = 0.04;
 
   // The lapse-free measure in percent.
@@ -32,14 +57,21 @@ struct TruthSurface {
   double ChoiceProbability(const StimulusInfo& s, double sensitivity = 1.0) const;
 };
 
+// The authors' planes (or any measure file) as a true observer.
+TruthSurface TruthFromMeasure(const measure::Measure& m, double lapse);
+
 struct SimulationOptions {
   int stimuli = 10000;
   int answers_per_stimulus = 11;
+  std::map<std::string, int> answers_per_experiment;  // overrides answers_per_stimulus
   int answers_per_hit = 100;
   double multi_parameter_share = 0.1;  // trials with 2 or 3 perturbed parameters
   double sentinel_share = 0.05;
-  double rejected_participant_share = 0.05;  // random clickers, marked rejected
-  double flagged_answer_share = 0.02;        // random answers, marked flagged
+  double rejected_participant_share = 0.05;  // random clickers (marked rejected when server_flags)
+  double flagged_answer_share = 0.02;        // random answers at 300 ms (too fast; marked flagged when server_flags)
+  // Write the server's verdicts (flagged, participant_rejected) as they are simulated; false
+  // leaves them out, like an export from another platform (analyze applies the rules).
+  bool server_flags = true;
   double indoor_sensitivity = 1.0;           // slope factor for indoor scenes (a group effect)
   uint64_t seed = 1;
   TruthSurface truth;
@@ -50,6 +82,8 @@ std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& options);
 
 // A whole study: stimuli, participants, HITs and answers, as if read from the export.
 ResponseTable SimulateStudy(const SimulationOptions& options);
+// The same for a given design (options.stimuli is ignored).
+ResponseTable SimulateAnswers(std::vector<StimulusInfo> stimuli, const SimulationOptions& options);
 
 // Writes `stimuli` as a stimulus set a study server can serve: manifest.jsonl (gt_camera,
 // deltas, perturbed, scene, object, ...) and images/. The images are small distinct files

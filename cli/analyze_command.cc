@@ -1,4 +1,5 @@
 // percal analyze: answers (study database or export CSV) -> report folder with the measure.
+#include <cstdlib>
 #include <iostream>
 
 #include "analysis/analyze.h"
@@ -28,11 +29,38 @@ int RunAnalyze(int argc, char** argv) {
   app.add_option("--seed", options.bootstrap.seed, "bootstrap seed")->capture_default_str();
   app.add_option("--threads", options.bootstrap.threads, "bootstrap threads (0: all cores)")->capture_default_str();
   app.add_option("--study", options.study_name, "study name for the measure's provenance")->capture_default_str();
-  app.add_flag("--no-lapse", [&](int64_t) { options.fit.fit_lapse = false; }, "fit without a lapse rate (the authors' form)");
+  std::string attention = "auto", lapse = "sentinels";
+  app.add_option("--attention", attention,
+                 "attention rules (analysis/attention_rules.h): auto = apply them when the input lacks the server's flagged / "
+                 "participant_rejected columns, always = apply them and replace the server's verdicts, never = trust the input")
+      ->capture_default_str()->check(CLI::IsMember({"auto", "always", "never"}));
+  app.add_option("--min-response-ms", options.rules.min_response_ms, "attention rule: faster answers are flagged")->capture_default_str();
+  app.add_option("--sentinel-threshold", options.rules.sentinel_accuracy_threshold, "attention rule: reject below this sentinel accuracy")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  app.add_option("--min-sentinels", options.rules.min_sentinels_for_rejection, "attention rule: ... once this many sentinels are answered")
+      ->capture_default_str();
+  app.add_option("--burst-window", options.rules.burst_window_seconds, "attention rule: seconds around a failed sentinel whose answers are flagged")
+      ->capture_default_str();
+  app.add_option("--lapse", lapse, "lapse rate: 'sentinels' (measured from accepted participants' sentinels) or a fixed value in [0, 0.5]")
+      ->capture_default_str();
+  app.add_flag("--no-lapse", [&](int64_t) { lapse = "0"; }, "same as --lapse 0");
+  app.add_option("--interval-scale", options.bootstrap.interval_scale,
+                 "multiplies the bootstrap percentile distances (calibrated default: analysis/README.md, Intervals)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_flag("--simulated-note", report.simulated_note, "state at the top of the report that the data are simulated");
   app.add_flag("--no-figures", no_figures, "skip the matplotlib figures");
   return RunCli(app, argc, argv, [&] {
     if (db.empty() && csv.empty()) throw UsageError("give --db STUDY.sqlite or --responses EXPORT.csv");
+    options.attention = attention == "always" ? analysis::AttentionMode::kAlways
+                        : attention == "never" ? analysis::AttentionMode::kNever
+                                               : analysis::AttentionMode::kAuto;
+    if (lapse != "sentinels") {
+      char* end = nullptr;
+      const double x = std::strtod(lapse.c_str(), &end);
+      if (end == lapse.c_str() || *end != '\0' || !(x >= 0 && x <= 0.5))
+        throw UsageError("--lapse must be 'sentinels' or a number in [0, 0.5], got '" + lapse + "'");
+      options.fixed_lapse = x;
+    }
     analysis::ResponseTable table = db.empty() ? analysis::LoadResponsesFromCsv(csv) : analysis::LoadResponsesFromDatabase(db);
     if (table.answers.empty()) throw UsageError(table.source + ": no answers");
     if (!stimuli.empty()) {
@@ -47,8 +75,9 @@ int RunAnalyze(int argc, char** argv) {
     std::cout << "participants " << s.participants << " (rejected " << s.rejected_participants << "), submissions "
               << s.submissions << ", answers " << s.answers_total << " (rejected " << s.rejected_answers << "), used trial answers "
               << s.trial_answers_used << "\n";
-    for (const auto& fit : result.fits)
-      std::cout << measure::ParameterName(fit.parameter) << ": lapse " << fit.lapse << "\n";
+    std::cout << "attention filtering: " << result.attention_source << "\n";
+    std::cout << "lapse " << result.lapse << " (" << result.sentinel_wrong << " wrong of " << result.sentinel_answers
+              << " sentinel answers of accepted participants" << (options.fixed_lapse >= 0 ? "; fixed by --lapse" : "") << ")\n";
     if (!outcome.figures_drawn) std::cerr << "percal analyze: figures not drawn: " << outcome.figures_message << "\n";
     std::cout << "wrote " << out << "/report.html and " << out << "/measure.json\n";
   });

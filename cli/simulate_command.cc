@@ -3,7 +3,9 @@
 // play a running `percal serve` through its HTTP API (analysis/http_participants.h).
 #include <iostream>
 
+#include "analysis/design_stimuli.h"
 #include "analysis/http_participants.h"
+#include "measure/measure_model.h"
 #include "analysis/simulated_observers.h"
 #include "cli/commands.h"
 #include "cli/run_cli.h"
@@ -29,8 +31,19 @@ int RunSimulate(int argc, char** argv) {
   app.add_option("--set", http.stimulus_set, "with --url: the stimulus set the server serves");
   app.add_option("--participants", http.participants, "with --url: participants")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--hits-per-participant", http.hits_per_participant, "with --url: HITs each")->capture_default_str();
-  app.add_option("--random-clickers", http.random_clicker_share, "with --url: share answering at random")->capture_default_str();
-  app.add_option("--measure", http.measure_path, "with --url: truth from this measure file (combined by probability summation)");
+  app.add_option("--random-clickers", http.random_clicker_share, "share of participants answering at random (offline default 0.05, with --url 0)")->capture_default_str();
+  app.add_option("--measure", http.measure_path,
+                 "truth from this measure file (plateaus and tolerance zones as the file has them; combined by probability "
+                 "summation), offline and with --url");
+  std::string truth = "slopes", design;
+  app.add_option("--truth", truth, "offline, without --measure: built-in observer family (analysis/simulated_observers.h)")
+      ->capture_default_str()->check(CLI::IsMember({"slopes", "weibull"}));
+  app.add_option("--design", design, "offline: simulate the pairs of this design file (percal design) instead of --stimuli");
+  bool no_flags = false;
+  app.add_flag("--no-server-flags", no_flags,
+               "offline: leave out flagged / participant_rejected, like an export from another platform");
+  app.add_option("--experiment-answers", o.answers_per_experiment, "offline: answers per stimulus of an experiment, e.g. exp2=24")
+      ->take_all();
   return RunCli(app, argc, argv, [&] {
     if (*url_opt) {
       if (http.stimulus_set.empty()) throw UsageError("--url needs --set SET (to recognise the ground-truth image)");
@@ -41,7 +54,19 @@ int RunSimulate(int argc, char** argv) {
       return;
     }
     if (csv.empty() && db.empty()) throw UsageError("give --csv OUT.csv or --db OUT.sqlite, or --url URL --set SET");
-    const analysis::ResponseTable t = analysis::SimulateStudy(o);
+    if (!http.measure_path.empty()) {
+      try {
+        o.truth = analysis::TruthFromMeasure(measure::LoadMeasure(http.measure_path), o.truth.lapse);
+      } catch (const std::exception& e) {
+        throw UsageError(std::string("--measure: ") + e.what());
+      }
+    } else if (truth == "weibull") {
+      o.truth.family = analysis::TruthFamily::kWeibull;
+    }
+    if (app.count("--random-clickers") > 0) o.rejected_participant_share = http.random_clicker_share;
+    o.server_flags = !no_flags;
+    const analysis::ResponseTable t = design.empty() ? analysis::SimulateStudy(o)
+                                                     : analysis::SimulateAnswers(analysis::StimuliFromDesignFile(design), o);
     if (!csv.empty()) analysis::WriteAnswersCsv(t, csv);
     else analysis::WriteAnswersDatabase(t, db);
     std::cout << "wrote " << t.answers.size() << " simulated answers to " << (csv.empty() ? db : csv) << "\n";

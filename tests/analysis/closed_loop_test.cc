@@ -1,110 +1,188 @@
-// Closed-loop validation (issue 5, section 3), statistical part in-process: simulated
-// observers follow a known measure surface plus a lapse rate; the analysis must recover
-// the surface. Error metric: mean absolute error (percentage points) of the fitted 15 x 15
-// grids against the truth over the nodes whose estimate is physically possible.
+// Closed-loop validation at the paper's scale with true observers from families other than
+// the fit's own (issue 15): designs drawn by `percal design` (its real distributions),
+// answers simulated per stimulus with a lapse and random clickers, written as an export
+// CSV without the server's flags (so analyze applies the attention rules itself), read back
+// and analysed; the fitted grids are compared with the truth on the nodes with data (at
+// least 3 single-parameter stimuli within half a node spacing on both axes; the zero-error
+// column, 50 % by definition, left out).
+//
+// Counts (paper): exp1 about 124.7k accepted answers on about 10.3k images, exp2 about 200
+// images with about 24 answers each.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
+#include "analysis_test_util.h"
 #include "analysis/analyze.h"
+#include "analysis/design_stimuli.h"
+#include "analysis/load_responses.h"
 #include "analysis/parameter_axes.h"
-#include "analysis/simulated_observers.h"
+#include "analysis/recovery_metrics.h"
+#include "measure/reference_import.h"
 
 namespace percal::analysis {
 namespace {
 
-double GridMeanAbsoluteError(const measure::Measure& m, const TruthSurface& truth, Parameter only, bool all) {
-  double sum = 0;
-  int count = 0;
-  for (Parameter p : measure::kAllParameters) {
-    if (!all && p != only) continue;
-    const auto& plane = m.planes.at(p);
-    const ParameterAxes& ax = AxesOf(p);
-    for (int i = 0; i < kGridNodes; ++i)
-      for (int j = 0; j < kGridNodes; ++j) {
-        const double v = plane.value_axis.nodes[i], e = plane.error_axis.nodes[j];
-        if (v + e < ax.estimate_min || v + e > ax.estimate_max) continue;
-        sum += std::abs(plane.percent(i, j) - truth.Percent(p, v, e));
-        ++count;
-      }
+namespace fs = std::filesystem;
+
+// Designs from the real `percal design` (exp1 and exp2 at the paper's counts), cached per run.
+const std::vector<StimulusInfo>& PaperDesign(const std::string& mode) {
+  static std::map<std::string, std::vector<StimulusInfo>> cache;
+  if (auto it = cache.find(mode); it != cache.end()) return it->second;
+  const fs::path dir = FreshTestDir("closed_loop_design_" + mode);
+  std::ofstream list(dir / "panoramas.txt");
+  for (const char* name : {"street", "plaza", "forest", "hall"}) {
+    std::ofstream(dir / (std::string(name) + ".exr")) << "placeholder: the design never reads the pixels\n";
+    list << name << ".exr " << (std::string(name) == "forest" ? "nature outdoor" : std::string(name) == "hall" ? "indoor indoor" : "urban outdoor")
+         << "\n";
   }
-  return sum / count;
+  list.close();
+  std::vector<StimulusInfo> all;
+  // 10.3k trial images in exp1 (10 % sentinels on top), about 200 exp2 images.
+  for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
+    const fs::path out = dir / (std::string(experiment) + ".json");
+    const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/cli/percal design --experiment " + experiment + " --pairs " +
+                            std::to_string(pairs) + " --seed 15 --panoramas " + (dir / "panoramas.txt").string() + " --out " +
+                            out.string() + (mode.empty() ? "" : " --mode " + mode) + " > /dev/null";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    auto part = StimuliFromDesignFile(out.string());
+    all.insert(all.end(), part.begin(), part.end());
+  }
+  return cache[mode] = all;
 }
 
-AnalysisResult AnalyzeSimulated(int stimuli, int answers_per_stimulus, int resamples, uint64_t seed) {
+struct StudyRun {
+  AnalysisResult result;
+  ResponseTable table;
+};
+
+StudyRun Simulate(const TruthSurface& truth, int scale, int resamples, uint64_t seed, const std::string& mode = "") {
   SimulationOptions sim;
-  sim.stimuli = stimuli;
-  sim.answers_per_stimulus = answers_per_stimulus;
+  sim.truth = truth;
   sim.seed = seed;
+  sim.server_flags = false;                 // an export from another platform: no verdict columns
+  sim.rejected_participant_share = 0.10;    // random clickers, caught by the sentinel rules
+  sim.flagged_answer_share = 0.02;          // too fast
+  sim.multi_parameter_share = 0;            // unused: the design decides
+  sim.answers_per_hit = 100;
+  // Raw answers per image so that about 124.7k exp1 and 24 x 200 exp2 answers survive filtering.
+  sim.answers_per_experiment = {{"exp1", 14 * scale}, {"exp2", 27 * scale}};
+  const fs::path csv = FreshTestDir("closed_loop_csv") / "answers.csv";
+  WriteAnswersCsv(SimulateAnswers(PaperDesign(mode), sim), csv.string());
+  StudyRun run;
+  run.table = LoadResponsesFromCsv(csv.string());
   AnalyzeOptions options;
   options.bootstrap.resamples = resamples;
   options.bootstrap.seed = seed;
   options.groups = false;
-  return Analyze(SimulateStudy(sim), options);
+  run.result = Analyze(run.table, options);
+  return run;
 }
 
-TEST(ClosedLoop, RecoversTheSurfaceAtThePapersScaleAndBetterWithMoreAnswers) {
-  const TruthSurface truth;
-  const AnalysisResult paper_scale = AnalyzeSimulated(10000, 11, 0, 7);
-  const AnalysisResult more = AnalyzeSimulated(10000, 44, 0, 7);
-  for (Parameter p : measure::kAllParameters) {
-    const double mae = GridMeanAbsoluteError(paper_scale.measure, truth, p, false);
-    const double mae_more = GridMeanAbsoluteError(more.measure, truth, p, false);
-    std::printf("%-5s MAE %.2f pp (11 answers/stimulus), %.2f pp (44), lapse %.3f / %.3f (truth %.3f)\n",
-                measure::ParameterName(p), mae, mae_more, paper_scale.fits[ParameterIndex(p)].lapse,
-                more.fits[ParameterIndex(p)].lapse, truth.lapse);
-    EXPECT_LE(mae, 5.0) << measure::ParameterName(p);
-  }
-  const double mae_all = GridMeanAbsoluteError(paper_scale.measure, truth, Parameter::kPitch, true);
-  const double mae_all_more = GridMeanAbsoluteError(more.measure, truth, Parameter::kPitch, true);
-  EXPECT_LE(mae_all, 5.0);
-  EXPECT_LT(mae_all_more, 0.8 * mae_all);
+void Print(const char* label, const StudyRun& run, const std::array<RecoveryMetrics, 4>& m) {
+  std::printf("%s: %ld trial answers used, lapse %.3f (%s)\n", label, run.result.summary.trial_answers_used,
+              run.result.lapse, run.result.attention_source.c_str());
+  for (int p = 0; p < 4; ++p)
+    std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp\n",
+                measure::ParameterName(measure::kAllParameters[p]), m[p].nodes, m[p].mae, m[p].max_error, m[p].coverage,
+                m[p].mean_width);
 }
 
-TEST(ClosedLoop, BootstrapIntervalsCoverTheTruthAtMostNodes) {
-  const TruthSurface truth;
-  const AnalysisResult r = AnalyzeSimulated(4000, 11, 40, 11);
-  int covered = 0, nodes = 0;
-  for (Parameter p : measure::kAllParameters) {
-    const auto& plane = r.measure.planes.at(p);
-    ASSERT_EQ(plane.percent_lower.rows(), kGridNodes);
-    const ParameterAxes& ax = AxesOf(p);
-    for (int i = 0; i < kGridNodes; ++i)
-      for (int j = 0; j < kGridNodes; ++j) {
-        const double v = plane.value_axis.nodes[i], e = plane.error_axis.nodes[j];
-        if (e == 0 || v + e < ax.estimate_min || v + e > ax.estimate_max) continue;
-        EXPECT_LE(plane.percent_lower(i, j), plane.percent(i, j) + 1e-9);
-        EXPECT_GE(plane.percent_upper(i, j), plane.percent(i, j) - 1e-9);
-        const double t = truth.Percent(p, v, e);
-        // Saturated nodes have zero-width intervals at 100: count them covered when the fit is at 100 too.
-        covered += t >= plane.percent_lower(i, j) - 0.5 && t <= plane.percent_upper(i, j) + 0.5;
-        ++nodes;
-      }
+std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
+  std::vector<TruthSurface> truths;
+  const fs::path planes = fs::path(PERCAL_SHARED_DIR) / "reference" / "perceptual_planes";
+  if (fs::exists(planes / "pitch_plane.json")) {
+    truths.push_back(TruthFromMeasure(measure::ImportReferencePlanes(planes.string()), 0.05));
+    names.push_back("the authors' planes");
+  } else {
+    std::printf("SKIPPED family: the authors' planes are not in %s\n", planes.string().c_str());
   }
-  const double coverage = double(covered) / nodes;
-  std::printf("bootstrap coverage of the truth: %.1f %% of %d nodes\n", 100 * coverage, nodes);
-  // Nominal 95 %; the piecewise model's bias at bin edges costs some coverage.
-  EXPECT_GE(coverage, 0.75);
+  TruthSurface weibull;
+  weibull.family = TruthFamily::kWeibull;
+  weibull.lapse = 0.05;
+  truths.push_back(weibull);
+  names.push_back("soft tolerance, Weibull ramp, plateaus below 100 %");
+  return truths;
+}
+
+TEST(ClosedLoop, RecoversObserversOutsideTheFitsFamilyAtThePapersScale) {
+  std::vector<std::string> names;
+  const auto truths = OutsideFamilies(names);
+  if (names.size() < 2) GTEST_SKIP() << "the authors' planes are missing from PERCAL_SHARED_DIR/reference (" << PERCAL_SHARED_DIR << ")";
+  for (size_t f = 0; f < truths.size(); ++f) {
+    const StudyRun one = Simulate(truths[f], 1, 200, 21 + f);
+    const StudyRun four = Simulate(truths[f], 4, 0, 41 + f);
+    const auto m1 = CompareWithTruth(one.result.measure, truths[f], one.table);
+    const auto m4 = CompareWithTruth(four.result.measure, truths[f], one.table);
+    Print((names[f] + ", paper's counts").c_str(), one, m1);
+    Print((names[f] + ", 4x the answers").c_str(), four, m4);
+    for (int p = 0; p < 4; ++p) {
+      const char* name = measure::ParameterName(measure::kAllParameters[p]);
+      const bool xi = p == ParameterIndex(Parameter::kXi);
+      SCOPED_TRACE(names[f] + ", " + name);
+      EXPECT_GE(m1[p].nodes, 20);
+      // xi: about 200 images at the paper's scale (README, "Closed loop").
+      EXPECT_LE(m1[p].mae, xi ? 3.0 : 1.5);
+      EXPECT_LE(m1[p].max_error, xi ? 10.0 : 5.0);
+      EXPECT_GE(m1[p].coverage, 0.90);
+      EXPECT_LE(m1[p].coverage, 0.97);
+      EXPECT_LE(m4[p].mae, 0.6 * m1[p].mae);
+    }
+  }
+}
+
+TEST(ClosedLoop, AttentionRulesFromRawRowsMatchTheSimulatedVerdicts) {
+  // The same study with and without the server's columns: analyze's own rules must reject
+  // the random clickers (10 %) it finds through their sentinels and flag the too-fast answers.
+  SimulationOptions sim;
+  sim.stimuli = 3000;
+  sim.rejected_participant_share = 0.10;
+  sim.seed = 5;
+  const ResponseTable with_flags = SimulateStudy(sim);
+  sim.server_flags = false;
+  ResponseTable raw = SimulateStudy(sim);
+  const AttentionOutcome outcome = ApplyAttentionRules(raw, {});
+  int clickers = 0, caught = 0, honest_rejected = 0;
+  std::vector<int> clicker(raw.participant_ids.size(), 0), rejected(raw.participant_ids.size(), 0);
+  for (size_t i = 0; i < raw.answers.size(); ++i) {
+    clicker[with_flags.answers[i].participant] = with_flags.answers[i].participant_rejected;
+    rejected[raw.answers[i].participant] = raw.answers[i].participant_rejected;
+    if (with_flags.answers[i].flagged) {
+      EXPECT_TRUE(raw.answers[i].flagged) << "too-fast answer " << i << " not flagged";
+    }
+  }
+  for (size_t p = 0; p < clicker.size(); ++p) clickers += clicker[p], caught += clicker[p] && rejected[p], honest_rejected += !clicker[p] && rejected[p];
+  std::printf("clickers %d, caught %d; honest participants rejected %d of %zu; flagged answers %ld\n", clickers, caught,
+              honest_rejected, clicker.size() - clickers, outcome.flagged_answers);
+  EXPECT_GE(caught, 0.9 * clickers);
+  EXPECT_LE(honest_rejected, 0.1 * (clicker.size() - clickers));
+  EXPECT_TRUE(outcome.used_times);
 }
 
 TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   SimulationOptions sim;
   sim.stimuli = 1500;
   const ResponseTable t = SimulateStudy(sim);
+  AnalyzeOptions options;
+  options.groups = false;
+  const AnalysisResult r = Analyze(t, options);
   const auto used = FilterAnswers(t, {});
   const FitLayout layout = MakeFitLayout(t, {});
+  LapseInput lapse;
+  lapse.sentinels = CountAcceptedSentinels(t);
   BootstrapOptions one{12, 5, 1}, two{12, 5, 2};
-  const BootstrapResult a = BootstrapMeasure(t, used, layout, one), b = BootstrapMeasure(t, used, layout, two);
+  const BootstrapResult a = BootstrapMeasure(t, used, layout, r.fits, lapse, one), b = BootstrapMeasure(t, used, layout, r.fits, lapse, two);
+  auto sum = [](const Eigen::MatrixXd& m) { return m.array().isNaN().select(0, m).sum(); };
   for (int p = 0; p < 4; ++p) {
-    EXPECT_TRUE(a.planes[p].lower.cwiseEqual(b.planes[p].lower).all() ||
-                (a.planes[p].lower.array().isNaN() == b.planes[p].lower.array().isNaN()).all());
-    EXPECT_DOUBLE_EQ(a.planes[p].lower.array().isNaN().select(0, a.planes[p].lower).sum(),
-                     b.planes[p].lower.array().isNaN().select(0, b.planes[p].lower).sum());
+    EXPECT_TRUE((a.planes[p].lower.array().isNaN() == b.planes[p].lower.array().isNaN()).all());
+    EXPECT_DOUBLE_EQ(sum(a.planes[p].lower), sum(b.planes[p].lower));
   }
   BootstrapOptions other_seed{12, 6, 2};
-  const BootstrapResult c = BootstrapMeasure(t, used, layout, other_seed);
-  EXPECT_NE(a.planes[1].lower.array().isNaN().select(0, a.planes[1].lower).sum(),
-            c.planes[1].lower.array().isNaN().select(0, c.planes[1].lower).sum());
+  const BootstrapResult c = BootstrapMeasure(t, used, layout, r.fits, lapse, other_seed);
+  EXPECT_NE(sum(a.planes[1].lower), sum(c.planes[1].lower));
 }
 
 }  // namespace

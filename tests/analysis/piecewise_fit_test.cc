@@ -9,104 +9,105 @@
 namespace percal::analysis {
 namespace {
 
-// Cells holding the expected counts (n per stimulus) of a known model on one side.
-PlaneCells ExpectedCells(Parameter p, double s_neg, double s_pos, double lapse, double n, bool exact) {
+// Per-stimulus cells (one stimulus per cell) holding the expected counts of a known curve,
+// the same on every value, n answers per stimulus.
+PlaneCells ExpectedCells(Parameter p, RampParameters truth, double lapse, double n) {
   const ParameterAxes& ax = AxesOf(p);
   PlaneCells cells;
   cells.parameter = p;
-  cells.sides.resize(14);
-  for (int slot = 0; slot < 14; ++slot) {
-    SideCells& c = cells.sides[slot];
-    const int side = slot % 2;
-    for (int i = 1; i <= 200; ++i) {
-      const double e = (side ? ax.error_max : -ax.error_min) * i / 200.0;
-      const double m = std::min(1.0, 0.5 + (side ? s_pos : s_neg) * e);
-      const double share = lapse / 2 + (1 - lapse) * m;
-      c.k.push_back(share * n), c.n.push_back(n), c.abs_error_sum.push_back(n * e);
-    }
-    (void)exact;
+  for (int side = 0; side < 2; ++side) {
+    SideCells& c = cells.sides[side];
+    const double range = side ? ax.error_max : -ax.error_min;
+    for (int v = 0; v < 21; ++v)
+      for (int i = 1; i <= 40; ++i) {
+        const double value = ax.value_min + (ax.value_max - ax.value_min) * v / 20.0, e = range * i / 40.0;
+        const double share = lapse / 2 + (1 - lapse) * truth.At(e);
+        c.k.push_back(share * n), c.n.push_back(n), c.value_sum.push_back(n * value), c.abs_error_sum.push_back(n * e);
+      }
     c.UpdateTotals();
   }
-  cells.sorted = true;
   return cells;
 }
 
-TEST(PiecewiseFit, RecoversSlopesAndLapseFromExpectedCounts) {
-  const PlaneFit fit = FitPlane(ExpectedCells(Parameter::kRoll, 0.03, 0.05, 0.06, 50, true), {});
-  EXPECT_NEAR(fit.lapse, 0.06, 2e-3);
-  for (size_t b = 0; b < 7; ++b) {
-    EXPECT_NEAR(fit.slope[b][0], 0.03, 3e-4);
-    EXPECT_NEAR(fit.slope[b][1], 0.05, 5e-4);
-  }
+TEST(PiecewiseFit, RecoversToleranceRampAndPlateauFromExpectedCounts) {
+  const RampParameters truth{2.5, 8.0, 0.85};  // roll: unnoticed up to 2.5 deg, 85 % from 10.5 deg on
+  const PlaneFit fit = FitPlane(ExpectedCells(Parameter::kRoll, truth, 0.04, 50), {}, 0.04);
+  for (double v : {-17.0, 0.0, 12.0})
+    for (double e : {-18.0, -9.0, -5.0, -2.0, 1.0, 3.0, 6.0, 10.0, 15.0})
+      EXPECT_NEAR(fit.Percent(v, e), 100 * truth.At(std::abs(e)), 0.8) << v << " " << e;  // pooled cells blur the kinks
   EXPECT_DOUBLE_EQ(fit.Percent(0, 0), 50.0);
-  EXPECT_NEAR(fit.Percent(3, -10), 80.0, 0.2);
-  EXPECT_NEAR(fit.Percent(3, 15), 100.0, 1e-9);
-  EXPECT_NEAR(fit.ObservedShare(3, 15), 1 - 0.06 / 2, 2e-3);
+  EXPECT_NEAR(fit.ObservedShare(3, 18), 0.02 + 0.96 * 0.85, 5e-3);
 }
 
-TEST(PiecewiseFit, WithoutLapseTheFormIsTheAuthors) {
-  FitOptions o;
-  o.fit_lapse = false;
-  const PlaneFit fit = FitPlane(ExpectedCells(Parameter::kPitch, 2.0, 1.0, 0.0, 50, true), o);
-  EXPECT_EQ(fit.lapse, 0.0);
-  EXPECT_NEAR(fit.slope[3][0], 2.0, 0.02);
-  EXPECT_NEAR(fit.slope[3][1], 1.0, 0.01);
+TEST(PiecewiseFit, TheLapseNeverLiftsAPlateauTheDataPutBelowTheCeiling) {
+  // Observed plateau 75 % with lapse 0.04 (ceiling 98 %): the lapse-free plateau is
+  // (0.75 - 0.02) / 0.96 = 76.0 %, far below 100 %.
+  const double observed = 0.75, lapse = 0.04;
+  const RampParameters truth{0.05, 0.2, (observed - lapse / 2) / (1 - lapse)};
+  const PlaneFit fit = FitPlane(ExpectedCells(Parameter::kPitch, truth, lapse, 50), {}, lapse);
+  EXPECT_NEAR(fit.Percent(0, -0.45), 76.04, 0.5);
+  EXPECT_NEAR(fit.Percent(0.3, 0.45), 76.04, 0.5);
+  EXPECT_LT(fit.Percent(-0.3, -0.5), 78.0);
 }
 
-TEST(PiecewiseFit, SidesWithoutEnoughAnswersHaveNoSlopeAndAreInterpolated) {
-  PlaneCells cells = ExpectedCells(Parameter::kRoll, 0.03, 0.05, 0.0, 50, true);
-  cells.sides[2 * 3 + 1] = SideCells{};  // bin 3, positive side empty
-  const PlaneFit fit = FitPlane(cells, {});
-  EXPECT_TRUE(std::isnan(fit.slope[3][1]));
-  EXPECT_NEAR(fit.SlopeAt(fit.bin_centres[3], 1), 0.05, 1e-3);
+TEST(PiecewiseFit, SidesWithoutAnswersAreUndefined) {
+  PlaneCells cells = ExpectedCells(Parameter::kHfov, {5, 30, 0.9}, 0.0, 20);
+  cells.sides[1] = SideCells{};
+  const PlaneFit fit = FitPlane(cells, {}, 0.0);
+  EXPECT_TRUE(std::isnan(fit.Percent(50, 20)));
+  EXPECT_TRUE(std::isfinite(fit.Percent(50, -20)));
 }
 
-TEST(PiecewiseFit, InterpolationIsMonotoneAndContinuousBetweenBins) {
+TEST(PiecewiseFit, TheCurveIsMonotoneInTheErrorAndContinuousInTheValue) {
   PlaneFit fit;
   fit.parameter = Parameter::kRoll;
   fit.bin_centres = {-15, -5, 5, 15};
-  fit.slope = {{0.01, 0.01}, {0.02, 0.02}, {0.04, 0.04}, {0.05, 0.05}};
+  fit.defined = {true, true};
+  fit.centre = {{RampParameters{1, 5, 0.8}, RampParameters{1, 5, 0.8}},
+                {RampParameters{3, 10, 1.0}, RampParameters{3, 10, 1.0}},
+                {RampParameters{2, 4, 0.9}, RampParameters{2, 4, 0.9}},
+                {RampParameters{0, 8, 0.7}, RampParameters{0, 8, 0.7}}};
   fit.answers.assign(4, {100, 100});
-  double previous = 0;
-  for (double v = -20; v <= 20; v += 0.25) {
-    const double s = fit.SlopeAt(v, 0);
-    EXPECT_GE(s, previous - 1e-12);  // monotone data -> monotone interpolant
-    if (previous > 0) {
-      EXPECT_LT(std::abs(std::log(s / previous)), 0.05);  // no jumps
+  for (double v = -20; v <= 20; v += 0.5) {
+    double previous = 50;
+    for (double e = 0.25; e <= 20; e += 0.25) {
+      const double m = fit.Percent(v, e);
+      EXPECT_GE(m, previous - 1e-12) << v << " " << e;
+      EXPECT_LE(m, 100.0);
+      EXPECT_LT(std::abs(fit.Percent(v + 0.01, e) - m), 0.2);  // no jumps across the value axis
+      previous = m;
     }
-    previous = s;
   }
-  EXPECT_NEAR(fit.SlopeAt(-5, 0), 0.02, 1e-12);  // passes through the bin centres
-  EXPECT_NEAR(fit.SlopeAt(-20, 0), 0.01, 1e-12); // constant beyond the ends
+  EXPECT_NEAR(fit.Percent(-5, 8), 50 + 50 * (8 - 3) / 10.0, 1e-9);  // passes through the centres' curves
+  EXPECT_NEAR(fit.Percent(-20, 3.5), 50 + 30 * 2.5 / 5, 1e-9);      // constant beyond the ends
 }
 
-TEST(PiecewiseFit, BinnedSufficientStatisticsAgreeWithTheExactLikelihood) {
-  // Per-stimulus cells against the same data pooled into 24 |e| bins per side.
+TEST(PiecewiseFit, PooledCellsAgreeWithTheExactLikelihood) {
+  // Per-stimulus cells against the same data pooled into (value, |e|) cells.
   const ParameterAxes& ax = AxesOf(Parameter::kHfov);
-  PlaneCells exact;
-  exact.parameter = Parameter::kHfov;
-  exact.sides.resize(14);
   uint64_t state = 12345;
   auto next = [&] { state = state * 6364136223846793005ULL + 1442695040888963407ULL; return (state >> 11) * 0x1.0p-53; };
-  PlaneCells binned = exact;
-  for (auto& c : binned.sides) c.k.assign(24, 0), c.n.assign(24, 0), c.abs_error_sum.assign(24, 0);
-  for (int slot = 0; slot < 14; ++slot)
-    for (int i = 0; i < 300; ++i) {
-      const double e = next() * (slot % 2 ? ax.error_max : -ax.error_min);
-      const double m = std::min(1.0, 0.5 + 0.012 * e);
-      double k = 0;
-      for (int a = 0; a < 11; ++a) k += next() < 0.02 + 0.96 * m;
-      exact.sides[slot].k.push_back(k), exact.sides[slot].n.push_back(11), exact.sides[slot].abs_error_sum.push_back(11 * e);
-      const int f = std::min(23, static_cast<int>(e / 60 * 24));
-      binned.sides[slot].k[f] += k, binned.sides[slot].n[f] += 11, binned.sides[slot].abs_error_sum[f] += 11 * e;
-    }
-  for (auto& c : exact.sides) c.UpdateTotals();
-  for (auto& c : binned.sides) c.UpdateTotals();
-  binned.sorted = true;
-  const PlaneFit a = FitPlane(exact, {}), b = FitPlane(binned, {});
-  EXPECT_NEAR(a.lapse, b.lapse, 0.01);
+  ResponseTable table;
+  std::vector<double> k, n;
+  for (int i = 0; i < 3000; ++i) {
+    StimulusInfo s;
+    s.kind = "trial";
+    s.perturbed_mask = 1u << ParameterIndex(Parameter::kHfov);
+    s.gt_value[2] = ax.value_min + next() * (ax.value_max - ax.value_min);
+    s.error[2] = ax.error_min + next() * (ax.error_max - ax.error_min);
+    const double m = RampParameters{6, 30, 0.92}.At(std::abs(s.error[2]));
+    double chose = 0;
+    for (int a = 0; a < 11; ++a) chose += next() < 0.02 + 0.96 * m;
+    table.stimuli.push_back(s);
+    k.push_back(chose), n.push_back(11);
+  }
+  FitOptions exact_options;
+  exact_options.fine_error_bins = 0;
+  const auto pooled = BuildCells(MakeFitLayout(table, {}), k, n);
+  const auto exact = BuildCells(MakeFitLayout(table, exact_options), k, n);
+  const PlaneFit a = FitPlane(exact[2], exact_options, 0.04), b = FitPlane(pooled[2], {}, 0.04);
   for (double v : {25.0, 50.0, 85.0})
-    for (double e : {-50.0, -20.0, -5.0, 5.0, 20.0, 50.0}) EXPECT_NEAR(a.Percent(v, e), b.Percent(v, e), 0.5) << v << " " << e;
+    for (double e : {-50.0, -20.0, -5.0, 5.0, 20.0, 50.0}) EXPECT_NEAR(a.Percent(v, e), b.Percent(v, e), 1.0) << v << " " << e;
 }
 
 }  // namespace

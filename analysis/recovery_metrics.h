@@ -1,0 +1,27 @@
+// How well a fitted measure recovers a known true observer (closed-loop tests, the interval
+// calibration benchmark). Nodes with data: at least `min_stimuli` single-parameter trial
+// stimuli of the plane within half a node spacing of the node on both axes; the zero-error
+// column (50 % by definition) is left out. Coverage: the truth lies inside the node's
+// [percent_lower, percent_upper] (no slack).
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include "analysis/response_table.h"
+#include "analysis/simulated_observers.h"
+#include "measure/measure_model.h"
+
+namespace percal::analysis {
+
+struct RecoveryMetrics {
+  int nodes = 0;
+  double mae = 0, max_error = 0;  // percentage points
+  double coverage = std::nan("");  // NaN without intervals
+  double mean_width = std::nan("");
+};
+
+std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, const TruthSurface& truth,
+                                                const ResponseTable& design, int min_stimuli = 3);
+
+}  // namespace percal::analysis
