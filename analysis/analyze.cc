@@ -32,32 +32,32 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
       plane.percent_upper = bootstrap.planes[i].upper;
     }
     long plane_answers = 0;
-    nlohmann::json centres = nlohmann::json::array();
-    for (size_t b = 0; b < fit.bin_centres.size(); ++b) {
+    nlohmann::json nodes = nlohmann::json::array();
+    for (size_t b = 0; b < fit.value_nodes.size(); ++b) {
       plane_answers += static_cast<long>(fit.answers[b][0] + fit.answers[b][1]);
       nlohmann::json sides = nlohmann::json::object();
-      for (int side = 0; side < 2; ++side) {
-        const RampParameters& r = fit.centre[b][side];
+      for (int side = 0; side < 2; ++side)
         sides[side ? "positive" : "negative"] =
-            fit.defined[side] ? nlohmann::json{{"tolerance", r.tolerance}, {"ramp", r.ramp}, {"plateau_percent", 100 * r.plateau},
+            fit.defined[side] ? nlohmann::json{{"tolerance", fit.Tolerance(static_cast<int>(b), side)},
+                                               {"plateau_percent", 100 * fit.Plateau(static_cast<int>(b), side)},
                                                {"answers", fit.answers[b][side]}}
                               : nlohmann::json();
-      }
-      centres.push_back({{"value", fit.bin_centres[b]}, {"negative", sides["negative"]}, {"positive", sides["positive"]}});
+      nodes.push_back({{"value", fit.value_nodes[b]}, {"negative", sides["negative"]}, {"positive", sides["positive"]}});
     }
     plane.provenance = {
         {"study", study},
         {"answers", plane_answers},
         {"answers_total", answers},
         {"date", TodayUtc()},
-        {"fit", "binomial-ml piecewise-linear (tolerance, ramp, plateau), lapse from sentinels"},
+        {"fit", "penalised binomial-ml monotone piecewise-linear, lapse from sentinels"},
         {"fit_details",
-         "per error sign and ground-truth bin centre (7 bins): m = 50 % up to |e| = tolerance, a linear ramp over `ramp`, "
-         "then the plateau (<= 100 %); parameters interpolated linearly between bin centres; share = lapse/2 + (1-lapse) m; "
-         "penalised binomial maximum likelihood on per-stimulus counts (smoothness shared across bins); percent is m"},
+         "per value node and error sign: m monotone piecewise-linear in |e| from 50 % at 0, knots at the grid's error "
+         "nodes, in [50, 100] % (tolerance zones and plateaus below 100 % included), knots interpolated linearly in value; "
+         "share = lapse/2 + (1-lapse) m; penalised binomial maximum likelihood on per-stimulus counts (smoothness shared "
+         "across value nodes); percent is m"},
         {"lapse", fit.lapse},
         {"lapse_source", lapse_source},
-        {"bins", centres},
+        {"nodes", nodes},
         {"bootstrap", bootstrap.resamples > 0
                           ? nlohmann::json{{"resamples", bootstrap.resamples},
                                            {"scheme", "participants and stimuli (stratified by parameter) with replacement, "

@@ -30,56 +30,60 @@ double GoldenMax(F&& f, double lo, double hi, int iterations) {
   return fa < fb ? b : a;
 }
 
-double Lerp(double a, double b, double w) { return a + w * (b - a); }
-
-RampParameters Interpolate(const RampParameters& a, const RampParameters& b, double w) {
-  return {Lerp(a.tolerance, b.tolerance, w), Lerp(a.ramp, b.ramp, w), Lerp(a.plateau, b.plateau, w)};
+// Position of `value` between nodes: the left node j and the weight w of j + 1.
+void Bracket(const std::vector<double>& nodes, double value, int& j, double& w) {
+  const int last = static_cast<int>(nodes.size()) - 1;
+  if (last == 0 || value <= nodes.front()) { j = 0, w = 0; return; }
+  if (value >= nodes.back()) { j = last - 1, w = 1; return; }
+  j = std::min(last - 1, static_cast<int>(std::upper_bound(nodes.begin(), nodes.end(), value) - nodes.begin()) - 1);
+  w = (value - nodes[j]) / (nodes[j + 1] - nodes[j]);
 }
 
-// Position of `value` between bin centres: the left centre j and the weight w of j + 1.
-void Bracket(const std::vector<double>& centres, double value, int& j, double& w) {
-  const int last = static_cast<int>(centres.size()) - 1;
-  if (last == 0 || value <= centres.front()) { j = 0, w = 0; return; }
-  if (value >= centres.back()) { j = last - 1, w = 1; return; }
-  j = std::min(last - 1, static_cast<int>(std::upper_bound(centres.begin(), centres.end(), value) - centres.begin()) - 1);
-  w = (value - centres[j]) / (centres[j + 1] - centres[j]);
+// |e| between knots: knot index kk (0 is the origin, |e| = 0, share 0.5) and weight u of kk + 1;
+// beyond the last knot kk = K, u = 0.
+void ErrorBracket(const std::vector<double>& knot_errors, double e, int& kk, double& u) {
+  const int K = static_cast<int>(knot_errors.size());
+  if (e >= knot_errors.back()) { kk = K, u = 0; return; }
+  kk = static_cast<int>(std::upper_bound(knot_errors.begin(), knot_errors.end(), e) - knot_errors.begin());
+  const double left = kk == 0 ? 0.0 : knot_errors[kk - 1];
+  u = (e - left) / (knot_errors[kk] - left);
 }
 
-// The optimiser's coordinates: the tolerance (shifts the ramp, slope and plateau kept), the
-// log slope of the ramp (tolerance and plateau kept) and the plateau (tolerance and slope
-// kept: only where the ramp ends moves). Tolerance-and-width or width-and-plateau would
-// trade off along ridges of the likelihood; these three act on separate parts of the curve.
-double GetCoordinate(const RampParameters& r, int q) {
-  return q == 0 ? r.tolerance : q == 1 ? std::log((r.plateau - 0.5) / r.ramp) : r.plateau;
-}
-void SetCoordinate(RampParameters& r, int q, double x) {
-  const double slope = (r.plateau - 0.5) / r.ramp;
-  if (q == 0) r.tolerance = x;
-  if (q == 1) r.ramp = (r.plateau - 0.5) / std::exp(x);
-  if (q == 2) r.plateau = x, r.ramp = (x - 0.5) / slope;
+// The share at a node from its knots (origin 0.5).
+double NodeShare(const std::vector<double>& x, int kk, double u) {
+  const double left = kk == 0 ? 0.5 : x[kk - 1];
+  return u == 0 ? left : left + u * (x[kk] - left);
 }
 
-// One side's penalised likelihood over pooled cells, with local updates per centre.
+// One side's penalised likelihood over pooled cells, with local updates per knot.
 class SideProblem {
  public:
-  SideProblem(const SideCells& c, const std::vector<double>& centres, double range, double lapse, double smoothness)
-      : centres_(centres), range_(range), lapse_(lapse), smoothness_(smoothness), touching_(centres.size()) {
+  SideProblem(const SideCells& c, const std::vector<double>& nodes, const std::vector<double>& knot_errors, double lapse,
+              const FitOptions& o)
+      : lapse_(lapse), smooth_(o.smoothness), error_smooth_(o.error_smoothness), B_(static_cast<int>(nodes.size())),
+        K_(static_cast<int>(knot_errors.size())), touching_(nodes.size() * knot_errors.size()) {
     for (size_t f = 0; f < c.n.size(); ++f) {
       if (c.n[f] <= 0) continue;
-      Cell cell{c.k[f], c.n[f], c.abs_error_sum[f] / c.n[f], 0, 0};
-      Bracket(centres, c.value_sum[f] / c.n[f], cell.j, cell.w);
+      Cell cell{c.k[f], c.n[f], 0, 0, 0, 0};
+      Bracket(nodes, c.value_sum[f] / c.n[f], cell.j, cell.w);
+      ErrorBracket(knot_errors, c.abs_error_sum[f] / c.n[f], cell.kk, cell.u);
       const int index = static_cast<int>(cells_.size());
       cells_.push_back(cell);
-      if (cell.w < 1) touching_[cell.j].push_back(index);
-      if (cell.w > 0) touching_[cell.j + 1].push_back(index);
+      for (int dj = 0; dj < 2; ++dj) {
+        if ((dj == 0 && cell.w >= 1) || (dj == 1 && cell.w <= 0)) continue;
+        const int b = cell.j + dj;
+        // knots with weight: kk - 1 (weight 1 - u, unless kk is the origin) and kk (weight u)
+        if (cell.kk >= 1 && cell.u < 1) touching_[b * K_ + cell.kk - 1].push_back(index);
+        if (cell.kk < K_ && cell.u > 0) touching_[b * K_ + cell.kk].push_back(index);
+      }
     }
-    min_ramp_ = 0.02 * range, max_ramp_ = 4 * range;
   }
 
-  double CellsLogLikelihood(const std::vector<RampParameters>& x, const std::vector<int>* only) const {
+  double CellsLogLikelihood(const std::vector<std::vector<double>>& x, const std::vector<int>* only) const {
     double ll = 0;
     auto add = [&](const Cell& c) {
-      const double m = Interpolate(x[c.j], x[c.j + (c.w > 0 ? 1 : 0)], c.w).At(c.e);
+      double m = NodeShare(x[c.j], c.kk, c.u);
+      if (c.w > 0) m += c.w * (NodeShare(x[c.j + 1], c.kk, c.u) - m);
       const double p = lapse_ / 2 + (1 - lapse_) * m;
       ll += c.k * std::log(std::max(p, 1e-12)) + (c.n - c.k) * std::log(std::max(1 - p, 1e-12));
     };
@@ -88,118 +92,82 @@ class SideProblem {
     return ll;
   }
 
-  double Penalty(const std::vector<RampParameters>& x, int around) const {
+  // The penalty terms that involve knot (b, k).
+  double Penalty(const std::vector<std::vector<double>>& x, int b, int k) const {
     double pen = 0;
-    const int B = static_cast<int>(x.size());
-    for (int b = std::max(0, around - 1); b < std::min(B - 1, around + 1); ++b) {
-      const double dt = (x[b + 1].tolerance - x[b].tolerance) / range_, dr = (x[b + 1].ramp - x[b].ramp) / range_;
-      const double dp = x[b + 1].plateau - x[b].plateau;
-      pen += dt * dt + dr * dr + dp * dp;
+    for (int n : {b - 1, b + 1})
+      if (n >= 0 && n < B_) pen += smooth_ * (x[n][k] - x[b][k]) * (x[n][k] - x[b][k]);
+    auto at = [&](int i) { return i < 0 ? 0.5 : x[b][i]; };
+    for (int c = k - 1; c <= k + 1; ++c) {
+      if (c - 1 < -1 || c + 1 >= K_ || c < 0) continue;
+      const double d2 = at(c - 1) - 2 * at(c) + at(c + 1);
+      pen += error_smooth_ * d2 * d2;
     }
-    return smoothness_ * pen;
+    return pen;
   }
 
-  // Bounds of coordinate q at r (tolerance in [0, R], ramp in [min_ramp, max_ramp]).
-  void Bounds(const RampParameters& r, int q, double& lo, double& hi) const {
-    const double slope = (r.plateau - 0.5) / r.ramp;
-    if (q == 0) lo = 0, hi = range_;
-    if (q == 1) lo = std::log((r.plateau - 0.5) / max_ramp_), hi = std::log((r.plateau - 0.5) / min_ramp_);
-    if (q == 2) lo = 0.5 + slope * min_ramp_, hi = std::min(1.0, 0.5 + slope * max_ramp_);
-  }
-
-  // Coordinate ascent. tied: all centres move together (one curve per side, the start);
-  // coarse: scan each coordinate's whole range first.
-  void Optimise(std::vector<RampParameters>& x, int sweeps, bool coarse, bool tied = false) const {
-    const int B = static_cast<int>(x.size());
-    for (int sweep = 0; sweep < sweeps; ++sweep) {
-      for (int b = 0; b < (tied ? 1 : B); ++b)
-        for (int q = 0; q < 3; ++q) {
-          RampParameters& r = x[b];
-          double full_lo, full_hi;
-          Bounds(r, q, full_lo, full_hi);
-          if (!(full_hi > full_lo)) continue;
-          const double v = GetCoordinate(r, q);
+  void Optimise(std::vector<std::vector<double>>& x, int sweeps) const {
+    for (int sweep = 0; sweep < sweeps; ++sweep)
+      for (int b = 0; b < B_; ++b)
+        for (int k = 0; k < K_; ++k) {
+          const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
+          if (!(hi > lo)) continue;
+          const std::vector<int>& cells = touching_[b * K_ + k];
           auto f = [&](double t) {
-            SetCoordinate(r, q, t);
-            if (tied) {
-              for (int c = 1; c < B; ++c) x[c] = r;
-              return CellsLogLikelihood(x, nullptr);
-            }
-            return CellsLogLikelihood(x, &touching_[b]) - Penalty(x, b);
+            x[b][k] = t;
+            return CellsLogLikelihood(x, &cells) - Penalty(x, b, k);
           };
-          double lo = full_lo, hi = full_hi;
-          if (coarse && sweep == 0) {
-            constexpr int kScan = 9;
-            const double step = (hi - lo) / (kScan - 1);
-            int best = -1;
-            double best_f = f(v);
-            for (int i = 0; i < kScan; ++i)
-              if (const double fi = f(lo + i * step); fi > best_f) best_f = fi, best = i;
-            const double centre = best < 0 ? v : lo + best * step;
-            lo = std::max(full_lo, centre - step), hi = std::min(full_hi, centre + step);
-          } else {
-            const double h = (full_hi - full_lo) * 0.25 / (1 + 0.5 * sweep);
-            lo = std::max(full_lo, v - h), hi = std::min(full_hi, v + h);
-          }
-          const double keep_f = f(v);
-          const double t = GoldenMax(f, lo, hi, coarse && sweep == 0 ? 14 : 10);
-          if (f(t) < keep_f) f(v);
+          const double keep = x[b][k], keep_f = f(keep);
+          const double t = GoldenMax(f, lo, hi, 16);
+          if (f(t) < keep_f) x[b][k] = keep;
         }
-    }
-  }
-
-  // The start: one curve per side for all centres, the best of a few tolerances.
-  std::vector<RampParameters> Start(int centres) const {
-    std::vector<RampParameters> best;
-    double best_ll = -std::numeric_limits<double>::infinity();
-    for (double tol : {0.0, 0.15, 0.35}) {
-      std::vector<RampParameters> x(centres, RampParameters{tol * range_, 0.4 * range_, 0.9});
-      Optimise(x, 3, true, true);
-      const double ll = CellsLogLikelihood(x, nullptr);
-      if (ll > best_ll) best_ll = ll, best = x;
-    }
-    return best;
   }
 
  private:
   struct Cell {
-    double k, n, e;
+    double k, n;
     int j;
     double w;
+    int kk;
+    double u;
   };
-  const std::vector<double>& centres_;
-  double range_, lapse_, smoothness_;
+  double lapse_, smooth_, error_smooth_;
+  int B_, K_;
   std::vector<Cell> cells_;
   std::vector<std::vector<int>> touching_;
-  double min_ramp_ = 0, max_ramp_ = 0;
 };
 
 }  // namespace
-
-double RampParameters::At(double abs_error) const {
-  if (abs_error <= tolerance) return 0.5;
-  if (abs_error >= tolerance + ramp) return plateau;
-  return 0.5 + (plateau - 0.5) * (abs_error - tolerance) / ramp;
-}
 
 void SideCells::UpdateTotals() {
   n_total = 0;
   for (double x : n) n_total += x;
 }
 
-RampParameters PlaneFit::ParametersAt(double value, int side) const {
-  int j = 0;
-  double w = 0;
-  Bracket(bin_centres, value, j, w);
-  return Interpolate(centre[j][side], centre[std::min(j + 1, static_cast<int>(centre.size()) - 1)][side], w);
+double PlaneFit::Share(double value, double abs_error, int side) const {
+  if (!defined[side]) return kNaN;
+  int j = 0, kk = 0;
+  double w = 0, u = 0;
+  Bracket(value_nodes, value, j, w);
+  ErrorBracket(knot_errors[side], abs_error, kk, u);
+  double m = NodeShare(knots[side][j], kk, u);
+  if (w > 0) m += w * (NodeShare(knots[side][j + 1], kk, u) - m);
+  return m;
 }
+
+double PlaneFit::Tolerance(int node, int side) const {
+  double t = 0;
+  for (size_t k = 0; k < knots[side][node].size(); ++k)
+    if (knots[side][node][k] <= 0.505) t = knot_errors[side][k];
+  return t;
+}
+
+double PlaneFit::Plateau(int node, int side) const { return knots[side][node].back(); }
 
 double PlaneFit::Percent(double value, double error) const {
   if (!std::isfinite(value) || !std::isfinite(error)) return kNaN;
   if (error == 0) return 50.0;
-  const int side = error > 0 ? 1 : 0;
-  if (!defined[side]) return kNaN;
-  return 100.0 * ParametersAt(value, side).At(std::abs(error));
+  return 100.0 * Share(value, std::abs(error), error > 0 ? 1 : 0);
 }
 
 double PlaneFit::ObservedShare(double value, double error) const {
@@ -213,6 +181,10 @@ Eigen::MatrixXd PlaneFit::SampleGrid(const std::vector<double>& values, const st
   return grid;
 }
 
+namespace {
+double SideRange(const ParameterAxes& ax, int side) { return side ? ax.error_max : -ax.error_min; }
+}  // namespace
+
 FitLayout MakeFitLayout(const ResponseTable& table, const FitOptions& options) {
   FitLayout layout;
   layout.options = options;
@@ -222,41 +194,33 @@ FitLayout MakeFitLayout(const ResponseTable& table, const FitOptions& options) {
   layout.cell.assign(n, -1);
   layout.value.assign(n, 0.0);
   layout.abs_error.assign(n, 0.0);
-  std::array<std::array<double, 2>, 4> max_abs{};
+  const int V = (options.value_nodes - 1) * options.fine_value_bins, E = options.error_knots * options.fine_error_bins;
   for (size_t s = 0; s < n; ++s) {
     const StimulusInfo& st = table.stimuli[s];
     const int p = st.SingleParameter();
     if (p < 0) continue;
     const ParameterAxes& ax = AxesOf(measure::kAllParameters[p]);
     const double v = st.gt_value[p], e = st.error[p];
-    if (BinOf(v, ax.value_min, ax.value_max, options.value_bins) < 0 || !std::isfinite(e) || e == 0) continue;
+    if (!(v >= ax.value_min && v <= ax.value_max) || !std::isfinite(e) || e == 0) continue;
     const int side = e > 0 ? 1 : 0;
     layout.plane[s] = static_cast<int8_t>(p);
     layout.side[s] = static_cast<int8_t>(side);
     layout.value[s] = v;
     layout.abs_error[s] = std::abs(e);
-    max_abs[p][side] = std::max(max_abs[p][side], std::abs(e));
     layout.stimuli_of_plane[p].push_back(static_cast<int>(s));
-  }
-  if (options.fine_error_bins > 0) {
-    const int V = options.value_bins * options.fine_value_bins, E = options.fine_error_bins;
-    for (size_t s = 0; s < n; ++s) {
-      if (layout.plane[s] < 0) continue;
-      const ParameterAxes& ax = AxesOf(measure::kAllParameters[layout.plane[s]]);
-      const int vf = BinOf(layout.value[s], ax.value_min, ax.value_max, V);
-      const double width = max_abs[layout.plane[s]][layout.side[s]] / E;
-      const int ef = std::min(E - 1, static_cast<int>(layout.abs_error[s] / width));
-      layout.cell[s] = vf * E + ef;
+    if (options.fine_error_bins > 0) {
+      const int vf = BinOf(v, ax.value_min, ax.value_max, V);
+      const int ef = std::min(E, static_cast<int>(std::abs(e) / SideRange(ax, side) * E));  // E: beyond the range
+      layout.cell[s] = vf * (E + 1) + ef;
     }
   }
   return layout;
 }
 
 std::array<PlaneCells, 4> BuildCells(const FitLayout& layout, const std::vector<double>& k, const std::vector<double>& n) {
-  const bool pooled = layout.options.fine_error_bins > 0;
-  const size_t size = pooled ? static_cast<size_t>(layout.options.value_bins * layout.options.fine_value_bins *
-                                                   layout.options.fine_error_bins)
-                             : 0;
+  const FitOptions& o = layout.options;
+  const bool pooled = o.fine_error_bins > 0;
+  const size_t size = pooled ? static_cast<size_t>((o.value_nodes - 1) * o.fine_value_bins * (o.error_knots * o.fine_error_bins + 1)) : 0;
   std::array<PlaneCells, 4> cells;
   for (int p = 0; p < 4; ++p) {
     cells[p].parameter = measure::kAllParameters[p];
@@ -280,31 +244,30 @@ std::array<PlaneCells, 4> BuildCells(const FitLayout& layout, const std::vector<
 
 PlaneFit FitPlane(const PlaneCells& cells, const FitOptions& options, double lapse, const PlaneFit* start) {
   const ParameterAxes& ax = AxesOf(cells.parameter);
-  const int bins = options.value_bins;
+  const int B = options.value_nodes, K = options.error_knots;
   PlaneFit fit;
   fit.parameter = cells.parameter;
   fit.lapse = lapse;
-  fit.bin_centres = Linspace(ax.value_min + 0.5 * (ax.value_max - ax.value_min) / bins,
-                             ax.value_max - 0.5 * (ax.value_max - ax.value_min) / bins, bins);
-  fit.answers.assign(bins, {0.0, 0.0});
-  fit.centre.assign(bins, {});
+  fit.value_nodes = Linspace(ax.value_min, ax.value_max, B);
+  fit.answers.assign(B, {0.0, 0.0});
   for (int side = 0; side < 2; ++side) {
     const SideCells& c = cells.sides[side];
+    for (int k = 1; k <= K; ++k) fit.knot_errors[side].push_back(SideRange(ax, side) * k / K);
     for (size_t f = 0; f < c.n.size(); ++f)
-      if (c.n[f] > 0) fit.answers[BinOf(c.value_sum[f] / c.n[f], ax.value_min, ax.value_max, bins)][side] += c.n[f];
+      if (c.n[f] > 0) {
+        const double v = c.value_sum[f] / c.n[f];
+        const int node = static_cast<int>(std::lround((v - ax.value_min) / (ax.value_max - ax.value_min) * (B - 1)));
+        fit.answers[std::clamp(node, 0, B - 1)][side] += c.n[f];
+      }
     fit.defined[side] = c.n_total >= options.min_side_answers;
+    fit.knots[side].assign(B, std::vector<double>(K));
     if (!fit.defined[side]) continue;
-    const double range = side ? ax.error_max : -ax.error_min;
-    const SideProblem problem(c, fit.bin_centres, range, lapse, options.smoothness);
-    const bool warm = start && start->defined[side] && static_cast<int>(start->centre.size()) == bins;
-    std::vector<RampParameters> x(bins);
-    if (warm)
-      for (int b = 0; b < bins; ++b) x[b] = start->centre[b][side];
-    else
-      x = problem.Start(bins);
-    problem.Optimise(x, warm ? options.warm_sweeps : options.sweeps, false);
-    for (int b = 0; b < bins; ++b) fit.centre[b][side] = x[b];
-    fit.log_likelihood += problem.CellsLogLikelihood(x, nullptr);
+    const bool warm = start && start->defined[side] && static_cast<int>(start->knots[side].size()) == B;
+    for (int b = 0; b < B; ++b)
+      for (int k = 0; k < K; ++k) fit.knots[side][b][k] = warm ? start->knots[side][b][k] : 0.5 + 0.45 * (k + 1) / K;
+    const SideProblem problem(c, fit.value_nodes, fit.knot_errors[side], lapse, options);
+    problem.Optimise(fit.knots[side], warm ? options.warm_sweeps : options.sweeps);
+    fit.log_likelihood += problem.CellsLogLikelihood(fit.knots[side], nullptr);
   }
   return fit;
 }

@@ -1,16 +1,15 @@
-// The perceptual measure's fit. Per ground-truth value and error sign, the lapse-free share
-// of people who notice the error is a monotone piecewise-linear function of |e| with three
-// pieces (the paper's "piece-wise linear functions fitted on the bins"; the authors' grids):
-//
-//   m(|e|) = 0.5                                   |e| <= tolerance        (not noticed)
-//          = 0.5 + (plateau - 0.5) (|e| - tolerance) / ramp                (the ramp)
-//          = plateau                               |e| >= tolerance + ramp (plateau <= 1)
-//
-// The three numbers are fitted at the centres of `value_bins` equal bins over the measure's
-// value range, per error sign, and interpolated linearly in value between centres (constant
-// beyond the outer ones), so every stimulus is modelled at its own value, not its bin's.
-// Smoothness is shared across value bins: a penalty on the differences of neighbouring
-// centres' (tolerance / R, ramp / R, plateau), R the error range (see FitOptions::smoothness).
+// The perceptual measure's fit. Per ground-truth value node and error sign, the lapse-free
+// share m of people who notice the error is a monotone piecewise-linear function of |e|:
+// 50 % at |e| = 0, knots at the measure grid's error nodes (|e| = k R / 7, k = 1..7, R the
+// error range on that side), linear between knots, constant beyond the last. Within
+// [50 %, 100 %] and non-decreasing in |e|, the family holds a tolerance zone (leading knots
+// at 50 %), any ramp, and a plateau at or below 100 % (trailing knots equal): the pieces of
+// the paper's "piece-wise linear functions fitted on the bins" and of the authors' grids,
+// without fixing how many pieces or where they break. Between value nodes the knots are
+// interpolated linearly, so every stimulus is modelled at its own (value, error).
+// Smoothness is shared across value nodes: a penalty on squared differences of neighbouring
+// nodes' knots (FitOptions::smoothness) and on second differences along |e|
+// (error_smoothness); both are fixed in log-likelihood units, so their pull fades as data grow.
 //
 // Observers lapse (answer at random) with probability `lapse`: the share choosing the
 // ground truth is  p = lapse / 2 + (1 - lapse) m. The lapse is an input of the fit, measured
@@ -18,10 +17,10 @@
 // plateaus: a plateau the data put below the lapse ceiling 1 - lapse / 2 stays below 100 %.
 //
 // Fit: penalised binomial maximum likelihood on per-stimulus counts, pooled into cells of
-// (value, |e|) with their count-weighted mean value and |e| (fine_value_bins x
-// fine_error_bins per side; 0 fine error bins keeps one cell per stimulus, exact). Coordinate
-// ascent: each centre's parameter by a scan plus golden-section search; a parameter of
-// centre b touches only the cells between centres b-1 and b+1.
+// (value, |e|) at their count-weighted mean value and |e|. p is linear in the knots and the
+// constraints are convex, so the problem is concave: coordinate ascent (golden section on
+// each knot between its neighbours) converges to the one optimum. A knot touches only the
+// cells between its neighbouring value nodes and error knots.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,21 +32,15 @@
 namespace percal::analysis {
 
 struct FitOptions {
-  int value_bins = 7;
-  int fine_value_bins = 4;   // per value bin, for the pooled cells
-  int fine_error_bins = 24;  // per side; 0: one cell per stimulus (exact likelihood, slow)
-  // Penalty weight (log-likelihood units) on squared differences of neighbouring centres'
-  // tolerance / R, ramp / R and plateau. Fixed, so its pull fades as data grow.
-  double smoothness = 40;
-  int sweeps = 8;            // coordinate-ascent sweeps from the default start
-  int warm_sweeps = 3;       // sweeps when started from a previous fit (bootstrap)
+  int value_nodes = 15;      // the measure grid's value nodes
+  int error_knots = 7;       // per side: the grid's error nodes
+  int fine_value_bins = 2;   // pooled cells per value interval
+  int fine_error_bins = 4;   // pooled cells per error interval; 0: one cell per stimulus (exact, slow)
+  double smoothness = 120;       // weight on squared first differences across value nodes (share units)
+  double error_smoothness = 60;  // weight on squared second differences along |e|
+  int sweeps = 14;           // coordinate-ascent sweeps from the default start
+  int warm_sweeps = 4;       // sweeps when started from a previous fit (bootstrap)
   double min_side_answers = 10;  // fewer answers on a whole side of a plane: side undefined
-};
-
-// One side's curve parameters (error units; plateau a share in [0.5, 1]).
-struct RampParameters {
-  double tolerance = 0, ramp = 1, plateau = 1;
-  double At(double abs_error) const;  // m(|e|), a share in [0.5, 1]
 };
 
 // Pooled binomial counts of one plane and error sign.
@@ -65,13 +58,18 @@ struct PlaneCells {
 struct PlaneFit {
   Parameter parameter{};
   double lapse = 0;
-  std::vector<double> bin_centres;
-  std::vector<std::array<RampParameters, 2>> centre;  // per bin centre and side
-  std::vector<std::array<double, 2>> answers;         // per bin and side
-  std::array<bool, 2> defined = {false, false};       // the side had enough answers
+  std::vector<double> value_nodes;
+  std::array<std::vector<double>, 2> knot_errors;              // |e| of the knots per side
+  std::array<std::vector<std::vector<double>>, 2> knots;       // [side][value node][knot], shares
+  std::vector<std::array<double, 2>> answers;                  // per value node (nearest) and side
+  std::array<bool, 2> defined = {false, false};                // the side had enough answers
   double log_likelihood = 0;
 
-  RampParameters ParametersAt(double value, int side) const;
+  // The lapse-free share at |e| on one side, interpolated (NaN when the side is undefined).
+  double Share(double value, double abs_error, int side) const;
+  // The largest knot |e| still at 50 % (+0.5 pp), and the share at the last knot.
+  double Tolerance(int node, int side) const;
+  double Plateau(int node, int side) const;
   // The lapse-free measure in percent, [50, 100]; NaN where undefined.
   double Percent(double value, double error) const;
   // The modelled share choosing the ground truth, lapses included, in [0, 1].

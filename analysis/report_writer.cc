@@ -52,7 +52,10 @@ nlohmann::json FitJson(const AnalysisResult& r, const ResponseTable& t) {
     const int pi = ParameterIndex(p);
     const ParameterAxes& ax = AxesOf(p);
     const PlaneFit& fit = r.fits[pi];
-    const int bins = static_cast<int>(fit.bin_centres.size()), error_bins = 15;
+    // Curves at 7 ground-truth bins (the paper's), drawn from the fit at the bin centres.
+    const int bins = 7, error_bins = 15;
+    const std::vector<double> centres = Linspace(ax.value_min + 0.5 * (ax.value_max - ax.value_min) / bins,
+                                                 ax.value_max - 0.5 * (ax.value_max - ax.value_min) / bins, bins);
     std::vector<std::vector<double>> k(bins, std::vector<double>(error_bins, 0)), n = k;
     for (const auto& sh : r.shares) {
       const StimulusInfo& s = t.stimuli[sh.stimulus];
@@ -73,17 +76,8 @@ nlohmann::json FitJson(const AnalysisResult& r, const ResponseTable& t) {
                             {"share", k[b][e] / n[b][e]}, {"lower", w.lower}, {"upper", w.upper}});
       }
       for (double e : Linspace(ax.error_min, ax.error_max, 121))
-        curve.push_back({e, Num(fit.ObservedShare(fit.bin_centres[b], e))});
-      nlohmann::json sides = nlohmann::json::object();
-      for (int side = 0; side < 2; ++side) {
-        const RampParameters& rp = fit.centre[b][side];
-        sides[side ? "positive" : "negative"] = fit.defined[side] ? nlohmann::json{{"tolerance", rp.tolerance}, {"ramp", rp.ramp},
-                                                                                   {"plateau_percent", 100 * rp.plateau}}
-                                                                  : nlohmann::json();
-      }
-      jb.push_back({{"value", fit.bin_centres[b]}, {"negative", sides["negative"]},
-                    {"positive", sides["positive"]}, {"answers_negative", fit.answers[b][0]},
-                    {"answers_positive", fit.answers[b][1]}, {"observed", observed}, {"fitted_share", curve}});
+        curve.push_back({e, Num(fit.ObservedShare(centres[b], e))});
+      jb.push_back({{"value", centres[b]}, {"observed", observed}, {"fitted_share", curve}});
     }
     planes.push_back({{"parameter", measure::ParameterName(p)}, {"unit", ax.unit}, {"lapse", fit.lapse},
                       {"lapse_95", r.bootstrap.resamples > 0 ? nlohmann::json{r.bootstrap.planes[pi].lapse_lower,
@@ -176,9 +170,9 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
     h << Figure(std::string("joint_map_") + measure::ParameterName(m.parameter),
                 std::string("Joint map, ") + measure::ParameterName(m.parameter), figs.figures_drawn);
 
-  h << "<h2>The fitted measure</h2><p>Per error sign and ground-truth bin centre, m(|e|) stays at 50 % up to a tolerance, "
-       "rises linearly over a ramp and levels off at a plateau (at most 100 %); the parameters are interpolated "
-       "linearly between bin centres. The share choosing the ground truth is lapse/2 + (1 &minus; lapse) m, with the lapse "
+  h << "<h2>The fitted measure</h2><p>Per error sign and ground-truth value node, m(|e|) is monotone piecewise-linear "
+       "from 50 % at zero error with knots at the grid's error nodes: it can stay at 50 % (a tolerance zone), rise, and "
+       "level off at a plateau at or below 100 %; knots are interpolated linearly between value nodes. The share choosing the ground truth is lapse/2 + (1 &minus; lapse) m, with the lapse "
        "measured from the sentinels of accepted participants (" << Fixed(r.sentinel_wrong, 0) << " wrong of "
     << Fixed(r.sentinel_answers, 0) << "). Penalised binomial maximum likelihood on per-stimulus counts; attention filtering: "
     << r.attention_source << ". "
@@ -187,15 +181,15 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
     h << " with bootstrap 95 % intervals (" << r.bootstrap.resamples
       << " resamples of participants and stimuli; answer weight = product of the two resampling counts)";
   h << ".</p><table><tr><th>parameter</th><th>answers in fit</th><th>lapse</th><th>lapse 95 %</th>"
-       "<th>tolerance |e| (median over bins), e&lt;0</th><th>e&gt;0</th><th>plateau (median), e&lt;0</th><th>e&gt;0</th></tr>";
+       "<th>tolerance |e| (median over value nodes), e&lt;0</th><th>e&gt;0</th><th>plateau (median), e&lt;0</th><th>e&gt;0</th></tr>";
   for (Parameter p : measure::kAllParameters) {
     const PlaneFit& f = r.fits[ParameterIndex(p)];
     std::vector<double> sat[2], plateau[2];
     double answers = 0;
-    for (size_t b = 0; b < f.bin_centres.size(); ++b)
+    for (size_t b = 0; b < f.value_nodes.size(); ++b)
       for (int side = 0; side < 2; ++side) {
         answers += f.answers[b][side];
-        if (f.defined[side]) sat[side].push_back(f.centre[b][side].tolerance), plateau[side].push_back(100 * f.centre[b][side].plateau);
+        if (f.defined[side]) sat[side].push_back(f.Tolerance(static_cast<int>(b), side)), plateau[side].push_back(100 * f.Plateau(static_cast<int>(b), side));
       }
     const auto& bi = r.bootstrap.planes[ParameterIndex(p)];
     h << "<tr><td class=l>" << measure::ParameterName(p) << "</td><td>" << static_cast<long>(answers) << "</td><td>"

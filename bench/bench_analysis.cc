@@ -63,9 +63,11 @@ int main(int argc, char** argv) {
   FitOptions exact_options = options.fit;
   exact_options.fine_error_bins = 0;
   const FitLayout exact = MakeFitLayout(table, exact_options);
+  LapseInput lapse;
+  lapse.sentinels = CountAcceptedSentinels(table);
   auto time_bootstrap = [&](const FitLayout& layout, int resamples, int threads) {
     const double a = CpuSeconds();
-    BootstrapMeasure(table, used, layout, {resamples, 1, threads});
+    BootstrapMeasure(table, used, layout, result.fits, lapse, {resamples, 1, threads});
     return CpuSeconds() - a;
   };
   const double fast_all = time_bootstrap(fast, 200, 0);
@@ -83,8 +85,7 @@ int main(int argc, char** argv) {
   std::printf("%-52s %10.2f %10s\n", "baseline: exact per-stimulus refit, 1 thread (x50 from 4)", baseline, "1.0");
   std::printf("%-52s %10.3f %10.1f\n", "pooled sufficient statistics, 1 thread", fast_one, baseline / fast_one);
   std::printf("%-52s %10.3f %10.1f\n", "pooled sufficient statistics, all threads (CPU sum)", fast_all, baseline / fast_all);
-  std::printf("\nused trial answers %ld, lapse pitch %.3f roll %.3f hfov %.3f xi %.3f\n", result.summary.trial_answers_used,
-              result.fits[0].lapse, result.fits[1].lapse, result.fits[2].lapse, result.fits[3].lapse);
+  std::printf("\nused trial answers %ld, lapse (from sentinels) %.3f\n", result.summary.trial_answers_used, result.lapse);
   std::filesystem::remove(csv);
   return 0;
 }

@@ -54,7 +54,8 @@ TEST(LoadResponses, DatabaseRoundTripAndSimulatedFlag) {
 TEST(LoadResponses, QuotedFieldsAndCrLf) {
   const fs::path path = TempDir("quoted") / "export.csv";
   std::string header;
-  for (const auto& c : RequiredAnswerColumns()) header += (header.empty() ? "" : ",") + c;
+  for (const auto& c : RequiredAnswerColumns())
+    header += (header.empty() ? "" : ",") + c + (c == "response_ms" ? ",flagged,participant_rejected" : "");  // optional ones
   std::ofstream(path) << header << "\r\n"
                       << "p1,h1,s1,trial,exp1,1,1200,0,0,0.1,2,60,0.2,0,10,0,0,roll,\"cone, red\",0.3,0.5,built,0,100,\"a \"\"b\"\".exr\"\r\n";
   const ResponseTable t = LoadResponsesFromCsv(path);
@@ -63,6 +64,28 @@ TEST(LoadResponses, QuotedFieldsAndCrLf) {
   EXPECT_EQ(t.stimuli[0].panorama, "a \"b\".exr");
   EXPECT_EQ(t.stimuli[0].SingleParameter(), 1);
   EXPECT_DOUBLE_EQ(t.stimuli[0].error[1], 10);
+  EXPECT_TRUE(t.server_flags);
+}
+
+TEST(LoadResponses, WithoutServerFlagsTheTableSaysSoAndTimesAreRead) {
+  const fs::path path = TempDir("noflags") / "export.csv";
+  std::string header;
+  for (const auto& c : RequiredAnswerColumns()) header += (header.empty() ? "" : ",") + c;
+  std::ofstream(path) << header << ",answered_at\n"
+                      << "p1,h1,s1,trial,exp1,1,1200,0.1,2,60,0.2,0,10,0,0,roll,cone,0.3,0.5,built,0,100,a.exr,2026-12-13T12:00:01.500Z\n"
+                      << "p1,h1,s2,sentinel,sentinel,0,900,,,,,,,,,,cone,0.3,0.5,built,0,100,a.exr,1797163202000\n";
+  const ResponseTable t = LoadResponsesFromCsv(path);
+  ASSERT_EQ(t.answers.size(), 2u);
+  EXPECT_FALSE(t.server_flags);
+  EXPECT_DOUBLE_EQ(t.answers[0].answered_at_ms, 1797163201500.0);  // 2026-12-13T12:00:01.5Z, ms since the epoch
+  EXPECT_DOUBLE_EQ(t.answers[1].answered_at_ms, 1797163202000.0);
+  std::ofstream(path) << header << ",flagged\n";
+  try {
+    LoadResponsesFromCsv(path.string());
+    ADD_FAILURE() << "flagged without participant_rejected was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("give both columns flagged and participant_rejected"), std::string::npos) << e.what();
+  }
 }
 
 void ExpectInputError(const std::function<void()>& f, const std::string& fragment) {

@@ -11,7 +11,15 @@ namespace {
 
 // Per-stimulus cells (one stimulus per cell) holding the expected counts of a known curve,
 // the same on every value, n answers per stimulus.
-PlaneCells ExpectedCells(Parameter p, RampParameters truth, double lapse, double n) {
+// A three-piece truth: 50 % up to `tolerance`, a linear ramp over `ramp`, then `plateau`.
+struct Ramp {
+  double tolerance, ramp, plateau;
+  double At(double e) const {
+    return e <= tolerance ? 0.5 : e >= tolerance + ramp ? plateau : 0.5 + (plateau - 0.5) * (e - tolerance) / ramp;
+  }
+};
+
+PlaneCells ExpectedCells(Parameter p, Ramp truth, double lapse, double n) {
   const ParameterAxes& ax = AxesOf(p);
   PlaneCells cells;
   cells.parameter = p;
@@ -30,11 +38,15 @@ PlaneCells ExpectedCells(Parameter p, RampParameters truth, double lapse, double
 }
 
 TEST(PiecewiseFit, RecoversToleranceRampAndPlateauFromExpectedCounts) {
-  const RampParameters truth{2.5, 8.0, 0.85};  // roll: unnoticed up to 2.5 deg, 85 % from 10.5 deg on
+  const Ramp truth{2.5, 8.0, 0.85};  // roll: unnoticed up to 2.5 deg, 85 % from 10.5 deg on
   const PlaneFit fit = FitPlane(ExpectedCells(Parameter::kRoll, truth, 0.04, 50), {}, 0.04);
-  for (double v : {-17.0, 0.0, 12.0})
-    for (double e : {-18.0, -9.0, -5.0, -2.0, 1.0, 3.0, 6.0, 10.0, 15.0})
-      EXPECT_NEAR(fit.Percent(v, e), 100 * truth.At(std::abs(e)), 0.8) << v << " " << e;  // pooled cells blur the kinks
+  // At the grid's nodes (the measure file's resolution: knots every 20/7 deg); between them the
+  // kinks of the truth are rounded off by the linear pieces.
+  for (double v : {-20.0, -17.0 + 1.0 / 7, 0.0, 20.0 * 4 / 7})
+    for (int k = -7; k <= 7; ++k) {
+      const double e = 20.0 * k / 7;
+      EXPECT_NEAR(fit.Percent(v, e), 100 * truth.At(std::abs(e)), 1.5) << v << " " << e;  // the kink at 2.5 deg lies inside the first knot interval
+    }
   EXPECT_DOUBLE_EQ(fit.Percent(0, 0), 50.0);
   EXPECT_NEAR(fit.ObservedShare(3, 18), 0.02 + 0.96 * 0.85, 5e-3);
 }
@@ -43,7 +55,7 @@ TEST(PiecewiseFit, TheLapseNeverLiftsAPlateauTheDataPutBelowTheCeiling) {
   // Observed plateau 75 % with lapse 0.04 (ceiling 98 %): the lapse-free plateau is
   // (0.75 - 0.02) / 0.96 = 76.0 %, far below 100 %.
   const double observed = 0.75, lapse = 0.04;
-  const RampParameters truth{0.05, 0.2, (observed - lapse / 2) / (1 - lapse)};
+  const Ramp truth{0.05, 0.2, (observed - lapse / 2) / (1 - lapse)};
   const PlaneFit fit = FitPlane(ExpectedCells(Parameter::kPitch, truth, lapse, 50), {}, lapse);
   EXPECT_NEAR(fit.Percent(0, -0.45), 76.04, 0.5);
   EXPECT_NEAR(fit.Percent(0.3, 0.45), 76.04, 0.5);
@@ -61,16 +73,16 @@ TEST(PiecewiseFit, SidesWithoutAnswersAreUndefined) {
 TEST(PiecewiseFit, TheCurveIsMonotoneInTheErrorAndContinuousInTheValue) {
   PlaneFit fit;
   fit.parameter = Parameter::kRoll;
-  fit.bin_centres = {-15, -5, 5, 15};
+  fit.value_nodes = {-20, -5, 5, 20};
   fit.defined = {true, true};
-  fit.centre = {{RampParameters{1, 5, 0.8}, RampParameters{1, 5, 0.8}},
-                {RampParameters{3, 10, 1.0}, RampParameters{3, 10, 1.0}},
-                {RampParameters{2, 4, 0.9}, RampParameters{2, 4, 0.9}},
-                {RampParameters{0, 8, 0.7}, RampParameters{0, 8, 0.7}}};
+  for (int side = 0; side < 2; ++side) {
+    fit.knot_errors[side] = {5, 10, 15, 20};
+    fit.knots[side] = {{0.5, 0.6, 0.8, 0.8}, {0.5, 0.5, 0.7, 1.0}, {0.55, 0.7, 0.9, 0.95}, {0.6, 0.7, 0.7, 0.7}};
+  }
   fit.answers.assign(4, {100, 100});
   for (double v = -20; v <= 20; v += 0.5) {
     double previous = 50;
-    for (double e = 0.25; e <= 20; e += 0.25) {
+    for (double e = 0.25; e <= 25; e += 0.25) {
       const double m = fit.Percent(v, e);
       EXPECT_GE(m, previous - 1e-12) << v << " " << e;
       EXPECT_LE(m, 100.0);
@@ -78,8 +90,12 @@ TEST(PiecewiseFit, TheCurveIsMonotoneInTheErrorAndContinuousInTheValue) {
       previous = m;
     }
   }
-  EXPECT_NEAR(fit.Percent(-5, 8), 50 + 50 * (8 - 3) / 10.0, 1e-9);  // passes through the centres' curves
-  EXPECT_NEAR(fit.Percent(-20, 3.5), 50 + 30 * 2.5 / 5, 1e-9);      // constant beyond the ends
+  EXPECT_NEAR(fit.Percent(-5, 12.5), 60.0, 1e-9);   // between knots at a node
+  EXPECT_NEAR(fit.Percent(0, -15), 80.0, 1e-9);     // halfway between nodes -5 and 5
+  EXPECT_NEAR(fit.Percent(20, 25), 70.0, 1e-9);     // constant beyond the last knot
+  EXPECT_NEAR(fit.Percent(-20, 2.5), 50.0, 1e-9);   // from 50 % at zero
+  EXPECT_DOUBLE_EQ(fit.Tolerance(1, 0), 10.0);
+  EXPECT_DOUBLE_EQ(fit.Plateau(3, 1), 0.7);
 }
 
 TEST(PiecewiseFit, PooledCellsAgreeWithTheExactLikelihood) {
@@ -95,7 +111,7 @@ TEST(PiecewiseFit, PooledCellsAgreeWithTheExactLikelihood) {
     s.perturbed_mask = 1u << ParameterIndex(Parameter::kHfov);
     s.gt_value[2] = ax.value_min + next() * (ax.value_max - ax.value_min);
     s.error[2] = ax.error_min + next() * (ax.error_max - ax.error_min);
-    const double m = RampParameters{6, 30, 0.92}.At(std::abs(s.error[2]));
+    const double m = Ramp{6, 30, 0.92}.At(std::abs(s.error[2]));
     double chose = 0;
     for (int a = 0; a < 11; ++a) chose += next() < 0.02 + 0.96 * m;
     table.stimuli.push_back(s);
