@@ -106,7 +106,7 @@ class SideProblem {
     return pen;
   }
 
-  void Optimise(std::vector<std::vector<double>>& x, int sweeps) const {
+  void Optimise(std::vector<std::vector<double>>& x, int sweeps, int iterations) const {
     for (int sweep = 0; sweep < sweeps; ++sweep)
       for (int b = 0; b < B_; ++b)
         for (int k = 0; k < K_; ++k) {
@@ -118,7 +118,7 @@ class SideProblem {
             return CellsLogLikelihood(x, &cells) - Penalty(x, b, k);
           };
           const double keep = x[b][k], keep_f = f(keep);
-          const double t = GoldenMax(f, lo, hi, 16);
+          const double t = GoldenMax(f, lo, hi, iterations);
           if (f(t) < keep_f) x[b][k] = keep;
         }
   }
@@ -266,7 +266,8 @@ PlaneFit FitPlane(const PlaneCells& cells, const FitOptions& options, double lap
     for (int b = 0; b < B; ++b)
       for (int k = 0; k < K; ++k) fit.knots[side][b][k] = warm ? start->knots[side][b][k] : 0.5 + 0.45 * (k + 1) / K;
     const SideProblem problem(c, fit.value_nodes, fit.knot_errors[side], lapse, options);
-    problem.Optimise(fit.knots[side], warm ? options.warm_sweeps : options.sweeps);
+    // A warm start is close: fewer sweeps and a coarser search per knot (the bootstrap's cost).
+    problem.Optimise(fit.knots[side], warm ? options.warm_sweeps : options.sweeps, warm ? 10 : 16);
     fit.log_likelihood += problem.CellsLogLikelihood(fit.knots[side], nullptr);
   }
   return fit;

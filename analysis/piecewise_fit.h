@@ -39,7 +39,7 @@ struct FitOptions {
   double smoothness = 120;       // weight on squared first differences across value nodes (share units)
   double error_smoothness = 60;  // weight on squared second differences along |e|
   int sweeps = 14;           // coordinate-ascent sweeps from the default start
-  int warm_sweeps = 4;       // sweeps when started from a previous fit (bootstrap)
+  int warm_sweeps = 2;       // sweeps when started from a previous fit (bootstrap)
   double min_side_answers = 10;  // fewer answers on a whole side of a plane: side undefined
 };
 
