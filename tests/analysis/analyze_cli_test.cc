@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "analysis_test_util.h"
+#include "analysis/load_responses.h"
+#include "analysis/parameter_axes.h"
 #include "measure/measure_model.h"
 
 namespace percal::analysis {
@@ -59,6 +61,45 @@ TEST(AnalyzeCli, WritesMeasureDataFiguresAndReport) {
   html << in.rdbuf();
   EXPECT_NE(html.str().find("SIMULATED DATA"), std::string::npos);  // the DB's meta says so
   EXPECT_NE(html.str().find("figures/curves.png"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace percal::analysis
+
+namespace percal::analysis {
+namespace {
+
+int RunSimulate(const std::string& args) {
+  const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/bin/percal simulate " + args + " > /dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Offline, --measure is honoured (answers follow the file: a flat 50 % measure gives chance
+// answers on trials) or refused with exit 2 when the file is unusable; --no-server-flags
+// leaves the verdict columns out.
+TEST(SimulateCli, OfflineMeasureIsHonouredOrRefused) {
+  const fs::path d = FreshTestDir("cli_simulate");
+  measure::Measure flat;
+  for (Parameter p : measure::kAllParameters) {
+    measure::Plane plane;
+    plane.value_axis = {measure::ValueQuantity(p), measure::AxisUnit(p), ValueNodes(p)};
+    plane.error_axis = {measure::ErrorQuantity(p), measure::AxisUnit(p), ErrorNodes(p)};
+    plane.percent = Eigen::MatrixXd::Constant(15, 15, 50.0);
+    flat.planes[p] = plane;
+  }
+  measure::SaveMeasure(flat, (d / "flat.json").string());
+  ASSERT_EQ(RunSimulate("--stimuli 2000 --csv " + (d / "a.csv").string() + " --measure " + (d / "flat.json").string() +
+                        " --lapse 0 --random-clickers 0 --no-server-flags"),
+            0);
+  const ResponseTable t = LoadResponsesFromCsv((d / "a.csv").string());
+  EXPECT_FALSE(t.server_flags);
+  double k = 0, n = 0;
+  for (const auto& a : t.answers)
+    if (t.stimuli[a.stimulus].IsTrial() && a.response_ms > 400) k += a.chose_gt, n += 1;
+  EXPECT_NEAR(k / n, 0.5, 0.02);  // the built-in observer would give about 0.8
+  EXPECT_EQ(RunSimulate("--stimuli 20 --csv " + (d / "b.csv").string() + " --measure " + (d / "missing.json").string()), 2);
+  EXPECT_FALSE(fs::exists(d / "b.csv"));
 }
 
 }  // namespace
