@@ -29,10 +29,10 @@ namespace {
 namespace fs = std::filesystem;
 
 // Designs from the real `percal design` (exp1 and exp2 at the paper's counts), cached per run.
-const std::vector<StimulusInfo>& PaperDesign(const std::string& mode) {
-  static std::map<std::string, std::vector<StimulusInfo>> cache;
-  if (auto it = cache.find(mode); it != cache.end()) return it->second;
-  const fs::path dir = FreshTestDir("closed_loop_design_" + mode);
+const std::vector<StimulusInfo>& PaperDesign() {
+  static std::vector<StimulusInfo> cache;
+  if (!cache.empty()) return cache;
+  const fs::path dir = FreshTestDir("closed_loop_design");
   std::ofstream list(dir / "panoramas.txt");
   for (const char* name : {"street", "plaza", "forest", "hall"}) {
     std::ofstream(dir / (std::string(name) + ".exr")) << "placeholder: the design never reads the pixels\n";
@@ -46,12 +46,12 @@ const std::vector<StimulusInfo>& PaperDesign(const std::string& mode) {
     const fs::path out = dir / (std::string(experiment) + ".json");
     const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/bin/percal design --experiment " + experiment + " --pairs " +
                             std::to_string(pairs) + " --seed 15 --panoramas " + (dir / "panoramas.txt").string() + " --out " +
-                            out.string() + (mode.empty() ? "" : " --mode " + mode) + " > /dev/null";
+                            out.string() + " > /dev/null";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     auto part = StimuliFromDesignFile(out.string());
     all.insert(all.end(), part.begin(), part.end());
   }
-  return cache[mode] = all;
+  return cache = all;
 }
 
 struct StudyRun {
@@ -59,7 +59,7 @@ struct StudyRun {
   ResponseTable table;
 };
 
-StudyRun Simulate(const TruthSurface& truth, int scale, int resamples, uint64_t seed, const std::string& mode = "") {
+StudyRun Simulate(const TruthSurface& truth, int scale, int resamples, uint64_t seed) {
   SimulationOptions sim;
   sim.truth = truth;
   sim.seed = seed;
@@ -71,7 +71,7 @@ StudyRun Simulate(const TruthSurface& truth, int scale, int resamples, uint64_t 
   // Raw answers per image so that about 124.7k exp1 and 24 x 200 exp2 answers survive filtering.
   sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
   const fs::path csv = FreshTestDir("closed_loop_csv") / "answers.csv";
-  WriteAnswersCsv(SimulateAnswers(PaperDesign(mode), sim), csv.string());
+  WriteAnswersCsv(SimulateAnswers(PaperDesign(), sim), csv.string());
   StudyRun run;
   run.table = LoadResponsesFromCsv(csv.string());
   AnalyzeOptions options;
