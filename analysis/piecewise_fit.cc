@@ -13,27 +13,6 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kGolden = 0.6180339887498949;
 
-// Pooled cells come in increasing |e| (`sorted`): once one saturates, all later ones do, and
-// their terms collapse to two logarithms of the remaining totals.
-double SideLogLikelihood(const SideCells& c, double slope, double lapse, bool sorted) {
-  double ll = 0, k_seen = 0, n_seen = 0;
-  const double saturated = 0.5 / slope;
-  for (size_t f = 0; f < c.n.size(); ++f) {
-    const double n = c.n[f];
-    if (n <= 0) continue;
-    const double e = c.abs_error_sum[f] / n;
-    if (sorted && e >= saturated) {
-      const double p = 1 - lapse / 2;
-      const double k_rest = c.k_total - k_seen, n_rest = c.n_total - n_seen;
-      return ll + k_rest * std::log(p) + (n_rest - k_rest) * std::log(std::max(1 - p, 1e-12));
-    }
-    const double p = 0.5 + (1 - lapse) * std::min(0.5, slope * e);
-    ll += c.k[f] * std::log(p) + (n - c.k[f]) * std::log(std::max(1 - p, 1e-12));
-    k_seen += c.k[f], n_seen += n;
-  }
-  return ll;
-}
-
 // Maximises f on [lo, hi] by golden-section search; returns the argmax.
 template <typename F>
 double GoldenMax(F&& f, double lo, double hi, int iterations) {
@@ -51,77 +30,160 @@ double GoldenMax(F&& f, double lo, double hi, int iterations) {
   return fa < fb ? b : a;
 }
 
-// Slope maximising the side's likelihood: a log-spaced scan guards against a second mode
-// (the saturation kink), golden-section search refines around the best scan point.
-double FitSlope(const SideCells& c, double lapse, double log_lo, double log_hi, bool sorted) {
-  constexpr int kScan = 8;
-  const double step = (log_hi - log_lo) / (kScan - 1);
-  int best = 0;
-  double best_ll = -std::numeric_limits<double>::infinity();
-  for (int i = 0; i < kScan; ++i) {
-    const double ll = SideLogLikelihood(c, std::exp(log_lo + i * step), lapse, sorted);
-    if (ll > best_ll) best_ll = ll, best = i;
-  }
-  const double lo = log_lo + std::max(0, best - 1) * step, hi = log_lo + std::min(kScan - 1, best + 1) * step;
-  return std::exp(GoldenMax([&](double ls) { return SideLogLikelihood(c, std::exp(ls), lapse, sorted); }, lo, hi, 18));
+// Position of `value` between nodes: the left node j and the weight w of j + 1.
+void Bracket(const std::vector<double>& nodes, double value, int& j, double& w) {
+  const int last = static_cast<int>(nodes.size()) - 1;
+  if (last == 0 || value <= nodes.front()) { j = 0, w = 0; return; }
+  if (value >= nodes.back()) { j = last - 1, w = 1; return; }
+  j = std::min(last - 1, static_cast<int>(std::upper_bound(nodes.begin(), nodes.end(), value) - nodes.begin()) - 1);
+  w = (value - nodes[j]) / (nodes[j + 1] - nodes[j]);
 }
 
-// Monotone cubic Hermite interpolation (Fritsch-Carlson) through (x, y), constant beyond the ends.
-double Pchip(const std::vector<double>& x, const std::vector<double>& y, double t) {
-  const size_t n = x.size();
-  if (n == 0) return kNaN;
-  if (n == 1 || t <= x.front()) return y.front();
-  if (t >= x.back()) return y.back();
-  std::vector<double> h(n - 1), d(n - 1), m(n, 0.0);
-  for (size_t i = 0; i + 1 < n; ++i) h[i] = x[i + 1] - x[i], d[i] = (y[i + 1] - y[i]) / h[i];
-  m[0] = d[0], m[n - 1] = d[n - 2];
-  for (size_t i = 1; i + 1 < n; ++i) {
-    if (d[i - 1] * d[i] <= 0) continue;
-    const double w1 = 2 * h[i] + h[i - 1], w2 = h[i] + 2 * h[i - 1];
-    m[i] = (w1 + w2) / (w1 / d[i - 1] + w2 / d[i]);
-  }
-  const size_t i = static_cast<size_t>(std::upper_bound(x.begin(), x.end(), t) - x.begin()) - 1;
-  const double s = (t - x[i]) / h[i], s2 = s * s, s3 = s2 * s;
-  return (2 * s3 - 3 * s2 + 1) * y[i] + (s3 - 2 * s2 + s) * h[i] * m[i] + (-2 * s3 + 3 * s2) * y[i + 1] +
-         (s3 - s2) * h[i] * m[i + 1];
+// |e| between knots: knot index kk (0 is the origin, |e| = 0, share 0.5) and weight u of kk + 1;
+// beyond the last knot kk = K, u = 0.
+void ErrorBracket(const std::vector<double>& knot_errors, double e, int& kk, double& u) {
+  const int K = static_cast<int>(knot_errors.size());
+  if (e >= knot_errors.back()) { kk = K, u = 0; return; }
+  kk = static_cast<int>(std::upper_bound(knot_errors.begin(), knot_errors.end(), e) - knot_errors.begin());
+  const double left = kk == 0 ? 0.0 : knot_errors[kk - 1];
+  u = (e - left) / (knot_errors[kk] - left);
 }
+
+// The share at a node from its knots (origin 0.5).
+double NodeShare(const std::vector<double>& x, int kk, double u) {
+  const double left = kk == 0 ? 0.5 : x[kk - 1];
+  return u == 0 ? left : left + u * (x[kk] - left);
+}
+
+// One side's penalised likelihood over pooled cells, with local updates per knot.
+class SideProblem {
+ public:
+  SideProblem(const SideCells& c, const std::vector<double>& nodes, const std::vector<double>& knot_errors, double lapse,
+              const FitOptions& o)
+      : lapse_(lapse), smooth_(o.smoothness), error_smooth_(o.error_smoothness), B_(static_cast<int>(nodes.size())),
+        K_(static_cast<int>(knot_errors.size())), touching_(nodes.size() * knot_errors.size()) {
+    for (size_t f = 0; f < c.n.size(); ++f) {
+      if (c.n[f] <= 0) continue;
+      Cell cell{c.k[f], c.n[f], 0, 0, 0, 0};
+      Bracket(nodes, c.value_sum[f] / c.n[f], cell.j, cell.w);
+      ErrorBracket(knot_errors, c.abs_error_sum[f] / c.n[f], cell.kk, cell.u);
+      const int index = static_cast<int>(cells_.size());
+      cells_.push_back(cell);
+      for (int dj = 0; dj < 2; ++dj) {
+        if ((dj == 0 && cell.w >= 1) || (dj == 1 && cell.w <= 0)) continue;
+        const int b = cell.j + dj;
+        // knots with weight: kk - 1 (weight 1 - u, unless kk is the origin) and kk (weight u)
+        if (cell.kk >= 1 && cell.u < 1) touching_[b * K_ + cell.kk - 1].push_back(index);
+        if (cell.kk < K_ && cell.u > 0) touching_[b * K_ + cell.kk].push_back(index);
+      }
+    }
+  }
+
+  double CellsLogLikelihood(const std::vector<std::vector<double>>& x, const std::vector<int>* only) const {
+    double ll = 0;
+    auto add = [&](const Cell& c) {
+      double m = NodeShare(x[c.j], c.kk, c.u);
+      if (c.w > 0) m += c.w * (NodeShare(x[c.j + 1], c.kk, c.u) - m);
+      const double p = lapse_ / 2 + (1 - lapse_) * m;
+      ll += c.k * std::log(std::max(p, 1e-12)) + (c.n - c.k) * std::log(std::max(1 - p, 1e-12));
+    };
+    if (only) for (int i : *only) add(cells_[i]);
+    else for (const Cell& c : cells_) add(c);
+    return ll;
+  }
+
+  // The penalty terms that involve knot (b, k).
+  double Penalty(const std::vector<std::vector<double>>& x, int b, int k) const {
+    double pen = 0;
+    for (int n : {b - 1, b + 1})
+      if (n >= 0 && n < B_) pen += smooth_ * (x[n][k] - x[b][k]) * (x[n][k] - x[b][k]);
+    auto at = [&](int i) { return i < 0 ? 0.5 : x[b][i]; };
+    for (int c = k - 1; c <= k + 1; ++c) {
+      if (c - 1 < -1 || c + 1 >= K_ || c < 0) continue;
+      const double d2 = at(c - 1) - 2 * at(c) + at(c + 1);
+      pen += error_smooth_ * d2 * d2;
+    }
+    return pen;
+  }
+
+  void Optimise(std::vector<std::vector<double>>& x, int sweeps, int iterations) const {
+    for (int sweep = 0; sweep < sweeps; ++sweep)
+      for (int b = 0; b < B_; ++b)
+        for (int k = 0; k < K_; ++k) {
+          const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
+          if (!(hi > lo)) continue;
+          const std::vector<int>& cells = touching_[b * K_ + k];
+          auto f = [&](double t) {
+            x[b][k] = t;
+            return CellsLogLikelihood(x, &cells) - Penalty(x, b, k);
+          };
+          const double keep = x[b][k], keep_f = f(keep);
+          const double t = GoldenMax(f, lo, hi, iterations);
+          if (f(t) < keep_f) x[b][k] = keep;
+        }
+  }
+
+ private:
+  struct Cell {
+    double k, n;
+    int j;
+    double w;
+    int kk;
+    double u;
+  };
+  double lapse_, smooth_, error_smooth_;
+  int B_, K_;
+  std::vector<Cell> cells_;
+  std::vector<std::vector<int>> touching_;
+};
 
 }  // namespace
 
-double PlaneFit::SlopeAt(double value, int side) const {
-  std::vector<double> x, y;
-  for (size_t b = 0; b < bin_centres.size(); ++b)
-    if (std::isfinite(slope[b][side])) x.push_back(bin_centres[b]), y.push_back(std::log(slope[b][side]));
-  return x.empty() ? kNaN : std::exp(Pchip(x, y, value));
+void SideCells::UpdateTotals() {
+  n_total = 0;
+  for (double x : n) n_total += x;
 }
+
+double PlaneFit::Share(double value, double abs_error, int side) const {
+  if (!defined[side]) return kNaN;
+  int j = 0, kk = 0;
+  double w = 0, u = 0;
+  Bracket(value_nodes, value, j, w);
+  ErrorBracket(knot_errors[side], abs_error, kk, u);
+  double m = NodeShare(knots[side][j], kk, u);
+  if (w > 0) m += w * (NodeShare(knots[side][j + 1], kk, u) - m);
+  return m;
+}
+
+double PlaneFit::Tolerance(int node, int side) const {
+  double t = 0;
+  for (size_t k = 0; k < knots[side][node].size(); ++k)
+    if (knots[side][node][k] <= 0.505) t = knot_errors[side][k];
+  return t;
+}
+
+double PlaneFit::Plateau(int node, int side) const { return knots[side][node].back(); }
 
 double PlaneFit::Percent(double value, double error) const {
   if (!std::isfinite(value) || !std::isfinite(error)) return kNaN;
   if (error == 0) return 50.0;
-  const double s = SlopeAt(value, error > 0 ? 1 : 0);
-  return 100.0 * std::min(1.0, 0.5 + s * std::abs(error));
+  return 100.0 * Share(value, std::abs(error), error > 0 ? 1 : 0);
 }
 
 double PlaneFit::ObservedShare(double value, double error) const {
   return lapse / 2 + (1 - lapse) * Percent(value, error) / 100.0;
 }
 
-void SideCells::UpdateTotals() {
-  k_total = n_total = 0;
-  for (size_t f = 0; f < n.size(); ++f) k_total += k[f], n_total += n[f];
-}
-
 Eigen::MatrixXd PlaneFit::SampleGrid(const std::vector<double>& values, const std::vector<double>& errors) const {
   Eigen::MatrixXd grid(values.size(), errors.size());
-  for (size_t i = 0; i < values.size(); ++i) {
-    const double s[2] = {SlopeAt(values[i], 0), SlopeAt(values[i], 1)};
-    for (size_t j = 0; j < errors.size(); ++j) {
-      const double e = errors[j];
-      grid(i, j) = e == 0 ? 50.0 : 100.0 * std::min(1.0, 0.5 + s[e > 0 ? 1 : 0] * std::abs(e));
-    }
-  }
+  for (size_t i = 0; i < values.size(); ++i)
+    for (size_t j = 0; j < errors.size(); ++j) grid(i, j) = Percent(values[i], errors[j]);
   return grid;
 }
+
+namespace {
+double SideRange(const ParameterAxes& ax, int side) { return side ? ax.error_max : -ax.error_min; }
+}  // namespace
 
 FitLayout MakeFitLayout(const ResponseTable& table, const FitOptions& options) {
   FitLayout layout;
@@ -129,90 +191,85 @@ FitLayout MakeFitLayout(const ResponseTable& table, const FitOptions& options) {
   const size_t n = table.stimuli.size();
   layout.plane.assign(n, -1);
   layout.side.assign(n, 0);
-  layout.fine.assign(n, 0);
+  layout.cell.assign(n, -1);
+  layout.value.assign(n, 0.0);
   layout.abs_error.assign(n, 0.0);
-  std::array<std::array<double, 2>, 4> max_abs{};
+  const int V = (options.value_nodes - 1) * options.fine_value_bins, E = options.error_knots * options.fine_error_bins;
   for (size_t s = 0; s < n; ++s) {
     const StimulusInfo& st = table.stimuli[s];
     const int p = st.SingleParameter();
     if (p < 0) continue;
     const ParameterAxes& ax = AxesOf(measure::kAllParameters[p]);
-    const int bin = BinOf(st.gt_value[p], ax.value_min, ax.value_max, options.value_bins);
-    const double e = st.error[p];
-    if (bin < 0 || !std::isfinite(e) || e == 0) continue;
+    const double v = st.gt_value[p], e = st.error[p];
+    if (!(v >= ax.value_min && v <= ax.value_max) || !std::isfinite(e) || e == 0) continue;
     const int side = e > 0 ? 1 : 0;
     layout.plane[s] = static_cast<int8_t>(p);
-    layout.side[s] = bin * 2 + side;
+    layout.side[s] = static_cast<int8_t>(side);
+    layout.value[s] = v;
     layout.abs_error[s] = std::abs(e);
-    max_abs[p][side] = std::max(max_abs[p][side], std::abs(e));
     layout.stimuli_of_plane[p].push_back(static_cast<int>(s));
-  }
-  if (options.fine_error_bins > 0)
-    for (size_t s = 0; s < n; ++s) {
-      if (layout.plane[s] < 0) continue;
-      const double width = max_abs[layout.plane[s]][layout.side[s] % 2] / options.fine_error_bins;
-      layout.fine[s] = std::min(options.fine_error_bins - 1, static_cast<int>(layout.abs_error[s] / width));
+    if (options.fine_error_bins > 0) {
+      const int vf = BinOf(v, ax.value_min, ax.value_max, V);
+      const int ef = std::min(E, static_cast<int>(std::abs(e) / SideRange(ax, side) * E));  // E: beyond the range
+      layout.cell[s] = vf * (E + 1) + ef;
     }
+  }
   return layout;
 }
 
 std::array<PlaneCells, 4> BuildCells(const FitLayout& layout, const std::vector<double>& k, const std::vector<double>& n) {
-  const int fine = layout.options.fine_error_bins;
+  const FitOptions& o = layout.options;
+  const bool pooled = o.fine_error_bins > 0;
+  const size_t size = pooled ? static_cast<size_t>((o.value_nodes - 1) * o.fine_value_bins * (o.error_knots * o.fine_error_bins + 1)) : 0;
   std::array<PlaneCells, 4> cells;
   for (int p = 0; p < 4; ++p) {
     cells[p].parameter = measure::kAllParameters[p];
-    cells[p].sides.resize(2 * layout.options.value_bins);
-    if (fine > 0)
-      for (auto& c : cells[p].sides) c.k.assign(fine, 0.0), c.n.assign(fine, 0.0), c.abs_error_sum.assign(fine, 0.0);
+    for (auto& c : cells[p].sides)
+      c.k.assign(size, 0.0), c.n.assign(size, 0.0), c.value_sum.assign(size, 0.0), c.abs_error_sum.assign(size, 0.0);
     for (int s : layout.stimuli_of_plane[p]) {
       if (n[s] <= 0) continue;
       SideCells& c = cells[p].sides[layout.side[s]];
-      if (fine > 0) {
-        const int f = layout.fine[s];
-        c.k[f] += k[s], c.n[f] += n[s], c.abs_error_sum[f] += n[s] * layout.abs_error[s];
+      if (pooled) {
+        const int f = layout.cell[s];
+        c.k[f] += k[s], c.n[f] += n[s], c.value_sum[f] += n[s] * layout.value[s], c.abs_error_sum[f] += n[s] * layout.abs_error[s];
       } else {
-        c.k.push_back(k[s]), c.n.push_back(n[s]), c.abs_error_sum.push_back(n[s] * layout.abs_error[s]);
+        c.k.push_back(k[s]), c.n.push_back(n[s]), c.value_sum.push_back(n[s] * layout.value[s]);
+        c.abs_error_sum.push_back(n[s] * layout.abs_error[s]);
       }
     }
-    cells[p].sorted = fine > 0;
     for (auto& c : cells[p].sides) c.UpdateTotals();
   }
   return cells;
 }
 
-PlaneFit FitPlane(const PlaneCells& cells, const FitOptions& options) {
+PlaneFit FitPlane(const PlaneCells& cells, const FitOptions& options, double lapse, const PlaneFit* start) {
   const ParameterAxes& ax = AxesOf(cells.parameter);
-  const double range = std::max(std::abs(ax.error_min), std::abs(ax.error_max));
-  // Saturation reached somewhere between 1/500 and 100 times the error range.
-  const double log_lo = std::log(0.5 / (100 * range)), log_hi = std::log(0.5 / (0.002 * range));
-  const int bins = options.value_bins;
-
+  const int B = options.value_nodes, K = options.error_knots;
   PlaneFit fit;
   fit.parameter = cells.parameter;
-  fit.bin_centres = Linspace(ax.value_min + 0.5 * (ax.value_max - ax.value_min) / bins,
-                             ax.value_max - 0.5 * (ax.value_max - ax.value_min) / bins, bins);
-  fit.slope.assign(bins, {kNaN, kNaN});
-  fit.answers.assign(bins, {0.0, 0.0});
-  std::vector<int> active;
-  for (int slot = 0; slot < 2 * bins; ++slot) {
-    fit.answers[slot / 2][slot % 2] = cells.sides[slot].n_total;
-    if (fit.answers[slot / 2][slot % 2] >= options.min_side_answers) active.push_back(slot);
-  }
-  auto total_ll = [&](double lapse) {
-    double ll = 0;
-    for (int slot : active) ll += SideLogLikelihood(cells.sides[slot], fit.slope[slot / 2][slot % 2], lapse, cells.sorted);
-    return ll;
-  };
-  double lapse = options.fit_lapse ? 0.02 : 0.0;
-  for (int round = 0; round < (options.fit_lapse ? options.rounds : 1); ++round) {
-    for (int slot : active) fit.slope[slot / 2][slot % 2] = FitSlope(cells.sides[slot], lapse, log_lo, log_hi, cells.sorted);
-    if (!options.fit_lapse || active.empty()) break;
-    const double previous = lapse;
-    lapse = GoldenMax(total_ll, 0.0, options.max_lapse, 20);
-    if (std::abs(lapse - previous) < 1e-4) break;
-  }
   fit.lapse = lapse;
-  fit.log_likelihood = total_ll(lapse);
+  fit.value_nodes = Linspace(ax.value_min, ax.value_max, B);
+  fit.answers.assign(B, {0.0, 0.0});
+  for (int side = 0; side < 2; ++side) {
+    const SideCells& c = cells.sides[side];
+    for (int k = 1; k <= K; ++k) fit.knot_errors[side].push_back(SideRange(ax, side) * k / K);
+    for (size_t f = 0; f < c.n.size(); ++f)
+      if (c.n[f] > 0) {
+        const double v = c.value_sum[f] / c.n[f];
+        const int node = static_cast<int>(std::lround((v - ax.value_min) / (ax.value_max - ax.value_min) * (B - 1)));
+        fit.answers[std::clamp(node, 0, B - 1)][side] += c.n[f];
+      }
+    fit.defined[side] = c.n_total >= options.min_side_answers;
+    fit.knots[side].assign(B, std::vector<double>(K));
+    if (!fit.defined[side]) continue;
+    const bool warm = start && start->defined[side] && static_cast<int>(start->knots[side].size()) == B;
+    for (int b = 0; b < B; ++b)
+      for (int k = 0; k < K; ++k) fit.knots[side][b][k] = warm ? start->knots[side][b][k] : 0.5 + 0.45 * (k + 1) / K;
+    const SideProblem problem(c, fit.value_nodes, fit.knot_errors[side], lapse, options);
+    // A warm start is close: fewer sweeps and a coarser search per knot (the bootstrap's cost).
+    problem.Optimise(fit.knots[side], warm ? options.warm_sweeps : options.sweeps, warm ? 10 : 16);
+    fit.log_likelihood += problem.CellsLogLikelihood(fit.knots[side], nullptr);
+  }
   return fit;
 }
 
