@@ -6,7 +6,7 @@ add_dependencies(test_cli percal)
 
 # percal loads no OpenImageIO (start-up, docs/startup.md), and hands image commands to percal-image.
 add_test(NAME cli_startup COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/startup_test.sh $<TARGET_FILE:percal>)
-set_tests_properties(cli_startup PROPERTIES LABELS cli TIMEOUT 120)
+set_tests_properties(cli_startup PROPERTIES LABELS "cli;fast" TIMEOUT 120)
 
 # The main job end to end: percal run on a tiny study file, Blender renders, a browser
 # participant, simulated participants over HTTP, analyze, score.
