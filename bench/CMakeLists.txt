@@ -9,6 +9,10 @@ target_compile_definitions(bench_crop PRIVATE PERCAL_BENCH_DIR="${CMAKE_CURRENT_
 # Blender render cost per stimulus pair at equal noise: naive vs percal's path.
 add_executable(bench_render bench_render.cc)
 target_link_libraries(bench_render PRIVATE percal_stimuli)
+# Quality figures of default stimuli: 8 CC0 panoramas x 7 objects, percal's display transform vs the old map.
+add_executable(bench_stimulus_quality bench_stimulus_quality.cc)
+target_link_libraries(bench_stimulus_quality PRIVATE percal_stimuli)
+target_compile_definitions(bench_stimulus_quality PRIVATE PERCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # bench_server: 500 concurrent participants against the study server (per-answer commits vs group commit).
 # It reuses the tests' synthetic stimulus sets, so it needs PERCAL_BUILD_TESTS.

@@ -15,6 +15,7 @@ int RunScore(int argc, char** argv);
 int RunDesign(int argc, char** argv);
 int RunRender(int argc, char** argv);
 int RunMergeSets(int argc, char** argv);
+int RunCheckSet(int argc, char** argv);
 int RunCrop(int argc, char** argv);
 int RunDataset(int argc, char** argv);
 int RunUndistort(int argc, char** argv);

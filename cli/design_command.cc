@@ -22,6 +22,8 @@ int RunDesign(int argc, char** argv) {
   auto* height = app.add_option("--height", c.height, "image height (px)");
   auto* panoramas = app.add_option("--panoramas", c.panoramas, "panorama list file: PATH TYPE [indoor|outdoor] [TAG...] per line");
   auto* points = app.add_option("--points", c.points, "points file (percal-points JSON) with manual insertion points");
+  auto* ground_picks = app.add_option("--ground-picks", c.ground_picks,
+                                      "ground picks file (percal pick --panoramas): cameras are sampled to see a picked ground spot");
   auto* size_min = app.add_option("--size-min", c.size_min, "smallest object height, fraction of the image height");
   auto* size_max = app.add_option("--size-max", c.size_max, "largest object height, fraction of the image height");
   auto* sentinels = app.add_option("--sentinels", c.sentinel_fraction, "share of sentinel pairs");
@@ -42,6 +44,7 @@ int RunDesign(int argc, char** argv) {
     if (*height) base.height = c.height;
     if (*panoramas) base.panoramas = c.panoramas;
     if (*points) base.points = c.points;
+    if (*ground_picks) base.ground_picks = c.ground_picks;
     if (*size_min) base.size_min = c.size_min;
     if (*size_max) base.size_max = c.size_max;
     if (*sentinels) base.sentinel_fraction = c.sentinel_fraction;
@@ -68,7 +71,16 @@ int RunDesign(int argc, char** argv) {
     stimuli::SaveDesign(d, out);
     int sentinel_count = 0;
     for (const auto& p : d.pairs) sentinel_count += p.kind == "sentinel";
-    std::cout << "wrote " << out << ": " << d.pairs.size() << " pairs (" << sentinel_count << " sentinels)\n";
+    int on_picks = 0;
+    for (const auto& p : d.pairs) on_picks += p.ground_pick >= 0;
+    std::cout << "wrote " << out << ": " << d.pairs.size() << " pairs (" << sentinel_count << " sentinels), " << on_picks
+              << " on picked ground\n";
+    const int automatic = int(d.pairs.size()) - on_picks;
+    if (automatic > 0 && base.points.empty())
+      std::cout << "note: " << automatic << " pairs use automatic insertion points. An automatic point only knows that its pixel "
+                << "looks down at the ground plane between distance_min and distance_max; it cannot know whether the panorama "
+                << "shows floor there or a wall, door or tree trunk. Mark ground spots with `percal pick --panoramas DIR` and "
+                << "pass them with --ground-picks.\n";
   });
 }
 

@@ -23,6 +23,7 @@ const Command kCommands[] = {
     {"design", percal::cli::RunDesign, "draw a study design (exp1, exp2, exp2a, sentinels)"},
     {"render", percal::cli::RunRender, "render a design into a stimulus set with Blender Cycles"},
     {"merge-sets", percal::cli::RunMergeSets, "merge stimulus sets (e.g. shards) into one"},
+    {"check-set", percal::cli::RunCheckSet, "list the stimuli of a set that miss the quality thresholds, and why"},
     {"slurm", percal::cli::RunSlurm, "render a design as a Slurm array job (submit, resubmit, status, merge)"},
     {"pick", percal::cli::RunPick, "click insertion points on background crops in the browser"},
     {"serve", percal::cli::RunServe, "run the 2AFC study server on a stimulus set"},

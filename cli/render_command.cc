@@ -1,4 +1,5 @@
-// percal render: renders a design into a stimulus set; percal merge-sets: combines sets.
+// percal render: renders a design into a stimulus set; percal check-set: lists its failing
+// stimuli (exit 1 when any); percal merge-sets: combines sets.
 #include <iostream>
 
 #include "cli/commands.h"
@@ -29,6 +30,14 @@ int RunRender(int argc, char** argv) {
   app.add_option("--timeout", o.blender.job_timeout_s, "seconds one job may take before Blender is killed and retried")->capture_default_str();
   app.add_option("--retries", o.blender.retries, "extra attempts after a crash or time-out")->capture_default_str();
   app.add_option("--blender", o.blender.blender, "Blender executable (default $PERCAL_BLENDER or blender)");
+  std::string tonemap = "filmic", exposure = "auto";
+  app.add_option("--tonemap", tonemap,
+                 "tone curve: filmic (Blender's Filmic view through OpenColorIO: highlights roll off) or clip (exposure, clip, sRGB)")
+      ->capture_default_str();
+  app.add_option("--exposure", exposure,
+                 "auto (from the composite: neither object nor background clips), background (the background's log-average to 0.18, "
+                 "the old rule) or a fixed exposure in stops (EV)")
+      ->capture_default_str();
   app.add_flag("--resume", o.resume, "continue an interrupted set: finished pairs are skipped");
   app.add_flag("!--no-progress", o.progress, "no progress bar");
   return RunCli(app, argc, argv, [&] {
@@ -41,13 +50,56 @@ int RunRender(int argc, char** argv) {
       throw UsageError("--shard must look like K/N, e.g. 2/8");
     }
     if (samples) o.samples = samples;
+    const auto curve = stimuli::ParseToneCurve(tonemap);
+    if (!curve) throw UsageError("--tonemap must be filmic or clip, not '" + tonemap + "'");
+    const auto rule = stimuli::ParseExposureRule(exposure);
+    if (!rule) throw UsageError("--exposure must be auto, background or a number of stops, not '" + exposure + "'");
+    o.tone_curve = *curve, o.exposure = *rule;
     const stimuli::Design design = stimuli::LoadDesign(design_path);
     const auto report = stimuli::RenderStimulusSet(design, o);
     std::cout << "rendered " << report.rendered << ", skipped " << report.skipped << " finished, failed " << report.failures.size()
               << " of " << report.total << " pairs -> " << o.out_dir << "\n";
+    std::cout << stimuli::FormatSetQuality(report.quality, 20);
+    if (!report.quality.problems.empty())
+      std::cout << report.quality.problems.size() << " images miss a quality threshold: percal check-set " << o.out_dir
+                << " lists them; contact_sheet.jpg shows the set\n";
     for (const auto& [id, reason] : report.failures) std::cerr << "failed: " << id << ": " << reason << "\n";
     if (!report.failures.empty()) throw std::runtime_error(std::to_string(report.failures.size()) + " pairs failed (listed in failures.jsonl)");
   });
+}
+
+int RunCheckSet(int argc, char** argv) {
+  CLI::App app{"List the stimuli of a set that miss the quality thresholds (clipping, flat shading, noise, speckle) and why",
+               "check-set"};
+  std::string set;
+  stimuli::QualityThresholds t;
+  app.add_option("set", set, "stimulus set folder (percal render)")->required();
+  app.add_option("--max-object-clipped", t.max_object_clipped, "largest share of clipped object pixels")->capture_default_str();
+  app.add_option("--min-shading-range", t.min_shading_range, "smallest 5th-95th percentile range of the object's luma")
+      ->capture_default_str();
+  app.add_option("--max-background-clipped", t.max_background_clipped, "largest share of clipped background pixels")
+      ->capture_default_str();
+  app.add_option("--max-noise", t.max_noise_rms, "largest noise on object and shadow, 8-bit levels RMS")->capture_default_str();
+  app.add_option("--max-speckle", t.max_speckle, "largest share of object and shadow pixels off by > 16 levels")->capture_default_str();
+  app.add_option("--min-object-pixels", t.min_object_pixels, "smallest object, pixels")->capture_default_str();
+  int failing = 0;
+  const int rc = RunCli(app, argc, argv, [&] {
+    std::vector<nlohmann::json> manifest;
+    try {
+      manifest = stimuli::ReadManifest(set);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+    const auto q = stimuli::SummarizeSetQuality(manifest, t);
+    std::cout << stimuli::FormatSetQuality(q, 1 << 30);
+    if (!q.problems.empty()) {
+      std::cout << q.problems.size() << " of " << 2 * manifest.size() << " images fail\n";
+      failing = 1;
+      return;
+    }
+    std::cout << "all " << 2 * manifest.size() << " images pass\n";
+  });
+  return rc ? rc : failing;  // 1: some images fail
 }
 
 int RunMergeSets(int argc, char** argv) {

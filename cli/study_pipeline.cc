@@ -7,6 +7,7 @@
 #include <chrono>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <iostream>
 #include <random>
 #include <sstream>
@@ -64,20 +65,31 @@ std::vector<Stage> PlanBuildStages(const StudyFile& study) {
 
   nlohmann::json design = study.design;
   design["panoramas"] = (w / "panoramas.txt").string();
+  // Ground picks (stimuli/ground_picks.h) resolve against the study file; their content is part
+  // of the design's fingerprint.
+  std::string picks_text;
+  if (design.contains("ground_picks") && design["ground_picks"].is_string() && !design["ground_picks"].get<std::string>().empty()) {
+    fs::path picks = design["ground_picks"].get<std::string>();
+    if (picks.is_relative()) picks = study.path.parent_path() / picks;
+    std::ifstream in(picks);
+    if (!in) throw std::invalid_argument(study.path.string() + ": design.ground_picks names " + picks.string() + ", which cannot be read");
+    picks_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    design["ground_picks"] = fs::absolute(picks).lexically_normal().string();
+  }
   WriteAtomically(w / "config" / "design.json", design.dump(2) + "\n");
 
   std::vector<Stage> stages;
   stages.push_back({"design",
                     {"design", "--config", (w / "config" / "design.json").string(), "--out", (w / "design.json").string()},
                     w / "design.json",
-                    Fingerprint(design.dump() + list.str())});
+                    Fingerprint(design.dump() + list.str() + picks_text)});
 
   const nlohmann::json& r = study.render;
   std::vector<std::string> render = {"render", (w / "design.json").string(), "--out", (w / "stimuli").string(), "--resume"};
   static const std::pair<const char*, const char*> kRenderOptions[] = {
       {"workers", "--workers"}, {"samples", "--samples"}, {"base_samples", "--base-samples"},
       {"base_scale", "--base-scale"},
-      {"adaptive_threshold", "--adaptive-threshold"},
+      {"adaptive_threshold", "--adaptive-threshold"}, {"tonemap", "--tonemap"}, {"exposure", "--exposure"},
       {"timeout_s", "--timeout"}, {"retries", "--retries"}, {"blender", "--blender"}};
   for (const auto& [key, flag] : kRenderOptions) {
     if (!r.contains(key)) continue;

@@ -2,7 +2,10 @@
 
 Every object comes out normalized: upright along +z, base at z = 0, centred on the z axis
 (bounding-box centre in x, y), height 1. The job scales it to metres. Materials are plain
-and neutral (participants are told to ignore colour and texture).
+and neutral (participants are told to ignore colour and texture), with the albedos of real things: a grey
+paint of 0.45 (between concrete, ~0.35, and white-ish plastic, ~0.6), a lighter 0.55 for the
+rocket's plastic, and aluminium's ~0.7 reflectance for the barrel. A white 0.8 would sit at the
+top of the display range wherever the sun hits it.
 """
 import math
 import os
@@ -10,6 +13,9 @@ import os
 import bmesh
 import bpy
 from mathutils import Matrix, Vector
+
+GREY = (0.45, 0.45, 0.45)
+LIGHT_GREY = (0.55, 0.55, 0.55)
 
 BUILTIN = ("sphere", "cone", "square_prism", "toy_rocket", "metal_barrel", "lattice_tower")
 
@@ -70,7 +76,7 @@ def _beam(bm, p0, p1, thickness):
 
 
 def build_builtin(name):
-    grey = _material("percal_grey", (0.6, 0.6, 0.6))
+    grey = _material("percal_grey", GREY)
     bm = bmesh.new()
     if name == "sphere":
         bmesh.ops.create_uvsphere(bm, u_segments=48, v_segments=24, radius=0.5)
@@ -99,7 +105,7 @@ def build_builtin(name):
             a = math.pi / 2 * k
             _box(bm, (0.0, 0.0, 0.0), (0.3, 0.02, 0.25),
                  Matrix.Rotation(a, 4, "Z") @ Matrix.Translation((0.15, 0, 0.125)))
-        return _object_from_bmesh(name, bm, _material("percal_light_grey", (0.75, 0.75, 0.75), roughness=0.4), smooth=False)
+        return _object_from_bmesh(name, bm, _material("percal_light_grey", LIGHT_GREY, roughness=0.4), smooth=False)
     if name == "lattice_tower":
         # Four tapering legs joined by cross braces, a spire on top (an Eiffel-like lattice).
         def half_width(z):
@@ -155,7 +161,7 @@ def import_mesh(path):
         if o not in before:
             bpy.data.objects.remove(o)
     has_materials = any(len(m.materials) for m in meshes)
-    obj = _object_from_bmesh(os.path.basename(path), bm, _material("percal_grey", (0.6, 0.6, 0.6)))
+    obj = _object_from_bmesh(os.path.basename(path), bm, _material("percal_grey", GREY))
     if not has_materials:
         for p in obj.data.polygons:
             p.material_index = 0

@@ -247,6 +247,9 @@ def render_job(cache, job, timer):
     scene.cycles.seed = int(job.get("seed", 0))
     scene.cycles.use_animated_seed = False
     scene.cycles.max_bounces = int(job.get("max_bounces", 8))
+    # Radiance clamps per sample (0: off); percal sends them relative to the panorama's mean.
+    scene.cycles.sample_clamp_direct = float(job.get("clamp_direct", 0.0))
+    scene.cycles.sample_clamp_indirect = float(job.get("clamp_indirect", 10.0))
     scene.cycles.caustics_reflective = False
     scene.cycles.caustics_refractive = False
     threads = int(job.get("threads", 0))

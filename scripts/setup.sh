@@ -9,7 +9,7 @@ debian_packages=(
   libopenimageio-dev openimageio-tools libopenexr-dev libeigen3-dev
   libsqlite3-dev sqlite3 libcpp-httplib-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev libssl-dev zlib1g-dev
-  blender blender-data
+  blender blender-data fonts-dejavu-core
   chromium
   python3 python3-numpy python3-matplotlib python3-dev pybind11-dev python3-pybind11
   libqhull-dev python3-scipy

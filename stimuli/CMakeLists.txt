@@ -18,7 +18,12 @@ add_library(percal_stimuli
   lens_warp.cc
   align.cc
   composite.cc
+  display_transform.cc
+  stimulus_quality.cc
+  set_quality.cc
+  contact_sheet.cc
   camera_json.cc
+  ground_picks.cc
   design.cc
   atomic_file.cc
   stimulus_set.cc)

@@ -13,6 +13,7 @@
 #include "camera/reference_convention.h"
 #include "stimuli/atomic_file.h"
 #include "stimuli/camera_json.h"
+#include "stimuli/ground_picks.h"
 #include "stimuli/render_job.h"
 
 namespace percal::stimuli {
@@ -132,7 +133,7 @@ DesignConfig DesignConfig::FromJson(const json& j) {
     }
   };
   get("experiment", c.experiment), get("pairs", c.pairs), get("seed", c.seed), get("width", c.width), get("height", c.height);
-  get("panoramas", c.panoramas), get("points", c.points), get("size_min", c.size_min), get("size_max", c.size_max);
+  get("panoramas", c.panoramas), get("points", c.points), get("ground_picks", c.ground_picks), get("size_min", c.size_min), get("size_max", c.size_max);
   get("sentinel_fraction", c.sentinel_fraction), get("multi_fraction", c.multi_fraction);
   get("pitch_delta_min", c.pitch_delta_min), get("pitch_delta_max", c.pitch_delta_max);
   get("roll_delta_min", c.roll_delta_min), get("roll_delta_max", c.roll_delta_max);
@@ -156,7 +157,7 @@ json DesignConfig::ToJson() const {
   json objs = json::array();
   for (const auto& o : objects) objs.push_back({{"name", o.name}, {"mesh", o.mesh}, {"weight", o.weight}});
   return {{"experiment", experiment}, {"pairs", pairs}, {"seed", seed}, {"width", width}, {"height", height},
-          {"panoramas", panoramas}, {"points", points}, {"objects", objs}, {"size_min", size_min}, {"size_max", size_max},
+          {"panoramas", panoramas}, {"points", points}, {"ground_picks", ground_picks}, {"objects", objs}, {"size_min", size_min}, {"size_max", size_max},
           {"sentinel_fraction", sentinel_fraction}, {"multi_fraction", multi_fraction},
           {"pitch_delta_min", pitch_delta_min}, {"pitch_delta_max", pitch_delta_max},
           {"roll_delta_min", roll_delta_min}, {"roll_delta_max", roll_delta_max},
@@ -210,7 +211,7 @@ json DesignPair::ToJson() const {
           {"object", {{"name", object.name}, {"mesh", object.mesh}, {"rotation_deg", rotation_deg}}},
           {"insertion_pixel", {insertion_pixel.x(), insertion_pixel.y()}}, {"object_height_fraction", height_fraction},
           {"sentinel", sentinel.empty() ? json(nullptr) : json(sentinel)}, {"sentinel_amount", sentinel_amount},
-          {"render_seed", render_seed}};
+          {"render_seed", render_seed}, {"ground_pick", ground_pick >= 0 ? json(ground_pick) : json(nullptr)}};
 }
 
 DesignPair DesignPair::FromJson(const json& j) {
@@ -231,6 +232,7 @@ DesignPair DesignPair::FromJson(const json& j) {
     p.sentinel = j.at("sentinel").is_null() ? "" : j.at("sentinel").get<std::string>();
     p.sentinel_amount = j.value("sentinel_amount", 0.0);
     p.render_seed = j.value("render_seed", 0u);
+    if (j.contains("ground_pick") && j["ground_pick"].is_number_integer()) p.ground_pick = j["ground_pick"];
     return p;
   } catch (const json::exception& e) {
     throw std::invalid_argument(std::string("design pair ") + j.value("id", "?") + ": " + e.what());
@@ -306,6 +308,7 @@ class Drawer {
       throw std::invalid_argument(c.experiment == "exp2" ? "exp2 needs panoramas typed 'urban' in the list"
                                                           : "no panorama of a usable scene type for " + c.experiment);
     if (!c.points.empty()) points_ = LoadPointsFile(c.points);
+    if (!c.ground_picks.empty()) ground_picks_ = LoadGroundPicks(c.ground_picks);
     objects_ = c.objects;
     if (c.experiment != "exp1") objects_ = {{"square_prism", "", 1.0}};
   }
@@ -373,6 +376,53 @@ class Drawer {
     return p.Check().empty();
   }
 
+  const std::vector<GroundPick>* PicksOf(const PanoramaEntry& e) const {
+    const auto it = ground_picks_.find(fs::path(e.path).filename().string());
+    return it == ground_picks_.end() || it->second.empty() ? nullptr : &it->second;
+  }
+
+  // A ground-truth camera that sees a point of one of the panorama's picked ground spots, the
+  // point's pixel and the pick's index; false when 200 tries find none (the caller redraws).
+  // The point is uniform over the spot's directions; the camera is the sampler's (pitch, roll,
+  // FoV) turned about world up so the point lands at a uniform horizontal position (outside
+  // exp2's centre band); the object's footprint must lie inside the spot.
+  bool DrawOnGroundPick(const std::vector<GroundPick>& picks, int index, const WeightedObject& object, double fraction,
+                        DesignPair& p) {
+    const double xi_lo = c_.experiment == "exp2" ? 0.5 - c_.exp2_center_exclusion / 2 : 0.5;
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      const int k = std::uniform_int_distribution<int>(0, int(picks.size()) - 1)(rng_);
+      const GroundPick& pick = picks[k];
+      const double r = Deg2Rad(pick.radius_deg), lat0 = Deg2Rad(pick.lat_deg), lon0 = Deg2Rad(pick.lon_deg);
+      const double lat = lat0 + Uniform(rng_, -r, r), lon = lon0 + Uniform(rng_, -r, r) / std::max(0.05, std::cos(lat0));
+      const Eigen::Vector3d dir = DirectionOfLonLat(lon, lat);
+      if (dir.z() > -1e-3) continue;
+      const Eigen::Vector3d ground = Eigen::Vector3d(0, 0, camera::kDefaultCameraHeight) + camera::kDefaultCameraHeight / -dir.z() * dir;
+      if (AngleFromPick(pick, ground, camera::kDefaultCameraHeight) > r) continue;
+      Camera cam = SampleGt(index);
+      double u = Uniform(rng_, c_.margin, 1 - c_.margin);
+      if (c_.experiment == "exp2" && std::abs(u - 0.5) < 0.5 - xi_lo) continue;
+      // Turn the camera about world up so the point's azimuth is that of the pixel at u of the
+      // width on the centre row (the point then lands near that column; projected below).
+      cam.yaw = 0;
+      const Eigen::Vector3d target = camera::WorldFromCamRotation(cam) * camera::Unproject(cam, Vector2d(u * cam.width, cam.cy()));
+      cam.yaw = std::atan2(ground.x(), ground.y()) - std::atan2(target.x(), target.y());
+      const auto pixel = camera::ProjectWorld(cam, ground);
+      if (!pixel || pixel->x() < 0 || pixel->x() > cam.width || pixel->y() < 0 || pixel->y() > cam.height) continue;
+      if (!InsertionValid(cam, *pixel, fraction, 0, 1e9, c_.margin)) continue;
+      const double h = HeightForImageFraction(cam, ground, fraction);
+      const double foot = FootprintRadius(ObjectSpec{object.name, object.mesh}) * h;
+      bool inside = true;
+      for (int a = 0; a < 8 && inside; ++a) {
+        const double t = camera::kPi * a / 4;
+        inside = AngleFromPick(pick, ground + foot * Eigen::Vector3d(std::cos(t), std::sin(t), 0), camera::kDefaultCameraHeight) <= r;
+      }
+      if (!inside) continue;
+      p.gt = cam, p.insertion_pixel = *pixel, p.ground_pick = k;
+      return true;
+    }
+    return false;
+  }
+
   Vector2d SampleInsertion(const Camera& cam) {
     const double x_lo = c_.experiment == "exp2" ? 0.5 - c_.exp2_center_exclusion / 2 : 0.5;
     while (true) {
@@ -410,13 +460,19 @@ class Drawer {
           if (it == panoramas_.end()) throw std::invalid_argument("points file names panorama '" + pick->panorama + "', which is not in the list (or has the wrong scene type)");
           p.panorama = *it;
         }
-        p.gt = pick && pick->camera ? *pick->camera : SampleGt(i);
-        if (pick && pick->camera && (p.gt.width != c_.width || p.gt.height != c_.height))
-          throw std::invalid_argument("a point's camera is " + std::to_string(p.gt.width) + "x" + std::to_string(p.gt.height) + ", the design is " +
-                                      std::to_string(c_.width) + "x" + std::to_string(c_.height));
         p.height_fraction = Uniform(rng_, c_.size_min, c_.size_max);
-        p.insertion_pixel = pick ? Vector2d(pick->x * c_.width, pick->y * c_.height)
-                                 : (c_.experiment == "exp2a" ? Vector2d(0.1 * c_.width, Uniform(rng_, 0, c_.height)) : SampleInsertion(p.gt));
+        const std::vector<GroundPick>* ground_picks = pick ? nullptr : PicksOf(p.panorama);
+        if (ground_picks) {
+          if (!DrawOnGroundPick(*ground_picks, i, p.object, p.height_fraction, p)) continue;
+          if (c_.experiment == "exp2a") p.insertion_pixel.x() = 0.1 * c_.width;  // the sweep starts at the left
+        } else {
+          p.gt = pick && pick->camera ? *pick->camera : SampleGt(i);
+          if (pick && pick->camera && (p.gt.width != c_.width || p.gt.height != c_.height))
+            throw std::invalid_argument("a point's camera is " + std::to_string(p.gt.width) + "x" + std::to_string(p.gt.height) +
+                                        ", the design is " + std::to_string(c_.width) + "x" + std::to_string(c_.height));
+          p.insertion_pixel = pick ? Vector2d(pick->x * c_.width, pick->y * c_.height)
+                                   : (c_.experiment == "exp2a" ? Vector2d(0.1 * c_.width, Uniform(rng_, 0, c_.height)) : SampleInsertion(p.gt));
+        }
         p.perturbed = p.gt;
         if (p.kind == "trial" && !Perturb(p.perturbed, p.perturbed_params)) continue;
       }
@@ -426,7 +482,8 @@ class Drawer {
         p.sentinel_amount = p.sentinel == "tilted" ? Uniform(rng_, 35, 60) : Uniform(rng_, 0.3, 0.6);
       }
       // A picked point is the user's choice: only the lens's limits apply to it.
-      const double dmin = points_.empty() ? c_.distance_min : 0, dmax = points_.empty() ? c_.distance_max : 1e9;
+      const bool chosen = !points_.empty() || p.ground_pick >= 0;
+      const double dmin = chosen ? 0 : c_.distance_min, dmax = chosen ? 1e9 : c_.distance_max;
       if (!InsertionValid(p.gt, p.insertion_pixel, p.height_fraction, dmin, dmax, c_.margin)) {
         if (!points_.empty()) throw std::invalid_argument("point for pair " + std::string(id) + " is not on visible ground with room for the object");
         continue;
@@ -442,6 +499,7 @@ class Drawer {
   camera::CropSamplerConfig sampler_;
   std::vector<PanoramaEntry> panoramas_;
   std::vector<PickedPoint> points_;
+  GroundPicks ground_picks_;
   std::vector<WeightedObject> objects_;
 };
 

@@ -24,6 +24,7 @@
 
 #include "camera/camera.h"
 #include "camera/crop_sampler.h"
+#include "stimuli/ground_picks.h"
 
 namespace percal::stimuli {
 
@@ -62,7 +63,12 @@ struct DesignConfig {
   std::uint64_t seed = 1;
   int width = 512, height = 384;
   std::string panoramas;            // panorama list file
-  std::string points;               // optional points file
+  std::string points;               // optional points file (insertion pixels on given crops)
+  // Optional ground picks file (ground_picks.h): pairs on a panorama with picks get a camera
+  // that sees a picked spot; panoramas without picks get automatic points, which are only
+  // "visible ground between distance_min and distance_max" and cannot know what is floor and
+  // what is a wall, door or tree trunk.
+  std::string ground_picks;
   std::vector<WeightedObject> objects;  // default: the study's built-ins, equal weights
   double size_min = 0.10, size_max = 0.85;  // object image height, fraction of the image height
   double sentinel_fraction = 0.1;
@@ -97,6 +103,7 @@ struct DesignPair {
   std::string sentinel;    // "", "tilted" or "floating"
   double sentinel_amount = 0;  // tilt (deg) or lift (fraction of the object height)
   std::uint32_t render_seed = 0;
+  int ground_pick = -1;    // index of the panorama's ground pick the object stands on (-1: none)
 
   nlohmann::json ToJson() const;
   static DesignPair FromJson(const nlohmann::json& j);

@@ -17,10 +17,13 @@
 #include "stimuli/atomic_file.h"
 #include "stimuli/camera_json.h"
 #include "stimuli/composite.h"
+#include "stimuli/contact_sheet.h"
+#include "stimuli/display_transform.h"
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/lens_warp.h"
 #include "stimuli/progress_bar.h"
 #include "stimuli/render_layers.h"
+#include "stimuli/stimulus_quality.h"
 
 namespace percal::stimuli {
 
@@ -87,18 +90,14 @@ bool PairFinished(const fs::path& out, const std::string& id) {
 }
 
 void FinishPair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob& p_job, const fs::path& out, PanoramaCache& panoramas,
-                const std::string& ext) {
-  OIIO::ImageBuf gt = LayersInTargetLens(gt_job);
-  OIIO::ImageBuf pert = LayersInTargetLens(p_job);
-  if (pair.sentinel.empty()) {
-    pert = ApplyAlignment(pert, ComputeAlignment(gt, pert));
-  } else if (MaskBounds(gt).Empty() || MaskBounds(pert).Empty()) {
-    throw std::runtime_error("the object is not visible in the render");
-  }
-  const OIIO::ImageBuf background = panoramas.Get(pair.panorama.path)->RenderCamera(pair.gt);
-  const double exposure = ExposureForBackground(background);
-  const OIIO::ImageBuf gt_image = ToneMapEncode(CompositeLinear(gt, background), exposure);
-  const OIIO::ImageBuf p_image = ToneMapEncode(CompositeLinear(pert, background), exposure);
+                const RenderSetOptions& options) {
+  const std::string& ext = options.image_extension;
+  const ComposedPair c = ComposePair(pair, gt_job, p_job, *panoramas.Get(pair.panorama.path));
+  const OIIO::ImageBuf &gt = c.gt_layers, &pert = c.perturbed_layers;
+  const DisplayTransform transform =
+      ChooseDisplayTransform(options.tone_curve, options.exposure, c.gt_linear, c.perturbed_linear, c.background, &gt, &pert);
+  const OIIO::ImageBuf gt_image = ApplyDisplayTransform(c.gt_linear, transform);
+  const OIIO::ImageBuf p_image = ApplyDisplayTransform(c.perturbed_linear, transform);
   const std::string gt_rel = "images/" + pair.id + "_gt" + ext, p_rel = "images/" + pair.id + "_perturbed" + ext;
   WriteImageAtomically((out / gt_rel).string(), gt_image);
   WriteImageAtomically((out / p_rel).string(), p_image);
@@ -111,7 +110,8 @@ void FinishPair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob
                  {"insertion_pixel", {pair.insertion_pixel.x(), pair.insertion_pixel.y()}},
                  {"object_height_fraction", pair.height_fraction}, {"mean_brightness", MeanBrightness(gt_image)},
                  {"sentinel", pair.sentinel.empty() ? json(nullptr) : json(pair.sentinel)},
-                 {"images", {{"gt", gt_rel}, {"perturbed", p_rel}}}};
+                 {"images", {{"gt", gt_rel}, {"perturbed", p_rel}}}, {"display_transform", transform.ToJson()},
+                 {"quality", {{"gt", MeasureQuality(gt_image, gt).ToJson()}, {"perturbed", MeasureQuality(p_image, pert).ToJson()}}}};
   WriteFileAtomically(PairRecordPath(out, pair.id), record.dump() + "\n");
 }
 
@@ -126,6 +126,21 @@ void WriteManifest(const Design& design, const fs::path& out) {
 }
 
 }  // namespace
+
+ComposedPair ComposePair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob& p_job, const EquirectSampler& panorama) {
+  ComposedPair c;
+  c.gt_layers = LayersInTargetLens(gt_job);
+  c.perturbed_layers = LayersInTargetLens(p_job);
+  if (pair.sentinel.empty()) {
+    c.perturbed_layers = ApplyAlignment(c.perturbed_layers, ComputeAlignment(c.gt_layers, c.perturbed_layers));
+  } else if (MaskBounds(c.gt_layers).Empty() || MaskBounds(c.perturbed_layers).Empty()) {
+    throw std::runtime_error("the object is not visible in the render");
+  }
+  c.background = panorama.RenderCamera(pair.gt);
+  c.gt_linear = CompositeLinear(c.gt_layers, c.background);
+  c.perturbed_linear = CompositeLinear(c.perturbed_layers, c.background);
+  return c;
+}
 
 std::pair<RenderJob, RenderJob> JobsForPair(const DesignPair& pair, const RenderSettings& settings) {
   RenderJob gt, p;
@@ -159,6 +174,7 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
   if (settings.base_samples < 0) throw std::invalid_argument("--base-samples must be >= 0");
   if (!IsBaseScale(settings.base_scale)) throw std::invalid_argument("--base-scale must be 1, 2 or 4");
   if (!(settings.adaptive_threshold >= 0)) throw std::invalid_argument("adaptive threshold must be >= 0");
+  if (options.tone_curve == ToneCurve::kFilmic) FilmicConfigPath();  // throws when the OCIO config is missing
   FindBlender(options.blender);  // Blender missing or too old: fail before anything is written
   const fs::path out = fs::absolute(options.out_dir);
 
@@ -229,8 +245,8 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
     std::set<Work*> finished;
     auto finish = [&](Work* work) {
       try {
-        FinishPair(*work->pair, work->gt, work->perturbed, out, panoramas, options.image_extension);
-        RemoveRender(work->gt.output), RemoveRender(work->perturbed.output);
+        FinishPair(*work->pair, work->gt, work->perturbed, out, panoramas, options);
+        if (!options.keep_renders) RemoveRender(work->gt.output), RemoveRender(work->perturbed.output);
         std::lock_guard<std::mutex> lock(mutex);
         ++report.rendered;
       } catch (const std::exception& e) {
@@ -271,6 +287,15 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
   for (auto& t : threads) t.join();
 
   WriteManifest(design, out);
+  const std::vector<json> manifest = ReadManifest(out.string());
+  report.quality = SummarizeSetQuality(manifest);
+  if (!manifest.empty()) {
+    try {
+      WriteContactSheet(out.string(), manifest, (out / "contact_sheet.jpg").string());
+    } catch (const std::exception& e) {
+      std::cerr << "warning: no contact sheet: " << e.what() << "\n";
+    }
+  }
   std::string failures;
   std::sort(report.failures.begin(), report.failures.end());
   for (const auto& [id, reason] : report.failures) failures += json({{"id", id}, {"reason", reason}}).dump() + "\n";

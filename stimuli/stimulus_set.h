@@ -7,6 +7,8 @@
 // SET/pairs/<id>.json exists, and --resume skips finished pairs. manifest.jsonl is rebuilt
 // from the pair records (design order) after every run, so a killed run loses no finished
 // pair. Pairs that still fail after the retries are listed in SET/failures.jsonl and reported.
+// Each record holds the pair's display transform (display_transform.h) and each image's quality
+// figures (stimulus_quality.h); SET/contact_sheet.jpg shows the set (contact_sheet.h).
 //
 // Shards: shard K of N (1-based) takes the design's pairs with index % N == K - 1. Each shard
 // writes a self-contained set; MergeStimulusSets combines them.
@@ -18,7 +20,9 @@
 
 #include "stimuli/blender_driver.h"
 #include "stimuli/design.h"
+#include "stimuli/display_transform.h"
 #include "stimuli/render_job.h"
+#include "stimuli/set_quality.h"
 
 namespace percal::stimuli {
 
@@ -32,11 +36,15 @@ struct RenderSetOptions {
   bool progress = true;            // progress bar with ETA on stderr
   BlenderOptions blender;
   std::string image_extension = ".jpg";
+  ToneCurve tone_curve = ToneCurve::kFilmic;  // display_transform.h
+  ExposureRule exposure;                       // auto
+  bool keep_renders = false;  // leave the Blender renders in SET/.work (bench_stimulus_quality)
 };
 
 struct RenderSetReport {
   int total = 0, skipped = 0, rendered = 0;
   std::vector<std::pair<std::string, std::string>> failures;  // id, reason
+  SetQuality quality;  // of the whole set after this run (set_quality.h); contact_sheet.jpg shows it
 };
 
 // Validates everything first (Blender, panoramas, meshes, cameras, insertion points, output
@@ -45,6 +53,15 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
 
 // The two render jobs of a pair (without output paths).
 std::pair<RenderJob, RenderJob> JobsForPair(const DesignPair& pair, const RenderSettings& settings);
+
+// A pair's renders in the target lens, aligned, and composited on the background crop, in
+// linear light, before the display transform (what `percal render` encodes).
+struct ComposedPair {
+  OIIO::ImageBuf gt_layers, perturbed_layers;  // render_layers.h
+  OIIO::ImageBuf background, gt_linear, perturbed_linear;
+};
+class EquirectSampler;
+ComposedPair ComposePair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob& perturbed_job, const EquirectSampler& panorama);
 
 // Merges stimulus sets (e.g. shards) into `out_dir`: images are hard-linked (or copied) and
 // the manifests concatenated in id order. Throws std::invalid_argument on conflicting ids.

@@ -90,4 +90,80 @@ void PointPicker::Save() {
   std::filesystem::rename(tmp, points_path_);
 }
 
+PanoramaPicker::PanoramaPicker(const std::filesystem::path& previews_dir, const std::vector<std::string>& panoramas,
+                               const std::filesystem::path& picks_path, const std::filesystem::path& web_dir, PickCheck check)
+    : previews_dir_(previews_dir), picks_path_(picks_path), panoramas_(panoramas), check_(std::move(check)) {
+  if (panoramas_.empty()) throw std::invalid_argument("no panoramas to pick on");
+  if (std::filesystem::exists(picks_path)) {
+    std::ifstream in(picks_path);
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw std::invalid_argument("ground picks file '" + picks_path.string() + "' is not valid JSON: " + e.what());
+    }
+    if (!j.is_object() || j.value("format", "") != "percal-ground-picks" || !j.contains("panoramas") || !j["panoramas"].is_object())
+      throw std::invalid_argument("'" + picks_path.string() + "' is not a percal-ground-picks file");
+    picks_ = j["panoramas"];
+  }
+  if (!std::filesystem::is_regular_file(web_dir / "pick_panorama.html")) throw std::invalid_argument("web client not found in " + web_dir.string());
+
+  http_.set_payload_max_length(64 * 1024);
+  http_.set_mount_point("/static", web_dir.string());
+  http_.Get("/", [web_dir](const httplib::Request&, httplib::Response& res) { ReplyFile(res, web_dir, "pick_panorama.html", false); });
+  http_.Get("/api/panoramas", [this](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard lock(mu_);
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& p : panoramas_) out.push_back({{"name", p}, {"picks", picks_.contains(p) ? picks_[p] : nlohmann::json::array()}});
+    ReplyJson(res, 200, out);
+  });
+  http_.Get(R"(/api/panorama/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string name = req.matches[1];
+    if (std::find(panoramas_.begin(), panoramas_.end(), name) == panoramas_.end()) return ReplyJson(res, 404, {{"error", "no such panorama"}});
+    ReplyFile(res, previews_dir_, name + ".jpg", true);
+  });
+  // The whole pick list of one panorama, replacing the old one.
+  http_.Post("/api/picks", [this](const httplib::Request& req, httplib::Response& res) {
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(req.body);
+    } catch (const nlohmann::json::parse_error&) {
+      return ReplyJson(res, 400, {{"error", "malformed JSON body"}});
+    }
+    if (!j.is_object() || !j.contains("panorama") || !j["panorama"].is_string() || !j.contains("picks") || !j["picks"].is_array())
+      return ReplyJson(res, 400, {{"error", "need 'panorama' (string) and 'picks' (list)"}});
+    const std::string name = j["panorama"];
+    if (std::find(panoramas_.begin(), panoramas_.end(), name) == panoramas_.end()) return ReplyJson(res, 404, {{"error", "no such panorama"}});
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& p : j["picks"]) {
+      if (!p.is_object() || !p.contains("lon_deg") || !p.contains("lat_deg") || !p.contains("radius_deg") || !p["lon_deg"].is_number() ||
+          !p["lat_deg"].is_number() || !p["radius_deg"].is_number())
+        return ReplyJson(res, 400, {{"error", "each pick needs numbers lon_deg, lat_deg, radius_deg"}});
+      const nlohmann::json pick = {{"lon_deg", p["lon_deg"]}, {"lat_deg", p["lat_deg"]}, {"radius_deg", p["radius_deg"]}};
+      if (const std::string why = check_(pick); !why.empty()) return ReplyJson(res, 400, {{"error", why}});
+      list.push_back(pick);
+    }
+    std::lock_guard lock(mu_);
+    picks_[name] = list;
+    Save();
+    ReplyJson(res, 200, {{"ok", true}, {"picks", list.size()}});
+  });
+}
+
+int PanoramaPicker::Bind(const std::string& host, int port) {
+  if (port == 0) return http_.bind_to_any_port(host);
+  if (!http_.bind_to_port(host, port)) throw std::runtime_error("cannot bind " + host + ":" + std::to_string(port));
+  return port;
+}
+
+void PanoramaPicker::Save() {
+  const auto tmp = picks_path_.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << nlohmann::json{{"format", "percal-ground-picks"}, {"version", 1}, {"panoramas", picks_}}.dump(1) << "\n";
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+  }
+  std::filesystem::rename(tmp, picks_path_);
+}
+
 }  // namespace percal::study_server

@@ -101,6 +101,7 @@ StudyConfig StudyConfig::FromJson(const nlohmann::json& j) {
       .Field("block_mobile", c.block_mobile)
       .Field("retry_initial_ms", c.retry_initial_ms)
       .Field("retry_max_ms", c.retry_max_ms)
+      .Field("max_image_scale", c.max_image_scale)
       .Done();
   SectionReader(j, "recruitment")
       .Field("prolific_completion_url", c.prolific_completion_url)
@@ -162,6 +163,7 @@ std::string StudyConfig::Check() const {
   if (max_body_bytes < 256) return "server.max_body_bytes must be >= 256";
   if (rate_ip_per_second < 0 || rate_participant_per_second < 0 || rate_ip_burst < 0 || rate_participant_burst < 0)
     return "server.rate_* must be >= 0 (0 disables)";
+  if (!(max_image_scale >= 1 && max_image_scale <= 4)) return "client.max_image_scale must be in [1, 4]";
   for (const auto& p : mturk_submit_prefixes)
     if (p.rfind("https://", 0) != 0 && p.rfind("http://", 0) != 0) return "recruitment.mturk_submit_prefixes must be http(s) URLs";
   return "";
@@ -174,6 +176,7 @@ nlohmann::json StudyConfig::PublicJson() const {
           {"block_mobile", block_mobile},
           {"retry_initial_ms", retry_initial_ms},
           {"retry_max_ms", retry_max_ms},
+          {"max_image_scale", max_image_scale},
           {"pairs_per_hit", pairs_per_hit}};
 }
 

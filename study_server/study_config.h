@@ -37,6 +37,9 @@ struct StudyConfig {
   bool block_mobile = true;
   int retry_initial_ms = 300;
   int retry_max_ms = 5000;
+  // Images show at their native size (CSS pixels) times at most this; smaller only when the
+  // window is too narrow for two side by side. 1: never scaled up.
+  double max_image_scale = 1.0;
 
   // recruitment
   std::string prolific_completion_url = "https://app.prolific.com/submissions/complete";

@@ -149,7 +149,11 @@
     const total = items.length * 2;
     const one = (url) => new Promise((ok, fail) => {
       const img = new Image();
-      img.onload = () => { loaded++; $('loading-progress').value = loaded / total; ok(img); };
+      img.onload = () => {
+        // Native size (CSS pixels), never more than max_image_scale times it; CSS shrinks it to fit.
+        img.style.width = (img.naturalWidth * (config.max_image_scale || 1)) + 'px';
+        loaded++; $('loading-progress').value = loaded / total; ok(img);
+      };
       img.onerror = () => fail(url);
       img.src = url;
       img.alt = '';

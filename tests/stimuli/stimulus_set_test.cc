@@ -12,6 +12,9 @@
 #include <thread>
 
 #include "insertion_test_util.h"
+#include "stimuli/equirect_sampler.h"
+#include "stimuli/stimulus_quality.h"
+#include "synthetic_panorama.h"
 
 namespace percal::stimuli {
 namespace {
@@ -81,8 +84,20 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
     EXPECT_GT(same, 0.5 * 96 * 72) << m["id"];
     EXPECT_LT(same, 96 * 72) << m["id"] << ": the two images are identical";
     EXPECT_GT(m["mean_brightness"].get<double>(), 0.02);
+    // One display transform for the pair, quality figures per image (display_transform.h,
+    // stimulus_quality.h) that match the image written.
+    EXPECT_EQ(m["display_transform"]["curve"], "filmic");
+    EXPECT_EQ(m["display_transform"]["rule"], "auto");
+    for (const char* key : {"gt", "perturbed"}) {
+      const QualityFigures q = QualityFigures::FromJson(m.at("quality").at(key));
+      EXPECT_GT(q.object_pixels, 30) << m["id"] << " " << key;
+      EXPECT_GE(q.shading_range, 0) << m["id"];
+      EXPECT_LE(q.object_clipped, 1) << m["id"];
+    }
   }
   EXPECT_TRUE(has_sentinel);
+  EXPECT_TRUE(fs::is_regular_file(dir / "set" / "contact_sheet.jpg"));
+  EXPECT_EQ(SummarizeSetQuality(manifest).images, 8);
   // Shards are self-contained and merge back into the whole.
   RenderSetOptions s1 = TinyOptions(dir / "shard1"), s2 = TinyOptions(dir / "shard2");
   s1.shard = 1, s1.shard_count = 2, s2.shard = 2, s2.shard_count = 2;
@@ -92,6 +107,48 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
   EXPECT_EQ(RenderStimulusSet(small, s2).rendered, 1);
   EXPECT_EQ(MergeStimulusSets({(dir / "shard1").string(), (dir / "shard2").string()}, (dir / "merged").string()), 2);
   EXPECT_EQ(ReadManifest((dir / "merged").string()).size(), 2u);
+}
+
+// A synthetic panorama with a strong sun (40x the sky's irradiance at 45 deg elevation) over a
+// grey sphere: the map before issue 13 (clip, exposure from the background) blows the object
+// out, percal's Filmic with auto exposure keeps it unclipped and shaded. One render pair, both
+// encodings (ComposePair).
+TEST(StimulusSet, StrongSunClipsTheObjectOnlyUnderTheOldMap) {
+  const auto dir = testing::TempDir("sun");
+  const int pw = 256, ph = 128;
+  const Eigen::Vector3d sun_dir = Eigen::Vector3d(0.5, 0.5, std::sqrt(0.5)).normalized();  // 45 deg up
+  const double cos_radius = std::cos(camera::Deg2Rad(4.0));
+  const double sun_solid_angle = 2 * camera::kPi * (1 - cos_radius);
+  const float sky = 0.3f, ground = 0.2f, sun_radiance = float(40 * camera::kPi * sky / sun_solid_angle);
+  OIIO::ImageBuf pano = testing::MakeImage(pw, ph, 3, [&](int i, int j, int) {
+    const Eigen::Vector3d d = testing::TexelDirection(i, j, pw, ph);
+    if (d.dot(sun_dir) >= cos_radius) return sun_radiance;
+    return d.z() > 0 ? sky : ground;
+  });
+  ASSERT_TRUE(pano.write((dir / "sun.exr").string()));
+  std::ofstream((dir / "panoramas.txt").string()) << (dir / "sun.exr").string() << " nature outdoor\n";
+  DesignConfig c;
+  c.pairs = 1, c.width = 96, c.height = 72, c.seed = 3, c.sentinel_fraction = 0, c.size_min = c.size_max = 0.45;
+  c.objects = {{"sphere", "", 1.0}};
+  c.panoramas = (dir / "panoramas.txt").string();
+  const Design d = MakeDesign(c);
+  RenderSetOptions o = TinyOptions(dir / "set");
+  o.samples = 16;
+  o.keep_renders = true;
+  const RenderSetReport r = RenderStimulusSet(d, o);
+  ASSERT_EQ(r.rendered, 1) << (r.failures.empty() ? "" : r.failures[0].second);
+  auto [gt, pert] = JobsForPair(d.pairs[0], o.settings);
+  gt.output = (dir / "set" / ".work" / (gt.id + ".exr")).string();
+  pert.output = (dir / "set" / ".work" / (pert.id + ".exr")).string();
+  const ComposedPair pair = ComposePair(d.pairs[0], gt, pert, EquirectSampler(LoadPanorama((dir / "sun.exr").string())));
+  const auto old_map = ChooseDisplayTransform(ToneCurve::kClip, {ExposureRule::Kind::kBackground, 0}, pair.gt_linear,
+                                              pair.perturbed_linear, pair.background, &pair.gt_layers, &pair.perturbed_layers);
+  const QualityFigures before = MeasureQuality(ApplyDisplayTransform(pair.gt_linear, old_map), pair.gt_layers);
+  EXPECT_GT(before.object_clipped, 0.2) << "the old map should blow the sunlit side out";
+  const QualityFigures after = QualityFigures::FromJson(ReadManifest((dir / "set").string())[0]["quality"]["gt"]);
+  EXPECT_LE(after.object_clipped, 0.01);
+  EXPECT_GE(after.shading_range, 0.15);
+  EXPECT_GT(after.object_pixels, before.object_pixels / 2);
 }
 
 TEST(StimulusSet, ResumesAfterAKilledRun) {

@@ -1,0 +1,132 @@
+// bench_stimulus_quality: the quality figures (stimuli/stimulus_quality.h) of default stimuli,
+// one exp1 pair for each of the eight CC0 panoramas x seven built-in objects (56 pairs, 112
+// images), rendered once by `percal render`'s path at its defaults with the shipped ground
+// picks, and encoded twice from the same renders: percal's display transform (Filmic, auto
+// exposure: the figures in the set's manifest) and the baseline, the map before issue 13
+// (clip, the background's log-average to 0.18). Prints both distributions against the issue-13
+// targets, the render time and the load average. Not run in CI (about an hour on 2 busy cores).
+//
+//   bench_stimulus_quality [width=512] [height=384] [samples: RenderSettings' default]
+// PERCAL_BENCH_DIR=DIR keeps the set (DIR/new: manifest, images, contact_sheet.jpg, renders in
+// .work) and writes the baseline's images and contact sheet to DIR/old.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "stimuli/atomic_file.h"
+#include "stimuli/contact_sheet.h"
+#include "stimuli/design.h"
+#include "stimuli/equirect_sampler.h"
+#include "stimuli/set_quality.h"
+#include "stimuli/stimulus_set.h"
+
+namespace fs = std::filesystem;
+using namespace percal::stimuli;
+
+namespace {
+
+const char* const kPanoramas[] = {"city", "courtyard", "forest", "interior", "night", "studio", "sunrise", "sunset"};
+const char* const kObjects[] = {"sphere", "cone", "square_prism", "toy_rocket", "metal_barrel", "lattice_tower", "stanford_bunny"};
+
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+void PrintRow(const char* name, const SetQuality& old_q, const SetQuality& new_q, const char* target, double (*get)(const SetQuality&),
+              const char* unit) {
+  std::printf("| %s | %.2f%s | %.2f%s | %s |\n", name, get(old_q), unit, get(new_q), unit, target);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  auto arg = [&](int i, double fallback) { return argc > i ? std::atof(argv[i]) : fallback; };
+  const int width = int(arg(1, 512)), height = int(arg(2, 384));
+  RenderSetOptions o;
+  if (argc > 3) o.samples = int(arg(3, 0));
+  const char* keep = std::getenv("PERCAL_BENCH_DIR");
+  const fs::path dir = keep && *keep ? fs::path(keep) : fs::temp_directory_path() / ("percal_bench_quality_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string world = "/usr/share/blender/datafiles/studiolights/world/";
+  const std::string picks = std::string(PERCAL_SOURCE_DIR) + "/data/ground_picks/blender_cc0_worlds.json";
+
+  Design design;
+  int k = 0;
+  for (const char* pano : kPanoramas)
+    for (const char* object : kObjects) {
+      std::ofstream((dir / "one.txt").string()) << world << pano << ".exr artificial outdoor\n";
+      DesignConfig c;
+      c.pairs = 1, c.width = width, c.height = height, c.seed = 1000 + k++, c.sentinel_fraction = 0;
+      c.panoramas = (dir / "one.txt").string();
+      c.ground_picks = picks;
+      c.objects = {{object, "", 1.0}};
+      Design one = MakeDesign(c);
+      one.pairs[0].id = std::string("q-") + pano + "-" + object;
+      if (design.pairs.empty()) design.config = one.config;
+      design.pairs.push_back(one.pairs[0]);
+    }
+
+  o.out_dir = (dir / "new").string();
+  o.resume = true;
+  o.keep_renders = true;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string load_before = LoadAverage();
+  const RenderSetReport report = RenderStimulusSet(design, o);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (const auto& [id, why] : report.failures) std::cerr << "failed: " << id << ": " << why << "\n";
+
+  // The baseline from the same renders.
+  const fs::path old_dir = dir / "old";
+  fs::create_directories(old_dir / "images");
+  std::vector<nlohmann::json> new_manifest = ReadManifest(o.out_dir), old_manifest;
+  const RenderSettings settings = [&] {
+    RenderSettings s = o.settings;
+    if (o.samples) s.samples = *o.samples;
+    return s;
+  }();
+  for (const auto& pair : design.pairs) {
+    auto [gt, pert] = JobsForPair(pair, settings);
+    gt.output = (fs::path(o.out_dir) / ".work" / (gt.id + ".exr")).string();
+    pert.output = (fs::path(o.out_dir) / ".work" / (pert.id + ".exr")).string();
+    if (!fs::exists(gt.output) || !fs::exists(pert.output)) continue;
+    const EquirectSampler panorama(LoadPanorama(pair.panorama.path));
+    const ComposedPair c = ComposePair(pair, gt, pert, panorama);
+    const DisplayTransform t = ChooseDisplayTransform(ToneCurve::kClip, {ExposureRule::Kind::kBackground, 0}, c.gt_linear,
+                                                      c.perturbed_linear, c.background, &c.gt_layers, &c.perturbed_layers);
+    const OIIO::ImageBuf g = ApplyDisplayTransform(c.gt_linear, t), p = ApplyDisplayTransform(c.perturbed_linear, t);
+    const std::string gr = "images/" + pair.id + "_gt.jpg", pr = "images/" + pair.id + "_perturbed.jpg";
+    WriteImageAtomically((old_dir / gr).string(), g);
+    WriteImageAtomically((old_dir / pr).string(), p);
+    old_manifest.push_back({{"id", pair.id}, {"images", {{"gt", gr}, {"perturbed", pr}}},
+                            {"quality", {{"gt", MeasureQuality(g, c.gt_layers).ToJson()}, {"perturbed", MeasureQuality(p, c.perturbed_layers).ToJson()}}}});
+  }
+  WriteContactSheet(old_dir.string(), old_manifest, (old_dir / "contact_sheet.jpg").string());
+  const SetQuality old_q = SummarizeSetQuality(old_manifest), new_q = SummarizeSetQuality(new_manifest);
+
+  std::printf("bench_stimulus_quality: %zu pairs (8 CC0 panoramas x 7 objects, shipped ground picks), %dx%d, %d samples, "
+              "%zu failed; rendered in %.0f s (%.1f s per pair) at load average %s (before) / %s (after)\n\n",
+              design.pairs.size(), width, height, settings.samples, report.failures.size(), seconds,
+              seconds / std::max<size_t>(1, design.pairs.size() - report.skipped), load_before.c_str(), LoadAverage().c_str());
+  std::printf("| figure over %d images | baseline: clip, background exposure | percal: Filmic, auto exposure | target |\n|---|---:|---:|---|\n",
+              new_q.images);
+  PrintRow("object pixels clipped, median", old_q, new_q, "<= 1 %", [](const SetQuality& q) { return 100 * q.object_clipped_median; }, " %");
+  PrintRow("object pixels clipped, 95th percentile", old_q, new_q, "<= 5 %", [](const SetQuality& q) { return 100 * q.object_clipped_p95; }, " %");
+  PrintRow("images with shading range >= 0.15", old_q, new_q, ">= 95 %", [](const SetQuality& q) { return 100 * q.shading_ok_share; }, " %");
+  PrintRow("background pixels clipped, median", old_q, new_q, "", [](const SetQuality& q) { return 100 * q.background_clipped_median; }, " %");
+  PrintRow("noise on object + shadow, median (levels RMS)", old_q, new_q, "", [](const SetQuality& q) { return q.noise_rms_median; }, "");
+  PrintRow("noise on object + shadow, 95th percentile", old_q, new_q, "", [](const SetQuality& q) { return q.noise_rms_p95; }, "");
+  PrintRow("speckle (> 16 levels), worst image", old_q, new_q, "< 0.1 %", [](const SetQuality& q) { return 100 * q.speckle_max; }, " %");
+  std::printf("| images failing a threshold | %zu | %zu | |\n\n", old_q.problems.size(), new_q.problems.size());
+  std::printf("percal's failing images:\n%s", FormatSetQuality(new_q, 60).c_str());
+  if (!(keep && *keep)) fs::remove_all(dir);
+  return 0;
+}

@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "stimuli/render_layers.h"
+#include "stimuli/stimulus_quality.h"
+#include "synthetic_panorama.h"
+
+namespace percal::stimuli {
+namespace {
+
+// Layers with the object on the left half (alpha 1) and a shadow (factor 0.5) on the right
+// half's top rows.
+OIIO::ImageBuf HalfObjectLayers(int w, int h) {
+  return testing::MakeImage(w, h, kLayerChannels, [&](int i, int j, int c) {
+    const bool object = i < w / 2;
+    if (c < 3) return object ? 0.5f : 0.0f;
+    if (c == kAlpha) return object ? 1.0f : 0.0f;
+    return !object && j < h / 2 ? 0.5f : 1.0f;
+  });
+}
+
+TEST(StimulusQuality, FiguresOfAKnownImage) {
+  const int w = 40, h = 20;
+  const OIIO::ImageBuf layers = HalfObjectLayers(w, h);
+  // Object: luma ramp 0.2 .. 0.8 down its rows, its top two rows white (clipped); background
+  // 100/255 except 10 clipped pixels.
+  const OIIO::ImageBuf image = testing::MakeImage(w, h, 3, [&](int i, int j, int) {
+    if (i < w / 2) return j < 2 ? 1.0f : std::round(255 * (0.2f + 0.6f * j / (h - 1))) / 255;
+    return (j == h - 1 && i < w / 2 + 10) ? 251 / 255.0f : 100 / 255.0f;
+  });
+  const QualityFigures q = MeasureQuality(image, layers);
+  EXPECT_EQ(q.object_pixels, w / 2 * h);
+  EXPECT_NEAR(q.object_clipped, 2.0 / h, 1e-9);
+  EXPECT_NEAR(q.background_clipped, 10.0 / (w / 2 * h), 1e-9);
+  // 5th percentile: ramp row 3 (0.2 + 0.6 * 3/19), 95th: white (the top 10 %).
+  EXPECT_NEAR(q.shading_range, 1.0 - (0.2 + 0.6 * 3 / 19), 0.01);
+  // A smooth ramp has no noise and no speckle; only the step below the white rows shows (8 levels).
+  EXPECT_LT(q.noise_rms, 2.5);
+  EXPECT_EQ(q.speckle, 0);
+  EXPECT_GT(q.noise_pixels, 0);
+  const auto problems = QualityProblems(q);
+  ASSERT_EQ(problems.size(), 1u);  // 10 % of the object clipped
+  EXPECT_NE(problems[0].find("clipped"), std::string::npos) << problems[0];
+}
+
+TEST(StimulusQuality, SpeckleCountsIsolatedOutliersOnObjectAndShadow) {
+  const int w = 60, h = 40;
+  const OIIO::ImageBuf layers = HalfObjectLayers(w, h);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> grain(0, 1.5f);  // fine grain: well under 16 levels
+  std::uniform_real_distribution<float> u(0, 1);
+  int speckles = 0;
+  OIIO::ImageBuf image = testing::MakeImage(w, h, 3, [&](int, int, int) { return 0; });
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      float level = 120 + grain(rng);
+      // Isolated bright dots on interior object pixels (every 7th column and row).
+      if (i % 7 == 3 && j % 7 == 3 && i < w / 2 - 1) level = 240, ++speckles;
+      const float v[3] = {std::round(level) / 255, std::round(level) / 255, std::round(level) / 255};
+      image.setpixel(i, j, v, 3);
+    }
+  const QualityFigures q = MeasureQuality(image, layers);
+  EXPECT_NEAR(q.speckle * q.noise_pixels, speckles, 0.5);
+  EXPECT_GT(q.speckle, QualityThresholds{}.max_speckle);
+  EXPECT_GT(q.noise_rms, 1.0);
+  bool named = false;
+  for (const auto& p : QualityProblems(q)) named |= p.find("speckle") != std::string::npos;
+  EXPECT_TRUE(named);
+
+  // The same grain without the dots: no speckle.
+  std::mt19937 rng2(3);
+  const OIIO::ImageBuf clean = testing::MakeImage(w, h, 3, [&](int, int, int) { return std::round(120 + grain(rng2)) / 255; });
+  const QualityFigures c = MeasureQuality(clean, layers);
+  EXPECT_EQ(c.speckle, 0);
+  EXPECT_GT(c.noise_rms, 1.0);  // the residual to the 3x3 median of Gaussian grain: about its sigma
+  EXPECT_LT(c.noise_rms, 2.2);
+}
+
+TEST(StimulusQuality, CompareDisplayCountsPixelsOffByMoreThanSixteenLevels) {
+  const OIIO::ImageBuf a = testing::MakeImage(10, 10, 3, [](int, int, int) { return 100 / 255.0f; });
+  const OIIO::ImageBuf b = testing::MakeImage(10, 10, 3, [](int i, int j, int) { return (i == 0 && j < 3 ? 120 : 101) / 255.0f; });
+  const DisplayError e = CompareDisplay(a, b, nullptr);
+  EXPECT_EQ(e.pixels, 100);
+  EXPECT_NEAR(e.speckle, 0.03, 1e-12);
+  EXPECT_NEAR(e.rms_levels, std::sqrt((3 * 400.0 + 97) / 100), 1e-9);
+}
+
+}  // namespace
+}  // namespace percal::stimuli
