@@ -10,7 +10,8 @@
 // counts as "no object, no shadow", so a region that misses shadow shows up as error. The naive
 // path renders `naive_samples` everywhere (Blender's adaptive sampling at its default threshold,
 // 0.01); percal renders `percal_samples` on the object's rectangle and `percal_base_samples` on
-// the rest of its region (render_job.h), and must reach the same RMSE. Not run in CI.
+// the rest of its region (render_job.h), and must reach the same RMSE. A second table compares
+// in display space, what participants see (DisplayRmse). Not run in CI.
 //
 //   bench_render [pairs=2] [naive_samples=64] [reference_samples=512] [percal_samples]
 //                [percal_base_samples] [region_only=0: print the regions and stop]
@@ -39,7 +40,10 @@
 #include "stimuli/blender_driver.h"
 #include "stimuli/composite.h"
 #include "stimuli/design.h"
+#include "stimuli/display_transform.h"
+#include "stimuli/equirect_sampler.h"
 #include "stimuli/render_layers.h"
+#include "stimuli/stimulus_quality.h"
 #include "stimuli/stimulus_set.h"
 
 namespace fs = std::filesystem;
@@ -123,6 +127,44 @@ Error Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref
   for (auto& zone : out.mse)
     for (double& v : zone) v /= std::max(1l, n);
   out.rmse = std::sqrt(sum / std::max(1l, n));
+  return out;
+}
+
+// What participants see: each path's pair composited on the background and encoded with the
+// display transform percal chooses for the reference's pair (Filmic, auto), against the
+// reference encoded the same way, over the reference's object and shadow pixels (alpha >= 0.5
+// or Shadow Catcher luminance <= 0.9): RMS in 8-bit levels and the share of pixels off by
+// more than 16 levels (speckle). The perturbed image is aligned (resampled), as in a set.
+DisplayError DisplayRmse(const Design& design, const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref) {
+  double sum_sq = 0;
+  long pixels = 0, off = 0;
+  for (size_t k = 0; k < design.pairs.size(); ++k) {
+    const DesignPair& pair = design.pairs[k];
+    const EquirectSampler panorama(LoadPanorama(pair.panorama.path));
+    const ComposedPair r = ComposePair(pair, ref[2 * k], ref[2 * k + 1], panorama);
+    const ComposedPair t = ComposePair(pair, test[2 * k], test[2 * k + 1], panorama);
+    const DisplayTransform transform =
+        ChooseDisplayTransform(ToneCurve::kFilmic, {}, r.gt_linear, r.perturbed_linear, r.background, &r.gt_layers, &r.perturbed_layers);
+    for (int which = 0; which < 2; ++which) {
+      const OIIO::ImageBuf& ref_layers = which ? r.perturbed_layers : r.gt_layers;
+      const auto& s = ref_layers.spec();
+      OIIO::ImageBuf mask(OIIO::ImageSpec(s.width, s.height, 1, OIIO::TypeDesc::FLOAT));
+      for (int y = 0; y < s.height; ++y)
+        for (int x = 0; x < s.width; ++x) {
+          float l[kLayerChannels];
+          ref_layers.getpixel(x, y, l, kLayerChannels);
+          const double sc = 0.2126 * l[kShadow] + 0.7152 * l[kShadow + 1] + 0.0722 * l[kShadow + 2];
+          const float m = l[kAlpha] >= 0.5f || sc <= 0.9 ? 1.0f : 0.0f;
+          mask.setpixel(x, y, &m, 1);
+        }
+      const DisplayError e = CompareDisplay(ApplyDisplayTransform(which ? t.perturbed_linear : t.gt_linear, transform),
+                                            ApplyDisplayTransform(which ? r.perturbed_linear : r.gt_linear, transform), &mask);
+      sum_sq += e.rms_levels * e.rms_levels * e.pixels, pixels += e.pixels, off += std::lround(e.speckle * e.pixels);
+    }
+  }
+  DisplayError out;
+  out.pixels = int(pixels);
+  if (pixels) out.rms_levels = std::sqrt(sum_sq / pixels), out.speckle = double(off) / pixels;
   return out;
 }
 
@@ -321,6 +363,11 @@ int main(int argc, char** argv) {
     for (int run = 0; run < runs; ++run)
       std::printf("| %d | %.2f | %.2f | %.2fx |\n", run + 1, naive_runs[run] / pairs, fast_runs[run] / pairs, speedups[run]);
   }
+  const DisplayError d_naive = DisplayRmse(design, naive, ref), d_fast = DisplayRmse(design, fast, ref);
+  std::printf("\ndisplay space (Filmic, auto exposure, 8 bits) on the reference's object and shadow pixels, against the reference:\n\n"
+              "| path | RMS, levels (target <= 2) | pixels off by > 16 levels (target < 0.1 %%) |\n|---|---:|---:|\n"
+              "| naive | %.2f | %.3f %% |\n| percal | %.2f | %.3f %% |\n",
+              d_naive.rms_levels, 100 * d_naive.speckle, d_fast.rms_levels, 100 * d_fast.speckle);
   std::printf("\nshare of the squared error inside percal's object rectangles: naive %.0f %%, percal %.0f %%\n", 100 * e_naive.ShareInRects(),
               100 * e_fast.ShareInRects());
   PrintErrorSplit(e_naive, e_fast);

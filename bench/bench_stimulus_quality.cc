@@ -6,7 +6,8 @@
 // (clip, the background's log-average to 0.18). Prints both distributions against the issue-13
 // targets, the render time and the load average. Not run in CI (about an hour on 2 busy cores).
 //
-//   bench_stimulus_quality [width=512] [height=384] [samples: RenderSettings' default]
+//   bench_stimulus_quality [width=512] [height=384] [samples: 0 = RenderSettings' default]
+//                          [objects_per_panorama=7: fewer for a quick look, objects rotating over panoramas]
 // PERCAL_BENCH_DIR=DIR keeps the set (DIR/new: manifest, images, contact_sheet.jpg, renders in
 // .work) and writes the baseline's images and contact sheet to DIR/old.
 #include <unistd.h>
@@ -52,7 +53,8 @@ int main(int argc, char** argv) {
   auto arg = [&](int i, double fallback) { return argc > i ? std::atof(argv[i]) : fallback; };
   const int width = int(arg(1, 512)), height = int(arg(2, 384));
   RenderSetOptions o;
-  if (argc > 3) o.samples = int(arg(3, 0));
+  if (argc > 3 && arg(3, 0) > 0) o.samples = int(arg(3, 0));
+  const int objects_per_panorama = std::clamp(int(arg(4, 7)), 1, 7);
   const char* keep = std::getenv("PERCAL_BENCH_DIR");
   const fs::path dir = keep && *keep ? fs::path(keep) : fs::temp_directory_path() / ("percal_bench_quality_" + std::to_string(getpid()));
   fs::create_directories(dir);
@@ -61,8 +63,10 @@ int main(int argc, char** argv) {
 
   Design design;
   int k = 0;
-  for (const char* pano : kPanoramas)
-    for (const char* object : kObjects) {
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < objects_per_panorama; ++j) {
+      const char* pano = kPanoramas[i];
+      const char* object = kObjects[(i + j) % 7];
       std::ofstream((dir / "one.txt").string()) << world << pano << ".exr artificial outdoor\n";
       DesignConfig c;
       c.pairs = 1, c.width = width, c.height = height, c.seed = 1000 + k++, c.sentinel_fraction = 0;
@@ -103,18 +107,19 @@ int main(int argc, char** argv) {
     const DisplayTransform t = ChooseDisplayTransform(ToneCurve::kClip, {ExposureRule::Kind::kBackground, 0}, c.gt_linear,
                                                       c.perturbed_linear, c.background, &c.gt_layers, &c.perturbed_layers);
     const OIIO::ImageBuf g = ApplyDisplayTransform(c.gt_linear, t), p = ApplyDisplayTransform(c.perturbed_linear, t);
+    const ShadowProbe gp = MakeShadowProbe(t, c.gt_layers, c.background), pp = MakeShadowProbe(t, c.perturbed_layers, c.background);
     const std::string gr = "images/" + pair.id + "_gt.jpg", pr = "images/" + pair.id + "_perturbed.jpg";
     WriteImageAtomically((old_dir / gr).string(), g);
     WriteImageAtomically((old_dir / pr).string(), p);
     old_manifest.push_back({{"id", pair.id}, {"images", {{"gt", gr}, {"perturbed", pr}}},
-                            {"quality", {{"gt", MeasureQuality(g, c.gt_layers).ToJson()}, {"perturbed", MeasureQuality(p, c.perturbed_layers).ToJson()}}}});
+                            {"quality", {{"gt", MeasureQuality(g, c.gt_layers, &gp).ToJson()}, {"perturbed", MeasureQuality(p, c.perturbed_layers, &pp).ToJson()}}}});
   }
   WriteContactSheet(old_dir.string(), old_manifest, (old_dir / "contact_sheet.jpg").string());
   const SetQuality old_q = SummarizeSetQuality(old_manifest), new_q = SummarizeSetQuality(new_manifest);
 
-  std::printf("bench_stimulus_quality: %zu pairs (8 CC0 panoramas x 7 objects, shipped ground picks), %dx%d, %d samples, "
+  std::printf("bench_stimulus_quality: %zu pairs (8 CC0 panoramas x %d objects, shipped ground picks), %dx%d, %d samples, "
               "%zu failed; rendered in %.0f s (%.1f s per pair) at load average %s (before) / %s (after)\n\n",
-              design.pairs.size(), width, height, settings.samples, report.failures.size(), seconds,
+              design.pairs.size(), objects_per_panorama, width, height, settings.samples, report.failures.size(), seconds,
               seconds / std::max<size_t>(1, design.pairs.size() - report.skipped), load_before.c_str(), LoadAverage().c_str());
   std::printf("| figure over %d images | baseline: clip, background exposure | percal: Filmic, auto exposure | target |\n|---|---:|---:|---|\n",
               new_q.images);

@@ -27,6 +27,10 @@ int RunRender(int argc, char** argv) {
   app.add_option("--threads", o.settings.threads, "Cycles threads per Blender worker (0: this machine's cores / workers)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--adaptive-threshold", o.settings.adaptive_threshold, "Cycles adaptive sampling noise threshold")->capture_default_str();
+  app.add_option("--clamp-direct", o.settings.clamp_direct, "Cycles' clamp of direct light per sample (0: off)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--clamp-indirect", o.settings.clamp_indirect, "Cycles' clamp of indirect light per sample (0: off)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--timeout", o.blender.job_timeout_s, "seconds one job may take before Blender is killed and retried")->capture_default_str();
   app.add_option("--retries", o.blender.retries, "extra attempts after a crash or time-out")->capture_default_str();
   app.add_option("--blender", o.blender.blender, "Blender executable (default $PERCAL_BLENDER or blender)");

@@ -138,6 +138,13 @@ int RunPick(int argc, char** argv) {
     if (!panoramas_dir.empty()) {
       if (!crops_dir.empty() || !points_path.empty()) throw UsageError("give either CROPS_DIR --points FILE or --panoramas DIR --picks FILE");
       if (picks_path.empty()) throw UsageError("--panoramas needs --picks FILE");
+      // Block SIGINT/SIGTERM before OpenImageIO starts its worker threads, so only
+      // StopOnSignal's thread takes them and the previews folder is removed on the way out.
+      sigset_t signals;
+      sigemptyset(&signals);
+      sigaddset(&signals, SIGINT);
+      sigaddset(&signals, SIGTERM);
+      pthread_sigmask(SIG_BLOCK, &signals, nullptr);
       const std::filesystem::path previews =
           std::filesystem::temp_directory_path() / ("percal_pick_previews_" + std::to_string(::getpid()));
       std::filesystem::create_directories(previews);

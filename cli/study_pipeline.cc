@@ -90,6 +90,7 @@ std::vector<Stage> PlanBuildStages(const StudyFile& study) {
       {"workers", "--workers"}, {"samples", "--samples"}, {"base_samples", "--base-samples"},
       {"base_scale", "--base-scale"},
       {"adaptive_threshold", "--adaptive-threshold"}, {"tonemap", "--tonemap"}, {"exposure", "--exposure"},
+      {"clamp_direct", "--clamp-direct"}, {"clamp_indirect", "--clamp-indirect"},
       {"timeout_s", "--timeout"}, {"retries", "--retries"}, {"blender", "--blender"}};
   for (const auto& [key, flag] : kRenderOptions) {
     if (!r.contains(key)) continue;

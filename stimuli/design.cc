@@ -414,7 +414,13 @@ class Drawer {
       bool inside = true;
       for (int a = 0; a < 8 && inside; ++a) {
         const double t = camera::kPi * a / 4;
-        inside = AngleFromPick(pick, ground + foot * Eigen::Vector3d(std::cos(t), std::sin(t), 0), camera::kDefaultCameraHeight) <= r;
+        const Eigen::Vector3d edge = ground + foot * Eigen::Vector3d(std::cos(t), std::sin(t), 0);
+        inside = AngleFromPick(pick, edge, camera::kDefaultCameraHeight) <= r;
+        // The whole object in the frame, not cut by its left or right edge.
+        for (double z : {0.0, 0.5 * h}) {
+          const auto q = camera::ProjectWorld(cam, edge + Eigen::Vector3d(0, 0, z));
+          inside = inside && q && q->x() >= 0 && q->x() <= cam.width;
+        }
       }
       if (!inside) continue;
       p.gt = cam, p.insertion_pixel = *pixel, p.ground_pick = k;

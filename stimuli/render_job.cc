@@ -274,6 +274,8 @@ nlohmann::json RenderJob::ToJson() const {
   j["adaptive_threshold"] = settings.adaptive_threshold;
   j["adaptive_min_samples"] = settings.adaptive_min_samples;
   j["max_bounces"] = settings.max_bounces;
+  j["clamp_direct"] = settings.clamp_direct;
+  j["clamp_indirect"] = settings.clamp_indirect;
   j["threads"] = settings.threads;
   j["seed"] = seed;
   return j;

@@ -98,6 +98,10 @@ struct RenderSettings {
   // Cycles checks convergence every 16 samples from here (0: Cycles decides, 64 at threshold 0.01).
   int adaptive_min_samples = 8;
   int max_bounces = 8;
+  // Cycles' per-sample radiance clamps (0: off), in the panorama's linear units: fireflies from
+  // paths that hit the sun after a bounce are cut at clamp_indirect (Blender's default 10).
+  double clamp_direct = 0;
+  double clamp_indirect = 10;
 };
 
 constexpr bool IsBaseScale(int scale) { return scale == 1 || scale == 2 || scale == 4; }

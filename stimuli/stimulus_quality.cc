@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "stimuli/composite.h"
 #include "stimuli/render_layers.h"
 
 namespace percal::stimuli {
@@ -46,13 +47,27 @@ QualityFigures QualityFigures::FromJson(const nlohmann::json& j) {
   return q;
 }
 
-QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBuf& layers) {
+ShadowProbe MakeShadowProbe(const DisplayTransform& transform, const OIIO::ImageBuf& layers, const OIIO::ImageBuf& background) {
+  std::vector<float> under;
+  const auto& s = layers.spec();
+  for (int y = 0; y < s.height; ++y)
+    for (int x = 0; x < s.width; ++x) {
+      float l[kLayerChannels], b[3];
+      layers.getpixel(x, y, l, kLayerChannels);
+      if (l[kAlpha] >= 0.5f || 0.2126 * l[kShadow] + 0.7152 * l[kShadow + 1] + 0.0722 * l[kShadow + 2] > 0.9) continue;
+      background.getpixel(x, y, b, 3);
+      under.push_back(float(0.2126 * b[0] + 0.7152 * b[1] + 0.0722 * b[2]));
+    }
+  return {transform, Percentile(under, 0.5)};
+}
+
+QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBuf& layers, const ShadowProbe* probe) {
   const auto& s = encoded.spec();
   if (s.nchannels < 3 || layers.spec().width != s.width || layers.spec().height != s.height || layers.spec().nchannels != kLayerChannels)
     throw std::invalid_argument("quality: image and layers differ in size or channels");
   const int w = s.width, h = s.height;
   std::vector<unsigned char> zone(size_t(w) * h);
-  std::vector<int> level(size_t(w) * h * 3);
+  std::vector<int> level(size_t(w) * h * 3), noise_level(size_t(w) * h * 3);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       float l[kLayerChannels], p[3];
@@ -62,6 +77,12 @@ QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBu
       const double shadow = 0.2126 * l[kShadow] + 0.7152 * l[kShadow + 1] + 0.0722 * l[kShadow + 2];
       zone[i] = l[kAlpha] >= 0.5f ? kObjectZone : shadow <= 0.9 ? kShadowZone : kBackgroundZone;
       for (int c = 0; c < 3; ++c) level[3 * i + c] = int(std::lround(255.0f * std::clamp(p[c], 0.0f, 1.0f)));
+      // The noise pass reads shadow pixels from `noise_level`: the shadow alone on plain ground.
+      for (int c = 0; c < 3; ++c)
+        noise_level[3 * i + c] = probe && zone[i] == kShadowZone
+                                     ? int(std::lround(255 * CurveOutputFor(probe->transform.curve, probe->transform.exposure * probe->ground *
+                                                                                                       std::min(l[kShadow + c], kMaxShadowCatcher))))
+                                     : level[3 * i + c];
     }
   QualityFigures q;
   std::vector<float> luma;
@@ -96,9 +117,9 @@ QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBu
       for (int c = 0; c < 3; ++c) {
         int n[9], k = 0;
         for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) n[k++] = level[3 * (i + dy * w + dx) + c];
+          for (int dx = -1; dx <= 1; ++dx) n[k++] = noise_level[3 * (i + dy * w + dx) + c];
         std::nth_element(n, n + 4, n + 9);
-        const int r = level[3 * i + c] - n[4];
+        const int r = noise_level[3 * i + c] - n[4];
         sum_sq += double(r) * r;
         worst = std::max(worst, std::abs(r));
       }

@@ -10,8 +10,13 @@
 //                     the residual to the 3x3 median, per channel in 8-bit levels. noise_rms is
 //                     its RMS over those pixels, speckle the share of those pixels with a
 //                     residual > 16 levels in any channel. Without a reference image this also
-//                     counts real fine detail (edges inside the object's texture); percal's
-//                     materials are plain, so on its objects it is the render's grain.
+//                     counts real fine detail; percal's materials are plain (the barrel's metal
+//                     mirrors the panorama, so its figure includes that). Shadow pixels lie on
+//                     the panorama's ground texture (bricks, gravel), which is not render noise:
+//                     with a ShadowProbe they are measured on the shadow alone, the Shadow
+//                     Catcher factor on a uniform ground of the shadow's median background
+//                     radiance under the pair's display transform, i.e. the shadow's grain as it
+//                     would show on plain ground.
 // Thresholds (QualityProblems) are the issue-13 targets; `percal render` warns and
 // `percal check-set` fails with them.
 #pragma once
@@ -21,6 +26,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "stimuli/display_transform.h"
 
 namespace percal::stimuli {
 
@@ -49,8 +56,16 @@ struct QualityThresholds {
   double max_speckle = 0.001;
 };
 
-// encoded: the 8-bit display image (3 channels); layers: render_layers.h, same size.
-QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBuf& layers);
+struct ShadowProbe {
+  DisplayTransform transform;
+  double ground = 0;  // linear luminance of the uniform ground the shadow is measured on
+};
+// The probe for an image: its transform and the median background luminance under the shadow.
+ShadowProbe MakeShadowProbe(const DisplayTransform& transform, const OIIO::ImageBuf& layers, const OIIO::ImageBuf& background);
+
+// encoded: the 8-bit display image (3 channels); layers: render_layers.h, same size; probe:
+// measure the shadow's noise on plain ground (above), else on the image itself.
+QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBuf& layers, const ShadowProbe* probe = nullptr);
 
 // Why the figures miss the thresholds, one phrase each (empty: none).
 std::vector<std::string> QualityProblems(const QualityFigures& q, const QualityThresholds& t = {});

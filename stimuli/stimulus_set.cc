@@ -98,6 +98,7 @@ void FinishPair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob
       ChooseDisplayTransform(options.tone_curve, options.exposure, c.gt_linear, c.perturbed_linear, c.background, &gt, &pert);
   const OIIO::ImageBuf gt_image = ApplyDisplayTransform(c.gt_linear, transform);
   const OIIO::ImageBuf p_image = ApplyDisplayTransform(c.perturbed_linear, transform);
+  const ShadowProbe gt_probe = MakeShadowProbe(transform, gt, c.background), p_probe = MakeShadowProbe(transform, pert, c.background);
   const std::string gt_rel = "images/" + pair.id + "_gt" + ext, p_rel = "images/" + pair.id + "_perturbed" + ext;
   WriteImageAtomically((out / gt_rel).string(), gt_image);
   WriteImageAtomically((out / p_rel).string(), p_image);
@@ -111,7 +112,7 @@ void FinishPair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob
                  {"object_height_fraction", pair.height_fraction}, {"mean_brightness", MeanBrightness(gt_image)},
                  {"sentinel", pair.sentinel.empty() ? json(nullptr) : json(pair.sentinel)},
                  {"images", {{"gt", gt_rel}, {"perturbed", p_rel}}}, {"display_transform", transform.ToJson()},
-                 {"quality", {{"gt", MeasureQuality(gt_image, gt).ToJson()}, {"perturbed", MeasureQuality(p_image, pert).ToJson()}}}};
+                 {"quality", {{"gt", MeasureQuality(gt_image, gt, &gt_probe).ToJson()}, {"perturbed", MeasureQuality(p_image, pert, &p_probe).ToJson()}}}};
   WriteFileAtomically(PairRecordPath(out, pair.id), record.dump() + "\n");
 }
 

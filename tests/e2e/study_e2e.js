@@ -147,6 +147,11 @@ async function main() {
     assert.strictEqual(await page.textContent('#landing-question'),
                        'Select the image where the orientation of the virtual object looks most natural to you');
     await page.click('#start');
+    // Stimuli show at their native size in a wide window: not stretched to the column (style.css).
+    await waitReady(page, 0);
+    const sizes = await page.evaluate(() => [...document.querySelectorAll('.choice img')].map((i) => [i.clientWidth, i.naturalWidth]));
+    assert.ok(sizes.length === 2 && sizes.every(([shown, native]) => native > 0 && shown === native),
+              'images not shown at native size: ' + JSON.stringify(sizes));
     await answer(page, db, 'mouse-1', 0, PAIRS, 'mouse');
     await page.waitForSelector('#end:not([hidden])');
     const code = (await page.textContent('#completion-code')).trim();

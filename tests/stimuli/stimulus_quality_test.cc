@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include "stimuli/display_transform.h"
 #include "stimuli/render_layers.h"
 #include "stimuli/stimulus_quality.h"
 #include "synthetic_panorama.h"
@@ -75,6 +76,28 @@ TEST(StimulusQuality, SpeckleCountsIsolatedOutliersOnObjectAndShadow) {
   EXPECT_EQ(c.speckle, 0);
   EXPECT_GT(c.noise_rms, 1.0);  // the residual to the 3x3 median of Gaussian grain: about its sigma
   EXPECT_LT(c.noise_rms, 2.2);
+}
+
+// A smooth shadow on a textured ground (a checker of bricks): measured on the image the texture
+// reads as noise; with the probe only the shadow's own grain counts.
+TEST(StimulusQuality, ShadowNoiseIsMeasuredOnPlainGroundNotOnTheGroundTexture) {
+  const int w = 60, h = 40;
+  const OIIO::ImageBuf layers = HalfObjectLayers(w, h);  // shadow factor 0.5 on the right half's top rows
+  const OIIO::ImageBuf background = testing::MakeImage(w, h, 3, [](int i, int j, int) { return ((i / 2 + j / 2) % 2) ? 0.5f : 0.15f; });
+  DisplayTransform t;
+  t.curve = ToneCurve::kClip, t.exposure = 1, t.rule = "fixed";
+  OIIO::ImageBuf linear = testing::MakeImage(w, h, 3, [&](int i, int j, int c) {
+    return layers.getchannel(i, j, 0, c) + (1 - layers.getchannel(i, j, 0, kAlpha)) * background.getchannel(i, j, 0, c) *
+                                               layers.getchannel(i, j, 0, kShadow + c);
+  });
+  const OIIO::ImageBuf encoded = ApplyDisplayTransform(linear, t);
+  const QualityFigures textured = MeasureQuality(encoded, layers);
+  const ShadowProbe probe = MakeShadowProbe(t, layers, background);
+  EXPECT_TRUE(probe.ground == 0.15f || probe.ground == 0.5f) << probe.ground;  // the checker's median
+  const QualityFigures plain = MeasureQuality(encoded, layers, &probe);
+  EXPECT_GT(textured.noise_rms, 10);
+  EXPECT_LT(plain.noise_rms, 0.5);
+  EXPECT_EQ(plain.speckle, 0);
 }
 
 TEST(StimulusQuality, CompareDisplayCountsPixelsOffByMoreThanSixteenLevels) {

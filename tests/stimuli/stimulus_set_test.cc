@@ -143,7 +143,8 @@ TEST(StimulusSet, StrongSunClipsTheObjectOnlyUnderTheOldMap) {
   const ComposedPair pair = ComposePair(d.pairs[0], gt, pert, EquirectSampler(LoadPanorama((dir / "sun.exr").string())));
   const auto old_map = ChooseDisplayTransform(ToneCurve::kClip, {ExposureRule::Kind::kBackground, 0}, pair.gt_linear,
                                               pair.perturbed_linear, pair.background, &pair.gt_layers, &pair.perturbed_layers);
-  const QualityFigures before = MeasureQuality(ApplyDisplayTransform(pair.gt_linear, old_map), pair.gt_layers);
+  const ShadowProbe probe = MakeShadowProbe(old_map, pair.gt_layers, pair.background);
+  const QualityFigures before = MeasureQuality(ApplyDisplayTransform(pair.gt_linear, old_map), pair.gt_layers, &probe);
   EXPECT_GT(before.object_clipped, 0.2) << "the old map should blow the sunlit side out";
   const QualityFigures after = QualityFigures::FromJson(ReadManifest((dir / "set").string())[0]["quality"]["gt"]);
   EXPECT_LE(after.object_clipped, 0.01);
