@@ -78,12 +78,15 @@ TEST(StimulusQuality, SpeckleCountsIsolatedOutliersOnObjectAndShadow) {
   EXPECT_LT(c.noise_rms, 2.2);
 }
 
-// A smooth shadow on a textured ground (a checker of bricks): measured on the image the texture
+// A smooth shadow on a textured ground (gravel): measured on the image the texture
 // reads as noise; with the probe only the shadow's own grain counts.
 TEST(StimulusQuality, ShadowNoiseIsMeasuredOnPlainGroundNotOnTheGroundTexture) {
   const int w = 60, h = 40;
   const OIIO::ImageBuf layers = HalfObjectLayers(w, h);  // shadow factor 0.5 on the right half's top rows
-  const OIIO::ImageBuf background = testing::MakeImage(w, h, 3, [](int i, int j, int) { return ((i / 2 + j / 2) % 2) ? 0.5f : 0.15f; });
+  // Grey gravel: a hash of the pixel position, 0.1 .. 0.6.
+  const OIIO::ImageBuf background = testing::MakeImage(w, h, 3, [](int i, int j, int) {
+    return 0.1f + 0.5f * float((unsigned(i) * 73856093u ^ unsigned(j) * 19349663u) % 1000u) / 1000.0f;
+  });
   DisplayTransform t;
   t.curve = ToneCurve::kClip, t.exposure = 1, t.rule = "fixed";
   OIIO::ImageBuf linear = testing::MakeImage(w, h, 3, [&](int i, int j, int c) {
@@ -93,7 +96,8 @@ TEST(StimulusQuality, ShadowNoiseIsMeasuredOnPlainGroundNotOnTheGroundTexture) {
   const OIIO::ImageBuf encoded = ApplyDisplayTransform(linear, t);
   const QualityFigures textured = MeasureQuality(encoded, layers);
   const ShadowProbe probe = MakeShadowProbe(t, layers, background);
-  EXPECT_TRUE(probe.ground == 0.15f || probe.ground == 0.5f) << probe.ground;  // the checker's median
+  EXPECT_GT(probe.ground, 0.2);  // the gravel's median under the shadow
+  EXPECT_LT(probe.ground, 0.5);
   const QualityFigures plain = MeasureQuality(encoded, layers, &probe);
   EXPECT_GT(textured.noise_rms, 10);
   EXPECT_LT(plain.noise_rms, 0.5);
