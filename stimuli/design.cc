@@ -466,16 +466,18 @@ class Drawer {
           if (it == panoramas_.end()) throw std::invalid_argument("points file names panorama '" + pick->panorama + "', which is not in the list (or has the wrong scene type)");
           p.panorama = *it;
         }
-        p.height_fraction = Uniform(rng_, c_.size_min, c_.size_max);
         const std::vector<GroundPick>* ground_picks = pick ? nullptr : PicksOf(p.panorama);
         if (ground_picks) {
+          p.height_fraction = Uniform(rng_, c_.size_min, c_.size_max);
           if (!DrawOnGroundPick(*ground_picks, i, p.object, p.height_fraction, p)) continue;
           if (c_.experiment == "exp2a") p.insertion_pixel.x() = 0.1 * c_.width;  // the sweep starts at the left
         } else {
+          // Draw order as before ground picks existed, so designs without picks stay byte for byte.
           p.gt = pick && pick->camera ? *pick->camera : SampleGt(i);
           if (pick && pick->camera && (p.gt.width != c_.width || p.gt.height != c_.height))
             throw std::invalid_argument("a point's camera is " + std::to_string(p.gt.width) + "x" + std::to_string(p.gt.height) +
                                         ", the design is " + std::to_string(c_.width) + "x" + std::to_string(c_.height));
+          p.height_fraction = Uniform(rng_, c_.size_min, c_.size_max);
           p.insertion_pixel = pick ? Vector2d(pick->x * c_.width, pick->y * c_.height)
                                    : (c_.experiment == "exp2a" ? Vector2d(0.1 * c_.width, Uniform(rng_, 0, c_.height)) : SampleInsertion(p.gt));
         }
