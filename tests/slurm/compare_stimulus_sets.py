@@ -11,7 +11,8 @@ decision can flip with it. After tone mapping most images still come out byte-id
 few differ by 1/255 on some pixels, and with several threads by up to 4/255 on well under 1 %.
 So: same pairs in the same order; manifest lines equal with floats within 1e-6, except
 mean_brightness (computed from the pixels), which may differ by what the image tolerance
-allows (6/255 on 2 % of the pixels: 4.7e-4); every image byte-identical or within 6/255 per
+allows (6/255 on 2 % of the pixels: 4.7e-4), and the display transform and quality figures
+(also from the pixels) within FIGURE_TOLERANCE; every image byte-identical or within 6/255 per
 pixel with at most 2 % of pixels differing by more than 1e-6 (OpenImageIO's idiff). The
 count of byte-identical images is printed.
 """
@@ -27,7 +28,25 @@ def close(a, b, abs_tol=1e-9):
     if isinstance(a, list):
         return isinstance(b, list) and len(a) == len(b) and all(close(x, y) for x, y in zip(a, b))
     return a == b
+# The display transform and the quality figures (issue 13) are computed from the renders'
+# pixels too: within what the image tolerance can move a percentile, a share or a residual.
+FIGURE_TOLERANCE = {"object_clipped": 0.03, "background_clipped": 0.03, "shading_range": 0.03, "speckle": 0.03, "noise_rms": 1.0}
+def figures_close(a, b):
+    if not isinstance(a, dict) or not isinstance(b, dict) or a.keys() != b.keys():
+        return False
+    for k in a:
+        if k in ("object_pixels", "noise_pixels"):
+            if abs(a[k] - b[k]) > 0.02 * max(a[k], b[k]) + 2:
+                return False
+        elif abs(a[k] - b[k]) > FIGURE_TOLERANCE.get(k, 1e-9):
+            return False
+    return True
 def field_close(key, a, b):
+    if key == "quality":
+        return isinstance(a, dict) and isinstance(b, dict) and a.keys() == b.keys() and all(figures_close(a[k], b[k]) for k in a)
+    if key == "display_transform":
+        return (isinstance(a, dict) and isinstance(b, dict) and a.get("curve") == b.get("curve") and a.get("rule") == b.get("rule")
+                and math.isclose(a["exposure"], b["exposure"], rel_tol=0.02) and abs(a["exposure_ev"] - b["exposure_ev"]) < 0.03)
     return close(a, b, PIXEL_DERIVED_TOLERANCE.get(key, 1e-9))
 r, g = load(ref), load(got)
 assert [x["id"] for x in g] == [x["id"] for x in r], "pairs or their order differ"
