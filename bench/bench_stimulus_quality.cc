@@ -73,7 +73,16 @@ int main(int argc, char** argv) {
       c.panoramas = (dir / "one.txt").string();
       c.ground_picks = picks;
       c.objects = {{object, "", 1.0}};
-      Design one = MakeDesign(c);
+      Design one;
+      for (int attempt = 0; attempt < 4 && one.pairs.empty(); ++attempt) {
+        c.seed += 100 * attempt;
+        try {
+          one = MakeDesign(c);
+        } catch (const std::invalid_argument& e) {
+          std::cerr << pano << " x " << object << ", seed " << c.seed << ": " << e.what() << "\n";
+        }
+      }
+      if (one.pairs.empty()) continue;  // reported above; the table counts the pairs drawn
       one.pairs[0].id = std::string("q-") + pano + "-" + object;
       if (design.pairs.empty()) design.config = one.config;
       design.pairs.push_back(one.pairs[0]);
