@@ -9,6 +9,7 @@ add_library(percal_cli_commands
   render_command.cc
   slurm_command.cc
   serve_command.cc
+  pick_command.cc
   simulate_command.cc
   analyze_command.cc
   measure_command.cc

@@ -1,4 +1,7 @@
-// percal serve SET --db study.sqlite --config study.json: runs the 2AFC study.
+// percal serve SET --db study.sqlite --config study.json: runs the 2AFC study; percal export.
+#include <unistd.h>
+
+#include <algorithm>
 #include <csignal>
 #include <iostream>
 #include <random>
@@ -6,6 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/run_cli.h"
+#include "cli/stop_on_signal.h"
 #include "common/hex_token.h"
 #include "study_server/answers_export.h"
 #include "study_server/point_picker.h"
@@ -16,23 +20,6 @@ namespace percal::cli {
 namespace {
 
 std::string RandomAdminToken() { return common::RandomHexToken(32); }
-
-// Blocks SIGINT/SIGTERM in every thread and stops `stop` from a thread that waits for them.
-template <typename Stoppable>
-std::thread StopOnSignal(Stoppable& server) {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &set, nullptr);
-  std::thread t([set, &server] {
-    int sig = 0;
-    sigwait(&set, &sig);
-    server.Stop();
-  });
-  t.detach();
-  return t;
-}
 
 }  // namespace
 
@@ -80,25 +67,6 @@ int RunExport(int argc, char** argv) {
     using namespace percal::study_server;
     ExportAnswersToFile(db_path, ParseExportFormat(format), out_path);
     std::cout << "percal export: wrote " << out_path << "\n";
-  });
-}
-
-int RunPick(int argc, char** argv) {
-  CLI::App app{"Click the ground insertion point of each crop in the browser", "pick"};
-  std::string crops_dir, points_path, host = "127.0.0.1", web_dir;
-  int port = 8081;
-  app.add_option("CROPS_DIR", crops_dir, "folder of background crops (.png/.jpg)")->required();
-  app.add_option("--points", points_path, "points JSON file (read if present, rewritten after every click)")->required();
-  app.add_option("--port", port, "TCP port (0: any free port)")->capture_default_str();
-  app.add_option("--host", host, "address to listen on")->capture_default_str();
-  app.add_option("--web-dir", web_dir, "web client folder");
-  return RunCli(app, argc, argv, [&] {
-    using namespace percal::study_server;
-    PointPicker picker(crops_dir, points_path, web_dir.empty() ? DefaultWebDir() : std::filesystem::path(web_dir));
-    const int bound = picker.Bind(host, port);
-    StopOnSignal(picker);
-    std::cout << "percal pick: " << picker.crops().size() << " crops; open http://" << host << ":" << bound << "/" << std::endl;
-    picker.Run();
   });
 }
 
