@@ -239,6 +239,7 @@ TEST(AnswerWriterState, FlagsEqualTheSqlRulesOnARecordedSequence) {
       if (p.hit.empty()) {
         ParticipantInfo who;
         who.recruitment = "lab", who.external_id = p.code;
+        who.secret = StoreFixture::SecretFor("lab:" + p.code);  // as the participant's page sends it
         batch.push_back(who);
         started.push_back(&p);
         continue;
