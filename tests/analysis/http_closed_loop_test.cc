@@ -72,7 +72,7 @@ TEST(HttpClosedLoop, AnswersThroughTheServerArriveIntactAndRecoverTheSurface) {
   WriteSimulatedStimulusSet(stimuli, (dir / "set").string());
   std::ofstream(dir / "config.json")
       << R"({"hit": {"pairs_per_hit": 24, "sentinels_per_hit": 1, "target_answers_per_stimulus": 11, "max_hits_per_participant": 1},
-            "server": {"rate_ip_per_second": 0, "rate_participant_per_second": 0, "new_sessions_ip_per_minute": 0}})";
+            "server": {"rate_ip_per_second": 0, "rate_participant_per_second": 0}})";
 
   ServeProcess server(dir / "set", dir / "study.sqlite", dir / "config.json");
   ASSERT_FALSE(server.url().empty()) << "percal serve did not start:\n" << server.log();
@@ -81,9 +81,7 @@ TEST(HttpClosedLoop, AnswersThroughTheServerArriveIntactAndRecoverTheSurface) {
   o.stimulus_set = (dir / "set").string();
   o.participants = 130;  // more than needed: the server stops assigning once targets are met
   o.seed = 5;
-  // Simulated participants: their own response times. The per-address limit on new participants
-  // is off in this config (it is tested in tests/study_server/hardening_test.cc).
-  o.admin_token = "test-token-123";
+  o.admin_token = "test-token-123";  // simulated participants: no per-address limit, their own response times
   const HttpParticipantsReport report = RunHttpParticipants(o);
   server.Stop();
   std::printf("%d participants, %d HITs, %d answers over HTTP (%d retries)\n", report.participants, report.hits,
