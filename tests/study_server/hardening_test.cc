@@ -15,7 +15,7 @@
 #include <fstream>
 #include <thread>
 
-#include "store_test_util.h"
+#include "live_server.h"
 #include "study_server/client_address.h"
 #include "study_server/study_server.h"
 #include "study_server/submit_url.h"
@@ -120,25 +120,13 @@ StudyConfig HardeningConfig() {
   return c;
 }
 
-class Hardening : public ::testing::Test {
+class Hardening : public LiveServerTest {
  protected:
   void Start(StudyConfig config) {
-    fixture = std::make_unique<StoreFixture>(config, SyntheticSetOptions{30, 6});
-    ServerOptions options;
-    options.admin_token = kToken;
-    server = std::make_unique<StudyServer>(*fixture->store, fixture->set, options);
-    port = server->Bind("127.0.0.1", 0);
-    thread = std::thread([this] { server->Run(); });
-    for (int i = 0; i < 500 && !server->IsRunning(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    ASSERT_TRUE(server->IsRunning());
-    client = std::make_unique<httplib::Client>("127.0.0.1", port);
-    client->set_read_timeout(5);
+    LiveServerTest::Start(config, kToken);
+    if (client) client->set_read_timeout(5);
   }
   void SetUp() override { Start(HardeningConfig()); }
-  void TearDown() override {
-    if (server) server->Stop();
-    if (thread.joinable()) thread.join();
-  }
   // One request on a fresh raw connection; the whole reply.
   std::string Exchange(const std::string& request, const char* source = "127.0.0.1") {
     Raw raw(port, source);
@@ -174,12 +162,6 @@ class Hardening : public ::testing::Test {
     return j;
   }
   int64_t Rows(const std::string& table) { return fixture->Count("SELECT count(*) FROM " + table); }
-
-  std::unique_ptr<StoreFixture> fixture;
-  std::unique_ptr<StudyServer> server;
-  std::unique_ptr<httplib::Client> client;
-  std::thread thread;
-  int port = 0;
 };
 
 const std::string kSecretA(32, 'a'), kSecretB(32, 'b');

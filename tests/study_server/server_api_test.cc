@@ -6,7 +6,7 @@
 #include <sstream>
 #include <thread>
 
-#include "store_test_util.h"
+#include "live_server.h"
 #include "study_server/study_server.h"
 
 namespace percal::study_server::testing {
@@ -31,24 +31,10 @@ StudyConfig ApiConfig() {
   return c;
 }
 
-class ServerApi : public ::testing::Test {
+class ServerApi : public LiveServerTest {
  protected:
-  void Start(StudyConfig config) {
-    fixture = std::make_unique<StoreFixture>(config, SyntheticSetOptions{30, 6});
-    ServerOptions options;
-    options.admin_token = kToken;
-    server = std::make_unique<StudyServer>(*fixture->store, fixture->set, options);
-    port = server->Bind("127.0.0.1", 0);
-    thread = std::thread([this] { server->Run(); });
-    for (int i = 0; i < 500 && !server->IsRunning(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    ASSERT_TRUE(server->IsRunning());
-    client = std::make_unique<httplib::Client>("127.0.0.1", port);
-  }
+  void Start(StudyConfig config) { LiveServerTest::Start(config, kToken); }
   void SetUp() override { Start(ApiConfig()); }
-  void TearDown() override {
-    server->Stop();
-    if (thread.joinable()) thread.join();
-  }
   httplib::Result Post(const std::string& path, const std::string& body) { return client->Post(path.c_str(), body, "application/json"); }
   httplib::Result Post(const std::string& path, const nlohmann::json& body) { return Post(path, body.dump()); }
   static nlohmann::json Body(const httplib::Result& r) { return nlohmann::json::parse(r->body); }
@@ -71,11 +57,6 @@ class ServerApi : public ::testing::Test {
             {"secret", fixture->SecretOfHit(hit)}};
   }
 
-  std::unique_ptr<StoreFixture> fixture;
-  std::unique_ptr<StudyServer> server;
-  std::unique_ptr<httplib::Client> client;
-  std::thread thread;
-  int port = 0;
 };
 
 TEST_F(ServerApi, ServesPagesAndStaticFilesButNothingOutside) {
