@@ -38,10 +38,11 @@ const std::vector<MethodPreset>& MethodPresets() {
        ""},
       {"uprightnet",
        "UprightNet (zhengqili/UprightNet): roll, pitch (rad) from the up vector (decompose_up_n)",
-       {"roll=roll:rad", "pitch=pitch:rad"},
-       "models/networks.py decompose_up_n: pitch = -asin(up[0]), roll = asin(up[1] / cos pitch)",
-       "UprightNet's camera frame comes from the datasets' pose files, which its code does not define: the "
-       "image-space signs of its roll and pitch are NOT verified; check one image by hand and flip with --est"},
+       {"roll=roll:rad", "pitch=pitch:rad:up"},
+       "README.md 'Coordindate system' (Z up, Y right, X backward; pitch > 0 camera rotates up, roll < 0 image "
+       "rotates counterclockwise); models/networks.py decompose_up_n: pitch = -asin(up[0]), "
+       "roll = asin(up[1] / cos pitch)",
+       ""},
       {"hold-geoffroy",
        "the seed paper's network (Hold-Geoffroy et al.): horizon midpoint (paper units), roll (rad, the "
        "authors' crop convention), effective hFoV (rad), xi",

@@ -181,14 +181,39 @@ TEST_F(PresetTest, AnyCalibUcm) {
   ExpectSameScores(ScorePreset("anycalib", preset, gt_specs), Score(own, gt_specs, Specs({"p_hfov=hfov", "p_xi=xi"})), 2);
 }
 
-// UprightNet: only the unit is known from its code (radians from math.asin); its signs are
-// not, and the preset says so on use.
-TEST_F(PresetTest, UprightNetDeclaresRadiansAndSaysItsSignsAreUnverified) {
-  EXPECT_NE(FindMethodPreset("uprightnet").caveat.find("NOT verified"), std::string::npos);
-  const std::string preset = GtHeader() + ",roll,pitch\n" + GtRow(gt_) + "," + Str(est_.roll) + "," + Str(est_.pitch) + "\n";
+// UprightNet's frame (its README, "Coordindate system"): X backward, Y right, Z up; level camera
+// = identity. Its up vector there is row 2 of R_g_c = compose_rotation(roll, pitch, yaw) = Z Y X
+// (models/networks.py), read back by decompose_up_n.
+Eigen::Vector3d UprightNetUp(const Camera& c) {
+  const Eigen::Vector3d u = UpInCamera(c);  // x right, y down, z forward
+  return {-u.z(), u.x(), -u.y()};
+}
+std::pair<double, double> UprightNetDecomposeUp(const Eigen::Vector3d& up) {
+  const double pitch = -std::asin(up[0]);
+  return {std::asin(up[1] / std::cos(pitch)), pitch};
+}
+
+TEST_F(PresetTest, UprightNet) {
+  const auto [roll, pitch] = UprightNetDecomposeUp(UprightNetUp(est_));
+  // compose_rotation(roll, pitch, yaw) = Rz(yaw) Ry(pitch) Rx(roll); its row 2 is the same up vector.
+  const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch), sp = std::sin(pitch);
+  EXPECT_NEAR((UprightNetUp(est_) - Eigen::Vector3d(-sp, cp * sr, cp * cr)).norm(), 0.0, 1e-12);
+  // The README's words: pitch > 0 = camera rotated up (est_ looks down); roll has percal's sign.
+  EXPECT_NEAR(pitch, -est_.pitch, 1e-12);
+  EXPECT_NEAR(roll, est_.roll, 1e-12);
+  // "Roll negative -> image rotate counterclockwise": with roll < 0 the horizon rises to the right.
+  const Camera rolled = MakeCamera(700, 0.0, 0.0, -0.1);
+  ASSERT_LT(UprightNetDecomposeUp(UprightNetUp(rolled)).first, 0.0);
+  const Eigen::Matrix3d cam_from_world = camera::WorldFromCamRotation(rolled).transpose();
+  const auto left = camera::Project(rolled, cam_from_world * Eigen::Vector3d(-0.3, 1, 0).normalized());
+  const auto right = camera::Project(rolled, cam_from_world * Eigen::Vector3d(0.3, 1, 0).normalized());
+  ASSERT_TRUE(left && right);
+  EXPECT_LT(right->y(), left->y());  // pixel rows grow downwards
+  const std::string preset = GtHeader() + ",roll,pitch\n" + GtRow(gt_) + "," + Str(roll) + "," + Str(pitch) + "\n";
   const std::string own = GtHeader() + ",p_roll,p_pitch\n" + GtRow(gt_) + "," + Str(camera::Rad2Deg(est_.roll)) + "," +
                           Str(camera::Rad2Deg(est_.pitch)) + "\n";
   ExpectSameScores(ScorePreset("uprightnet", preset, GtSpecs()), Score(own, GtSpecs(), Specs({"p_roll=roll", "p_pitch=pitch"})), 2);
+  EXPECT_TRUE(FindMethodPreset("uprightnet").caveat.empty());
 }
 
 // The seed paper's network: horizon midpoint in the paper's units (+1 top, -1 bottom), roll
