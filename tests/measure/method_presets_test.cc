@@ -45,8 +45,8 @@ Eigen::Vector3d UpInCamera(const Camera& c) {
 }
 
 // GeoCalib's Gravity.rp (geocalib/gravity.py): pitch = asin(z), roll = asin(-x / sqrt(1 - z^2))
-// for the up vector (y < 0 here); Perspective Fields' (roll, elevation) have the same form
-// (panocam.py get_lat: up = (-cos el sin r, -cos el cos r, sin el)).
+// for the up vector (y < 0 here). Perspective Fields' (roll, elevation) have the same form; its
+// test checks them against panocam.py's own latitude field.
 std::pair<double, double> GravityRollPitch(const Camera& c) {
   const Eigen::Vector3d u = UpInCamera(c);
   return {std::asin(-u.x() / std::sqrt(1 - u.z() * u.z())), std::asin(u.z())};
@@ -141,13 +141,26 @@ TEST_F(PresetTest, GeoCalibDivisional) {
   ExpectSameScores(ScorePreset("geocalib-divisional", preset, gt), Score(own, gt, Specs({"p_hfov=hfov"})), 1);
 }
 
+// Perspective Fields' latitude of the focal-normalized image point (x right, y down), as
+// panocam.py PanoCam.get_lat writes it (degrees; its elevation and roll in radians).
+double PerspectiveFieldsLatitude(double x, double y, double elevation, double roll) {
+  const double x_world = x * std::cos(roll) - y * std::sin(roll);
+  const double y_world = x * std::cos(elevation) * std::sin(roll) + y * std::cos(elevation) * std::cos(roll) - std::sin(elevation);
+  const double z_world = x * std::sin(elevation) * std::sin(roll) + y * std::sin(elevation) * std::cos(roll) + std::cos(elevation);
+  return -std::atan2(y_world, std::sqrt(x_world * x_world + z_world * z_world)) / M_PI * 180;
+}
+
 TEST_F(PresetTest, PerspectiveFieldsParamNet) {
   const auto [roll, elevation] = GravityRollPitch(est_);
-  // panocam.py get_lat: the centre pixel's latitude is the elevation, > 0 looking up.
-  const Eigen::Vector3d centre_ray = camera::WorldFromCamRotation(est_) * Eigen::Vector3d::UnitZ();
-  EXPECT_NEAR(elevation, std::asin(centre_ray.z()), 1e-12);
   EXPECT_LT(elevation, 0.0);  // est_ looks down (percal pitch > 0)
-  const double vfov_deg = camera::Rad2Deg(2 * std::atan(384 / est_.f_px));  // focal = h / 2 / tan(vfov / 2)
+  // With these (roll, elevation), get_lat's latitude field is the latitude of percal's rays
+  // everywhere in the image: both signs and the roll's axis agree, not only at the centre.
+  const double f = est_.f_px;
+  for (const auto& [u, v] : {std::pair{0.0, 0.0}, {-512.0, -384.0}, {512.0, -384.0}, {-512.0, 384.0}, {300.0, 100.0}}) {
+    const Eigen::Vector3d ray = camera::WorldFromCamRotation(est_) * Eigen::Vector3d(u / f, v / f, 1).normalized();
+    EXPECT_NEAR(PerspectiveFieldsLatitude(u / f, v / f, elevation, roll), camera::Rad2Deg(std::asin(ray.z())), 1e-9) << u << " " << v;
+  }
+  const double vfov_deg = camera::Rad2Deg(2 * std::atan(384 / est_.f_px));  // get_lat: focal = h / 2 / tan(vfov / 2)
   const std::string preset = GtHeader() + ",roll,pitch,vfov\n" + GtRow(gt_) + "," + Str(camera::Rad2Deg(roll)) + "," +
                              Str(camera::Rad2Deg(elevation)) + "," + Str(vfov_deg) + "\n";
   const std::string own = GtHeader() + ",p_roll,p_pitch,p_hfov\n" + GtRow(gt_) + "," + Str(est_.roll) + "," + Str(est_.pitch) +
