@@ -48,8 +48,8 @@ const std::vector<MethodPreset>& MethodPresets() {
        "authors' crop convention), effective hFoV (rad), xi",
        {"midpoint=midpoint:paper", "roll=roll:rad", "hfov=hfov:rad", "xi=xi"},
        "no public network code: the paper's equations (midpoint +1 top / -1 bottom; effective hFoV "
-       "2 acos(w(u) - xi)) and the authors' crop generator (dompm/spherical-distortion-dataset; "
-       "camera/reference_convention.h)",
+       "2 acos(w(u) - xi)) and the authors' crop generator (dompm/spherical_distortion crop.py "
+       "crop_panorama, radians, pano = R_az R_roll R_el ray; camera/reference_convention.h)",
        "from the paper and the authors' dataset code, not the network's code (not public); for pitch != 0 the "
        "crop generator's roll is about the forward axis after pitch, not percal's roll: declare the ground "
        "truth from the same metadata the same way"},
