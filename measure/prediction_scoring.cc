@@ -304,36 +304,95 @@ void Undefine(ParameterScore& s, const std::string& code, const std::string& why
   s.reason = why;
 }
 
+// The parameters with both a ground-truth and an estimate column, in the measure's order.
+std::vector<Parameter> ScoredParameters(const MeasureEvaluator& measure, const Declarations& d) {
+  std::vector<Parameter> parameters;
+  for (Parameter p : kAllParameters)
+    if (d.est.count(p) && d.gt.count(p)) {
+      if (!measure.has(p)) throw std::invalid_argument(std::string("the measure has no ") + ParameterName(p) + " plane");
+      parameters.push_back(p);
+    }
+  if (parameters.empty()) throw std::invalid_argument("nothing to score: declare estimate columns with --est");
+  return parameters;
+}
+
+// Row index of each image id of a separate ground-truth file; an id twice is an input error.
+std::map<std::string, size_t> IndexGroundTruth(const CsvTable& ground_truth, const std::string& id_column) {
+  std::map<std::string, size_t> index;
+  const int id = ground_truth.RequireColumn(id_column);
+  for (size_t r = 0; r < ground_truth.rows.size(); ++r)
+    if (!index.emplace(ground_truth.rows[r][id], r).second)
+      throw std::invalid_argument(ground_truth.source + ":" + std::to_string(ground_truth.line_of_row[r]) + ": image id '" +
+                                  ground_truth.rows[r][id] + "' appears twice");
+  return index;
+}
+
+// Why a whole prediction row cannot be scored (empty id, repeated, not in the ground truth),
+// or none; finds the row's ground-truth row.
+struct RowCheck {
+  std::string code, why;
+  const std::vector<std::string>* gt_row = nullptr;
+};
+RowCheck CheckRow(const ImageScore& image, const std::vector<std::string>& row, const CsvTable* ground_truth,
+                  const std::map<std::string, size_t>& gt_index, std::set<std::pair<std::string, std::string>>& seen) {
+  if (image.image_id.empty()) return {"empty_id", "empty image id"};
+  if (!seen.insert({image.image_id, image.method}).second)
+    return {"duplicate_row", "image '" + image.image_id + "' appears again for method '" + image.method + "'"};
+  if (!ground_truth) return {"", "", &row};
+  const auto it = gt_index.find(image.image_id);
+  if (it == gt_index.end()) return {"unknown_image", "image id '" + image.image_id + "' is not in the ground truth"};
+  return {"", "", &ground_truth->rows[it->second]};
+}
+
+// One parameter of one row: value and error in measure units, then the measure, or the reason
+// there is none.
+void ScoreParameter(const Row& reader, const PlaneEvaluator& plane, ParameterScore& s) {
+  const Num value = reader.InMeasureUnits(s.parameter, true, &s.note);
+  const Num estimate = value.ok() ? reader.InMeasureUnits(s.parameter, false, &s.note) : value;
+  if (!value.ok() || !estimate.ok()) {
+    const Num& bad = value.ok() ? estimate : value;
+    Undefine(s, bad.code, std::string(value.ok() ? "estimate" : "ground truth") + ": " + bad.why);
+    return;
+  }
+  s.value = value.x, s.error = estimate.x - value.x;
+  s.percent = plane(s.value, s.error);
+  if (s.defined()) return;
+  const bool value_out = !plane.InsideValueRange(s.value), error_out = !plane.InsideErrorRange(s.error);
+  Undefine(s, value_out ? "outside_value_range" : error_out ? "outside_error_range" : "undefined_node",
+           plane.UndefinedReason(s.value, s.error));
+}
+
+// The image's combined score; undefined (with the row's or the parameters' reason) when any
+// parameter is.
+void Combine(ImageScore& image, const RowCheck& check, CombinationRule rule) {
+  std::vector<double> percents;
+  std::string missing;
+  for (const auto& s : image.parameters) {
+    percents.push_back(s.percent);
+    if (!s.defined()) missing += (missing.empty() ? "" : ", ") + std::string(ParameterName(s.parameter));
+  }
+  image.combined = CombinePercent(percents, rule);
+  if (missing.empty()) return;
+  image.combined_reason_code = check.code.empty() ? "parameter_undefined" : check.code;
+  image.combined_reason = check.code.empty() ? "undefined for " + missing : check.why;
+}
+
 }  // namespace
 
 ScoredPredictions ScorePredictions(const MeasureEvaluator& measure, const CsvTable& predictions,
                                    const ScoringOptions& options, const CsvTable* ground_truth) {
   const Declarations d = Declare(options);
   ScoredPredictions out;
-  for (Parameter p : kAllParameters)
-    if (d.est.count(p) && d.gt.count(p)) {
-      if (!measure.has(p)) throw std::invalid_argument(std::string("the measure has no ") + ParameterName(p) + " plane");
-      out.parameters.push_back(p);
-    }
-  if (out.parameters.empty()) throw std::invalid_argument("nothing to score: declare estimate columns with --est");
+  out.parameters = ScoredParameters(measure, d);
   const CsvTable& gt_table = ground_truth ? *ground_truth : predictions;
   const int id_column = predictions.RequireColumn(options.id_column);
   const auto method_column = predictions.Column(options.method_column);
   for (const auto& s : options.ground_truth) gt_table.RequireColumn(s.column);
   for (const auto& s : options.estimate) predictions.RequireColumn(s.column);
   if (d.needs_size) gt_table.RequireColumn(options.width_column), gt_table.RequireColumn(options.height_column);
-
-  RequireRowsAndNumbers(predictions, options, d, /*ground_truth_role=*/ground_truth == nullptr, true);
+  RequireRowsAndNumbers(predictions, options, d, /*has_ground_truth=*/ground_truth == nullptr, true);
   if (ground_truth) RequireRowsAndNumbers(*ground_truth, options, d, true, false);
-
-  std::map<std::string, size_t> gt_index;
-  if (ground_truth) {
-    const int gt_id = ground_truth->RequireColumn(options.id_column);
-    for (size_t r = 0; r < ground_truth->rows.size(); ++r)
-      if (!gt_index.emplace(ground_truth->rows[r][gt_id], r).second)
-        throw std::invalid_argument(ground_truth->source + ":" + std::to_string(ground_truth->line_of_row[r]) +
-                                    ": image id '" + ground_truth->rows[r][gt_id] + "' appears twice");
-  }
+  const auto gt_index = ground_truth ? IndexGroundTruth(*ground_truth, options.id_column) : std::map<std::string, size_t>{};
 
   std::set<std::pair<std::string, std::string>> seen;
   for (size_t r = 0; r < predictions.rows.size(); ++r) {
@@ -349,51 +408,14 @@ ScoredPredictions ScorePredictions(const MeasureEvaluator& measure, const CsvTab
       image.parameters.push_back(s);
     }
 
-    std::string row_code, row_why;
-    const std::vector<std::string>* gt_row = &row;
-    if (image.image_id.empty()) {
-      row_code = "empty_id", row_why = "empty image id";
-    } else if (!seen.insert({image.image_id, image.method}).second) {
-      row_code = "duplicate_row", row_why = "image '" + image.image_id + "' appears again for method '" + image.method + "'";
-    } else if (ground_truth) {
-      const auto it = gt_index.find(image.image_id);
-      if (it == gt_index.end()) row_code = "unknown_image", row_why = "image id '" + image.image_id + "' is not in the ground truth";
-      else gt_row = &ground_truth->rows[it->second];
-    }
-    if (!row_code.empty()) {
-      for (auto& s : image.parameters) Undefine(s, row_code, row_why);
+    const RowCheck check = CheckRow(image, row, ground_truth, gt_index, seen);
+    if (!check.code.empty()) {
+      for (auto& s : image.parameters) Undefine(s, check.code, check.why);
     } else {
-      const Row reader(options, d, predictions, r, gt_table, *gt_row);
-      for (auto& s : image.parameters) {
-        const Num value = reader.InMeasureUnits(s.parameter, true, &s.note);
-        const Num estimate = value.ok() ? reader.InMeasureUnits(s.parameter, false, &s.note) : value;
-        if (!value.ok() || !estimate.ok()) {
-          const Num& bad = value.ok() ? estimate : value;
-          Undefine(s, bad.code, std::string(value.ok() ? "estimate" : "ground truth") + ": " + bad.why);
-          continue;
-        }
-        s.value = value.x, s.error = estimate.x - value.x;
-        const PlaneEvaluator& plane = measure.plane(s.parameter);
-        s.percent = plane(s.value, s.error);
-        if (!s.defined()) {
-          const bool value_out = !plane.InsideValueRange(s.value);
-          const bool error_out = !plane.InsideErrorRange(s.error);
-          Undefine(s, value_out ? "outside_value_range" : error_out ? "outside_error_range" : "undefined_node",
-                   plane.UndefinedReason(s.value, s.error));
-        }
-      }
+      const Row reader(options, d, predictions, r, gt_table, *check.gt_row);
+      for (auto& s : image.parameters) ScoreParameter(reader, measure.plane(s.parameter), s);
     }
-    std::vector<double> percents;
-    std::string missing;
-    for (const auto& s : image.parameters) {
-      percents.push_back(s.percent);
-      if (!s.defined()) missing += (missing.empty() ? "" : ", ") + std::string(ParameterName(s.parameter));
-    }
-    image.combined = CombinePercent(percents, options.combination);
-    if (!missing.empty()) {
-      image.combined_reason_code = row_code.empty() ? "parameter_undefined" : row_code;
-      image.combined_reason = row_code.empty() ? "undefined for " + missing : row_why;
-    }
+    Combine(image, check, options.combination);
     out.images.push_back(std::move(image));
   }
   return out;
