@@ -8,6 +8,9 @@ add_library(percal_study_server
   assignment_index.cc
   answer_writer_state.cc
   study_store.cc
+  study_store_assignment.cc
+  study_store_answers.cc
+  study_store_admin.cc
   wal_checkpointer.cc
   wal_write_coalescing_vfs.cc
   answer_committer.cc

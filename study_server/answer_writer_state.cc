@@ -15,8 +15,12 @@ void AnswerWriterState::Load(Database& db) {
     while (q.Step()) sentinels_.insert(q.Text(0));
   }
   {
-    Statement q(db, "SELECT id, rejected FROM participants WHERE rejected <> 0");
-    while (q.Step()) participants_[q.Int(0)].rejected = true;
+    Statement q(db, "SELECT id, rejected, resume_secret FROM participants WHERE rejected <> 0 OR resume_secret IS NOT NULL");
+    while (q.Step()) {
+      auto& p = participants_[q.Int(0)];
+      p.rejected = q.Int(1) != 0;
+      p.resume_secret = q.IsNull(2) ? "" : q.Text(2);
+    }
   }
   {
     Statement q(db,

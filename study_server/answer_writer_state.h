@@ -1,14 +1,15 @@
 // What the answer writer needs to accept an answer and decide its flags, kept in memory so
-// that committing an answer runs only writes: per HIT its progress, expiry and items (the
-// stimulus, ground-truth side and kind at each position), per participant the rejection
-// state, sentinel tallies and the times of their failed sentinels, and the set of stored
-// client_answer_ids (as 64-bit hashes: a hit is confirmed in the database, a miss is certain).
+// that committing an answer runs only writes: per HIT its participant, progress, expiry and
+// items (the stimulus, ground-truth side and kind at each position), per participant the
+// resume secret, the rejection state, sentinel tallies and the times of their failed
+// sentinels, and the set of stored client_answer_ids (as 64-bit hashes: a hit is confirmed in
+// the database, a miss is certain).
 //
 // IN STEP WITH THE DATABASE  As AssignmentIndex: only StudyStore changes it, under its
 // mutex, inside the transaction that writes the same rows; when such a transaction does not
 // commit the store rebuilds it (Load). Every statement that changes hits.status,
-// hits.expires_at_ms, hits.failed_sentinel, participants.rejected or inserts answers must
-// tell this state in the same transaction.
+// hits.expires_at_ms, hits.failed_sentinel, participants.rejected or resume_secret, or inserts
+// answers must tell this state in the same transaction.
 // MEMORY  Items are kept for active HITs only; a completed or expired HIT keeps its progress
 // (a retry of one of its answers is acknowledged with it). About 100 bytes per answer stored
 // (the id hash) and per HIT.
@@ -43,6 +44,7 @@ class AnswerWriterState {
     std::vector<Item> items;  // by position, while active
   };
   struct Participant {
+    std::string resume_secret;  // empty: none stored (a participant from before schema 5: anything passes)
     bool rejected = false;
     int64_t sentinels = 0, sentinels_correct = 0;  // over all their HITs
     // (answered_at_ms, hit id) of each wrong sentinel answer (in a HIT marked failed_sentinel).
@@ -62,6 +64,8 @@ class AnswerWriterState {
   // after `since_ms` (the burst rule's condition for a new answer).
   bool FailedSentinelSince(int64_t participant_id, const std::string& hit_id, int64_t since_ms) const;
 
+  // The participant's resume secret was stored (a new participant, or one from before schema 5).
+  void SecretStored(int64_t participant_id, const std::string& secret) { participants_[participant_id].resume_secret = secret; }
   void HitCreated(const std::string& hit_id, int64_t participant_id, int64_t expires_at_ms, std::vector<Item> items);
   void HitExpired(const std::string& hit_id);
   // An answer was stored at the HIT's next position: progress, expiry or completion, the

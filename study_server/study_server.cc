@@ -8,6 +8,7 @@
 #include "common/resource_dir.h"
 #include "study_server/answers_export.h"
 #include "study_server/client_address.h"
+#include "study_server/constant_time_equal.h"
 #include "study_server/submit_url.h"
 #include "study_server/utf8_text.h"
 
@@ -77,12 +78,6 @@ std::string GetId(const nlohmann::json& j, const char* key, bool required) {
 
 bool IsHitId(const std::string& s) {
   return common::IsHexToken(s, 32);
-}
-
-bool ConstantTimeEquals(const std::string& a, const std::string& b) {
-  unsigned diff = a.size() != b.size();
-  for (size_t i = 0; i < a.size() && i < b.size(); ++i) diff |= static_cast<unsigned>(a[i] ^ b[i]);
-  return diff == 0;
 }
 
 // The resume secret, if the body has one: 32 hex digits.
@@ -204,7 +199,7 @@ void StudyServer::Stop() { http_.Stop(); }
 
 bool StudyServer::Trusted(const httplib::Request& req) const {
   const auto auth = req.get_header_value("Authorization");
-  return auth.rfind("Bearer ", 0) == 0 && ConstantTimeEquals(auth.substr(7), options_.admin_token);
+  return auth.rfind("Bearer ", 0) == 0 && ConstantTimeEqual(auth.substr(7), options_.admin_token);
 }
 
 std::string StudyServer::Client(const httplib::Request& req) const {
@@ -240,7 +235,7 @@ bool StudyServer::AdminAllowed(const httplib::Request& req, httplib::Response& r
     ReplyError(res, 401, "admin token required (Authorization: Bearer <token> or ?token=)");
     return false;
   }
-  if (!ConstantTimeEquals(token, options_.admin_token)) {
+  if (!ConstantTimeEqual(token, options_.admin_token)) {
     ReplyError(res, 403, "wrong admin token");
     return false;
   }

@@ -9,13 +9,15 @@
 //             positions; the ground-truth side of each pair is random and stored. The counts
 //             are kept in memory (AssignmentIndex), changed in the transactions that change
 //             them and reloaded from the database when one of those does not commit.
+// FILES       study_store.cc (opening, transactions, stimuli), study_store_assignment.cc,
+//             study_store_answers.cc (answers and checks), study_store_admin.cc (read-only queries).
 // ANSWERS     CommitWrites() validates and applies a batch of answers and HIT starts in one
 //             transaction (group commit) and returns only after COMMIT, i.e. after fsync
 //             (WAL + synchronous=FULL).
 //             client_answer_id is UNIQUE: a retry returns the original acknowledgement.
 //             Answers must come in position order, to the caller's own active HIT.
-//             What an answer's checks read (HIT progress, items, participant state, the
-//             stored ids) is in memory (AnswerWriterState), so an answer costs its writes:
+//             What an answer's checks read (HIT progress, items, the participant's resume
+//             secret and state, the stored ids) is in memory (AnswerWriterState), so an answer costs its writes:
 //             the answer row, its item, its flags and the HIT's progress.
 // IDENTITY    A participant's first session stores its resume secret (the client's, else a
 //             random one) and every session reply returns it; a later session, an answer or
@@ -39,6 +41,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -143,18 +146,30 @@ class StudyStore {
   Statement& Stmt(std::string_view sql);
   // Rebuilds the in-memory state (assignment counts, writer state) if a transaction did not commit.
   void LoadMemoryIfStale();
-  // Runs `fn` in one transaction; if it does not commit, the in-memory state is reloaded
-  // from the database before the next use.
-  template <class Fn>
-  auto InTransaction(Fn&& fn);
+  // Runs `fn` in one transaction; if it does not commit, the in-memory state is reloaded from
+  // the database before the next use. An ApiError is a refusal made before any write, so it
+  // rolls back without a reload.
+  void InTransaction(const std::function<void()>& fn);
   nlohmann::json StartOrResumeLocked(const ParticipantInfo& who, int64_t now);
   nlohmann::json HitJson(const std::string& hit_id);
   nlohmann::json HitJson(const std::string& hit_id, const std::vector<std::string>& items, int answered);
   nlohmann::json CompletionJson(const std::string& hit_id);
+  // One answer of a group commit: validated from memory, then written (study_store_answers.cc).
   AnswerOutcome CommitOne(const AnswerRequest& a, int64_t now);
-  // Throws ApiError unless `secret` is the resume secret of the HIT's participant (404 for an
-  // unknown HIT). Participants stored before schema 5 have none: anything passes.
-  void CheckHitSecret(const std::string& hit_id, const std::string& secret);
+  // The HIT, once `secret` is the resume secret of its participant (from memory); throws
+  // ApiError 404 for an unknown HIT, 403 for a wrong secret. Participants stored before
+  // schema 5 have none: anything passes.
+  AnswerWriterState::Hit& HitWithSecret(const std::string& hit_id, const std::string& secret);
+  // The stored answer's acknowledgement for a retry of it; nullopt if no answer has this id
+  // (the id's hash collided); throws ApiError 409 if the id was used for another answer.
+  std::optional<AnswerOutcome> RetryAck(const AnswerRequest& a, const AnswerWriterState::Hit& hit);
+  // Throws ApiError unless the answer is the HIT's next one, for its assigned pair, in time.
+  void CheckAnswerFits(const AnswerRequest& a, const AnswerWriterState::Hit& hit, int64_t now);
+  // The answer's own flags (too_fast, failed_sentinel, burst_near_failed_sentinel): their count.
+  int OwnFlags(const AnswerRequest& a, const AnswerWriterState::Hit& hit, int64_t now, const char* (&flags)[3]);
+  // Inserts the answer row and marks its item answered; returns the answer's id.
+  int64_t InsertAnswer(const AnswerRequest& a, int64_t participant_id, bool chose_gt, bool valid, int64_t now);
+  AnswerOutcome AnswerAck(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit);
   void FlagAnswer(int64_t answer_id, const std::string& reason, int64_t now);
   // Steps an "UPDATE answers SET valid = 0 ... RETURNING stimulus_id" bound to `value`.
   void RunInvalidation(Statement& update, int64_t value);

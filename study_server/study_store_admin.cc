@@ -1,0 +1,141 @@
+// StudyStore, admin and read-only queries: image paths for the participant page and the
+// gallery, the admin summary.
+#include <cmath>
+#include <map>
+
+#include "study_server/study_store.h"
+
+namespace percal::study_server {
+
+namespace {
+
+nlohmann::json ColumnJson(const Statement& s, int col) {
+  switch (s.ColumnType(col)) {
+    case SQLITE_NULL: return nullptr;
+    case SQLITE_INTEGER: return s.Int(col);
+    case SQLITE_FLOAT: return s.Double(col);
+    default: return s.Text(col);
+  }
+}
+
+// All rows of a statement as JSON objects keyed by column name.
+nlohmann::json Rows(Statement& s) {
+  StatementScope scope(s);
+  nlohmann::json rows = nlohmann::json::array();
+  while (s.Step()) {
+    nlohmann::json row;
+    for (int c = 0; c < s.ColumnCount(); ++c) row[s.ColumnName(c)] = ColumnJson(s, c);
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+}  // namespace
+
+std::string StudyStore::ImageForItem(const std::string& hit_id, int position, const std::string& side) {
+  std::lock_guard lock(mu_);
+  auto& q = Stmt(
+      "SELECT i.gt_side, s.image_gt, s.image_perturbed FROM hit_items i JOIN stimuli s ON s.id = i.stimulus_id "
+      "WHERE i.hit_id = ? AND i.position = ?");
+  StatementScope scope(q);
+  q.Bind(1, hit_id).Bind(2, position);
+  if (!q.Step()) throw ApiError(404, "no pair at position " + std::to_string(position) + " of this HIT");
+  return q.Text(0) == side ? q.Text(1) : q.Text(2);
+}
+
+std::string StudyStore::ImageForStimulus(const std::string& stimulus_id, const std::string& which) {
+  std::lock_guard lock(mu_);
+  auto& q = Stmt("SELECT image_gt, image_perturbed FROM stimuli WHERE id = ?");
+  StatementScope scope(q);
+  q.Bind(1, stimulus_id);
+  if (!q.Step()) throw ApiError(404, "unknown stimulus '" + stimulus_id + "'");
+  return which == "gt" ? q.Text(0) : q.Text(1);
+}
+
+nlohmann::json StudyStore::AdminSummary() {
+  std::lock_guard lock(mu_);
+  const int64_t now = now_ms_();
+  nlohmann::json out;
+  out["target_answers_per_stimulus"] = config_.target_answers_per_stimulus;
+  {
+    Statement q(db_,
+                "SELECT s.id, s.kind, s.experiment, s.perturbed, "
+                "(SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id AND a.valid = 1) AS valid_answers, "
+                "(SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id) AS answers, "
+                "COALESCE(f.n, 0) AS in_flight FROM stimuli s LEFT JOIN "
+                "(SELECT i.stimulus_id, count(*) AS n FROM hits h CROSS JOIN hit_items i ON i.hit_id = h.id "
+                " WHERE h.status = 'active' AND h.expires_at_ms > ?1 AND i.answer_id IS NULL GROUP BY i.stimulus_id) f "
+                "ON f.stimulus_id = s.id ORDER BY s.id");
+    q.Bind(1, now);
+    out["stimuli"] = Rows(q);
+  }
+  int trials = 0, met = 0;
+  for (const auto& s : out["stimuli"])
+    if (s["kind"] == "trial") trials++, met += s["valid_answers"].get<int64_t>() >= config_.target_answers_per_stimulus;
+  out["trials"] = trials;
+  out["trials_at_target"] = met;
+  out["targets_met"] = trials > 0 && met == trials;
+  {
+    Statement q(db_,
+                "SELECT p.id, p.recruitment, p.external_id, p.created_at, p.rejected, p.reject_reason, p.user_agent, p.feedback, "
+                "(SELECT count(*) FROM hits h WHERE h.participant_id = p.id AND h.status = 'completed') AS hits_completed, "
+                "(SELECT count(*) FROM hits h WHERE h.participant_id = p.id AND h.status = 'active') AS hits_active, "
+                "(SELECT count(*) FROM answers a WHERE a.participant_id = p.id) AS answers, "
+                "(SELECT count(*) FROM answers a JOIN stimuli s ON s.id = a.stimulus_id WHERE a.participant_id = p.id AND s.kind = 'sentinel') AS sentinels, "
+                "(SELECT COALESCE(sum(a.chose_gt), 0) FROM answers a JOIN stimuli s ON s.id = a.stimulus_id WHERE a.participant_id = p.id AND s.kind = 'sentinel') AS sentinels_correct "
+                "FROM participants p ORDER BY p.id");
+    out["participants"] = Rows(q);
+  }
+  {
+    // Reserved but idle: active, unexpired HITs without any answer. Each holds its items
+    // until it lapses (hit.reservation_minutes after it was created).
+    Statement q(db_,
+                "SELECT h.id AS hit_id, p.recruitment, p.external_id AS worker_id, h.created_at, h.n_items, "
+                "(h.expires_at_ms - ?1) / 1000 AS lapses_in_seconds FROM hits h JOIN participants p ON p.id = h.participant_id "
+                "WHERE h.status = 'active' AND h.expires_at_ms > ?1 AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = h.id) "
+                "ORDER BY h.created_at");
+    q.Bind(1, now);
+    out["idle_reservations"] = Rows(q);
+  }
+  {
+    Statement q(db_, "SELECT reason, count(*) AS answers FROM answer_flags GROUP BY reason ORDER BY reason");
+    out["flag_counts"] = Rows(q);
+  }
+  {
+    Statement q(db_,
+                "SELECT answer_id, worker_id, hit_id, stimulus_id, position, response_ms, server_response_ms, flag_reasons, participant_rejected "
+                "FROM answers_export WHERE flagged = 1 OR participant_rejected = 1 ORDER BY answer_id DESC LIMIT 500");
+    out["flagged_answers"] = Rows(q);
+  }
+  {
+    // Live accuracy over valid trial answers, per perturbed parameter and delta.
+    Statement q(db_,
+                "SELECT s.perturbed, s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi, count(*), sum(a.chose_gt) "
+                "FROM answers a JOIN stimuli s ON s.id = a.stimulus_id WHERE a.valid = 1 AND s.kind = 'trial' "
+                "GROUP BY s.perturbed, s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi");
+    std::map<std::pair<std::string, double>, std::pair<int64_t, int64_t>> acc;
+    const std::map<std::string, int> delta_col = {{"pitch", 1}, {"roll", 2}, {"hfov", 3}, {"xi", 4}};
+    while (q.Step()) {
+      const std::string param = q.Text(0).empty() ? "none" : q.Text(0);
+      const auto it = delta_col.find(param);
+      const double delta = it != delta_col.end() && !q.IsNull(it->second) ? std::round(q.Double(it->second) * 1000) / 1000 : 0.0;
+      auto& [n, k] = acc[{param, delta}];
+      n += q.Int(5), k += q.Int(6);
+    }
+    out["accuracy"] = nlohmann::json::array();
+    for (const auto& [key, nk] : acc)
+      out["accuracy"].push_back({{"parameter", key.first}, {"delta", key.second}, {"answers", nk.first},
+                                 {"chose_gt", nk.second}, {"accuracy", static_cast<double>(nk.second) / static_cast<double>(nk.first)}});
+  }
+  return out;
+}
+
+nlohmann::json StudyStore::StimuliForGallery() {
+  std::lock_guard lock(mu_);
+  Statement q(db_, "SELECT id, manifest_json FROM stimuli ORDER BY id");
+  nlohmann::json out = nlohmann::json::array();
+  while (q.Step()) out.push_back(nlohmann::json::parse(q.Text(1)));
+  return out;
+}
+
+}  // namespace percal::study_server

@@ -1,0 +1,215 @@
+// StudyStore, answers and checks: group commits of answers and HIT starts, an answer's
+// validation (from AnswerWriterState), its writes, its flags and the attention checks it
+// triggers, and feedback.
+#include <cmath>
+#include <cstdio>
+
+#include "study_server/constant_time_equal.h"
+#include "study_server/study_store.h"
+
+namespace percal::study_server {
+
+void StudyStore::FlagAnswer(int64_t answer_id, const std::string& reason, int64_t now) {
+  Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).Bind(2, reason).Bind(3, IsoUtc(now)).Run();
+  InvalidateAnswers("id", answer_id);
+}
+
+void StudyStore::RunInvalidation(Statement& update, int64_t value) {
+  StatementScope scope(update);
+  update.Bind(1, value);
+  while (update.Step()) assignment_.Invalidated(update.Text(0), 1);  // one row per answer made invalid
+}
+
+void StudyStore::InvalidateAnswers(const char* column, int64_t value) {
+  const bool by_id = std::string(column) == "id";
+  RunInvalidation(Stmt(by_id ? "UPDATE answers SET valid = 0 WHERE id = ? AND valid = 1 RETURNING stimulus_id"
+                             : "UPDATE answers SET valid = 0 WHERE participant_id = ? AND valid = 1 RETURNING stimulus_id"),
+                  value);
+}
+
+void StudyStore::ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now) {
+  Stmt("UPDATE hits SET failed_sentinel = 1 WHERE id = ?").Bind(1, hit_id).Run();
+  std::vector<std::pair<int64_t, const char*>> to_flag;
+  if (config_.failed_sentinel_flags_hit) {
+    auto& q = Stmt("SELECT id FROM answers WHERE hit_id = ?");
+    StatementScope scope(q);
+    q.Bind(1, hit_id);
+    while (q.Step()) to_flag.push_back({q.Int(0), "failed_sentinel"});
+  }
+  if (config_.burst_window_seconds > 0) {
+    const auto window = static_cast<int64_t>(config_.burst_window_seconds * 1000);
+    auto& q = Stmt("SELECT id FROM answers WHERE participant_id = ? AND hit_id <> ? AND answered_at_ms BETWEEN ? AND ?");
+    StatementScope scope(q);
+    q.Bind(1, participant_id).Bind(2, hit_id).Bind(3, answer_ms - window).Bind(4, answer_ms + window);
+    while (q.Step()) to_flag.push_back({q.Int(0), "burst_near_failed_sentinel"});
+  }
+  for (const auto& [id, reason] : to_flag) FlagAnswer(id, reason, now);
+}
+
+void StudyStore::UpdateRejection(int64_t participant_id, AnswerWriterState::Participant& p, int64_t now) {
+  if (p.rejected) return;  // once rejected, every answer of theirs is already invalid
+  const int64_t n = p.sentinels, correct = p.sentinels_correct;
+  if (n < config_.min_sentinels_for_rejection) return;
+  const double accuracy = static_cast<double>(correct) / static_cast<double>(n);
+  if (accuracy >= config_.sentinel_accuracy_threshold) return;
+  char reason[160];
+  std::snprintf(reason, sizeof reason, "sentinel accuracy %lld/%lld = %.2f below %.2f (at %s)", static_cast<long long>(correct),
+                static_cast<long long>(n), accuracy, config_.sentinel_accuracy_threshold, IsoUtc(now).c_str());
+  Stmt("UPDATE participants SET rejected = 1, reject_reason = ? WHERE id = ? AND rejected = 0").Bind(1, reason).Bind(2, participant_id).Run();
+  InvalidateAnswers("participant_id", participant_id);
+  p.rejected = true;
+}
+AnswerWriterState::Hit& StudyStore::HitWithSecret(const std::string& hit_id, const std::string& secret) {
+  AnswerWriterState::Hit* hit = writer_state_.FindHit(hit_id);
+  if (!hit) throw ApiError(404, "unknown HIT '" + hit_id + "'");
+  const std::string& stored = writer_state_.ParticipantOf(hit->participant_id).resume_secret;
+  if (!stored.empty() && !ConstantTimeEqual(stored, secret))
+    throw ApiError(403, "this HIT belongs to another session (missing or wrong 'secret'); reload the page in the browser that started it");
+  return *hit;
+}
+
+AnswerOutcome StudyStore::AnswerAck(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit) {
+  const bool done = hit.answered == hit.n_items;
+  nlohmann::json body = {{"ok", true}, {"duplicate", duplicate}, {"answer_id", answer_id}, {"client_answer_id", a.client_answer_id},
+                         {"hit_id", a.hit_id}, {"position", a.position}, {"answered", hit.answered}, {"total", hit.n_items}, {"done", done}};
+  if (done) body["completion"] = CompletionJson(a.hit_id);
+  return AnswerOutcome{200, std::move(body)};
+}
+
+std::optional<AnswerOutcome> StudyStore::RetryAck(const AnswerRequest& a, const AnswerWriterState::Hit& hit) {
+  auto& q = Stmt("SELECT id, hit_id, position, chosen_side FROM answers WHERE client_answer_id = ?");
+  StatementScope scope(q);
+  q.Bind(1, a.client_answer_id);
+  if (!q.Step()) return std::nullopt;  // a hash collision: a new answer
+  if (q.Text(1) != a.hit_id || q.Int(2) != a.position || q.Text(3) != a.chosen_side)
+    throw ApiError(409, "client_answer_id '" + a.client_answer_id + "' was already used for a different answer");
+  return AnswerAck(a, q.Int(0), true, hit);  // the original acknowledgement again, with the HIT's progress now
+}
+
+void StudyStore::CheckAnswerFits(const AnswerRequest& a, const AnswerWriterState::Hit& hit, int64_t now) {
+  if (hit.status == AnswerWriterState::HitStatus::kCompleted) throw ApiError(409, "this HIT is finished; it accepts no more answers");
+  if (hit.status == AnswerWriterState::HitStatus::kExpired || hit.expires_at_ms <= now)
+    throw ApiError(410, "this HIT has expired; reload the page to get a new one");
+  if (a.position < 0 || a.position >= hit.n_items)
+    throw ApiError(400, "position " + std::to_string(a.position) + " is outside this HIT (0.." + std::to_string(hit.n_items - 1) + ")");
+  if (a.position != hit.answered)
+    throw ApiError(409, "out of order: the next answer of this HIT is position " + std::to_string(hit.answered) + ", not " + std::to_string(a.position));
+  const auto position = static_cast<size_t>(a.position);
+  if (position >= hit.items.size() || hit.items[position].stimulus_id != a.stimulus_id)
+    throw ApiError(409, "stimulus '" + a.stimulus_id + "' is not the pair assigned at position " + std::to_string(a.position));
+}
+
+int StudyStore::OwnFlags(const AnswerRequest& a, const AnswerWriterState::Hit& hit, int64_t now, const char* (&flags)[3]) {
+  int n = 0;
+  // The server's figure when it has one: the client's can be anything the client likes.
+  if ((std::isnan(a.server_response_ms) ? a.response_ms : a.server_response_ms) < config_.min_response_ms) flags[n++] = "too_fast";
+  if (hit.failed_sentinel && config_.failed_sentinel_flags_hit) flags[n++] = "failed_sentinel";
+  // Burst: a failed sentinel of this participant in another HIT within the window before now.
+  if (config_.burst_window_seconds > 0 &&
+      writer_state_.FailedSentinelSince(hit.participant_id, a.hit_id, now - static_cast<int64_t>(config_.burst_window_seconds * 1000)))
+    flags[n++] = "burst_near_failed_sentinel";
+  return n;
+}
+
+int64_t StudyStore::InsertAnswer(const AnswerRequest& a, int64_t participant_id, bool chose_gt, bool valid, int64_t now) {
+  auto& insert = Stmt(
+      "INSERT INTO answers(client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms, "
+      "answered_at, answered_at_ms, valid, server_response_ms) VALUES(?,?,?,?,?,?,?,?,?,?,?,?)");
+  insert.Bind(1, a.client_answer_id).Bind(2, a.hit_id).Bind(3, a.position).Bind(4, participant_id).Bind(5, a.stimulus_id)
+      .Bind(6, a.chosen_side).Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms).Bind(9, AnsweredAt(now)).Bind(10, now).Bind(11, valid ? 1 : 0);
+  if (std::isnan(a.server_response_ms)) insert.BindNull(12);
+  else insert.Bind(12, a.server_response_ms);
+  insert.Run();
+  const int64_t answer_id = db_.LastInsertRowId();
+  Stmt("UPDATE hit_items SET answer_id = ? WHERE hit_id = ? AND position = ?").Bind(1, answer_id).Bind(2, a.hit_id).Bind(3, a.position).Run();
+  return answer_id;
+}
+
+AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
+  AnswerWriterState::Hit& hit = HitWithSecret(a.hit_id, a.secret);
+  if (writer_state_.MaybeStored(a.client_answer_id))  // a retry (or a hash collision): the stored row decides
+    if (auto ack = RetryAck(a, hit)) return *ack;
+  CheckAnswerFits(a, hit, now);  // every refusal comes before any write
+  const auto& item = hit.items[static_cast<size_t>(a.position)];
+  const bool sentinel = item.sentinel, chose_gt = a.chosen_side == item.gt_side;
+  const int64_t pid = hit.participant_id;
+  auto& participant = writer_state_.ParticipantOf(pid);
+  // The answer's own flags are known before it is written, so it is written valid or not once.
+  const char* flags[3];
+  const int n_flags = OwnFlags(a, hit, now, flags);
+  const bool valid = !participant.rejected && n_flags == 0;
+  const int64_t answer_id = InsertAnswer(a, pid, chose_gt, valid, now);
+  for (int f = 0; f < n_flags; ++f)
+    Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).Bind(2, flags[f]).Bind(3, AnsweredAt(now)).Run();
+  const bool hit_done = hit.answered + 1 == hit.n_items;
+  const int64_t expires_at_ms = now + int64_t{config_.hit_timeout_minutes} * 60000;
+  assignment_.Answered(a.hit_id, a.stimulus_id, valid, expires_at_ms, hit_done);
+  writer_state_.Answered(hit, a.client_answer_id, sentinel, chose_gt, expires_at_ms);  // a finished HIT drops its items
+
+  if (sentinel && !chose_gt) {
+    writer_state_.SentinelFailed(hit, a.hit_id, now);
+    ApplySentinelFailure(a.hit_id, pid, now, now);  // rare: flags earlier answers, found in SQL
+  }
+  if (sentinel) UpdateRejection(pid, participant, now);
+  if (hit_done)
+    Stmt("UPDATE hits SET status = 'completed', completed_at = ? WHERE id = ?").Bind(1, AnsweredAt(now)).Bind(2, a.hit_id).Run();
+  else
+    Stmt("UPDATE hits SET expires_at_ms = ? WHERE id = ?").Bind(1, expires_at_ms).Bind(2, a.hit_id).Run();
+  return AnswerAck(a, answer_id, false, hit);
+}
+
+std::vector<AnswerOutcome> StudyStore::CommitAnswers(const std::vector<AnswerRequest>& batch) {
+  return CommitWrites(std::vector<StoreWrite>(batch.begin(), batch.end()));
+}
+
+std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs) {
+  std::lock_guard lock(mu_);
+  const int64_t now = now_ms_();
+  CommitCosts local;
+  std::vector<AnswerOutcome> out;
+  out.reserve(batch.size());
+  std::chrono::steady_clock::time_point commit_start;
+  double commit_cpu0 = 0;
+  InTransaction([&] {
+    for (const auto& write : batch) {
+      if (const auto* who = std::get_if<ParticipantInfo>(&write)) {
+        const double cpu0 = costs ? ThreadCpuMs() : 0;
+        try {
+          out.push_back({200, StartOrResumeLocked(*who, now)});
+        } catch (const ApiError& e) {  // refused before any write (a session without its secret)
+          out.push_back({e.status, {{"ok", false}, {"error", e.what()}}});
+        }
+        if (costs) local.start_cpu_ms += ThreadCpuMs() - cpu0;
+        ++local.starts;
+        continue;
+      }
+      const auto& a = std::get<AnswerRequest>(write);
+      ++local.answers;
+      try {
+        out.push_back(CommitOne(a, now));  // refusals (ApiError) come before any write of the answer
+      } catch (const ApiError& e) {
+        out.push_back({e.status, {{"ok", false}, {"error", e.what()}, {"client_answer_id", a.client_answer_id}}});
+      }
+    }
+    commit_start = std::chrono::steady_clock::now();
+    commit_cpu0 = costs ? ThreadCpuMs() : 0.0;
+  });  // durable (synchronous=FULL) before anyone is acknowledged
+  if (costs) {
+    costs->answers += local.answers, costs->starts += local.starts, costs->start_cpu_ms += local.start_cpu_ms;
+    costs->commit_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - commit_start).count();
+    costs->commit_cpu_ms += ThreadCpuMs() - commit_cpu0;
+  }
+  return out;
+}
+
+
+void StudyStore::SaveFeedback(const std::string& hit_id, const std::string& secret, const std::string& text) {
+  std::lock_guard lock(mu_);
+  InTransaction([&] {
+    const AnswerWriterState::Hit& hit = HitWithSecret(hit_id, secret);
+    if (hit.status != AnswerWriterState::HitStatus::kCompleted) throw ApiError(409, "feedback is accepted once the HIT is finished");
+    Stmt("UPDATE participants SET feedback = ? WHERE id = ?").Bind(1, text).Bind(2, hit.participant_id).Run();
+  });
+}
+
+}  // namespace percal::study_server
