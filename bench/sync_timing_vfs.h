@@ -1,4 +1,4 @@
-// A SQLite VFS over the default one ("unix") that times every xSync and can make each take
+// A SQLite VFS over the default one ("unix"; a study_server/wrapping_vfs.h shim) that times every xSync and can make each take
 // at least a given time, to emulate a slower disk. For the benchmark only: Install() makes it
 // the default VFS, so every connection opened afterwards (the store's, the checkpointer's)
 // goes through it. The emulated delay is a sleep after the real sync, so a commit is still
