@@ -59,6 +59,7 @@ void StudyStore::UpdateRejection(int64_t participant_id, AnswerWriterState::Part
   InvalidateAnswers("participant_id", participant_id);
   p.rejected = true;
 }
+
 AnswerWriterState::Hit& StudyStore::HitWithSecret(const std::string& hit_id, const std::string& secret) {
   AnswerWriterState::Hit* hit = writer_state_.FindHit(hit_id);
   if (!hit) throw ApiError(404, "unknown HIT '" + hit_id + "'");

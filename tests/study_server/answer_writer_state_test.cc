@@ -105,6 +105,50 @@ TEST(AnswerWriterState, ARestartRebuildsProgressDuplicatesAndChecks) {
   std::filesystem::remove_all(dir);
 }
 
+// The resume secret is checked from memory (no SQL per answer): it survives a restart, a
+// participant stored before schema 5 (no secret) passes with anything until a session stores
+// one, and feedback is checked the same way.
+TEST(AnswerWriterState, TheResumeSecretIsCheckedFromMemoryAndSurvivesARestart) {
+  const auto dir = FreshTempDir("writer_state_secret");
+  const auto db = dir / "study.sqlite";
+  StoreFixture f(CheckedConfig(), {30, 6}, db.string());
+  auto answer_with = [&](const std::string& hit, int p, const std::string& secret) {
+    auto a = f.Request(hit, p, f.ItemColumn(hit, "gt_side")[static_cast<size_t>(p)]);
+    a.secret = secret;
+    return f.Answer(a).status;
+  };
+  const std::string hit = f.Lab("p")["hit"]["hit_id"];
+  const std::string secret = f.SecretOfHit(hit);
+  ASSERT_EQ(secret, StoreFixture::SecretFor("lab:p"));
+  const std::string wrong(32, 'a');
+  EXPECT_EQ(answer_with(hit, 0, wrong), 403);
+  EXPECT_EQ(answer_with(hit, 0, ""), 403);
+  EXPECT_EQ(answer_with(hit, 0, secret), 200);
+  auto unknown = f.Request(hit, 1, "left");
+  unknown.hit_id = std::string(32, 'b');
+  EXPECT_EQ(f.Answer(unknown).status, 404) << "an unknown HIT";
+  Restart(f, db);
+  EXPECT_EQ(answer_with(hit, 1, wrong), 403);
+  for (int p = 1; p < 6; ++p) EXPECT_EQ(answer_with(hit, p, secret), 200);
+  EXPECT_THROW(f.store->SaveFeedback(hit, wrong, "hello"), ApiError);
+  f.store->SaveFeedback(hit, secret, "hello");
+  EXPECT_EQ(f.Count("SELECT count(*) FROM participants WHERE feedback = 'hello'"), 1);
+
+  // A participant from before schema 5: no stored secret, so any secret passes, after a restart too.
+  const std::string old_hit = f.Lab("old")["hit"]["hit_id"];
+  f.store->WithDatabase([](Database& d) { d.Exec("UPDATE participants SET resume_secret = NULL WHERE external_id = 'old'"); });
+  Restart(f, db);
+  EXPECT_EQ(answer_with(old_hit, 0, wrong), 200);
+  EXPECT_EQ(answer_with(old_hit, 1, ""), 200);
+  // Their next session stores the page's secret; from then on answers need it (no restart needed).
+  EXPECT_EQ(f.Lab("old")["secret"], StoreFixture::SecretFor("lab:old"));
+  EXPECT_EQ(answer_with(old_hit, 2, wrong), 403);
+  EXPECT_EQ(answer_with(old_hit, 2, StoreFixture::SecretFor("lab:old")), 200);
+  EXPECT_EQ(f.Count("SELECT count(*) FROM answers"), 9);
+  f.store.reset();
+  std::filesystem::remove_all(dir);
+}
+
 TEST(AnswerWriterState, ATransactionThatDoesNotCommitIsForgotten) {
   StoreFixture f(CheckedConfig(), {30, 6});
   const std::string hit = f.Lab("p")["hit"]["hit_id"];
