@@ -22,7 +22,8 @@
 // per-answer baseline cannot keep up at all: run --modes group.
 // Yardstick: before the modes, an fsync probe (4 KiB write + fdatasync, 200 times, on the
 // benchmark's folder) tells a slow disk from a slow change; each mode also prints the WAL
-// syncs its commits made (timed in the VFS), the writer's CPU per answer and per HIT start,
+// syncs its commits made and those of the checkpointer's thread (timed in the VFS), the
+// writer's CPU per answer and per HIT start,
 // and the distribution of group sizes.
 // --warm-sessions 1 creates every participant's first HIT before the timed window (the
 // answer path alone); 0 (default) lets HIT creation compete with answers inside it.
@@ -64,7 +65,8 @@ struct Result {
   std::vector<double> p99_by_second;  // by intended send time: where the tail comes from
   CommitterStats commits;  // group mode only
   double cpu_s = 0;        // process CPU (server and load generator) during the mode
-  std::vector<double> wal_sync_ms;  // every WAL sync of the mode, as timed in the VFS
+  std::vector<double> wal_sync_ms;  // every WAL sync of the mode's commits, as timed in the VFS
+  std::vector<double> checkpoint_sync_ms;  // the WAL syncs of the checkpointer's thread (off the commit path)
 };
 
 // q-quantile of sorted values (0 when empty).
@@ -227,8 +229,10 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
 
   Result r;
   r.mode = mode;
-  r.wal_sync_ms = percal::bench::TakeWalSyncTimes();
+  auto syncs = percal::bench::TakeWalSyncTimes();
+  r.wal_sync_ms = std::move(syncs.commits), r.checkpoint_sync_ms = std::move(syncs.checkpoints);
   std::sort(r.wal_sync_ms.begin(), r.wal_sync_ms.end());
+  std::sort(r.checkpoint_sync_ms.begin(), r.checkpoint_sync_ms.end());
   r.cpu_s = cpu_s, r.commits = commits;
   r.acked = static_cast<int64_t>(latencies.size());  // inside the window
   r.answers_per_s = static_cast<double>(r.acked) / elapsed;
@@ -311,17 +315,19 @@ int main(int argc, char** argv) {
   }
   for (const auto& r : results)
     if (r.commits.transactions > 0)
-      std::printf("%s: %lld transactions (one WAL fsync each), %.1f writes each, %.2f ms mean, %.1f ms max, writer busy %.0f ms (CPU %.0f ms); "
+      std::printf("%s: %lld transactions (%.2f WAL syncs each), %.1f writes each, %.2f ms mean, %.1f ms max, writer busy %.0f ms (CPU %.0f ms); "
                   "process CPU %.1f s\n",
                   r.mode.c_str(), static_cast<long long>(r.commits.transactions),
+                  static_cast<double>(r.wal_sync_ms.size()) / static_cast<double>(r.commits.transactions),
                   static_cast<double>(r.commits.writes) / static_cast<double>(r.commits.transactions),
                   r.commits.busy_ms / static_cast<double>(r.commits.transactions), r.commits.max_ms, r.commits.busy_ms, r.commits.cpu_ms, r.cpu_s);
     else
       std::printf("%s: process CPU %.1f s\n", r.mode.c_str(), r.cpu_s);
   for (const auto& r : results) {
-    std::printf("%s: %zu WAL syncs, p50 %.2f ms, p90 %.2f ms, p99 %.2f ms, max %.2f ms (as timed in the VFS, emulated minimum included)\n",
+    std::printf("%s: %zu WAL syncs by commits, p50 %.2f ms, p90 %.2f ms, p99 %.2f ms, max %.2f ms (as timed in the VFS, emulated minimum "
+                "included); %zu more by the checkpointer's thread, p50 %.2f ms\n",
                 r.mode.c_str(), r.wal_sync_ms.size(), Quantile(r.wal_sync_ms, 0.5), Quantile(r.wal_sync_ms, 0.9), Quantile(r.wal_sync_ms, 0.99),
-                r.wal_sync_ms.empty() ? 0.0 : r.wal_sync_ms.back());
+                r.wal_sync_ms.empty() ? 0.0 : r.wal_sync_ms.back(), r.checkpoint_sync_ms.size(), Quantile(r.checkpoint_sync_ms, 0.5));
     const auto& c = r.commits;
     if (!c.transactions) continue;
     std::vector<double> commit_ms = c.commit_ms;

@@ -2,11 +2,15 @@
 
 #include <sqlite3.h>
 
+#include <pthread.h>
+
 #include <atomic>
 #include <chrono>
 #include <mutex>
 #include <thread>
+#include <cstring>
 
+#include "study_server/wal_checkpointer.h"
 #include "study_server/wrapping_vfs.h"
 
 namespace percal::bench {
@@ -19,7 +23,7 @@ using percal::study_server::WrappedFile;
 
 std::atomic<double> g_min_sync_ms{0};
 std::mutex g_mu;
-std::vector<double> g_wal_sync_ms;  // guarded by g_mu
+WalSyncTimes g_wal_sync_ms;  // guarded by g_mu
 
 int Sync(sqlite3_file* f, int flags) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -29,8 +33,11 @@ int Sync(sqlite3_file* f, int flags) {
   if (std::chrono::steady_clock::now() < done) std::this_thread::sleep_until(done);
   if (Wrapped(f)->open_flags & SQLITE_OPEN_WAL) {
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    char name[16] = "";
+    pthread_getname_np(pthread_self(), name, sizeof name);
     std::lock_guard lock(g_mu);
-    if (g_wal_sync_ms.size() < 1000000) g_wal_sync_ms.push_back(ms);
+    auto& to = std::strcmp(name, percal::study_server::kWalCheckpointerThreadName) == 0 ? g_wal_sync_ms.checkpoints : g_wal_sync_ms.commits;
+    if (to.size() < 1000000) to.push_back(ms);
   }
   return rc;
 }
@@ -51,10 +58,10 @@ void InstallSyncTimingVfs(double min_sync_ms) {
   std::call_once(once, [] { percal::study_server::RegisterWrappingVfs("percal-sync-timing", OnOpen); });
 }
 
-std::vector<double> TakeWalSyncTimes() {
+WalSyncTimes TakeWalSyncTimes() {
   std::lock_guard lock(g_mu);
-  std::vector<double> out;
-  out.swap(g_wal_sync_ms);
+  WalSyncTimes out;
+  std::swap(out, g_wal_sync_ms);
   return out;
 }
 

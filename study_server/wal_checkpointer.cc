@@ -1,5 +1,7 @@
 #include "study_server/wal_checkpointer.h"
 
+#include <pthread.h>
+
 #include <cstdio>
 
 namespace percal::study_server {
@@ -19,6 +21,7 @@ WalCheckpointer::~WalCheckpointer() {
 }
 
 void WalCheckpointer::Loop() {
+  pthread_setname_np(pthread_self(), kWalCheckpointerThreadName);  // found by name in perf, top and the benchmark's sync timer
   bool behind = false;
   for (;;) {
     {

@@ -16,6 +16,9 @@
 
 namespace percal::study_server {
 
+// The checkpointer thread's name (at most 15 characters).
+inline constexpr const char* kWalCheckpointerThreadName = "percal-checkpt";
+
 class WalCheckpointer {
  public:
   // Checkpoints `db_path` every `period`, or again at once while the log is not yet copied.
