@@ -1,10 +1,12 @@
 // percal design: draws a study design (stimuli/design.h) and writes it as JSON.
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 
 #include "cli/commands.h"
 #include "cli/run_cli.h"
 #include "stimuli/design.h"
+#include "stimuli/design_strata.h"
 #include "stimuli/render_job.h"
 
 namespace percal::cli {
@@ -28,6 +30,11 @@ int RunDesign(int argc, char** argv) {
   auto* size_max = app.add_option("--size-max", c.size_max, "largest object height, fraction of the image height");
   auto* sentinels = app.add_option("--sentinels", c.sentinel_fraction, "share of sentinel pairs");
   auto* multi = app.add_option("--multi", c.multi_fraction, "exp1: share of multi-parameter pairs");
+  bool stratify = false;
+  app.add_flag("--stratify", stratify,
+               "spread single-parameter pairs evenly over the possible (value bin, error bin) cells of each parameter's 7x7 grid "
+               "(exp1: pitch, roll, hfov; exp2: xi), drawn uniformly in each cell; config keys \"stratify\", \"strata\" "
+               "(docs/formats.md)");
   app.add_option("--objects", objects, "objects as NAME[=MESH][:WEIGHT],... (built-ins: sphere, cone, square_prism, toy_rocket, metal_barrel, lattice_tower, stanford_bunny; a mesh: horse=statue.glb)");
   return RunCli(app, argc, argv, [&] {
     stimuli::DesignConfig base;
@@ -49,6 +56,7 @@ int RunDesign(int argc, char** argv) {
     if (*size_max) base.size_max = c.size_max;
     if (*sentinels) base.sentinel_fraction = c.sentinel_fraction;
     if (*multi) base.multi_fraction = c.multi_fraction;
+    if (stratify) base.stratify = true;
     if (!objects.empty()) {
       base.objects.clear();
       size_t start = 0;
@@ -75,6 +83,16 @@ int RunDesign(int argc, char** argv) {
     for (const auto& p : d.pairs) on_picks += p.ground_pick >= 0;
     std::cout << "wrote " << out << ": " << d.pairs.size() << " pairs (" << sentinel_count << " sentinels), " << on_picks
               << " on picked ground\n";
+    if (d.config.stratify) {
+      const auto strata = stimuli::MakeStrata(d.config);
+      const auto fill = stimuli::CountPerCell(strata, d);
+      for (size_t k = 0; k < strata.size(); ++k) {
+        const auto [lo, hi] = std::minmax_element(fill.counts[k].begin(), fill.counts[k].end());
+        std::cout << "stratified " << strata[k].grid.parameter << ": " << strata[k].cells.size() << " of "
+                  << strata[k].grid.value_bins * strata[k].grid.error_bins << " cells possible, " << *lo << "-" << *hi
+                  << " pairs per cell\n";
+      }
+    }
     const int automatic = int(d.pairs.size()) - on_picks;
     if (automatic > 0 && base.points.empty())
       std::cout << "note: " << automatic << " pairs use automatic insertion points. An automatic point only knows that its pixel "

@@ -25,6 +25,7 @@ add_library(percal_stimuli
   camera_json.cc
   ground_picks.cc
   design.cc
+  design_strata.cc
   stimulus_set.cc)
 target_include_directories(percal_stimuli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_stimuli PUBLIC percal_common percal_camera OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Eigen3::Eigen Threads::Threads)

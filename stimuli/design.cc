@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numeric>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -13,6 +14,7 @@
 #include "camera/reference_convention.h"
 #include "common/atomic_file.h"
 #include "stimuli/camera_json.h"
+#include "stimuli/design_strata.h"
 #include "stimuli/ground_picks.h"
 #include "stimuli/render_job.h"
 
@@ -123,7 +125,7 @@ DesignConfig DesignConfig::FromJson(const json& j) {
   DesignConfig c;
   const json defaults = c.ToJson();
   for (const auto& [key, value] : j.items())
-    if (!defaults.contains(key)) throw std::invalid_argument("unknown design config key \"" + key + "\"");
+    if (!defaults.contains(key) && key != "stratify" && key != "strata") throw std::invalid_argument("unknown design config key \"" + key + "\"");
   auto get = [&](const char* key, auto& field) {
     if (!j.contains(key)) return;
     try {
@@ -143,6 +145,8 @@ DesignConfig DesignConfig::FromJson(const json& j) {
   get("exp2_center_exclusion", c.exp2_center_exclusion), get("exp2a_positions", c.exp2a_positions);
   get("distance_min", c.distance_min), get("distance_max", c.distance_max), get("margin", c.margin);
   if (j.contains("camera_sampler")) c.camera_sampler = j["camera_sampler"];
+  get("stratify", c.stratify);
+  if (j.contains("strata")) c.strata = j["strata"];
   if (j.contains("objects")) {
     for (const auto& o : j["objects"]) {
       WeightedObject w;
@@ -156,7 +160,7 @@ DesignConfig DesignConfig::FromJson(const json& j) {
 json DesignConfig::ToJson() const {
   json objs = json::array();
   for (const auto& o : objects) objs.push_back({{"name", o.name}, {"mesh", o.mesh}, {"weight", o.weight}});
-  return {{"experiment", experiment}, {"pairs", pairs}, {"seed", seed}, {"width", width}, {"height", height},
+  json out = {{"experiment", experiment}, {"pairs", pairs}, {"seed", seed}, {"width", width}, {"height", height},
           {"panoramas", panoramas}, {"points", points}, {"ground_picks", ground_picks}, {"objects", objs}, {"size_min", size_min}, {"size_max", size_max},
           {"sentinel_fraction", sentinel_fraction}, {"multi_fraction", multi_fraction},
           {"pitch_delta_min", pitch_delta_min}, {"pitch_delta_max", pitch_delta_max},
@@ -165,6 +169,9 @@ json DesignConfig::ToJson() const {
           {"exp2_hfov_min", exp2_hfov_min}, {"exp2_hfov_max", exp2_hfov_max}, {"exp2_center_exclusion", exp2_center_exclusion},
           {"exp2a_positions", exp2a_positions}, {"distance_min", distance_min}, {"distance_max", distance_max},
           {"margin", margin}, {"camera_sampler", camera_sampler}};
+  // Only when on: configs of the default mode keep the keys they always had.
+  if (stratify) out["stratify"] = true, out["strata"] = strata;
+  return out;
 }
 
 std::string DesignConfig::Check() const {
@@ -182,6 +189,8 @@ std::string DesignConfig::Check() const {
   if (hfov_max >= 179 || hfov_min <= 0) return "hfov range must lie in (0, 179) deg";
   if (!(exp2_center_exclusion >= 0 && exp2_center_exclusion < 0.9)) return "exp2_center_exclusion must be in [0, 0.9)";
   if (exp2a_positions < 1) return "exp2a_positions must be >= 1";
+  if (!strata.is_object()) return "strata must be an object keyed by parameter";
+  if (!strata.empty() && !stratify) return "strata given without stratify: true";
   for (const auto& o : objects) {
     if (o.name.empty()) return "every object needs a name";
     if (!(o.weight > 0)) return "object weights must be > 0";
@@ -311,6 +320,14 @@ class Drawer {
     if (!c.ground_picks.empty()) ground_picks_ = LoadGroundPicks(c.ground_picks);
     objects_ = c.objects;
     if (c.experiment != "exp1") objects_ = {{"square_prism", "", 1.0}};
+    if (c.stratify) {
+      strata_ = MakeStrata(c);
+      for (const auto& s : strata_) fill_.emplace_back(s.cells.size(), 0);
+      for (const auto& pt : points_)
+        if (pt.camera)
+          throw std::invalid_argument("stratify cannot place ground-truth values when the points file fixes each point's camera "
+                                      "(give points without cameras, or turn stratify off)");
+    }
   }
 
   Design Draw() {
@@ -332,6 +349,7 @@ class Drawer {
         if (c_.experiment == "exp2a") cam.xi = Uniform(rng_, 0, 1) < 0.5 ? 0.0 : 1.0;
         SetHfov(cam, Deg2Rad(Uniform(rng_, c_.exp2_hfov_min, c_.exp2_hfov_max)));
       }
+      if (plan_ && !SetParameter(cam, StrataOf(*plan_).grid.parameter, plan_->value)) continue;
       if (cam.Check().empty()) return cam;
     }
     throw std::invalid_argument("could not draw a valid ground-truth camera: check camera_sampler and the FoV ranges");
@@ -348,8 +366,94 @@ class Drawer {
     return objects_.back();
   }
 
+  // ---- stratified mode ----
+  struct CellPlan {
+    int parameter = 0, cell = 0;  // indices into strata_ and its cells
+    double value = 0, error = 0;  // drawn in the cell (design_strata.h units)
+  };
+
+  const ParameterStrata& StrataOf(const CellPlan& plan) const { return strata_[plan.parameter]; }
+
+  // Index of a least-filled entry, ties broken at random (so counts never differ by more than 1).
+  int LeastFilled(const std::vector<int>& counts) {
+    const int least = *std::min_element(counts.begin(), counts.end());
+    std::vector<int> ties;
+    for (int i = 0; i < int(counts.size()); ++i)
+      if (counts[i] == least) ties.push_back(i);
+    return ties[std::uniform_int_distribution<size_t>(0, ties.size() - 1)(rng_)];
+  }
+
+  // A single-parameter trial attempt's plan: a least-filled cell of a least-filled parameter
+  // and a (value, error) uniform over the cell's possible part.
+  void PlanStratifiedTrial() {
+    std::vector<int> per_parameter;
+    for (const auto& f : fill_) per_parameter.push_back(std::accumulate(f.begin(), f.end(), 0));
+    CellPlan plan;
+    plan.parameter = LeastFilled(per_parameter);
+    plan.cell = LeastFilled(fill_[plan.parameter]);
+    const ParameterStrata& s = strata_[plan.parameter];
+    const StrataCell& cell = s.cells[plan.cell];
+    for (int attempt = 0;; ++attempt) {
+      if (attempt == 10000) throw std::logic_error("no possible point in a cell judged possible");
+      plan.value = Uniform(rng_, s.value_lo(cell), s.value_lo(cell) + s.value_width());
+      plan.error = Uniform(rng_, s.error_lo(cell), s.error_lo(cell) + s.error_width());
+      if (StrataPointPossible(c_, s.grid.parameter, plan.value, plan.error)) break;
+    }
+    plan_ = plan;
+  }
+
+  // Sets `parameter` of `cam` to `value` (design_strata.h units); false when no camera has it.
+  bool SetParameter(Camera& cam, const std::string& parameter, double value) {
+    if (parameter == "pitch") {
+      const auto pitch = camera::PitchFromHorizonMidpoint(cam, value, camera::MidpointUnit::kMeasure);
+      if (!pitch || std::abs(*pitch) >= Deg2Rad(85)) return false;
+      cam.pitch = *pitch;
+    } else if (parameter == "roll") {
+      cam.roll = Deg2Rad(value);
+    } else if (parameter == "hfov") {
+      SetHfov(cam, Deg2Rad(value));
+    } else {  // xi, at the same horizontal FoV
+      const double hfov = Hfov(cam);
+      cam.xi = value;
+      if (hfov / 2 >= camera::MaxFov(cam.xi) / 2) return false;
+      SetHfov(cam, hfov);
+    }
+    return cam.Check().empty();
+  }
+
+  bool PerturbStratified(Camera& p, std::vector<std::string>& params) {
+    if (plan_) {
+      const std::string& name = StrataOf(*plan_).grid.parameter;
+      params = {name};
+      const double pitch = p.pitch;
+      if (!SetParameter(p, name, plan_->value + plan_->error)) return false;
+      return std::abs(Rad2Deg(p.pitch - pitch)) >= (name == "pitch" ? c_.pitch_delta_min : 0);
+    }
+    // A multi-parameter pair (exp1), drawn as in the default mode.
+    std::vector<std::string> all = {"pitch", "roll", "hfov"};
+    std::shuffle(all.begin(), all.end(), rng_);
+    params.assign(all.begin(), all.begin() + (Uniform(rng_, 0, 1) < 0.5 ? 2 : 3));
+    std::sort(params.begin(), params.end());
+    return PerturbParams(p, params);
+  }
+
+  // Adds the default mode's exp1 deltas of `params` to `p`; false when the result is invalid.
+  bool PerturbParams(Camera& p, const std::vector<std::string>& params) {
+    for (const auto& name : params) {
+      if (name == "pitch") p.pitch += Deg2Rad(SignedMagnitude(rng_, c_.pitch_delta_min, c_.pitch_delta_max));
+      if (name == "roll") p.roll += Deg2Rad(SignedMagnitude(rng_, c_.roll_delta_min, c_.roll_delta_max));
+      if (name == "hfov") {
+        const double h = Rad2Deg(Hfov(p)) + SignedMagnitude(rng_, c_.hfov_delta_min, c_.hfov_delta_max);
+        if (h < c_.hfov_min || h > c_.hfov_max) return false;
+        SetHfov(p, Deg2Rad(h));
+      }
+    }
+    return std::abs(p.pitch) < Deg2Rad(85) && p.Check().empty();
+  }
+
   // Perturbs `p` in place (exp1 / exp2 / exp2a); false when the result is invalid.
   bool Perturb(Camera& p, std::vector<std::string>& params) {
+    if (c_.stratify) return PerturbStratified(p, params);
     if (c_.experiment == "exp1") {
       std::vector<std::string> all = {"pitch", "roll", "hfov"};
       std::shuffle(all.begin(), all.end(), rng_);
@@ -357,16 +461,7 @@ class Drawer {
       const int n = multi ? (Uniform(rng_, 0, 1) < 0.5 ? 2 : 3) : 1;
       params.assign(all.begin(), all.begin() + n);
       std::sort(params.begin(), params.end());
-      for (const auto& name : params) {
-        if (name == "pitch") p.pitch += Deg2Rad(SignedMagnitude(rng_, c_.pitch_delta_min, c_.pitch_delta_max));
-        if (name == "roll") p.roll += Deg2Rad(SignedMagnitude(rng_, c_.roll_delta_min, c_.roll_delta_max));
-        if (name == "hfov") {
-          const double h = Rad2Deg(Hfov(p)) + SignedMagnitude(rng_, c_.hfov_delta_min, c_.hfov_delta_max);
-          if (h < c_.hfov_min || h > c_.hfov_max) return false;
-          SetHfov(p, Deg2Rad(h));
-        }
-      }
-      return std::abs(p.pitch) < Deg2Rad(85) && p.Check().empty();
+      return PerturbParams(p, params);
     }
     const double hfov = Hfov(p);
     p.xi = c_.experiment == "exp2" ? p.xi + Uniform(rng_, -p.xi, 1 - p.xi) : 1 - p.xi;
@@ -441,14 +536,23 @@ class Drawer {
   DesignPair DrawPair(int i, const std::vector<DesignPair>& previous) {
     char id[64];
     std::snprintf(id, sizeof id, "%s-%05d", c_.experiment.c_str(), i);
+    std::string kind;
     for (int attempt = 0; attempt < 2000; ++attempt) {
       DesignPair p;
       p.id = id;
       p.experiment = c_.experiment;
-      p.kind = Uniform(rng_, 0, 1) < c_.sentinel_fraction ? "sentinel" : "trial";
+      // The stratified mode draws the kind (and multi or single) once per pair: redrawn per
+      // attempt, the kinds that fail less often (sentinels) would exceed their share.
+      if (!c_.stratify || attempt == 0) kind = Uniform(rng_, 0, 1) < c_.sentinel_fraction ? "sentinel" : "trial";
+      p.kind = kind;
       p.object = PickObject();
       p.rotation_deg = Uniform(rng_, 0, 360);
       p.render_seed = std::uint32_t(rng_() & 0x7fffffff);
+      plan_.reset();
+      if (c_.stratify && p.kind == "trial") {
+        if (attempt == 0) multi_ = c_.experiment == "exp1" && Uniform(rng_, 0, 1) < c_.multi_fraction;
+        if (!multi_) PlanStratifiedTrial();
+      }
       const int sweep = c_.experiment == "exp2a" ? i % c_.exp2a_positions : 0;
       if (c_.experiment == "exp2a" && sweep > 0 && !previous.empty()) {
         // Same background, camera and size as the sweep's first pair; the object moves right.
@@ -497,7 +601,17 @@ class Drawer {
         continue;
       }
       if (!InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c_.margin)) continue;
+      if (plan_) ++fill_[plan_->parameter][plan_->cell];
       return p;
+    }
+    if (plan_) {
+      const ParameterStrata& s = StrataOf(*plan_);
+      const StrataCell& cell = s.cells[plan_->cell];
+      std::ostringstream m;
+      m << "could not draw pair " << id << " in its stratum: " << s.grid.parameter << " value in [" << s.value_lo(cell) << ", "
+        << s.value_lo(cell) + s.value_width() << "], error in [" << s.error_lo(cell) << ", " << s.error_lo(cell) + s.error_width()
+        << "] found no valid camera and insertion point in 2000 attempts; narrow the strata (\"strata\") or loosen the ranges";
+      throw std::invalid_argument(m.str());
     }
     throw std::invalid_argument(std::string("could not draw a valid pair ") + id + " in 2000 attempts: loosen the ranges");
   }
@@ -509,6 +623,10 @@ class Drawer {
   std::vector<PickedPoint> points_;
   GroundPicks ground_picks_;
   std::vector<WeightedObject> objects_;
+  std::vector<ParameterStrata> strata_;   // stratified mode only
+  std::vector<std::vector<int>> fill_;    // pairs drawn per possible cell
+  std::optional<CellPlan> plan_;          // the current attempt's cell (single-parameter trials)
+  bool multi_ = false;                    // the current pair is a multi-parameter one
 };
 
 }  // namespace

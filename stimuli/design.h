@@ -12,6 +12,10 @@
 //          `exp2_center_exclusion` of the width; scenes typed urban only.
 //   exp2a  |delta xi| = 1 (xi 0 <-> 1), the object swept across `exp2a_positions` horizontal
 //          positions on one background; scenes typed artificial, urban or nature.
+// Stratified (stratify): exp1 and exp2 single-parameter trial pairs get their perturbed
+//   parameter's ground-truth value and error from a (value, error) cell of its grid, the
+//   least-filled one (so every possible cell gets the same count within 1), drawn uniformly
+//   in the cell; exp1's parameters take turns. Sentinels and multi-parameter pairs as above.
 // Sentinels (sentinel_fraction of the pairs): same camera, and the perturbed image shows the
 //   object tilted (35-60 deg) or floating (lifted 0.3-0.6 of its height); `gt` is right.
 #pragma once
@@ -83,6 +87,12 @@ struct DesignConfig {
   double distance_min = 2, distance_max = 40;        // ground distance of automatic insertion points, m
   double margin = 0.03;                              // keep the object this far (fraction of height) inside the image
   nlohmann::json camera_sampler = nlohmann::json::object();  // camera::CropSamplerConfig overrides
+  // Stratified mode (design_strata.h): single-parameter trial pairs spread evenly over the
+  // possible (value bin, error bin) cells of each parameter's grid; `strata` overrides grids.
+  // Off: the draws are those of designs made before the mode existed (and the config's JSON
+  // has neither key, so old design files stay byte for byte).
+  bool stratify = false;
+  nlohmann::json strata = nlohmann::json::object();
 
   static DesignConfig FromJson(const nlohmann::json& j);  // throws std::invalid_argument
   nlohmann::json ToJson() const;

@@ -2,12 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
 #include "camera/field_of_view.h"
 #include "camera/reference_convention.h"
 #include "insertion_test_util.h"
+#include "stimuli/design_strata.h"
 #include "stimuli/render_job.h"
 
 namespace percal::stimuli {
@@ -46,6 +48,180 @@ TEST(Design, SameSeedSameDesignByteForByte) {
   SaveDesign(d, (dir / "d.json").string());
   EXPECT_TRUE(LoadDesign((dir / "d.json").string()).ToJson().dump() == d.ToJson().dump());
 }
+
+// FNV-1a over the pairs (the config names the test's panorama list, whose path varies).
+std::uint64_t PairsHash(const Design& d) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const char ch : d.ToJson()["pairs"].dump()) h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ull;
+  return h;
+}
+
+TEST(Design, DefaultModeDrawsWhatItDrewBeforeStratification) {
+  // Hashes of designs drawn by the code before the stratified mode existed (same seeds): the
+  // default mode must keep old design files reproducible, byte for byte.
+  const auto dir = testing::TempDir("design_golden");
+  DesignConfig c = Config("exp1", 40, dir);
+  const std::uint64_t exp1 = PairsHash(MakeDesign(c));
+  c = Config("exp2", 20, dir);
+  const std::uint64_t exp2 = PairsHash(MakeDesign(c));
+  EXPECT_EQ(exp1, 1836230359094256815ull);
+  EXPECT_EQ(exp2, 6580132157584895256ull);
+  // Off, the config has no stratification keys (old design files stay byte for byte), and an
+  // explicit "stratify": false draws the same design.
+  const Design d = MakeDesign(c);
+  EXPECT_FALSE(d.config.ToJson().contains("stratify"));
+  nlohmann::json j = c.ToJson();
+  j["stratify"] = false;
+  EXPECT_EQ(PairsHash(MakeDesign(DesignConfig::FromJson(j))), exp2);
+}
+
+// Single-parameter trial pairs per possible cell of a stratified design, checked from the
+// pairs' cameras: every cell filled within +-1, no error outside its grid.
+void ExpectEvenStrata(const Design& d) {
+  const auto strata = MakeStrata(d.config);
+  const StrataFill fill = CountPerCell(strata, d);
+  for (size_t k = 0; k < strata.size(); ++k) {
+    SCOPED_TRACE(strata[k].grid.parameter);
+    const auto [lo, hi] = std::minmax_element(fill.counts[k].begin(), fill.counts[k].end());
+    EXPECT_GE(*lo, 1);
+    EXPECT_LE(*hi - *lo, 1);
+    EXPECT_EQ(fill.outside[k], 0);
+  }
+  for (const auto& p : d.pairs) {
+    if (p.kind != "trial" || p.perturbed_params.size() != 1) continue;
+    const auto& name = p.perturbed_params[0];
+    const StrataGrid g = DefaultStrataGrid(name);
+    const auto [value, error] = StrataCoordinates(p, name);
+    EXPECT_TRUE(value >= g.value_min - 1e-9 && value <= g.value_max + 1e-9) << p.id << " " << name << " value " << value;
+    EXPECT_TRUE(error >= g.error_min - 1e-9 && error <= g.error_max + 1e-9) << p.id << " " << name << " error " << error;
+  }
+}
+
+TEST(Design, StratifiedExp1FillsEveryPossibleCellEvenly) {
+  const auto dir = testing::TempDir("design_stratified_exp1");
+  DesignConfig c = Config("exp1", 1200, dir);
+  c.stratify = true;
+  const Design d = MakeDesign(c);
+  ExpectEvenStrata(d);
+  const auto strata = MakeStrata(c);
+  ASSERT_EQ(strata.size(), 3u);
+  // Roll: all 49 cells. hfov: none whose estimate leaves [hfov_min, hfov_max] (e.g. 25 deg, -50).
+  EXPECT_EQ(strata[1].cells.size(), 49u);
+  EXPECT_LT(strata[2].cells.size(), 49u);
+  for (const auto& cell : strata[2].cells) EXPECT_GT(strata[2].value_lo(cell) + strata[2].value_width() + strata[2].error_lo(cell) + strata[2].error_width(), c.hfov_min);
+  int sentinels = 0, multi = 0, single = 0;
+  for (const auto& p : d.pairs) {
+    sentinels += p.kind == "sentinel";
+    multi += p.kind == "trial" && p.perturbed_params.size() > 1;
+    single += p.kind == "trial" && p.perturbed_params.size() == 1;
+    if (p.kind == "sentinel") EXPECT_TRUE(p.sentinel == "tilted" || p.sentinel == "floating");
+    EXPECT_TRUE(InsertionValid(p.gt, p.insertion_pixel, p.height_fraction, c.distance_min, c.distance_max, c.margin)) << p.id;
+    EXPECT_TRUE(InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c.margin)) << p.id;
+    EXPECT_GE(p.height_fraction, c.size_min);
+    EXPECT_LE(p.height_fraction, c.size_max);
+    if (p.kind == "trial" && p.perturbed_params == std::vector<std::string>{"roll"}) {
+      EXPECT_GE(std::abs(Rad2Deg(p.perturbed.roll - p.gt.roll)), c.roll_delta_min - 1e-9);
+    }
+    if (p.kind == "trial" && p.perturbed_params == std::vector<std::string>{"pitch"}) {
+      EXPECT_GE(std::abs(Rad2Deg(p.perturbed.pitch - p.gt.pitch)), c.pitch_delta_min - 1e-9);
+    }
+  }
+  // The kinds keep their shares (drawn once per pair, not per attempt).
+  EXPECT_NEAR(sentinels / 1200.0, c.sentinel_fraction, 0.03);
+  EXPECT_NEAR(multi / double(multi + single), c.multi_fraction, 0.05);
+  // Reproducible, and recorded in the config.
+  EXPECT_TRUE(MakeDesign(c).ToJson().dump() == d.ToJson().dump());
+  EXPECT_TRUE(d.config.ToJson().value("stratify", false));
+  EXPECT_TRUE(MakeDesign(DesignConfig::FromJson(d.config.ToJson())).ToJson().dump() == d.ToJson().dump());
+}
+
+TEST(Design, StratifiedExp2SpreadsXiOverTheCellsWithValidEstimates) {
+  const auto dir = testing::TempDir("design_stratified_exp2");
+  DesignConfig c = Config("exp2", 200, dir);
+  c.stratify = true;
+  const Design d = MakeDesign(c);
+  ExpectEvenStrata(d);
+  const auto strata = MakeStrata(c);
+  // xi + error in [0, 1]: the cells of value 0-1/7 with errors below -1/7 are impossible.
+  EXPECT_LT(strata[0].cells.size(), 49u);
+  EXPECT_GT(strata[0].cells.size(), 24u);
+  for (const auto& p : d.pairs) {
+    EXPECT_EQ(p.object.name, "square_prism");
+    EXPECT_GE(std::abs(p.insertion_pixel.x() / c.width - 0.5), 0.1) << p.id;
+    if (p.kind != "trial") continue;
+    EXPECT_GE(p.perturbed.xi, 0);
+    EXPECT_LE(p.perturbed.xi, 1);
+    EXPECT_NEAR(Hfov(p.perturbed), Hfov(p.gt), 1e-6);
+    EXPECT_GE(Hfov(p.gt), c.exp2_hfov_min - 1e-9);
+    EXPECT_LE(Hfov(p.gt), c.exp2_hfov_max + 1e-9);
+  }
+}
+
+TEST(Design, StratifiedModeWithGroundPicksKeepsThePicks) {
+  const auto dir = testing::TempDir("design_stratified_picks");
+  // A generous picked spot on the city panorama (ground 3-10 m in front of the camera in every
+  // direction): each pair must stand on it.
+  const nlohmann::json picks = {{"format", "percal-ground-picks"}, {"version", 1},
+                                {"panoramas", {{"city.exr", {{{"lon_deg", 0}, {"lat_deg", -25}, {"radius_deg", 15}}}}}}};
+  std::ofstream((dir / "picks.json").string()) << picks.dump();
+  DesignConfig c = Config("exp1", 600, dir);
+  c.stratify = true;
+  c.ground_picks = (dir / "picks.json").string();
+  c.strata = {{"pitch", {{"bins", {3, 3}}}}, {"roll", {{"bins", {3, 3}}}}, {"hfov", {{"bins", {3, 3}}}}};
+  const Design d = MakeDesign(c);
+  int on_picks = 0;
+  for (const auto& p : d.pairs) on_picks += p.ground_pick >= 0;
+  EXPECT_GT(on_picks, 0);
+  const auto strata = MakeStrata(c);
+  const StrataFill fill = CountPerCell(strata, d);
+  for (size_t k = 0; k < strata.size(); ++k) {
+    const auto [lo, hi] = std::minmax_element(fill.counts[k].begin(), fill.counts[k].end());
+    EXPECT_LE(*hi - *lo, 1) << strata[k].grid.parameter;
+    EXPECT_GE(*lo, 1) << strata[k].grid.parameter;
+  }
+}
+
+TEST(Design, StratifiedModeRejectsBadInputWithClearMessages) {
+  const auto dir = testing::TempDir("design_stratified_bad");
+  const auto expect_message = [](DesignConfig c, const std::string& words) {
+    try {
+      MakeDesign(c);
+      ADD_FAILURE() << "accepted a config that should fail with \"" << words << "\"";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  };
+  DesignConfig c = Config("exp1", 100, dir);
+  c.stratify = true;
+  expect_message(c, "fewer than its");  // about 21 single-parameter stimuli for 49 roll cells
+  c = Config("exp2a", 100, dir);
+  c.stratify = true;
+  expect_message(c, "exp2a has nothing to stratify");
+  c = Config("exp2", 400, dir);
+  c.stratify = true;
+  c.strata = {{"xi", {{"value", {0, 1.5}}}}};
+  expect_message(c, "impossible cameras");
+  c.strata = {{"xi", {{"error", {-3, 1}}}}};
+  expect_message(c, "impossible cameras");
+  c = Config("exp1", 3000, dir);
+  c.stratify = true;
+  c.strata = {{"hfov", {{"value", {5, 90}}}}};  // below hfov_min
+  expect_message(c, "impossible cameras");
+  c.strata = {{"xi", {{"bins", {3, 3}}}}};
+  expect_message(c, "not \"xi\"");
+  c.strata = {{"roll", {{"bins", {0, 3}}}}};
+  expect_message(c, "bins must be in [1, 50]");
+  c.strata = {{"roll", {{"error", {2, 1}}}}};
+  expect_message(c, "lo < hi");
+  c.strata = {{"roll", {{"valeu", {2, 1}}}}};
+  expect_message(c, "unknown key \"valeu\"");
+  // Every cell impossible: errors that never reach the minimum delta.
+  c.strata = {{"roll", {{"error", {-0.2, 0.2}}}}};
+  expect_message(c, "no cell of the grid is possible");
+  c.stratify = false;
+  expect_message(c, "strata given without stratify");
+}
+
 
 TEST(Design, Exp1PerturbationsStayInTheirRanges) {
   const auto dir = testing::TempDir("design_exp1");
