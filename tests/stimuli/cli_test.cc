@@ -1,4 +1,4 @@
-// The percal binary's crop, dataset, undistort and horizon commands: exit codes, messages,
+// The percal binary's crop, dataset, undistort, horizon and design commands: exit codes, messages,
 // and that bad input leaves no output behind.
 #include <gtest/gtest.h>
 
@@ -74,6 +74,30 @@ TEST_F(PercalCli, BadInputExitsWithTwoAndWritesNothing) {
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_FALSE(std::filesystem::exists(dir / "ds"));
   for (const auto& name : dir.Entries()) EXPECT_TRUE(name == "pano.exr" || name == "wide.exr") << "left behind: " << name;
+}
+
+TEST_F(PercalCli, DesignStratifyRunsAndRefusesBadStrataWithExitTwo) {
+  // The design never reads the pixels: the synthetic panorama stands in for any scene.
+  std::ofstream(dir / "panos.txt") << pano << " urban outdoor\n";
+  const std::string base = "design --panoramas " + dir / "panos.txt" + " --width 96 --height 72 --seed 3 --stratify ";
+  PercalRun r = Percal(base + "--experiment exp2 --pairs 300 --out " + dir / "d.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output();
+  EXPECT_NE(r.output().find("stratified xi:"), std::string::npos) << r.output();
+  EXPECT_NE(Percal("design --help").output().find("--stratify"), std::string::npos);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {base + "--experiment exp1 --pairs 60 --out " + dir / "bad.json", "fewer than its"},
+      {base + "--experiment exp2a --pairs 60 --out " + dir / "bad.json", "exp2a has nothing to stratify"},
+  };
+  std::ofstream(dir / "bad_strata.json") << R"({"experiment": "exp2", "stratify": true, "strata": {"xi": {"value": [0.5, 2]}}})";
+  for (auto [args, needle] : cases) {
+    r = Percal(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output();
+    EXPECT_NE(r.output().find(needle), std::string::npos) << args << "\n" << r.output();
+  }
+  r = Percal(base + "--config " + dir / "bad_strata.json" + " --pairs 400 --out " + dir / "bad.json");
+  EXPECT_EQ(r.exit_code, 2) << r.output();
+  EXPECT_NE(r.output().find("impossible cameras"), std::string::npos) << r.output();
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.json"));
 }
 
 TEST_F(PercalCli, DatasetUndistortAndHorizonRun) {
