@@ -34,3 +34,8 @@ target_compile_definitions(bench_measure PRIVATE PERCAL_SHARED_DIR="${PERCAL_SHA
 add_custom_target(bench_slurm_overhead
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_overhead.sh $<TARGET_FILE:percal>
   DEPENDS percal USES_TERMINAL)
+
+# Closed-loop recovery per answer: the stratified design (percal design --stratify) vs the default one.
+add_executable(bench_design_recovery bench_design_recovery.cc)
+target_link_libraries(bench_design_recovery PRIVATE percal_analysis percal_stimuli)
+target_compile_definitions(bench_design_recovery PRIVATE PERCAL_SHARED_DIR="${PERCAL_SHARED_DIR}")
