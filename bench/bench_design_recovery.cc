@@ -9,7 +9,8 @@
 // back and analysed with 200 bootstrap resamples. Recovery (analysis/recovery_metrics.h) on
 // each design's own nodes with data, and on the nodes both designs support ("common"). The
 // default design is also run at 2x and 4x the answers (no intervals) to find how many answers
-// it needs to reach the stratified design's common-node MAE (interpolated in log answers).
+// it needs to reach the stratified design's MAE (interpolated in log answers). "union": the
+// nodes either design supports (where a study would read the measure), "common": both.
 //
 // Usage: bench_design_recovery [--replicates N] (default 2; the table averages them).
 #include <chrono>
@@ -51,12 +52,22 @@ std::string PanoramaList() {
   return (kScratch / "panoramas.txt").string();
 }
 
-std::vector<StimulusInfo> PaperDesign(bool stratify, uint64_t seed) {
+int Trials(const std::vector<StimulusInfo>& stimuli, const std::string& experiment) {
+  int n = 0;
+  for (const auto& s : stimuli) n += s.IsTrial() && s.experiment == experiment;
+  return n;
+}
+
+// The default design at the paper's counts; the stratified one with as many trial pairs per
+// experiment (its kinds are drawn once per pair, the default's per attempt, which leaves the
+// default with more sentinels than sentinel_fraction), so both get the same answers.
+std::vector<StimulusInfo> PaperDesign(bool stratify, uint64_t seed, const std::vector<StimulusInfo>* match = nullptr) {
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
     stimuli::DesignConfig c;
     c.experiment = experiment, c.pairs = pairs, c.seed = seed, c.stratify = stratify;
     c.panoramas = PanoramaList();
+    if (match) c.pairs = int(std::lround(Trials(*match, experiment) / (1 - c.sentinel_fraction)));
     const auto part = analysis::StimuliFromDesign(stimuli::MakeDesign(c).ToJson());
     all.insert(all.end(), part.begin(), part.end());
   }
@@ -173,56 +184,60 @@ int main(int argc, char** argv) {
   for (const auto& [truth_name, truth] : truths) {
     // [design 0 default, 1 stratified][scale index: 1x, 2x, 4x]
     const int scales[3] = {1, 2, 4};
-    Mean own[2][3][4], common[2][3][4];
-    double answers[2][3] = {};
+    Mean own[2][3][4], common[2][3][4], any[2][3][4];
+    double answers[2][3] = {}, trials[2] = {};
     for (int r = 0; r < replicates; ++r) {
       const uint64_t seed = 15 + 100 * r;
-      const std::vector<StimulusInfo> designs[2] = {PaperDesign(false, seed), PaperDesign(true, seed)};
+      const auto default_design = PaperDesign(false, seed);
+      const std::vector<StimulusInfo> designs[2] = {default_design, PaperDesign(true, seed, &default_design)};
+      for (int d = 0; d < 2; ++d) trials[d] += double(Trials(designs[d], "exp1") + Trials(designs[d], "exp2")) / replicates;
       const NodeMask mask[2] = {Supported(designs[0]), Supported(designs[1])};
-      NodeMask both;
-      for (int p = 0; p < 4; ++p) both[p] = mask[0][p].cwiseProduct(mask[1][p]);
+      NodeMask both, either;
+      for (int p = 0; p < 4; ++p) both[p] = mask[0][p].cwiseProduct(mask[1][p]), either[p] = mask[0][p].cwiseMax(mask[1][p]);
       for (int d = 0; d < 2; ++d)
         for (int s = 0; s < (d == 0 ? 3 : 1); ++s) {
           long used = 0;
           const auto result = Study(designs[d], truth, scales[s], s == 0 ? 200 : 0, seed + 7 * s + 1, used);
           answers[d][s] += double(used) / replicates;
-          const auto o = OnNodes(result.measure, truth, mask[d]), c = OnNodes(result.measure, truth, both);
-          for (int p = 0; p < 4; ++p) own[d][s][p].Add(o[p], replicates), common[d][s][p].Add(c[p], replicates);
+          const auto o = OnNodes(result.measure, truth, mask[d]), c = OnNodes(result.measure, truth, both),
+                     u = OnNodes(result.measure, truth, either);
+          for (int p = 0; p < 4; ++p)
+            own[d][s][p].Add(o[p], replicates), common[d][s][p].Add(c[p], replicates), any[d][s][p].Add(u[p], replicates);
         }
     }
-    std::printf("\ntrue observer: %s\n", truth_name.c_str());
-    std::printf("| design | trial answers | param | own nodes | MAE (pp) | max (pp) | coverage | common nodes | common MAE | MAE / default |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
-    for (int d = 0; d < 2; ++d)
-      for (int p = 0; p < 4; ++p)
-        std::printf("| %s 1x | %.1fk | %s | %.0f | %.2f | %.2f | %.3f | %.0f | %.2f | %.2f |\n", d ? "stratified" : "default", answers[d][0] / 1000,
-                    names[p], own[d][0][p].nodes, own[d][0][p].mae, own[d][0][p].max, own[d][0][p].coverage, common[d][0][p].nodes,
-                    common[d][0][p].mae, common[d][0][p].mae / common[0][0][p].mae);
+    std::printf("\ntrue observer: %s (trial images: default %.0f, stratified %.0f)\n", truth_name.c_str(), trials[0], trials[1]);
+    std::printf("| design | trial answers | param | own nodes | own MAE | own max | coverage | common nodes | common MAE | union nodes | union MAE | union max | union MAE / default 1x |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    const auto row = [&](int d, int s, int p) {
+      char coverage[16] = "-";
+      if (s == 0) std::snprintf(coverage, sizeof coverage, "%.3f", own[d][s][p].coverage);
+      std::printf("| %s %dx | %.1fk | %s | %.0f | %.2f | %.2f | %s | %.0f | %.2f | %.0f | %.2f | %.2f | %.2f |\n", d ? "stratified" : "default",
+                  scales[s], answers[d][s] / 1000, names[p], own[d][s][p].nodes, own[d][s][p].mae, own[d][s][p].max, coverage,
+                  common[d][s][p].nodes, common[d][s][p].mae, any[d][s][p].nodes, any[d][s][p].mae, any[d][s][p].max,
+                  any[d][s][p].mae / any[0][0][p].mae);
+    };
+    for (int p = 0; p < 4; ++p) row(0, 0, p);
+    for (int p = 0; p < 4; ++p) row(1, 0, p);
     for (int s = 1; s < 3; ++s)
-      for (int p = 0; p < 4; ++p)
-        std::printf("| default %dx | %.1fk | %s | %.0f | %.2f | %.2f | - | %.0f | %.2f | %.2f |\n", scales[s], answers[0][s] / 1000, names[p],
-                    own[0][s][p].nodes, own[0][s][p].mae, own[0][s][p].max, common[0][s][p].nodes, common[0][s][p].mae,
-                    common[0][s][p].mae / common[0][0][p].mae);
-    std::printf("answers the default design needs for the stratified design's common-node MAE at 1x:\n");
+      for (int p = 0; p < 4; ++p) row(0, s, p);
+    std::printf("answers the default design needs for the stratified design's MAE at 1x (linear in log answers between 1x, 2x, 4x):\n");
     for (int p = 0; p < 4; ++p) {
-      const double target = common[1][0][p].mae;
-      std::string verdict;
-      if (common[0][0][p].mae <= target) {
-        verdict = "<= 1x (the default is as good or better per answer)";
-      } else {
-        verdict = "> 4x (not reached)";
-        for (int s = 0; s + 1 < 3; ++s) {
-          const double a = common[0][s][p].mae, b = common[0][s + 1][p].mae;
+      for (auto [label, table] : {std::pair<const char*, Mean(*)[3][4]>{"union", any}, {"common", common}}) {
+        const double target = table[1][0][p].mae;
+        std::string verdict = "> 4x (not reached)";
+        if (table[0][0][p].mae <= target) verdict = "<= 1x (the default is as good per answer)";
+        for (int s = 0; s + 1 < 3 && table[0][0][p].mae > target; ++s) {
+          const double a = table[0][s][p].mae, b = table[0][s + 1][p].mae;
           if (a > target && b <= target) {
-            const double t = (a - target) / (a - b);  // linear in log answers between the two scales
-            char buf[64];
-            std::snprintf(buf, sizeof buf, "about %.1fx", std::pow(2.0, std::log2(scales[s]) + t));
+            char buf[32];
+            std::snprintf(buf, sizeof buf, "about %.1fx", std::pow(2.0, std::log2(scales[s]) + (a - target) / (a - b)));
             verdict = buf;
+            break;
           }
         }
+        std::printf("  %-5s %-6s nodes: stratified %.2f pp; default 1x/2x/4x %.2f/%.2f/%.2f pp: %s\n", names[p], label, target,
+                    table[0][0][p].mae, table[0][1][p].mae, table[0][2][p].mae, verdict.c_str());
       }
-      std::printf("  %-5s stratified %.2f pp, default 1x/2x/4x %.2f/%.2f/%.2f pp: %s\n", names[p], target, common[0][0][p].mae,
-                  common[0][1][p].mae, common[0][2][p].mae, verdict.c_str());
     }
   }
   std::error_code ignored;
