@@ -15,3 +15,10 @@ endif()
 
 # The CLI end to end (exit codes, output) needs the percal executable.
 add_dependencies(test_measure percal)
+
+# The README's Python commands from a fresh clone of the committed source (slow: it builds
+# the module and what it links from scratch).
+add_test(NAME python_quick_start
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python_quick_start_test.sh ${CMAKE_SOURCE_DIR}
+          ${CMAKE_BINARY_DIR}/test_tmp/python_quick_start)
+set_tests_properties(python_quick_start PROPERTIES LABELS "measure;slow" TIMEOUT 1200)
