@@ -52,22 +52,27 @@ std::string PanoramaList() {
   return (kScratch / "panoramas.txt").string();
 }
 
-int Trials(const std::vector<StimulusInfo>& stimuli, const std::string& experiment) {
+int Count(const std::vector<StimulusInfo>& stimuli, const std::string& experiment, bool trials) {
   int n = 0;
-  for (const auto& s : stimuli) n += s.IsTrial() && s.experiment == experiment;
+  for (const auto& s : stimuli) n += s.IsTrial() == trials && s.experiment == experiment;
   return n;
 }
+int Trials(const std::vector<StimulusInfo>& stimuli, const std::string& experiment) { return Count(stimuli, experiment, true); }
 
-// The default design at the paper's counts; the stratified one with as many trial pairs per
-// experiment (its kinds are drawn once per pair, the default's per attempt, which leaves the
-// default with more sentinels than sentinel_fraction), so both get the same answers.
+// The default design at the paper's counts; the stratified one with as many trial and sentinel
+// pairs per experiment (its kinds are drawn once per pair, the default's per attempt, which
+// leaves the default with more sentinels than sentinel_fraction; sentinels per HIT change how
+// many HITs the attention rules drop), so both get the same answers.
 std::vector<StimulusInfo> PaperDesign(bool stratify, uint64_t seed, const std::vector<StimulusInfo>* match = nullptr) {
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
     stimuli::DesignConfig c;
     c.experiment = experiment, c.pairs = pairs, c.seed = seed, c.stratify = stratify;
     c.panoramas = PanoramaList();
-    if (match) c.pairs = int(std::lround(Trials(*match, experiment) / (1 - c.sentinel_fraction)));
+    if (match) {
+      const int trials = Trials(*match, experiment), sentinels = Count(*match, experiment, false);
+      c.pairs = trials + sentinels, c.sentinel_fraction = double(sentinels) / c.pairs;
+    }
     const auto part = analysis::StimuliFromDesign(stimuli::MakeDesign(c).ToJson());
     all.insert(all.end(), part.begin(), part.end());
   }
@@ -205,7 +210,8 @@ int main(int argc, char** argv) {
             own[d][s][p].Add(o[p], replicates), common[d][s][p].Add(c[p], replicates), any[d][s][p].Add(u[p], replicates);
         }
     }
-    std::printf("\ntrue observer: %s (trial images: default %.0f, stratified %.0f)\n", truth_name.c_str(), trials[0], trials[1]);
+    std::printf("\ntrue observer: %s (trial images: default %.0f, stratified %.0f; sentinels matched)\n", truth_name.c_str(), trials[0],
+                trials[1]);
     std::printf("| design | trial answers | param | own nodes | own MAE | own max | coverage | common nodes | common MAE | union nodes | union MAE | union max | union MAE / default 1x |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     const auto row = [&](int d, int s, int p) {
