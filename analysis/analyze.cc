@@ -86,14 +86,19 @@ AnalysisResult Analyze(const ResponseTable& input, const AnalyzeOptions& options
   LapseInput lapse;
   lapse.from_sentinels = options.fixed_lapse < 0;
   lapse.fixed = std::max(0.0, options.fixed_lapse);
-  lapse.sentinels = CountAcceptedSentinels(table);
+  lapse.sentinels = CountSentinels(table, used, options.rules);
   r.sentinel_answers = lapse.sentinels.Answered();
   r.sentinel_wrong = lapse.sentinels.Wrong();
-  r.lapse = lapse.from_sentinels ? LapseFromSentinels(r.sentinel_answers, r.sentinel_wrong) : lapse.fixed;
+  r.naive_lapse = NaiveLapse(r.sentinel_answers, r.sentinel_wrong);
+  r.lapse_fit = EstimateLapse(lapse.sentinels);
+  r.lapse = lapse.from_sentinels ? r.lapse_fit.lapse : lapse.fixed;
   const std::string lapse_source =
-      lapse.from_sentinels ? "2 x wrong / answered over " + std::to_string(static_cast<long>(r.sentinel_answers)) +
-                                 " sentinel answers of accepted participants"
-                           : "fixed by the user";
+      lapse.from_sentinels
+          ? "two-class mixture (honest lapse " + std::to_string(r.lapse_fit.honest_lapse) + ", random answerers " +
+                std::to_string(r.lapse_fit.random_share) + ") fitted to the sentinels of all participants, averaged over " +
+                "the accepted participants' used answers; raw 2 x wrong / answered of accepted participants: " +
+                std::to_string(r.naive_lapse)
+          : "fixed by the user";
 
   const FitLayout layout = MakeFitLayout(table, options.fit);
   std::vector<double> k, n;

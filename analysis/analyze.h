@@ -43,6 +43,8 @@ struct AnalysisResult {
   std::string attention_source;    // whose flags the filter used
   AttentionOutcome attention;      // when analyze applied the rules
   double lapse = 0;                // used by every plane
+  LapseFit lapse_fit;              // from the sentinels (lapse_estimate.h)
+  double naive_lapse = 0;          // 2 wrong / answered of accepted participants (biased)
   double sentinel_answers = 0, sentinel_wrong = 0;  // of accepted participants
   StudySummary summary;
   std::vector<StimulusShare> shares;

@@ -109,12 +109,7 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
         k[s] = b[s] * ks, n[s] = b[s] * ns;
       }
       double lapse = lapse_input.fixed;
-      if (lapse_input.from_sentinels) {
-        double answered = 0, wrong = 0;
-        const auto& sc = lapse_input.sentinels;
-        for (size_t q = 0; q < sc.answered.size() && q < a.size(); ++q) answered += a[q] * sc.answered[q], wrong += a[q] * sc.wrong[q];
-        lapse = LapseFromSentinels(answered, wrong);
-      }
+      if (lapse_input.from_sentinels) lapse = EstimateLapse(lapse_input.sentinels, &a).lapse;
       const auto cells = BuildCells(layout, k, n);
       for (int p = 0; p < 4; ++p) {
         const PlaneFit fit = FitPlane(cells[p], layout.options, lapse, &fits[p]);

@@ -11,25 +11,6 @@ namespace percal::analysis {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kGolden = 0.6180339887498949;
-
-// Maximises f on [lo, hi] by golden-section search; returns the argmax.
-template <typename F>
-double GoldenMax(F&& f, double lo, double hi, int iterations) {
-  double a = hi - kGolden * (hi - lo), b = lo + kGolden * (hi - lo);
-  double fa = f(a), fb = f(b);
-  for (int i = 0; i < iterations; ++i) {
-    if (fa < fb) {
-      lo = a, a = b, fa = fb;
-      b = lo + kGolden * (hi - lo), fb = f(b);
-    } else {
-      hi = b, b = a, fb = fa;
-      a = hi - kGolden * (hi - lo), fa = f(a);
-    }
-  }
-  return fa < fb ? b : a;
-}
-
 // Position of `value` between nodes: the left node j and the weight w of j + 1.
 void Bracket(const std::vector<double>& nodes, double value, int& j, double& w) {
   const int last = static_cast<int>(nodes.size()) - 1;
@@ -57,6 +38,18 @@ double NodeShare(const std::vector<double>& x, int kk, double u) {
 
 // One side's penalised likelihood over pooled cells, with local updates per knot.
 class SideProblem {
+  struct Cell {
+    double k, n;
+    int j;
+    double w;
+    int kk;
+    double u;
+  };
+  struct Touch {
+    int cell;
+    double slope;  // d p / d knot
+  };
+
  public:
   SideProblem(const SideCells& c, const std::vector<double>& nodes, const std::vector<double>& knot_errors, double lapse,
               const FitOptions& o)
@@ -73,22 +66,25 @@ class SideProblem {
         if ((dj == 0 && cell.w >= 1) || (dj == 1 && cell.w <= 0)) continue;
         const int b = cell.j + dj;
         // knots with weight: kk - 1 (weight 1 - u, unless kk is the origin) and kk (weight u)
-        if (cell.kk >= 1 && cell.u < 1) touching_[b * K_ + cell.kk - 1].push_back(index);
-        if (cell.kk < K_ && cell.u > 0) touching_[b * K_ + cell.kk].push_back(index);
+        const double wv = dj == 0 ? 1 - cell.w : cell.w, dp = (1 - lapse_) * wv;
+        if (cell.kk >= 1 && cell.u < 1) touching_[b * K_ + cell.kk - 1].push_back({index, dp * (1 - cell.u)});
+        if (cell.kk < K_ && cell.u > 0) touching_[b * K_ + cell.kk].push_back({index, dp * cell.u});
       }
     }
   }
 
-  double CellsLogLikelihood(const std::vector<std::vector<double>>& x, const std::vector<int>* only) const {
+  double CellShare(const std::vector<std::vector<double>>& x, const Cell& c) const {
+    double m = NodeShare(x[c.j], c.kk, c.u);
+    if (c.w > 0) m += c.w * (NodeShare(x[c.j + 1], c.kk, c.u) - m);
+    return std::clamp(lapse_ / 2 + (1 - lapse_) * m, kMinShare, 1 - kMinShare);
+  }
+
+  double CellsLogLikelihood(const std::vector<std::vector<double>>& x) const {
     double ll = 0;
-    auto add = [&](const Cell& c) {
-      double m = NodeShare(x[c.j], c.kk, c.u);
-      if (c.w > 0) m += c.w * (NodeShare(x[c.j + 1], c.kk, c.u) - m);
-      const double p = lapse_ / 2 + (1 - lapse_) * m;
-      ll += c.k * std::log(std::max(p, 1e-12)) + (c.n - c.k) * std::log(std::max(1 - p, 1e-12));
-    };
-    if (only) for (int i : *only) add(cells_[i]);
-    else for (const Cell& c : cells_) add(c);
+    for (const Cell& c : cells_) {
+      const double p = CellShare(x, c);
+      ll += c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
+    }
     return ll;
   }
 
@@ -106,35 +102,63 @@ class SideProblem {
     return pen;
   }
 
-  void Optimise(std::vector<std::vector<double>>& x, int sweeps, int iterations) const {
+  // The penalty's first and second derivative in knot (b, k) (it is quadratic).
+  void PenaltySlope(const std::vector<std::vector<double>>& x, int b, int k, double& d1, double& d2) const {
+    d1 = d2 = 0;
+    for (int n : {b - 1, b + 1})
+      if (n >= 0 && n < B_) d1 -= 2 * smooth_ * (x[n][k] - x[b][k]), d2 += 2 * smooth_;
+    auto at = [&](int i) { return i < 0 ? 0.5 : x[b][i]; };
+    for (int c = k - 1; c <= k + 1; ++c) {
+      if (c - 1 < -1 || c + 1 >= K_ || c < 0) continue;
+      const double a = c == k ? -2.0 : 1.0;
+      d1 += 2 * error_smooth_ * a * (at(c - 1) - 2 * at(c) + at(c + 1)), d2 += 2 * error_smooth_ * a * a;
+    }
+  }
+
+  // Coordinate ascent: per knot, a Newton step on the exact local objective (concave and
+  // smooth in the knot: p is linear in it), clipped to the knot's monotone bracket and
+  // halved until it does not lose. Two passes over the knot's cells per step.
+  void Optimise(std::vector<std::vector<double>>& x, int sweeps) const {
     for (int sweep = 0; sweep < sweeps; ++sweep)
       for (int b = 0; b < B_; ++b)
         for (int k = 0; k < K_; ++k) {
           const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
           if (!(hi > lo)) continue;
-          const std::vector<int>& cells = touching_[b * K_ + k];
-          auto f = [&](double t) {
-            x[b][k] = t;
-            return CellsLogLikelihood(x, &cells) - Penalty(x, b, k);
-          };
-          const double keep = x[b][k], keep_f = f(keep);
-          const double t = GoldenMax(f, lo, hi, iterations);
-          if (f(t) < keep_f) x[b][k] = keep;
+          const std::vector<Touch>& touching = touching_[b * K_ + k];
+          double g = 0, h = 0, ll = 0;
+          for (const Touch& t : touching) {
+            const Cell& c = cells_[t.cell];
+            const double p = CellShare(x, c), q = 1 - p;
+            ll += c.k * std::log(p) + (c.n - c.k) * std::log(q);
+            g += t.slope * (c.k / p - (c.n - c.k) / q);
+            h += t.slope * t.slope * (c.k / (p * p) + (c.n - c.k) / (q * q));
+          }
+          double pen_d1, pen_d2;
+          PenaltySlope(x, b, k, pen_d1, pen_d2);
+          g -= pen_d1, h += pen_d2;
+          if (!(h > 0)) continue;
+          const double keep = x[b][k], keep_f = ll - Penalty(x, b, k);
+          double step = g / h;
+          for (int halving = 0; halving < 6 && std::abs(step) > 1e-9; ++halving, step /= 2) {
+            x[b][k] = std::clamp(keep + step, lo, hi);
+            double f = -Penalty(x, b, k);
+            for (const Touch& t : touching) {
+              const Cell& c = cells_[t.cell];
+              const double p = CellShare(x, c);
+              f += c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
+            }
+            if (f >= keep_f) break;
+            x[b][k] = keep;
+          }
         }
   }
 
  private:
-  struct Cell {
-    double k, n;
-    int j;
-    double w;
-    int kk;
-    double u;
-  };
+  static constexpr double kMinShare = 1e-9;
   double lapse_, smooth_, error_smooth_;
   int B_, K_;
   std::vector<Cell> cells_;
-  std::vector<std::vector<int>> touching_;
+  std::vector<std::vector<Touch>> touching_;
 };
 
 }  // namespace
@@ -267,8 +291,8 @@ PlaneFit FitPlane(const PlaneCells& cells, const FitOptions& options, double lap
       for (int k = 0; k < K; ++k) fit.knots[side][b][k] = warm ? start->knots[side][b][k] : 0.5 + 0.45 * (k + 1) / K;
     const SideProblem problem(c, fit.value_nodes, fit.knot_errors[side], lapse, options);
     // A warm start is close: fewer sweeps and a coarser search per knot (the bootstrap's cost).
-    problem.Optimise(fit.knots[side], warm ? options.warm_sweeps : options.sweeps, warm ? 10 : 16);
-    fit.log_likelihood += problem.CellsLogLikelihood(fit.knots[side], nullptr);
+    problem.Optimise(fit.knots[side], warm ? options.warm_sweeps : options.sweeps);
+    fit.log_likelihood += problem.CellsLogLikelihood(fit.knots[side]);
   }
   return fit;
 }

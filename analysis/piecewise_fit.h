@@ -18,9 +18,9 @@
 //
 // Fit: penalised binomial maximum likelihood on per-stimulus counts, pooled into cells of
 // (value, |e|) at their count-weighted mean value and |e|. p is linear in the knots and the
-// constraints are convex, so the problem is concave: coordinate ascent (golden section on
-// each knot between its neighbours) converges to the one optimum. A knot touches only the
-// cells between its neighbouring value nodes and error knots.
+// constraints are convex, so the problem is concave: coordinate ascent (a safeguarded Newton
+// step on each knot, clipped between its neighbours) converges to the one optimum. A knot
+// touches only the cells between its neighbouring value nodes and error knots.
 #pragma once
 
 #include <Eigen/Core>

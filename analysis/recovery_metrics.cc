@@ -34,7 +34,9 @@ std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, 
         const double err = std::abs(plane.percent(i, j) - t);
         ++m.nodes;
         sum += err;
-        m.max_error = std::max(m.max_error, err);
+        if (err >= m.max_error)
+          m.max_error = err, m.worst_value = vn[i], m.worst_error = en[j], m.worst_truth = t,
+          m.worst_estimate = plane.percent(i, j), m.worst_stimuli = count(i, j);
         if (intervals) {
           covered += t >= plane.percent_lower(i, j) - 1e-9 && t <= plane.percent_upper(i, j) + 1e-9;
           width += plane.percent_upper(i, j) - plane.percent_lower(i, j);

@@ -19,6 +19,9 @@ struct RecoveryMetrics {
   double mae = 0, max_error = 0;  // percentage points
   double coverage = std::nan("");  // NaN without intervals
   double mean_width = std::nan("");
+  // Where the largest error sits: the node's value and error, its stimuli, truth and estimate.
+  double worst_value = std::nan(""), worst_error = std::nan(""), worst_truth = std::nan(""), worst_estimate = std::nan("");
+  int worst_stimuli = 0;
 };
 
 std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, const TruthSurface& truth,

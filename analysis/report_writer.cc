@@ -172,7 +172,9 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
        "from 50 % at zero error with knots at the grid's error nodes: it can stay at 50 % (a tolerance zone), rise, and "
        "level off at a plateau at or below 100 %; knots are interpolated linearly between value nodes. The share choosing the ground truth is lapse/2 + (1 &minus; lapse) m, with the lapse "
        "measured from the sentinels of accepted participants (" << Fixed(r.sentinel_wrong, 0) << " wrong of "
-    << Fixed(r.sentinel_answers, 0) << "). Penalised binomial maximum likelihood on per-stimulus counts; attention filtering: "
+    << Fixed(r.sentinel_answers, 0) << "; a two-class mixture of honest observers and random answerers fitted to the sentinels of all participants "
+       "corrects the rejection rule's selection, raw estimate "
+    << Fixed(r.naive_lapse, 3) << "). Penalised binomial maximum likelihood on per-stimulus counts; attention filtering: "
     << r.attention_source << ". "
        "The measure file (<a href=measure.json>measure.json</a>) holds m on the authors' 15 &times; 15 grids";
   if (r.bootstrap.resamples > 0)

@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
   exact_options.fine_error_bins = 0;
   const FitLayout exact = MakeFitLayout(table, exact_options);
   LapseInput lapse;
-  lapse.sentinels = CountAcceptedSentinels(table);
+  lapse.sentinels = CountSentinels(table, used);
   auto time_bootstrap = [&](const FitLayout& layout, int resamples, int threads) {
     const double a = CpuSeconds();
     BootstrapMeasure(table, used, layout, result.fits, lapse, {resamples, 1, threads});

@@ -77,7 +77,10 @@ int RunAnalyze(int argc, char** argv) {
               << s.trial_answers_used << "\n";
     std::cout << "attention filtering: " << result.attention_source << "\n";
     std::cout << "lapse " << result.lapse << " (" << result.sentinel_wrong << " wrong of " << result.sentinel_answers
-              << " sentinel answers of accepted participants" << (options.fixed_lapse >= 0 ? "; fixed by --lapse" : "") << ")\n";
+              << " attentive sentinel answers of accepted participants"
+              << (options.fixed_lapse >= 0 ? "; fixed by --lapse" : "; mixture of honest and random answerers over all participants' sentinels, raw " +
+                                                                        std::to_string(result.naive_lapse))
+              << ")\n";
     if (!outcome.figures_drawn) std::cerr << "percal analyze: figures not drawn: " << outcome.figures_message << "\n";
     std::cout << "wrote " << out << "/report.html and " << out << "/measure.json\n";
   });

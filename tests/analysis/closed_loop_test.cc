@@ -86,9 +86,11 @@ void Print(const char* label, const StudyRun& run, const std::array<RecoveryMetr
   std::printf("%s: %ld trial answers used, lapse %.3f (%s)\n", label, run.result.summary.trial_answers_used,
               run.result.lapse, run.result.attention_source.c_str());
   for (int p = 0; p < 4; ++p)
-    std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp\n",
+    std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp"
+                "  (worst at value %.3g, error %.3g: %d stimuli, truth %.1f, fit %.1f)\n",
                 measure::ParameterName(measure::kAllParameters[p]), m[p].nodes, m[p].mae, m[p].max_error, m[p].coverage,
-                m[p].mean_width);
+                m[p].mean_width, m[p].worst_value, m[p].worst_error, m[p].worst_stimuli, m[p].worst_truth,
+                m[p].worst_estimate);
 }
 
 std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
@@ -179,7 +181,7 @@ TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   const auto used = FilterAnswers(t, {});
   const FitLayout layout = MakeFitLayout(t, {});
   LapseInput lapse;
-  lapse.sentinels = CountAcceptedSentinels(t);
+  lapse.sentinels = CountSentinels(t, used);
   BootstrapOptions one{12, 5, 1}, two{12, 5, 2};
   const BootstrapResult a = BootstrapMeasure(t, used, layout, r.fits, lapse, one), b = BootstrapMeasure(t, used, layout, r.fits, lapse, two);
   auto sum = [](const Eigen::MatrixXd& m) { return m.array().isNaN().select(0, m).sum(); };
