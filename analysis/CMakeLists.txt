@@ -21,6 +21,7 @@ add_library(percal_analysis
   design_stimuli.cc
   attention_rules.cc
   lapse_estimate.cc
+  smoothness_selection.cc
   recovery_metrics.cc
   analyze.cc
   report_writer.cc

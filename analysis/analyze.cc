@@ -48,13 +48,17 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
          "share = lapse/2 + (1-lapse) m; penalised binomial maximum likelihood on per-stimulus counts (smoothness shared "
          "across value nodes); percent is m"},
         {"lapse", fit.lapse},
+        {"smoothness", {{"across_values", fit.options.smoothness}, {"along_error", fit.options.error_smoothness}}},
         {"lapse_source", lapse_source},
         {"nodes", nodes},
         {"bootstrap", bootstrap.resamples > 0
                           ? nlohmann::json{{"resamples", bootstrap.resamples},
                                            {"scheme", "participants and stimuli (stratified by parameter) with replacement, "
-                                                      "answer weight a_p * b_s, percentile distances scaled by interval_scale"},
+                                                      "answer weight a_p * b_s; half-width = hypot(interval_scale x percentile distance, "
+                                                      "model_error_scale x |estimate - less-smoothed fit|, model_error_floor)"},
                                            {"interval_scale", bootstrap.interval_scale},
+                                           {"model_error_scale", bootstrap.model_error_scale},
+                                           {"model_error_floor_pp", bootstrap.model_error_floor},
                                            {"lapse_95", {bootstrap.planes[i].lapse_lower, bootstrap.planes[i].lapse_upper}}}
                           : nlohmann::json()},
         {"source", source},
@@ -104,8 +108,14 @@ AnalysisResult Analyze(const ResponseTable& input, const AnalyzeOptions& options
   std::vector<double> k, n;
   CountPerStimulus(table, used, k, n);
   const auto cells = BuildCells(layout, k, n);
-  for (int p = 0; p < 4; ++p) r.fits[p] = FitPlane(cells[p], options.fit, r.lapse);
-  if (options.bootstrap.resamples > 0) r.bootstrap = BootstrapMeasure(table, used, layout, r.fits, lapse, options.bootstrap);
+  if (options.choose_smoothness) r.smoothness = ChooseSmoothness(layout, k, n, r.lapse, options.smoothness);
+  for (int p = 0; p < 4; ++p) {
+    const FitOptions chosen = ScaledSmoothness(options.fit, r.smoothness[p].multiplier);
+    r.fits[p] = FitPlane(cells[p], chosen, r.lapse);
+    r.rough_fits[p] = FitPlane(cells[p], ScaledSmoothness(chosen, options.rough_multiplier), r.lapse);
+  }
+  if (options.bootstrap.resamples > 0)
+    r.bootstrap = BootstrapMeasure(table, used, layout, r.fits, lapse, options.bootstrap, &r.rough_fits);
   if (options.groups) r.groups = CompareGroups(table, r.shares);
   r.measure = BuildMeasure(r.fits, r.bootstrap, options.study_name, r.summary.trial_answers_used, table.source, lapse_source);
   r.combination = CheckCombinationRule(table, r.shares, measure::MeasureEvaluator(r.measure), r.lapse);

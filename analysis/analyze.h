@@ -13,6 +13,7 @@
 #include "analysis/group_comparison.h"
 #include "analysis/joint_maps.h"
 #include "analysis/piecewise_fit.h"
+#include "analysis/smoothness_selection.h"
 #include "analysis/sensitivity_curves.h"
 #include "analysis/stimulus_shares.h"
 #include "analysis/study_summary.h"
@@ -34,6 +35,12 @@ struct AnalyzeOptions {
   double fixed_lapse = -1;
   FilterOptions filter;
   FitOptions fit;
+  // Smoothness per plane by cross-validation (false: fit's weights as given). Off by default:
+  // in the closed loop it chose less smoothing for pitch and roll and did worse (README).
+  bool choose_smoothness = false;
+  SmoothnessSelection smoothness;
+  // The model-error term's less-smoothed fit: the chosen smoothness times this.
+  double rough_multiplier = 0.125;
   BootstrapOptions bootstrap;  // resamples = 0 skips the intervals
   std::string study_name = "percal study";
   bool groups = true;          // group comparisons (a few IRLS fits per factor)
@@ -51,6 +58,8 @@ struct AnalysisResult {
   std::vector<SensitivityCurve> curves;
   std::vector<JointMap> maps;
   std::array<PlaneFit, 4> fits;
+  std::array<PlaneFit, 4> rough_fits;               // less smoothed (model-error term)
+  std::array<SmoothnessChoice, 4> smoothness;       // when chosen
   BootstrapResult bootstrap;
   std::vector<GroupComparison> groups;
   CombinationCheck combination;

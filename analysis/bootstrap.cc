@@ -68,7 +68,7 @@ void CountPerStimulus(const ResponseTable& table, const std::vector<size_t>& use
 
 BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<size_t>& used, const FitLayout& layout,
                                  const std::array<PlaneFit, 4>& fits, const LapseInput& lapse_input,
-                                 const BootstrapOptions& options) {
+                                 const BootstrapOptions& options, const std::array<PlaneFit, 4>* rough) {
   const CompactAnswers answers = Compact(table, used, layout);
   const size_t S = table.stimuli.size();
   const int R = options.resamples;
@@ -112,7 +112,7 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
       if (lapse_input.from_sentinels) lapse = EstimateLapse(lapse_input.sentinels, &a).lapse;
       const auto cells = BuildCells(layout, k, n);
       for (int p = 0; p < 4; ++p) {
-        const PlaneFit fit = FitPlane(cells[p], layout.options, lapse, &fits[p]);
+        const PlaneFit fit = FitPlane(cells[p], fits[p].options, lapse, &fits[p]);
         grids[p][r] = fit.SampleGrid(value_nodes[p], error_nodes[p]);
         lapses[p][r] = fit.lapse;
       }
@@ -127,13 +127,16 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
   BootstrapResult result;
   result.resamples = R;
   result.interval_scale = options.interval_scale;
+  result.model_error_scale = options.model_error_scale;
+  result.model_error_floor = options.model_error_floor;
   for (int p = 0; p < 4; ++p) {
     const int rows = kGridNodes, cols = kGridNodes;
     PlaneIntervals& out = result.planes[p];
     out.lower = Eigen::MatrixXd::Constant(rows, cols, std::nan(""));
     out.upper = out.lower;
     const Eigen::MatrixXd estimate = fits[p].SampleGrid(value_nodes[p], error_nodes[p]);
-    const double c = options.interval_scale;
+    const Eigen::MatrixXd rough_grid = rough ? (*rough)[p].SampleGrid(value_nodes[p], error_nodes[p]) : estimate;
+    const double c = options.interval_scale, km = options.model_error_scale;
     std::vector<double> values;
     for (int i = 0; i < rows; ++i)
       for (int j = 0; j < cols; ++j) {
@@ -143,8 +146,10 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
         if (values.size() * 2 <= static_cast<size_t>(R) || values.empty()) continue;  // mostly undefined
         const double lo = Quantile(values, 0.025), hi = Quantile(values, 0.975), e = estimate(i, j);
         if (!std::isfinite(e)) continue;
-        out.lower(i, j) = std::clamp(e - c * std::max(0.0, e - lo), 50.0, 100.0);
-        out.upper(i, j) = std::clamp(e + c * std::max(0.0, hi - e), 50.0, 100.0);
+        const double d = std::hypot(std::isfinite(rough_grid(i, j)) ? km * std::abs(rough_grid(i, j) - e) : 0.0,
+                                    options.model_error_floor);
+        out.lower(i, j) = std::clamp(e - std::hypot(c * std::max(0.0, e - lo), d), 50.0, 100.0);
+        out.upper(i, j) = std::clamp(e + std::hypot(c * std::max(0.0, hi - e), d), 50.0, 100.0);
       }
     out.lapse_lower = Quantile(lapses[p], 0.025);
     out.lapse_upper = Quantile(lapses[p], 0.975);

@@ -271,6 +271,7 @@ PlaneFit FitPlane(const PlaneCells& cells, const FitOptions& options, double lap
   const int B = options.value_nodes, K = options.error_knots;
   PlaneFit fit;
   fit.parameter = cells.parameter;
+  fit.options = options;
   fit.lapse = lapse;
   fit.value_nodes = Linspace(ax.value_min, ax.value_max, B);
   fit.answers.assign(B, {0.0, 0.0});

@@ -57,6 +57,7 @@ struct PlaneCells {
 
 struct PlaneFit {
   Parameter parameter{};
+  FitOptions options;  // what it was fitted with (the bootstrap refits with the same)
   double lapse = 0;
   std::vector<double> value_nodes;
   std::array<std::vector<double>, 2> knot_errors;              // |e| of the knots per side

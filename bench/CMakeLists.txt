@@ -34,3 +34,8 @@ target_compile_definitions(bench_measure PRIVATE PERCAL_SHARED_DIR="${PERCAL_SHA
 add_custom_target(bench_slurm_overhead
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_overhead.sh $<TARGET_FILE:percal>
   DEPENDS percal USES_TERMINAL)
+
+# Calibration of the fitted measure's intervals against replicate simulated studies (analysis/README.md, "Intervals").
+add_executable(calibrate_intervals calibrate_intervals.cc)
+target_link_libraries(calibrate_intervals PRIVATE percal_analysis)
+target_compile_definitions(calibrate_intervals PRIVATE PERCAL_BINARY_DIR="${CMAKE_BINARY_DIR}")

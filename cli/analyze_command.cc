@@ -41,12 +41,21 @@ int RunAnalyze(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--burst-window", options.rules.burst_window_seconds, "attention rule: seconds around a failed sentinel whose answers are flagged")
       ->capture_default_str();
-  app.add_option("--lapse", lapse, "lapse rate: 'sentinels' (measured from accepted participants' sentinels) or a fixed value in [0, 0.5]")
+  app.add_option("--lapse", lapse, "lapse rate: 'sentinels' (a mixture of honest and random answerers fitted to all participants' sentinels) or a fixed value in [0, 0.5]")
       ->capture_default_str();
   app.add_flag("--no-lapse", [&](int64_t) { lapse = "0"; }, "same as --lapse 0");
   app.add_option("--interval-scale", options.bootstrap.interval_scale,
                  "multiplies the bootstrap percentile distances (calibrated default: analysis/README.md, Intervals)")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--model-error-scale", options.bootstrap.model_error_scale,
+                 "multiplies the model-error term |estimate - less-smoothed fit| added to the intervals in quadrature "
+                 "(calibrated default: analysis/README.md, Intervals)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--model-error-floor", options.bootstrap.model_error_floor,
+                 "percentage points added to every interval's half-width in quadrature (calibrated default)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_flag("--cv-smoothness", options.choose_smoothness,
+               "choose the smoothness per plane by 5-fold cross-validation over stimuli (off by default: README)");
   app.add_flag("--simulated-note", report.simulated_note, "state at the top of the report that the data are simulated");
   app.add_flag("--no-figures", no_figures, "skip the matplotlib figures");
   return RunCli(app, argc, argv, [&] {
