@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
               replicates, resamples, nodes.size(), load);
   std::printf("\n%-6s %-6s %8s %12s %12s %16s\n", "k", "floor", "c", "coverage", "width (pp)", "worst miss");
   double best_c = 1, best_k = 0, best_floor = 0, best_miss = INFINITY, best_width = INFINITY;
-  for (double k : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0})
+  for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0})
     for (double floor : {0.0, 1.0, 2.0, 3.0}) {
       double row_c = 1, row_miss = INFINITY, row_width = INFINITY;
       for (double c = 0.5; c <= 2.0 + 1e-9; c += 0.05) {

@@ -110,9 +110,11 @@ std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
   return truths;
 }
 
-// What the fit reaches now (worst parameter and family, with a margin); the targets
-// are tighter.
-constexpr double kReachedMae = 3.2, kReachedMax = 16, kReachedCoverage = 0.55, kReachedShrink = 0.90;
+// What the fit reaches now (worst parameter and family, with a margin; analysis/README.md,
+// "Closed-loop validation"); the MAE, max and shrink targets are tighter. Coverage
+// is asserted from below and, through the mean width, against intervals made trivially wide.
+constexpr double kReachedMae = 2.8, kReachedMax = 16, kReachedCoverage = 0.88, kReachedWidth = 16,
+                 kReachedShrink = 0.95;
 
 TEST(ClosedLoop, RecoversObserversOutsideTheFitsFamilyAtThePapersScale) {
   std::vector<std::string> names;
@@ -138,6 +140,7 @@ TEST(ClosedLoop, RecoversObserversOutsideTheFitsFamilyAtThePapersScale) {
       EXPECT_LE(m1[p].mae, kReachedMae);
       EXPECT_LE(m1[p].max_error, kReachedMax);
       EXPECT_GE(m1[p].coverage, kReachedCoverage);
+      EXPECT_LE(m1[p].mean_width, kReachedWidth);
       EXPECT_LE(m4[p].mae, kReachedShrink * m1[p].mae);
     }
   }
