@@ -10,6 +10,7 @@
 // images with about 24 answers each.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -195,6 +196,57 @@ TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   BootstrapOptions other_seed{12, 6, 2};
   const BootstrapResult c = BootstrapMeasure(t, used, layout, r.fits, lapse, other_seed);
   EXPECT_NE(sum(a.planes[1].lower), sum(c.planes[1].lower));
+
+  // The model-error term widens every interval by its node's distance to the rough fit, in
+  // quadrature: never narrower than without it, and at least k d from the estimate on each side.
+  BootstrapOptions bare{12, 5, 1}, with_model{12, 5, 1};
+  bare.model_error_scale = 0, bare.interval_scale = 1;
+  with_model.model_error_scale = 3, with_model.interval_scale = 1;
+  const BootstrapResult plain = BootstrapMeasure(t, used, layout, r.fits, lapse, bare, &r.rough_fits);
+  const BootstrapResult wide = BootstrapMeasure(t, used, layout, r.fits, lapse, with_model, &r.rough_fits);
+  int widened = 0;
+  for (int p = 0; p < 4; ++p) {
+    const auto& vn = ValueNodes(measure::kAllParameters[p]);
+    const auto& en = ErrorNodes(measure::kAllParameters[p]);
+    const Eigen::MatrixXd estimate = r.fits[p].SampleGrid(vn, en), rough = r.rough_fits[p].SampleGrid(vn, en);
+    for (int i = 0; i < estimate.rows(); ++i)
+      for (int j = 0; j < estimate.cols(); ++j) {
+        if (!std::isfinite(plain.planes[p].lower(i, j))) continue;
+        EXPECT_LE(wide.planes[p].lower(i, j), plain.planes[p].lower(i, j) + 1e-9);
+        EXPECT_GE(wide.planes[p].upper(i, j), plain.planes[p].upper(i, j) - 1e-9);
+        const double d = 3 * std::abs(rough(i, j) - estimate(i, j));
+        const double e = estimate(i, j);
+        if (d > 1 && e - d > 50 && e + d < 100) {
+          EXPECT_LE(wide.planes[p].lower(i, j), e - d + 1e-9);
+          EXPECT_GE(wide.planes[p].upper(i, j), e + d - 1e-9);
+          ++widened;
+        }
+      }
+  }
+  EXPECT_GT(widened, 0);
+}
+
+TEST(ClosedLoop, CrossValidatedSmoothnessPicksTheBestHeldOutCandidate) {
+  SimulationOptions sim;
+  sim.stimuli = 3000;
+  const ResponseTable t = SimulateStudy(sim);
+  const FitLayout layout = MakeFitLayout(t, {});
+  std::vector<double> k, n;
+  CountPerStimulus(t, FilterAnswers(t, {}), k, n);
+  const auto choice = ChooseSmoothness(layout, k, n, 0.04, {});
+  for (const auto& c : choice) {
+    ASSERT_EQ(c.held_out_log_likelihood.size(), 5u);
+    for (double ll : c.held_out_log_likelihood) EXPECT_TRUE(std::isfinite(ll) && ll < 0);
+    const double best = *std::max_element(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end());
+    const auto at = std::find(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end(), best);
+    EXPECT_DOUBLE_EQ(c.multiplier, SmoothnessSelection{}.multipliers[at - c.held_out_log_likelihood.begin()]);
+  }
+  // Analyze with --cv-smoothness fits each plane with its choice.
+  AnalyzeOptions options;
+  options.groups = false;
+  options.choose_smoothness = true;
+  const AnalysisResult r = Analyze(t, options);
+  for (int p = 0; p < 4; ++p) EXPECT_DOUBLE_EQ(r.fits[p].options.smoothness, FitOptions{}.smoothness * r.smoothness[p].multiplier);
 }
 
 }  // namespace
