@@ -39,3 +39,8 @@ add_custom_target(bench_slurm_overhead
 add_executable(bench_design_recovery bench_design_recovery.cc)
 target_link_libraries(bench_design_recovery PRIVATE percal_analysis percal_stimuli)
 target_compile_definitions(bench_design_recovery PRIVATE PERCAL_SHARED_DIR="${PERCAL_SHARED_DIR}")
+
+# Calibration of the fitted measure's intervals against replicate simulated studies (analysis/README.md, "Intervals").
+add_executable(calibrate_intervals calibrate_intervals.cc)
+target_link_libraries(calibrate_intervals PRIVATE percal_analysis)
+target_compile_definitions(calibrate_intervals PRIVATE PERCAL_BINARY_DIR="${CMAKE_BINARY_DIR}")

@@ -10,6 +10,7 @@
 // images with about 24 answers each.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -86,9 +87,11 @@ void Print(const char* label, const StudyRun& run, const std::array<RecoveryMetr
   std::printf("%s: %ld trial answers used, lapse %.3f (%s)\n", label, run.result.summary.trial_answers_used,
               run.result.lapse, run.result.attention_source.c_str());
   for (int p = 0; p < 4; ++p)
-    std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp\n",
+    std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp"
+                "  (worst at value %.3g, error %.3g: %d stimuli, truth %.1f, fit %.1f)\n",
                 measure::ParameterName(measure::kAllParameters[p]), m[p].nodes, m[p].mae, m[p].max_error, m[p].coverage,
-                m[p].mean_width);
+                m[p].mean_width, m[p].worst_value, m[p].worst_error, m[p].worst_stimuli, m[p].worst_truth,
+                m[p].worst_estimate);
 }
 
 std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
@@ -108,9 +111,11 @@ std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
   return truths;
 }
 
-// What the fit reaches now (worst parameter and family, with a margin); the targets
-// are tighter.
-constexpr double kReachedMae = 3.2, kReachedMax = 16, kReachedCoverage = 0.55, kReachedShrink = 0.90;
+// What the fit reaches now (worst parameter and family, with a margin; analysis/README.md,
+// "Closed-loop validation"); the MAE, max and shrink targets are tighter. Coverage
+// is asserted from below and, through the mean width, against intervals made trivially wide.
+constexpr double kReachedMae = 2.8, kReachedMax = 16, kReachedCoverage = 0.88, kReachedWidth = 16,
+                 kReachedShrink = 0.95;
 
 TEST(ClosedLoop, RecoversObserversOutsideTheFitsFamilyAtThePapersScale) {
   std::vector<std::string> names;
@@ -136,6 +141,7 @@ TEST(ClosedLoop, RecoversObserversOutsideTheFitsFamilyAtThePapersScale) {
       EXPECT_LE(m1[p].mae, kReachedMae);
       EXPECT_LE(m1[p].max_error, kReachedMax);
       EXPECT_GE(m1[p].coverage, kReachedCoverage);
+      EXPECT_LE(m1[p].mean_width, kReachedWidth);
       EXPECT_LE(m4[p].mae, kReachedShrink * m1[p].mae);
     }
   }
@@ -179,7 +185,7 @@ TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   const auto used = FilterAnswers(t, {});
   const FitLayout layout = MakeFitLayout(t, {});
   LapseInput lapse;
-  lapse.sentinels = CountAcceptedSentinels(t);
+  lapse.sentinels = CountSentinels(t, used);
   BootstrapOptions one{12, 5, 1}, two{12, 5, 2};
   const BootstrapResult a = BootstrapMeasure(t, used, layout, r.fits, lapse, one), b = BootstrapMeasure(t, used, layout, r.fits, lapse, two);
   auto sum = [](const Eigen::MatrixXd& m) { return m.array().isNaN().select(0, m).sum(); };
@@ -190,6 +196,57 @@ TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   BootstrapOptions other_seed{12, 6, 2};
   const BootstrapResult c = BootstrapMeasure(t, used, layout, r.fits, lapse, other_seed);
   EXPECT_NE(sum(a.planes[1].lower), sum(c.planes[1].lower));
+
+  // The model-error term widens every interval by its node's distance to the rough fit, in
+  // quadrature: never narrower than without it, and at least k d from the estimate on each side.
+  BootstrapOptions bare{12, 5, 1}, with_model{12, 5, 1};
+  bare.model_error_scale = 0, bare.interval_scale = 1;
+  with_model.model_error_scale = 3, with_model.interval_scale = 1;
+  const BootstrapResult plain = BootstrapMeasure(t, used, layout, r.fits, lapse, bare, &r.rough_fits);
+  const BootstrapResult wide = BootstrapMeasure(t, used, layout, r.fits, lapse, with_model, &r.rough_fits);
+  int widened = 0;
+  for (int p = 0; p < 4; ++p) {
+    const auto& vn = ValueNodes(measure::kAllParameters[p]);
+    const auto& en = ErrorNodes(measure::kAllParameters[p]);
+    const Eigen::MatrixXd estimate = r.fits[p].SampleGrid(vn, en), rough = r.rough_fits[p].SampleGrid(vn, en);
+    for (int i = 0; i < estimate.rows(); ++i)
+      for (int j = 0; j < estimate.cols(); ++j) {
+        if (!std::isfinite(plain.planes[p].lower(i, j))) continue;
+        EXPECT_LE(wide.planes[p].lower(i, j), plain.planes[p].lower(i, j) + 1e-9);
+        EXPECT_GE(wide.planes[p].upper(i, j), plain.planes[p].upper(i, j) - 1e-9);
+        const double d = 3 * std::abs(rough(i, j) - estimate(i, j));
+        const double e = estimate(i, j);
+        if (d > 1 && e - d > 50 && e + d < 100) {
+          EXPECT_LE(wide.planes[p].lower(i, j), e - d + 1e-9);
+          EXPECT_GE(wide.planes[p].upper(i, j), e + d - 1e-9);
+          ++widened;
+        }
+      }
+  }
+  EXPECT_GT(widened, 0);
+}
+
+TEST(ClosedLoop, CrossValidatedSmoothnessPicksTheBestHeldOutCandidate) {
+  SimulationOptions sim;
+  sim.stimuli = 3000;
+  const ResponseTable t = SimulateStudy(sim);
+  const FitLayout layout = MakeFitLayout(t, {});
+  std::vector<double> k, n;
+  CountPerStimulus(t, FilterAnswers(t, {}), k, n);
+  const auto choice = ChooseSmoothness(layout, k, n, 0.04, {});
+  for (const auto& c : choice) {
+    ASSERT_EQ(c.held_out_log_likelihood.size(), 5u);
+    for (double ll : c.held_out_log_likelihood) EXPECT_TRUE(std::isfinite(ll) && ll < 0);
+    const double best = *std::max_element(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end());
+    const auto at = std::find(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end(), best);
+    EXPECT_DOUBLE_EQ(c.multiplier, SmoothnessSelection{}.multipliers[at - c.held_out_log_likelihood.begin()]);
+  }
+  // Analyze with --cv-smoothness fits each plane with its choice.
+  AnalyzeOptions options;
+  options.groups = false;
+  options.choose_smoothness = true;
+  const AnalysisResult r = Analyze(t, options);
+  for (int p = 0; p < 4; ++p) EXPECT_DOUBLE_EQ(r.fits[p].options.smoothness, FitOptions{}.smoothness * r.smoothness[p].multiplier);
 }
 
 }  // namespace
