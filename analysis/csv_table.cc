@@ -21,6 +21,8 @@ namespace percal::analysis {
 
 namespace {
 
+constexpr size_t kPrefetchAhead = 2048;  // bytes: a few records (an export row is about 300)
+
 // Splits the record at `p` into `out` when it has no quote and ends with LF, CRLF or the end of
 // the file (the common case), in one pass that finds the commas and the record's end together:
 // SSE2 compares 16 bytes at a time, the tail goes byte by byte. Returns the first byte after
@@ -152,6 +154,10 @@ bool CsvReader::SplitRecord() {
   fields_.clear();
   if (pos_ >= size_) return false;
   if (const char* next = SplitUnquoted(data_ + pos_, data_ + size_, fields_)) {
+    // The mapped file comes from memory, not the caches, and the hardware prefetcher stops at
+    // page boundaries: ask for the bytes kPrefetchAhead beyond this record (as many as it had).
+    for (size_t at = pos_ + kPrefetchAhead; at < static_cast<size_t>(next - data_) + kPrefetchAhead && at < size_; at += 64)
+      __builtin_prefetch(data_ + at);
     pos_ = static_cast<size_t>(next - data_);
     return true;
   }

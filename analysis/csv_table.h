@@ -47,6 +47,8 @@ class CsvReader {
   double Number(int column) const;
 
   const std::string& path() const { return path_; }
+  size_t file_bytes() const { return size_; }
+  size_t offset() const { return pos_; }  // bytes consumed so far (the header and the records read)
 
  private:
   bool SplitRecord();        // into fields_, from pos_; false at the end of the file

@@ -1,11 +1,18 @@
 // Dense indices for string ids (participants, HITs, stimuli) while loading answers: id ->
 // 0, 1, 2, ... in order of first appearance. The keys live in the caller's `names` vector
-// (names[index] is the id), the table holds only (hash, index) slots, open addressing with
-// linear probing: a lookup touches one slot and one name, where a node-based
-// std::unordered_map touches a bucket, a node and a separately stored key.
+// (names[index] is the id); the table holds (hash, index, key) slots, open addressing with
+// linear probing. A key of up to kInlineKey bytes is also stored in its slot, so a lookup
+// touches one cache line: with 100k stimuli the table is far larger than the caches, and the
+// second random access (to names[index]) cost as much as the first.
+//
+//   const uint64_t h = IdIndex::Hash(id);
+//   index.Prefetch(h);                          // start the memory access early ...
+//   ...                                         // ... other work on the row ...
+//   const int32_t k = index.Intern(id, h, names, &inserted);
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <string>
 #include <string_view>
@@ -15,31 +22,54 @@ namespace percal::analysis {
 
 class IdIndex {
  public:
-  // The index of `key` in `names`; a new key is appended to `names` (inserted = true).
-  // `names` must be the same vector at every call, and grow only through this.
-  int32_t Intern(std::string_view key, std::vector<std::string>& names, bool* inserted) {
+  static constexpr size_t kInlineKey = 19;  // a slot is 32 bytes: two to a cache line
+
+  static uint64_t Hash(std::string_view key) { return std::hash<std::string_view>{}(key); }
+
+  // Hints that `hash` is looked up soon.
+  void Prefetch(uint64_t hash) const {
+    if (!slots_.empty()) __builtin_prefetch(&slots_[hash & mask_]);
+  }
+
+  // The index of `key` (whose Hash is `hash`) in `names`; a new key is appended to `names`
+  // (inserted = true). `names` must be the same vector at every call, and grow only through this.
+  int32_t Intern(std::string_view key, uint64_t hash, std::vector<std::string>& names, bool* inserted) {
     if (2 * (names.size() + 1) > slots_.size()) Grow();
-    const uint64_t hash = std::hash<std::string_view>{}(key);
     for (size_t s = hash & mask_;; s = (s + 1) & mask_) {
       Slot& slot = slots_[s];
       if (slot.index < 0) {
-        slot = {hash, static_cast<int32_t>(names.size())};
+        slot.hash = hash;
+        slot.index = static_cast<int32_t>(names.size());
+        slot.length = static_cast<uint8_t>(key.size() <= kInlineKey ? key.size() : kInlineKey + 1);
+        if (key.size() <= kInlineKey) std::memcpy(slot.key, key.data(), key.size());
         names.emplace_back(key);
         *inserted = true;
         return slot.index;
       }
-      if (slot.hash == hash && names[slot.index] == key) {
+      if (slot.hash == hash && Matches(slot, key, names)) {
         *inserted = false;
         return slot.index;
       }
     }
   }
+  int32_t Intern(std::string_view key, std::vector<std::string>& names, bool* inserted) {
+    return Intern(key, Hash(key), names, inserted);
+  }
 
  private:
   struct Slot {
     uint64_t hash = 0;
-    int32_t index = -1;  // -1: empty
+    int32_t index = -1;   // -1: empty
+    uint8_t length = 0;   // the key's length when inline, kInlineKey + 1 when not
+    char key[kInlineKey] = {};
   };
+  static_assert(sizeof(Slot) == 32);
+
+  static bool Matches(const Slot& slot, std::string_view key, const std::vector<std::string>& names) {
+    if (slot.length <= kInlineKey) return key.size() == slot.length && std::memcmp(slot.key, key.data(), key.size()) == 0;
+    return names[slot.index] == key;
+  }
+
   void Grow() {
     std::vector<Slot> old;
     old.swap(slots_);

@@ -55,7 +55,13 @@ std::string MetaValue(sqlite3* db, const std::string& key, const std::string& pa
 ResponseTable LoadResponsesFromCsv(const std::string& path) {
   CsvReader csv(path);
   ResponseTableBuilder builder(csv.header(), path);
-  while (csv.Next()) builder.AddRow(csv.fields(), csv.row());
+  const size_t header_end = csv.offset();
+  if (!csv.Next()) return builder.Finish();
+  // Rows are of similar length: the first one sizes the answer table (10 % spare).
+  const size_t first = std::max<size_t>(1, csv.offset() - header_end);
+  builder.Reserve((csv.file_bytes() - header_end) / first * 11 / 10 + 16);
+  do builder.AddRow(csv.fields(), csv.row());
+  while (csv.Next());
   return builder.Finish();
 }
 

@@ -32,10 +32,53 @@ const char* ColumnName(int col) {
   return col < static_cast<int>(kRequired.size()) ? kRequired[col].c_str() : kOptional[col - kRequired.size()].c_str();
 }
 
+// Days since 1970-01-01 of a proleptic Gregorian date (Howard Hinnant's algorithm).
+double DaysFromCivil(int Y, int M, int D) {
+  const int y = Y - (M <= 2);
+  const int era = (y >= 0 ? y : y - 399) / 400;
+  const int yoe = y - era * 400;
+  const int doy = (153 * (M + (M > 2 ? -3 : 9)) + 2) / 5 + D - 1;
+  const int doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  return era * 146097.0 + doe - 719468;
+}
+
+// The exact form the server writes, `YYYY-MM-DDTHH:MM:SS[.fff][Z]`, without sscanf (which
+// cost a quarter of the CSV load): NaN when `v` is not in that form (ParseTimeMs then
+// tries the lenient path).
+double ParseIsoUtcMs(std::string_view v) {
+  if (v.size() < 19 || v[4] != '-' || v[7] != '-' || v[10] != 'T' || v[13] != ':' || v[16] != ':') return kNaN;
+  auto digits = [&](size_t at, size_t n, int* out) {
+    int x = 0;
+    for (size_t k = at; k < at + n; ++k) {
+      const unsigned d = static_cast<unsigned char>(v[k]) - '0';
+      if (d > 9) return false;
+      x = 10 * x + static_cast<int>(d);
+    }
+    *out = x;
+    return true;
+  };
+  int Y, M, D, h, m, s;
+  if (!digits(0, 4, &Y) || !digits(5, 2, &M) || !digits(8, 2, &D) || !digits(11, 2, &h) || !digits(14, 2, &m) ||
+      !digits(17, 2, &s))  // s: only checked, the seconds are parsed with their fraction below
+    return kNaN;
+  std::string_view seconds = v.substr(17);  // "SS[.fff]", parsed whole as sscanf's %lf did
+  if (seconds.back() == 'Z') seconds.remove_suffix(1);
+  if (seconds.size() > 2) {
+    if (seconds[2] != '.' || seconds.size() < 4) return kNaN;
+    for (const char c : seconds.substr(3))
+      if (c < '0' || c > '9') return kNaN;
+  }
+  double sec = 0;
+  const auto [end, ec] = std::from_chars(seconds.data(), seconds.data() + seconds.size(), sec);
+  if (ec != std::errc() || end != seconds.data() + seconds.size()) return kNaN;
+  return ((DaysFromCivil(Y, M, D) * 24 + h) * 60 + m) * 60000.0 + sec * 1000.0;
+}
+
 // ISO 8601 UTC `YYYY-MM-DDTHH:MM:SS[.fff][Z]` (the server's answered_at), or a plain number
 // of milliseconds (e.g. a jsPsych time stamp); NaN when neither.
 double ParseTimeMs(std::string_view v) {
   if (v.empty()) return kNaN;
+  if (const double fast = ParseIsoUtcMs(v); !std::isnan(fast)) return fast;
   double ms = 0;
   if (const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), ms); ec == std::errc() && end == v.data() + v.size())
     return ms;
@@ -43,14 +86,7 @@ double ParseTimeMs(std::string_view v) {
   double sec;
   if (v.size() < 19 || std::sscanf(std::string(v.substr(0, 32)).c_str(), "%4d-%2d-%2dT%2d:%2d:%lf", &Y, &M, &D, &h, &m, &sec) != 6)
     return kNaN;
-  // Days from the civil date (proleptic Gregorian), Howard Hinnant's algorithm.
-  const int y = Y - (M <= 2);
-  const int era = (y >= 0 ? y : y - 399) / 400;
-  const int yoe = y - era * 400;
-  const int doy = (153 * (M + (M > 2 ? -3 : 9)) + 2) / 5 + D - 1;
-  const int doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-  const double days = era * 146097.0 + doe - 719468;
-  return ((days * 24 + h) * 60 + m) * 60000.0 + sec * 1000.0;
+  return ((DaysFromCivil(Y, M, D) * 24 + h) * 60 + m) * 60000.0 + sec * 1000.0;
 }
 }  // namespace
 
@@ -120,7 +156,11 @@ void ResponseTableBuilder::AddRow(const std::vector<std::string_view>& f, size_t
                      std::to_string(column_count_));
   AnswerRecord a;
   if (f[col_[kParticipant]].empty()) Fail(row, "participant_id", "", "empty");
-  if (f[col_[kStimulus]].empty()) Fail(row, "stimulus_id", "", "empty");
+  const std::string_view stimulus_id = f[col_[kStimulus]];
+  if (stimulus_id.empty()) Fail(row, "stimulus_id", "", "empty");
+  // The stimulus index is larger than the caches: start its memory access before the row's other work.
+  const uint64_t stimulus_hash = IdIndex::Hash(stimulus_id);
+  stimulus_index_.Prefetch(stimulus_hash);
   bool inserted = false;
   // Exports list a HIT's answers together: most rows repeat the previous participant and HIT.
   const std::string_view participant = f[col_[kParticipant]], hit = f[col_[kHit]];
@@ -141,8 +181,7 @@ void ResponseTableBuilder::AddRow(const std::vector<std::string_view>& f, size_t
   }
   a.response_ms = static_cast<float>(Number(f, kResponseMs, row, true));
 
-  const std::string_view stimulus_id = f[col_[kStimulus]];
-  a.stimulus = Intern(stimulus_index_, stimulus_ids_, stimulus_id, inserted);
+  a.stimulus = stimulus_index_.Intern(stimulus_id, stimulus_hash, stimulus_ids_, &inserted);
   if (inserted) {  // metadata is read once per stimulus
     StimulusInfo s;
     s.id = std::string(stimulus_id);
@@ -177,6 +216,8 @@ void ResponseTableBuilder::AddRow(const std::vector<std::string_view>& f, size_t
   }
   table_.answers.push_back(a);
 }
+
+void ResponseTableBuilder::Reserve(size_t answers) { table_.answers.reserve(answers); }
 
 ResponseTable ResponseTableBuilder::Finish() { return std::move(table_); }
 

@@ -19,6 +19,10 @@ class ResponseTableBuilder {
   // `fields` in header order; `row` (1-based data row) is used in error messages.
   void AddRow(const std::vector<std::string_view>& fields, size_t row);
 
+  // Room for about `answers` rows (a CSV reader's estimate from the file size): saves the
+  // answer vector's regrowth and its page faults.
+  void Reserve(size_t answers);
+
   size_t column_count() const { return column_count_; }
   ResponseTable Finish();
 

@@ -7,6 +7,8 @@
 //   exact refit      the bootstrap refitting the exact per-stimulus likelihood on one thread
 //                    (no pooled sufficient statistics), timed on a few resamples and
 //                    extrapolated to 200
+// usage: bench_analysis [ANSWERS] [--load-only]   (--load-only: the CSV load table alone, best
+// of 3 runs of each parse, for work on the load path)
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -67,8 +69,48 @@ static ReferenceParse ParseReference(const std::string& path) {
   return r;
 }
 
+// Best of `runs` of the yardstick and of the loader (CPU seconds), printed as the CSV load table.
+static void PrintLoadTable(const std::string& csv, int runs) {
+  double yard = 1e30, load = 1e30, yard_wall = 0, load_wall = 0;
+  long yard_rows = 0;
+  size_t rows = 0;
+  double checksum = 0;
+  for (int r = 0; r < runs; ++r) {
+    const auto w0 = Clock::now();
+    const double c0 = CpuSeconds();
+    const ReferenceParse reference = ParseReference(csv);
+    const double c1 = CpuSeconds();
+    const auto w1 = Clock::now();
+    const ResponseTable table = LoadResponsesFromCsv(csv);
+    const double c2 = CpuSeconds();
+    const auto w2 = Clock::now();
+    if (c1 - c0 < yard) yard = c1 - c0, yard_wall = Seconds(w0, w1);
+    if (c2 - c1 < load) load = c2 - c1, load_wall = Seconds(w1, w2);
+    yard_rows = reference.rows, rows = table.answers.size(), checksum += reference.checksum;
+  }
+  std::printf("\nload average %.1f on %u hardware threads; best of %d runs\n", LoadAverage(),
+              std::thread::hardware_concurrency(), runs);
+  std::printf("\n%-52s %10s %10s %12s %10s\n", "CSV load", "wall s", "CPU s", "M rows/CPU-s", "speed-up");
+  std::printf("%-52s %10.3f %10.3f %12.2f %10s\n", "yardstick: reference parse (getline + strtod)", yard_wall, yard,
+              yard_rows / 1e6 / yard, "1.0");
+  std::printf("%-52s %10.3f %10.3f %12.2f %10.1f\n", "percal: LoadResponsesFromCsv", load_wall, load, rows / 1e6 / load,
+              yard / load);
+  if (yard_rows != static_cast<long>(rows))
+    std::printf("WARNING: the reference parse read %ld rows, the loader %zu\n", yard_rows, rows);
+  std::printf("(reference checksum %.6g)\n", checksum);
+}
+
 int main(int argc, char** argv) {
-  const long answers = argc > 1 ? std::atol(argv[1]) : 1000000;
+  bool load_only = false;
+  long answers = 1000000;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--load-only") load_only = true;
+    else answers = std::atol(argv[i]);
+  }
+  if (answers <= 0) {
+    std::fprintf(stderr, "usage: bench_analysis [ANSWERS > 0] [--load-only]\n");
+    return 2;
+  }
   const std::string csv = (std::filesystem::temp_directory_path() / "percal_bench_analysis.csv").string();
   SimulationOptions sim;
   sim.answers_per_stimulus = 11;
@@ -77,6 +119,11 @@ int main(int argc, char** argv) {
   WriteAnswersCsv(SimulateStudy(sim), csv);
   std::printf("input: %s, %.0f MB, %d stimuli x %d answers\n", csv.c_str(),
               std::filesystem::file_size(csv) / 1e6, sim.stimuli, sim.answers_per_stimulus);
+  if (load_only) {
+    PrintLoadTable(csv, 3);
+    std::filesystem::remove(csv);
+    return 0;
+  }
 
   const double load_before = LoadAverage();
   // The yardstick first, so both parses find the file in the page cache alike.

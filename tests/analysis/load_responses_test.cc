@@ -88,6 +88,62 @@ TEST(LoadResponses, WithoutServerFlagsTheTableSaysSoAndTimesAreRead) {
   }
 }
 
+TEST(LoadResponses, TimeStampFormsAgree) {
+  // The server's exact form goes through a hand parser, other forms through the lenient one:
+  // both must give the same instant.
+  const fs::path path = TempDir("times") / "export.csv";
+  std::string header;
+  for (const auto& c : RequiredAnswerColumns()) header += (header.empty() ? "" : ",") + c;
+  const std::string rest = ",trial,exp1,1,1200,0.1,2,60,0.2,0,10,0,0,roll,cone,0.3,0.5,built,0,100,a.exr,";
+  const std::vector<std::pair<std::string, double>> times = {
+      {"2026-12-13T12:00:01.500Z", 1797163201500.0}, {"2026-12-13T12:00:01.5", 1797163201500.0},
+      {"2026-12-13T12:00:01Z", 1797163201000.0},     {"2026-12-13T12:00:01", 1797163201000.0},
+      {"2026-12-13T12:00:01.123456Z", 1797163201123.456}, {"2026-12-13T12:00:01.500+00:00", 1797163201500.0},
+      {"1970-01-01T00:00:00.000Z", 0.0},             {"2000-02-29T23:59:59.999Z", 951868799999.0}};
+  std::ofstream out(path);
+  out << header << ",answered_at\n";
+  for (size_t k = 0; k < times.size(); ++k) out << "p1,h1,s" << k << rest << times[k].first << "\n";
+  out.close();
+  const ResponseTable t = LoadResponsesFromCsv(path.string());
+  ASSERT_EQ(t.answers.size(), times.size());
+  for (size_t k = 0; k < times.size(); ++k)
+    EXPECT_NEAR(t.answers[k].answered_at_ms, times[k].second, 1e-3) << times[k].first;
+  std::ofstream(path) << header << ",answered_at\n" << "p1,h1,s1" << rest << "2026-12-13T12:0x:01Z\n";
+  try {
+    LoadResponsesFromCsv(path.string());
+    ADD_FAILURE() << "a malformed time was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("row 1, column answered_at"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LoadResponses, ManyIdsShortAndLongKeepFirstAppearanceOrder) {
+  // Stimulus ids up to and beyond the id index's inline key length, thousands of them (the
+  // index grows several times), answers interleaved: every answer must map to its own id.
+  const fs::path path = TempDir("many_ids") / "export.csv";
+  std::string header;
+  for (const auto& c : RequiredAnswerColumns()) header += (header.empty() ? "" : ",") + c;
+  const std::string rest = ",trial,exp1,1,1200,0.1,2,60,0.2,0,10,0,0,roll,cone,0.3,0.5,built,0,100,a.exr\n";
+  auto id = [](int k) { return std::string(static_cast<size_t>(k % 40), 'x') + std::to_string(k); };
+  const int kStimuli = 5000;
+  std::ofstream out(path);
+  out << header << "\n";
+  std::vector<int> order;
+  for (int pass = 0; pass < 3; ++pass)
+    for (int k = 0; k < kStimuli; ++k) {
+      const int s = pass == 1 ? kStimuli - 1 - k : k;
+      out << "p" << (s % 7) << ",h" << pass << "," << id(s) << rest;
+      order.push_back(s);
+    }
+  out.close();
+  const ResponseTable t = LoadResponsesFromCsv(path.string());
+  ASSERT_EQ(t.answers.size(), order.size());
+  ASSERT_EQ(t.stimuli.size(), static_cast<size_t>(kStimuli));
+  for (int k = 0; k < kStimuli; ++k) ASSERT_EQ(t.stimuli[k].id, id(k));
+  for (size_t a = 0; a < order.size(); ++a) ASSERT_EQ(t.stimuli[t.answers[a].stimulus].id, id(order[a])) << "answer " << a;
+  EXPECT_EQ(t.participant_ids.size(), 7u);
+}
+
 void ExpectInputError(const std::function<void()>& f, const std::string& fragment) {
   try {
     f();
