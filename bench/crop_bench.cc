@@ -166,9 +166,14 @@ void PrintQuality() {
       view("bench view (magnified)", 1024, 768, 70, 0.0, 10, 30, 4),
   };
   std::printf("\nquality: zone plate panorama %dx%d (rings up to its Nyquist limit), error against a supersampled\n"
-              "reference (s x s bilinear taps per pixel, box-averaged); alias RMSE: over the pixels where the\n"
-              "reference is flat (|ref - 0.5| < 0.05), what is left there is aliasing\n\n", kPanoW, kPanoH);
-  std::printf("%-26s %4s %-14s %10s %10s %10s\n", "view", "s", "filter", "RMSE", "alias RMSE", "flat px %");
+              "reference (s x s bilinear taps per pixel, box-averaged). Split by the rings' local frequency in\n"
+              "cycles per crop pixel (the zone plate's r / H cycles per texel through the pixel -> texel Jacobian):\n"
+              "  alias RMSE  where it is >= 1 (the box reference averages the rings out: what is left is aliasing)\n"
+              "  blur RMSE   where it is < 0.25 (well resolved: the error there is blur)\n"
+              "  flat RMSE   the first cut (until 2026-12-16): where |ref - 0.5| < 0.05, which also picks the\n"
+              "              zero crossings of coarse rings, where a blurrier filter loses by blur\n\n", kPanoW, kPanoH);
+  std::printf("%-24s %3s %-12s %7s %10s %9s %9s %8s %9s %8s\n", "view", "s", "filter", "RMSE", "alias RMSE", "alias px%",
+              "blur RMSE", "blur px%", "flat RMSE", "flat px%");
   for (const QualityView& v : views) {
     camera::Camera fine_cam = v.cam;
     fine_cam.width *= v.supersample, fine_cam.height *= v.supersample, fine_cam.f_px *= v.supersample;
@@ -179,20 +184,40 @@ void PrintQuality() {
     for (int j = 0; j < h * s; ++j)
       for (int i = 0; i < w * s; ++i) ref[static_cast<size_t>(j / s) * w + i / s] += f[(static_cast<size_t>(j) * w * s + i) * 3];
     for (double& r : ref) r /= s * s;
+    // Local ring frequency per pixel: k_texel = (r / H) n (n the radial unit vector in texels),
+    // k_pixel = J^T k_texel with J the pixel -> texel Jacobian (central differences).
+    std::vector<double> freq(ref.size(), 0.0);
+    const Eigen::Matrix3d R = camera::WorldFromCamRotation(v.cam);
+    auto texel = [&](double x, double y) { return sampler.TexelOfDirection(R * camera::Unproject(v.cam, {x, y})); };
+    for (int j = 0; j < h; ++j)
+      for (int i = 0; i < w; ++i) {
+        const Eigen::Vector2d t = texel(i + 0.5, j + 0.5);
+        Eigen::Vector2d du = texel(i + 1.0, j + 0.5) - texel(i, j + 0.5), dv = texel(i + 0.5, j + 1.0) - texel(i + 0.5, j);
+        for (Eigen::Vector2d* d : {&du, &dv})
+          if (std::abs(d->x()) > kPanoW / 2) d->x() -= std::copysign(kPanoW, d->x());
+        const Eigen::Vector2d c(t.x() - kPanoW / 2.0, t.y() - kPanoH / 2.0);
+        const Eigen::Vector2d k = c / kPanoH;  // cycles per texel, radial
+        freq[static_cast<size_t>(j) * w + i] = std::hypot(k.dot(du), k.dot(dv));
+      }
     for (const auto& [name, filter] : {std::pair{"bilinear", stimuli::Filter::kBilinear},
                                        std::pair{"antialiased", stimuli::Filter::kAntialiased},
-                                       std::pair{"trilinear", stimuli::Filter::kTrilinear}}) {
+                                       std::pair{"anisotropic", stimuli::Filter::kAnisotropic}}) {
       const OIIO::ImageBuf crop = sampler.RenderCamera(v.cam, {filter, stimuli::PixelConvention::kPercal, 0});
       const float* c = static_cast<const float*>(crop.localpixels());
-      double all = 0, flat = 0;
-      size_t flat_n = 0;
+      double all = 0, alias = 0, blur = 0, flat = 0;
+      size_t alias_n = 0, blur_n = 0, flat_n = 0;
       for (size_t k = 0; k < ref.size(); ++k) {
         const double d = c[k * 3] - ref[k];
         all += d * d;
+        if (freq[k] >= 1.0) alias += d * d, ++alias_n;
         if (std::abs(ref[k] - 0.5) < 0.05) flat += d * d, ++flat_n;
+        if (freq[k] < 0.25) blur += d * d, ++blur_n;
       }
-      std::printf("%-26s %4d %-14s %10.4f %10.4f %10.1f\n", v.name, s, name, std::sqrt(all / ref.size()),
-                  flat_n ? std::sqrt(flat / flat_n) : 0.0, 100.0 * flat_n / ref.size());
+      auto rms = [](double sum, size_t n) { return n ? std::sqrt(sum / n) : 0.0; };
+      const double n = static_cast<double>(ref.size());
+      std::printf("%-24s %3d %-12s %7.4f %10.4f %9.1f %9.4f %8.1f %9.4f %8.1f\n", v.name, s, name, rms(all, ref.size()),
+                  rms(alias, alias_n), 100.0 * alias_n / n, rms(blur, blur_n), 100.0 * blur_n / n, rms(flat, flat_n),
+                  100.0 * flat_n / n);
     }
   }
 }
@@ -201,6 +226,10 @@ void PrintQuality() {
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  if (argc > 1 && std::strcmp(argv[1], "--quality") == 0) {  // the quality table alone
+    PrintQuality();
+    return 0;
+  }
   const int repeats = quick ? 2 : 5;
   const int all = stimuli::ResolveThreads(0);
   std::printf("bench_crop: crops from a %dx%d RGB float panorama, pitch 10, roll 5, yaw 30: %dx%d at hfov 70 deg\n"
@@ -247,7 +276,7 @@ int main(int argc, char** argv) {
       double bilinear = 0, bilinear_cpu = 0;
       for (const auto& [name, filter] : {std::pair{"sampler bilinear", stimuli::Filter::kBilinear},
                                          std::pair{"sampler antialiased", stimuli::Filter::kAntialiased},
-                                         std::pair{"sampler trilinear", stimuli::Filter::kTrilinear}}) {
+                                         std::pair{"sampler anisotropic", stimuli::Filter::kAnisotropic}}) {
         OIIO::ImageBuf crop;  // reused across runs, as the yardstick reuses `out`
         const Timing t = Time([&] { sampler.RenderInto(cam, R, {filter, stimuli::PixelConvention::kPercal, threads}, &crop); }, repeats);
         const double rate = mpix / t.wall;

@@ -10,7 +10,7 @@ namespace percal::cli {
 
 // Shared by crop and dataset: --filter, --reference-compat, --exposure, --tonemap, --threads.
 inline void AddCropOptions(CLI::App& app, stimuli::CropOptions* o, std::string* filter, std::string* tonemap) {
-  app.add_option("--filter", *filter, "aa (antialiased, default), trilinear (bounded cost, faster when minifying) or bilinear")->check(CLI::IsMember({"aa", "trilinear", "bilinear"}))->capture_default_str();
+  app.add_option("--filter", *filter, "aa (antialiased: trilinear MIP, bounded cost; default), anisotropic (up to 16 taps, the default until 2026-12-16), bilinear; trilinear = aa")->check(CLI::IsMember({"aa", "anisotropic", "trilinear", "bilinear"}))->capture_default_str();
   app.add_flag("--reference-compat", o->reference_compat,
                "the reference generator's conventions: pixel grid, panorama scaling, bilinear, file values, uint8 truncation");
   app.add_option("--exposure", o->exposure_ev, "exposure (EV stops) before tone mapping")->capture_default_str();
@@ -20,7 +20,7 @@ inline void AddCropOptions(CLI::App& app, stimuli::CropOptions* o, std::string* 
 
 inline void ResolveCropOptions(const std::string& filter, const std::string& tonemap, stimuli::CropOptions* o) {
   o->filter = filter == "bilinear" ? stimuli::Filter::kBilinear
-              : filter == "trilinear" ? stimuli::Filter::kTrilinear
+              : filter == "anisotropic" ? stimuli::Filter::kAnisotropic
                                       : stimuli::Filter::kAntialiased;
   o->tonemap = *stimuli::ParseTonemap(tonemap);
 }

@@ -13,17 +13,17 @@ namespace percal::stimuli {
 
 namespace {
 
-// Trilinear taps along a footprint's major axis: kTrilinear's cap bounds its cost per pixel.
-constexpr int kAntialiasedTaps = 16;
-constexpr int kTrilinearTaps = 4;
-// kTrilinear filters a footprint whose axes are within this ratio with one trilinear tap.
+// Trilinear taps along a footprint's major axis: the default's cap bounds its cost per pixel.
+constexpr int kAnisotropicTaps = 16;
+constexpr int kAntialiasedTaps = 4;
+// kAntialiased filters a footprint whose axes are within this ratio with one trilinear tap.
 constexpr float kIsotropicRatio = 2.0f;
 constexpr int kSupersamples = 4;  // per axis, for footprints over a pole
 constexpr double kTwoPi = 2 * camera::kPi;
 
 using Level = EquirectSampler::Level;
 
-int MaxTaps(Filter filter) { return filter == Filter::kTrilinear ? kTrilinearTaps : kAntialiasedTaps; }
+int MaxTaps(Filter filter) { return filter == Filter::kAnisotropic ? kAnisotropicTaps : kAntialiasedTaps; }
 
 inline int WrapIndex(int i, int n) {
   if (i >= 0 && i < n) return i;
@@ -68,38 +68,46 @@ Level Downsample(const Level& fine, int nc, bool wrap) {
   return coarse;
 }
 
-// Adds weight * bilinear(level, u, v) to acc; (u, v) in the level's continuous texel units.
+// The four texels of a bilinear tap that straddles the panorama's edge or a pole (rare: out of line).
 // With `wrap` (a full 2 pi of longitude, even width) u is periodic and a row beyond a pole
-// continues on the other side of it: row -1 is row 0 shifted by half a turn. NC > 0 fixes the
-// channel count at compile time (the common 3 and 4), NC = 0 takes `nc`.
+// continues on the other side of it: row -1 is row 0 shifted by half a turn.
+__attribute__((noinline)) void EdgeTexels(const Level& level, int nc, bool wrap, int i0, int j0, const float** p) {
+  const int w = level.width, h = level.height;
+  const bool over_pole = wrap && w % 2 == 0;
+  auto texel = [&](int i, int j) {
+    if (over_pole && (j < 0 || j >= h)) {
+      j = j < 0 ? -1 - j : 2 * h - 1 - j;
+      i += w / 2;
+    }
+    i = wrap ? WrapIndex(i, w) : ClampIndex(i, w);
+    j = ClampIndex(j, h);
+    return level.texels.data() + (static_cast<size_t>(j) * w + i) * nc;
+  };
+  p[0] = texel(i0, j0), p[1] = texel(i0 + 1, j0), p[2] = texel(i0, j0 + 1), p[3] = texel(i0 + 1, j0 + 1);
+}
+
+// Adds weight * bilinear(level, u, v) to acc; (u, v) in the level's continuous texel units
+// (edges and poles: EdgeTexels). NC > 0 fixes the channel count at compile time (the common 3
+// and 4), NC = 0 takes `nc`. Inlined: it is the inner step of every footprint filter.
 template <int NC = 0>
-inline void AddBilinearTap(const Level& level, int nc, bool wrap, float u, float v, float weight, float* acc) {
+__attribute__((always_inline)) inline void AddBilinearTap(const Level& level, int nc, bool wrap, float u, float v,
+                                                          float weight, float* acc) {
   if constexpr (NC > 0) nc = NC;
   const float x = u - 0.5f, y = v - 0.5f;
-  const float xf = std::floor(x), yf = std::floor(y);
-  const float fx = x - xf, fy = y - yf;
-  const int i0 = static_cast<int>(xf), j0 = static_cast<int>(yf);
+  int i0 = static_cast<int>(x), j0 = static_cast<int>(y);  // floor: truncate, then step down below 0
+  i0 -= x < static_cast<float>(i0), j0 -= y < static_cast<float>(j0);
+  const float fx = x - static_cast<float>(i0), fy = y - static_cast<float>(j0);
   const int w = level.width, h = level.height;
-  const float *p00, *p10, *p01, *p11;
+  const float* p[4];
   if (i0 >= 0 && i0 + 1 < w && j0 >= 0 && j0 + 1 < h) {  // inside: no wrapping, no pole
-    p00 = level.texels.data() + (static_cast<size_t>(j0) * w + i0) * nc;
-    p10 = p00 + nc, p01 = p00 + static_cast<size_t>(w) * nc, p11 = p01 + nc;
+    p[0] = level.texels.data() + (static_cast<size_t>(j0) * w + i0) * nc;
+    p[1] = p[0] + nc, p[2] = p[0] + static_cast<size_t>(w) * nc, p[3] = p[2] + nc;
   } else {
-    const bool over_pole = wrap && w % 2 == 0;
-    auto texel = [&](int i, int j) {
-      if (over_pole && (j < 0 || j >= h)) {
-        j = j < 0 ? -1 - j : 2 * h - 1 - j;
-        i += w / 2;
-      }
-      i = wrap ? WrapIndex(i, w) : ClampIndex(i, w);
-      j = ClampIndex(j, h);
-      return level.texels.data() + (static_cast<size_t>(j) * w + i) * nc;
-    };
-    p00 = texel(i0, j0), p10 = texel(i0 + 1, j0), p01 = texel(i0, j0 + 1), p11 = texel(i0 + 1, j0 + 1);
+    EdgeTexels(level, nc, wrap, i0, j0, p);
   }
   const float w00 = (1 - fx) * (1 - fy) * weight, w10 = fx * (1 - fy) * weight;
   const float w01 = (1 - fx) * fy * weight, w11 = fx * fy * weight;
-  for (int c = 0; c < nc; ++c) acc[c] += w00 * p00[c] + w10 * p10[c] + w01 * p01[c] + w11 * p11[c];
+  for (int c = 0; c < nc; ++c) acc[c] += w00 * p[0][c] + w10 * p[1][c] + w01 * p[2][c] + w11 * p[3][c];
 }
 
 // Adds weight * the trilinear MIP lookup at level-0 coordinates (u, v) and level `lod`.
@@ -210,9 +218,13 @@ PERCAL_MULTIVERSION void BilinearRowFullSphere(const Level& base, const float* u
 
 // One row of pixels of a footprint filter and the texel coordinates it needs: row j at the
 // pixel centres x = i + 0.5, i in [0, W] (u0, v0) and row j + 1 (u1, v1).
+struct LevelScale {
+  float u, v;  // a level's texels per level-0 texel
+};
 struct FootprintRow {
   const TexelMap& map;
   int j, width, max_taps;
+  const LevelScale* scale;  // per level
   const float *u0, *v0, *u1, *v1;
 };
 
@@ -243,10 +255,19 @@ void ClassifyFootprints(const FootprintRow& r, float wf, float hf, bool wrap, bo
   }
 }
 
-// The footprint filters (kAntialiased, kTrilinear) over one row. The footprint's axes in
+// Whether every pixel of a classified row is one bilinear tap at level 0 (magnification): the
+// row then takes the bilinear fast path.
+PERCAL_MULTIVERSION
+bool AllMagnified(const float* lod, const std::uint8_t* simple, int n) {
+  int trivial = 0;
+  for (int i = 0; i < n; ++i) trivial += (simple[i] != 0) & (lod[i] <= 0.0f);
+  return trivial == n;
+}
+
+// The footprint filters (kAntialiased, kAnisotropic) over one classified row (ClassifyFootprints). The footprint's axes in
 // level-0 texels are the steps of the pixel -> texel map one pixel right (a) and down (b):
 //   both at most a texel       one bilinear tap at level 0 (magnification, the common case)
-//   kTrilinear, axes within 2:1
+//   kAntialiased, axes within 2:1
 //                              one trilinear tap at the level of the major axis
 //   otherwise                  n = min(max_taps, ceil(major / minor)) trilinear taps spaced
 //                              along the major axis, at the level of max(minor, major / max_taps)
@@ -255,12 +276,10 @@ void ClassifyFootprints(const FootprintRow& r, float wf, float hf, bool wrap, bo
 //                              sample trilinear at the level of the latitude extent.
 template <int NC>
 void FilterFootprintRow(const std::vector<Level>& levels, int nc, bool wrap, bool full, const FootprintRow& r,
-                        float* lod_buffer, std::uint8_t* simple, float* row) {
+                        const float* lod_buffer, const std::uint8_t* simple, float* row) {
   if constexpr (NC > 0) nc = NC;
   const Level& base = levels[0];
   const float wf = static_cast<float>(base.width), hf = static_cast<float>(base.height);
-  const float isotropic_ratio2 = r.max_taps == kTrilinearTaps ? kIsotropicRatio * kIsotropicRatio : 0.0f;
-  ClassifyFootprints(r, wf, hf, wrap, full, isotropic_ratio2, lod_buffer, simple);
   const int top = static_cast<int>(levels.size()) - 1;
   for (int i = 0; i < r.width; ++i) {
     float* px = row + static_cast<size_t>(i) * nc;
@@ -268,15 +287,15 @@ void FilterFootprintRow(const std::vector<Level>& levels, int nc, bool wrap, boo
     const float u = r.u0[i], v = r.v0[i];
     if (simple[i]) {
       const float lod = std::min(lod_buffer[i], static_cast<float>(top));
-      if (lod <= 0.0f) {
+      if (lod <= 0.0f) {  // magnified, or a level below 0 after the bias
         AddBilinearTap<NC>(base, nc, wrap, u, v, 1.0f, px);
         continue;
       }
       const int l0 = static_cast<int>(lod), l1 = std::min(l0 + 1, top);
       const float fl = lod - static_cast<float>(l0);
       const Level &a = levels[l0], &b = levels[l1];
-      AddBilinearTap<NC>(a, nc, wrap, u * (a.width / wf), v * (a.height / hf), 1.0f - fl, px);
-      if (fl > 0.0f) AddBilinearTap<NC>(b, nc, wrap, u * (b.width / wf), v * (b.height / hf), fl, px);
+      AddBilinearTap<NC>(a, nc, wrap, u * r.scale[l0].u, v * r.scale[l0].v, 1.0f - fl, px);
+      if (fl > 0.0f) AddBilinearTap<NC>(b, nc, wrap, u * r.scale[l1].u, v * r.scale[l1].v, fl, px);
       continue;
     }
     if (!full && !(u >= 0 && u <= wf && v >= 0 && v <= hf)) continue;
@@ -375,6 +394,10 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
   std::vector<int> index(2 * static_cast<size_t>(W));
   std::vector<float> lod(aa ? W : 0);
   std::vector<std::uint8_t> simple(aa ? W : 0);
+  std::vector<float> fx(aa ? W : 0), fy(aa ? W : 0);  // the fast path's weights (u1, v1 hold the next row)
+  const float isotropic_ratio2 = max_taps == kAntialiasedTaps ? kIsotropicRatio * kIsotropicRatio : 0.0f;
+  std::vector<LevelScale> scale;
+  for (const Level& level : levels_) scale.push_back({level.width / wf, level.height / hf});
   for (int j = row_begin; j < row_end; ++j) {
     if (!aa) {
       map.Row(0.5f, static_cast<float>(j) + 0.5f, W, u0.data(), v0.data());
@@ -400,7 +423,13 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
       }
       continue;
     }
-    const FootprintRow rows{map, j, W, max_taps, u0.data(), v0.data(), u1.data(), v1.data()};
+    const FootprintRow rows{map, j, W, max_taps, scale.data(), u0.data(), v0.data(), u1.data(), v1.data()};
+    ClassifyFootprints(rows, wf, hf, wrap_lon_, full, isotropic_ratio2, lod.data(), simple.data());
+    if (full && wrap_lon_ && (nc == 3 || nc == 4) && AllMagnified(lod.data(), simple.data(), W)) {
+      if (nc == 3) BilinearRowFullSphere<3>(base, u0.data(), v0.data(), W, index.data(), fx.data(), fy.data(), row);
+      else BilinearRowFullSphere<4>(base, u0.data(), v0.data(), W, index.data(), fx.data(), fy.data(), row);
+      continue;
+    }
     if (nc == 3) FilterFootprintRow<3>(levels_, nc, wrap_lon_, full, rows, lod.data(), simple.data(), row);
     else if (nc == 4) FilterFootprintRow<4>(levels_, nc, wrap_lon_, full, rows, lod.data(), simple.data(), row);
     else FilterFootprintRow<0>(levels_, nc, wrap_lon_, full, rows, lod.data(), simple.data(), row);

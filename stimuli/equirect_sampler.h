@@ -25,14 +25,14 @@
 //               double precision. Always bilinear (the reference has no antialiasing).
 // Filters (docs/stimuli.md has their cost and their error against a supersampled reference):
 //   kBilinear     one bilinear tap at the pixel centre (fast path, aliases when minifying).
-//   kAntialiased  the default: anisotropic trilinear MIP filtering over the pixel footprint
-//                 (the Jacobian of the pixel -> texel map from finite differences): a footprint
-//                 within one texel is one bilinear tap, otherwise up to 16 trilinear taps along
-//                 the footprint's major axis at the level of its minor axis; footprints over a
-//                 pole are supersampled 4 x 4.
-//   kTrilinear    the same with a bounded cost: one trilinear tap at the level of the major
-//                 axis when the axes are within 2:1, up to 4 taps beyond. About 2x faster
-//                 than kAntialiased when minifying, 10-13 % more error there.
+//   kAntialiased  the default: trilinear MIP filtering over the pixel footprint (the Jacobian of
+//                 the pixel -> texel map from finite differences), bounded cost: a footprint
+//                 within one texel is one bilinear tap (a magnified row takes the bilinear fast
+//                 path), axes within 2:1 one trilinear tap at the level of the major axis, up to
+//                 4 taps along the major axis beyond; footprints over a pole are supersampled 4 x 4.
+//   kAnisotropic  the default until 2026-12-16: up to 16 trilinear taps along the major axis at
+//                 the level of the minor one (sharper when minifying, 2-5x the cost there; its
+//                 aliasing is the same, docs/stimuli.md).
 #pragma once
 
 #include <OpenImageIO/imagebuf.h>
@@ -45,7 +45,7 @@
 
 namespace percal::stimuli {
 
-enum class Filter { kBilinear, kAntialiased, kTrilinear };
+enum class Filter { kBilinear, kAntialiased, kAnisotropic };
 enum class PixelConvention { kPercal, kReference };
 
 struct SampleOptions {

@@ -50,7 +50,7 @@ TEST(EquirectSampler, CropPixelsReadTheDirectionsUnprojectGives) {
     cam.f_px = camera::FocalFromFov(camera::Deg2Rad(30 + 90 * u(rng)), cam.width, cam.xi);
     EXPECT_LT(WorstDirectionError(sampler, cam, camera::WorldFromCamRotation(cam), Filter::kBilinear), 1e-3) << k;
     EXPECT_LT(WorstDirectionError(sampler, cam, camera::WorldFromCamRotation(cam), Filter::kAntialiased), 3e-3) << k;
-    EXPECT_LT(WorstDirectionError(sampler, cam, camera::WorldFromCamRotation(cam), Filter::kTrilinear), 3e-3) << k;
+    EXPECT_LT(WorstDirectionError(sampler, cam, camera::WorldFromCamRotation(cam), Filter::kAnisotropic), 3e-3) << k;
   }
 }
 
@@ -59,7 +59,7 @@ TEST(EquirectSampler, LooksAcrossTheSeamAndAtThePoles) {
   for (const double pitch_deg : {0.0, 89.0, -89.0, 60.0, -60.0}) {
     Camera cam{48, 36, 0, 0.3, camera::Deg2Rad(pitch_deg), 0.2, kPi};  // yaw 180 deg: the seam
     cam.f_px = camera::FocalFromFov(camera::Deg2Rad(100), cam.width, cam.xi);
-    for (const Filter filter : {Filter::kBilinear, Filter::kAntialiased, Filter::kTrilinear})
+    for (const Filter filter : {Filter::kBilinear, Filter::kAntialiased, Filter::kAnisotropic})
       EXPECT_LT(WorstDirectionError(sampler, cam, camera::WorldFromCamRotation(cam), filter), 4e-3)
           << "pitch " << pitch_deg << " filter " << static_cast<int>(filter);
   }
@@ -91,12 +91,12 @@ TEST(EquirectSampler, AntialiasingRemovesCheckerAliasing) {
     return std::pair{worst, std::sqrt(var / (cam.width * cam.height))};
   };
   const auto [aa_worst, aa_rms] = stats(Filter::kAntialiased);
-  const auto [tri_worst, tri_rms] = stats(Filter::kTrilinear);
+  const auto [aniso_worst, aniso_rms] = stats(Filter::kAnisotropic);
   const auto [bl_worst, bl_rms] = stats(Filter::kBilinear);
   EXPECT_LT(aa_worst, 0.08);
   EXPECT_LT(aa_rms, 0.03);
-  EXPECT_LT(tri_worst, 0.08);
-  EXPECT_LT(tri_rms, 0.03);
+  EXPECT_LT(aniso_worst, 0.08);
+  EXPECT_LT(aniso_rms, 0.03);
   EXPECT_GT(bl_rms, 0.15);  // the fast path aliases: that is why it is not the default
 }
 
@@ -111,9 +111,9 @@ TEST(EquirectSampler, AntialiasedIsCloseToAHeavilySupersampledCrop) {
   big.width *= kS, big.height *= kS, big.f_px *= kS;
   const OIIO::ImageBuf fine = sampler.RenderCamera(big, {Filter::kBilinear});
   const OIIO::ImageBuf aa = sampler.RenderCamera(cam, {Filter::kAntialiased});
-  const OIIO::ImageBuf tri = sampler.RenderCamera(cam, {Filter::kTrilinear});
+  const OIIO::ImageBuf aniso = sampler.RenderCamera(cam, {Filter::kAnisotropic});
   const OIIO::ImageBuf bl = sampler.RenderCamera(cam, {Filter::kBilinear});
-  double err_aa = 0, err_tri = 0, err_bl = 0;
+  double err_aa = 0, err_aniso = 0, err_bl = 0;
   for (int j = 0; j < cam.height; ++j)
     for (int i = 0; i < cam.width; ++i)
       for (int c = 0; c < 3; ++c) {
@@ -122,14 +122,35 @@ TEST(EquirectSampler, AntialiasedIsCloseToAHeavilySupersampledCrop) {
           for (int si = 0; si < kS; ++si) ref += Pixel(fine, i * kS + si, j * kS + sj)[c];
         ref /= kS * kS;
         err_aa += std::pow(Pixel(aa, i, j)[c] - ref, 2), err_bl += std::pow(Pixel(bl, i, j)[c] - ref, 2);
-        err_tri += std::pow(Pixel(tri, i, j)[c] - ref, 2);
+        err_aniso += std::pow(Pixel(aniso, i, j)[c] - ref, 2);
       }
   const double n = cam.width * cam.height * 3.0;
-  err_aa = std::sqrt(err_aa / n), err_tri = std::sqrt(err_tri / n), err_bl = std::sqrt(err_bl / n);
+  err_aa = std::sqrt(err_aa / n), err_aniso = std::sqrt(err_aniso / n), err_bl = std::sqrt(err_bl / n);
   EXPECT_LT(err_aa, 0.05);
-  EXPECT_LT(err_aa, 0.4 * err_bl) << "aa " << err_aa << " bilinear " << err_bl;
-  EXPECT_LT(err_tri, 0.05);
-  EXPECT_LT(err_tri, 0.5 * err_bl) << "trilinear " << err_tri << " bilinear " << err_bl;
+  EXPECT_LT(err_aa, 0.5 * err_bl) << "aa " << err_aa << " bilinear " << err_bl;
+  EXPECT_LT(err_aniso, 0.05);
+  EXPECT_LT(err_aniso, 0.4 * err_bl) << "anisotropic " << err_aniso << " bilinear " << err_bl;
+}
+
+TEST(EquirectSampler, MagnifiedRowsTakeTheBilinearPathMinifiedOnesDoNot) {
+  // A crop that magnifies everywhere: the default filter is one bilinear tap per pixel, so it
+  // must equal the bilinear filter (up to the fast path's order of operations). The same
+  // camera at a tenth of the focal length minifies: there the two must differ.
+  const EquirectSampler sampler(MakeEquirectImage(testing::NoiseImage(512, 256, 3)));
+  Camera cam{64, 48, 0, 0.2, 0.2, 0.1, 1.0};
+  cam.f_px = camera::FocalFromFov(camera::Deg2Rad(20), cam.width, cam.xi);
+  auto max_difference = [&](const Camera& c) {
+    const OIIO::ImageBuf aa = sampler.RenderCamera(c, {Filter::kAntialiased});
+    const OIIO::ImageBuf bl = sampler.RenderCamera(c, {Filter::kBilinear});
+    double worst = 0;
+    for (int j = 0; j < c.height; ++j)
+      for (int i = 0; i < c.width; ++i)
+        for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(double(Pixel(aa, i, j)[k]) - Pixel(bl, i, j)[k]));
+    return worst;
+  };
+  EXPECT_LT(max_difference(cam), 1e-5);
+  cam.f_px = camera::FocalFromFov(camera::Deg2Rad(150), cam.width, cam.xi);
+  EXPECT_GT(max_difference(cam), 0.05);
 }
 
 TEST(EquirectSampler, AntialiasingHoldsAtThePoles) {
@@ -218,7 +239,7 @@ TEST(EquirectSampler, ThreadCountDoesNotChangeTheResult) {
   const EquirectSampler sampler(MakeEquirectImage(testing::NoiseImage(256, 128, 4)));
   Camera cam{50, 37, 0, 0.6, -0.4, 0.3, 2.5};
   cam.f_px = camera::FocalFromFov(camera::Deg2Rad(130), cam.width, cam.xi);
-  for (const Filter filter : {Filter::kBilinear, Filter::kAntialiased, Filter::kTrilinear}) {
+  for (const Filter filter : {Filter::kBilinear, Filter::kAntialiased, Filter::kAnisotropic}) {
     const OIIO::ImageBuf one = sampler.RenderCamera(cam, {filter, PixelConvention::kPercal, 1});
     const OIIO::ImageBuf many = sampler.RenderCamera(cam, {filter, PixelConvention::kPercal, 5});
     const size_t n = static_cast<size_t>(cam.width) * cam.height * 3;
