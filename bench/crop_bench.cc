@@ -9,6 +9,10 @@
 // Then the quality table: each filter's error against a supersampled reference on a zone plate.
 // usage: bench_crop [--quick]
 #include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/Imath.h>
+#include <OpenImageIO/texture.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,7 +20,9 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <functional>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -140,6 +146,88 @@ stimuli::EquirectImage ZonePlatePanorama() {
   return stimuli::MakeEquirectImage(buf);
 }
 
+// OpenImageIO's TextureSystem on the same panorama, as a second yardstick: its environment()
+// lookup on a lat-long map (tiled, MIP-mapped by make_texture into a temporary file: it reads
+// textures through its ImageCache, not from memory), with its default filtering (anisotropic,
+// smart bicubic), given each pixel's direction and its derivatives along x and y.
+class OiioEnvironment {
+ public:
+  explicit OiioEnvironment(const stimuli::EquirectImage& pano) {
+    path_ = (std::filesystem::temp_directory_path() / ("percal_bench_env_" + std::to_string(::getpid()) + ".exr")).string();
+    OIIO::ImageSpec config;
+    config.tile_width = config.tile_height = 64;
+    config.attribute("maketx:fileformatname", "openexr");
+    const double c0 = ProcessCpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    ok_ = OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxEnvLatl, pano.pixels, path_, config);
+    setup_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    setup_cpu_ = ProcessCpuSeconds() - c0;
+    if (!ok_) std::fprintf(stderr, "make_texture failed: %s\n", OIIO::geterror().c_str());
+    ts_ = OIIO::TextureSystem::create(false);
+    ts_->attribute("max_memory_MB", 2048.0f);
+    name_ = OIIO::ustring(path_);
+  }
+  ~OiioEnvironment() {
+    OIIO::TextureSystem::destroy(ts_);
+    std::filesystem::remove(path_);
+  }
+  bool ok() const { return ok_; }
+  double setup_wall() const { return setup_wall_; }
+  double setup_cpu() const { return setup_cpu_; }
+
+  // Source-frame directions (x, y, z per pixel) of pixel centres and their steps one pixel right
+  // and down, for a w x h crop.
+  struct Directions {
+    int w = 0, h = 0;
+    std::vector<float> d, dx, dy;
+  };
+  // The TextureSystem's frame for a source-frame direction: make_texture's lat-long maps are
+  // y up (OpenEXR's convention), longitude 0 along +z, increasing towards -x; ours is z up,
+  // longitude 0 along +y, increasing towards +x. Checked by the bench against the sampler on
+  // each view (printed as "frame check").
+  static void ToOiio(const float* d, float* r) { r[0] = -d[0], r[1] = d[2], r[2] = d[1]; }
+
+  static Directions Of(const camera::Camera& cam) {
+    Directions out;
+    out.w = cam.width, out.h = cam.height;
+    const size_t n = static_cast<size_t>(cam.width) * cam.height * 3;
+    out.d.resize(n), out.dx.resize(n), out.dy.resize(n);
+    const Eigen::Matrix3d R = camera::WorldFromCamRotation(cam);
+    for (int j = 0; j < cam.height; ++j)
+      for (int i = 0; i < cam.width; ++i) {
+        const Eigen::Vector3d c = R * camera::Unproject(cam, {i + 0.5, j + 0.5});
+        const Eigen::Vector3d x = R * camera::Unproject(cam, {i + 1.5, j + 0.5}) - c;
+        const Eigen::Vector3d y = R * camera::Unproject(cam, {i + 0.5, j + 1.5}) - c;
+        const size_t k = (static_cast<size_t>(j) * cam.width + i) * 3;
+        for (int a = 0; a < 3; ++a) out.d[k + a] = float(c[a]), out.dx[k + a] = float(x[a]), out.dy[k + a] = float(y[a]);
+      }
+    return out;
+  }
+
+  void Render(const Directions& dirs, float* out, int threads) {
+    stimuli::ParallelRows(dirs.h, threads, [&](int begin, int end) {
+      OIIO::TextureSystem::Perthread* thread = ts_->get_perthread_info();
+      OIIO::TextureSystem::TextureHandle* handle = ts_->get_texture_handle(name_, thread);
+      OIIO::TextureOpt opt;
+      for (int j = begin; j < end; ++j)
+        for (int i = 0; i < dirs.w; ++i) {
+          const size_t k = (static_cast<size_t>(j) * dirs.w + i) * 3;
+          float r[3], rx[3], ry[3];
+          ToOiio(&dirs.d[k], r), ToOiio(&dirs.dx[k], rx), ToOiio(&dirs.dy[k], ry);
+          ts_->environment(handle, thread, opt, Imath::V3f(r[0], r[1], r[2]), Imath::V3f(rx[0], rx[1], rx[2]),
+                           Imath::V3f(ry[0], ry[1], ry[2]), 3, out + k);
+        }
+    });
+  }
+
+ private:
+  std::string path_;
+  OIIO::ustring name_;
+  OIIO::TextureSystem* ts_ = nullptr;
+  bool ok_ = false;
+  double setup_wall_ = 0, setup_cpu_ = 0;
+};
+
 struct QualityView {
   const char* name;
   camera::Camera cam;
@@ -153,12 +241,14 @@ struct QualityView {
 // and average out), where any remaining pattern is aliasing.
 void PrintQuality() {
   const stimuli::EquirectSampler sampler(ZonePlatePanorama());
+  OiioEnvironment oiio(sampler.source());
   auto view = [](const char* name, int w, int h, double hfov, double xi, double pitch, double yaw, int s) {
     camera::Camera cam{w, h, 0, xi, camera::Deg2Rad(pitch), camera::Deg2Rad(3), camera::Deg2Rad(yaw)};
     cam.f_px = camera::FocalFromFov(camera::Deg2Rad(hfov), w, xi);
     return QualityView{name, cam, s};
   };
   const QualityView views[] = {
+      view("minified 8x, centre", 128, 96, 90, 0.0, 0, 0, 32),
       view("minified 4x, centre", 256, 192, 90, 0.0, 0, 0, 16),
       view("minified 2x, xi 0.5", 512, 384, 100, 0.5, 5, 10, 8),
       view("towards the pole", 256, 192, 90, 0.0, -65, 20, 16),
@@ -199,11 +289,7 @@ void PrintQuality() {
         const Eigen::Vector2d k = c / kPanoH;  // cycles per texel, radial
         freq[static_cast<size_t>(j) * w + i] = std::hypot(k.dot(du), k.dot(dv));
       }
-    for (const auto& [name, filter] : {std::pair{"bilinear", stimuli::Filter::kBilinear},
-                                       std::pair{"antialiased", stimuli::Filter::kAntialiased},
-                                       std::pair{"anisotropic", stimuli::Filter::kAnisotropic}}) {
-      const OIIO::ImageBuf crop = sampler.RenderCamera(v.cam, {filter, stimuli::PixelConvention::kPercal, 0});
-      const float* c = static_cast<const float*>(crop.localpixels());
+    auto print = [&](const char* name, const float* c) {
       double all = 0, alias = 0, blur = 0, flat = 0;
       size_t alias_n = 0, blur_n = 0, flat_n = 0;
       for (size_t k = 0; k < ref.size(); ++k) {
@@ -218,6 +304,17 @@ void PrintQuality() {
       std::printf("%-24s %3d %-12s %7.4f %10.4f %9.1f %9.4f %8.1f %9.4f %8.1f\n", v.name, s, name, rms(all, ref.size()),
                   rms(alias, alias_n), 100.0 * alias_n / n, rms(blur, blur_n), 100.0 * blur_n / n, rms(flat, flat_n),
                   100.0 * flat_n / n);
+    };
+    for (const auto& [name, filter] : {std::pair{"bilinear", stimuli::Filter::kBilinear},
+                                       std::pair{"antialiased", stimuli::Filter::kAntialiased},
+                                       std::pair{"anisotropic", stimuli::Filter::kAnisotropic}}) {
+      const OIIO::ImageBuf crop = sampler.RenderCamera(v.cam, {filter, stimuli::PixelConvention::kPercal, 0});
+      print(name, static_cast<const float*>(crop.localpixels()));
+    }
+    if (oiio.ok()) {
+      std::vector<float> env(static_cast<size_t>(w) * h * 3);
+      oiio.Render(OiioEnvironment::Of(v.cam), env.data(), 0);
+      print("OIIO texsys", env.data());
     }
   }
 }
@@ -237,6 +334,10 @@ int main(int argc, char** argv) {
               "best of >= %d runs; %d hardware threads\n\n", kPanoW, kPanoH, kCropW, kCropH, repeats, all);
   const stimuli::EquirectSampler sampler(SynthesizePanorama());
   std::vector<float> out(static_cast<size_t>(kCropW) * kCropH * 3);
+  OiioEnvironment oiio(sampler.source());
+  if (oiio.ok())
+    std::printf("OIIO TextureSystem set-up (make_texture: tiled MIP-mapped lat-long EXR in a temporary file): %.2f s wall, "
+                "%.2f s CPU\n\n", oiio.setup_wall(), oiio.setup_cpu());
 
   std::printf("%-26s %-9s %4s %7s %8s %14s %11s %9s %11s\n", "path", "view", "xi", "threads", "Mpix/s", "vs plain remap",
               "vs bilinear", "vs NumPy", "Mpix/CPU-s");
@@ -288,6 +389,27 @@ int main(int argc, char** argv) {
         std::printf("%-26s %-9s %4.1f %7d %8.1f %14s %11s %9s %11.1f\n", name, view.name, view.xi, threads, rate, ratio,
                     filter == stimuli::Filter::kBilinear ? "" : vs_bilinear, vs_numpy(rate).c_str(), mpix / t.cpu);
       }
+    }
+    if (oiio.ok()) {
+      const OiioEnvironment::Directions dirs = OiioEnvironment::Of(cam);
+      std::vector<float> env(static_cast<size_t>(view.width) * view.height * 3);
+      oiio.Render(dirs, env.data(), 0);  // warm its tile cache (first touch reads the file)
+      OIIO::ImageBuf bl;
+      sampler.RenderInto(cam, R, {stimuli::Filter::kBilinear, stimuli::PixelConvention::kPercal, 0}, &bl);
+      const float* b = static_cast<const float*>(bl.localpixels());
+      double diff = 0;
+      for (size_t k = 0; k < env.size(); ++k) diff += (env[k] - b[k]) * (env[k] - b[k]);
+      for (const int threads : {1, all}) {
+        const Timing t = Time([&] { oiio.Render(dirs, env.data(), threads); }, quick ? 1 : 2);
+        OIIO::ImageBuf crop;
+        const Timing tb = Time([&] { sampler.RenderInto(cam, R, {stimuli::Filter::kBilinear, stimuli::PixelConvention::kPercal, threads}, &crop); }, repeats);
+        char vs_bilinear[48];
+        std::snprintf(vs_bilinear, sizeof vs_bilinear, "%.2f/%.2f", tb.wall / t.wall, tb.cpu / t.cpu);
+        std::printf("%-26s %-9s %4.1f %7d %8.1f %14s %11s %9s %11.1f\n", "OIIO TextureSystem env", view.name, view.xi, threads,
+                    mpix / t.wall, "", vs_bilinear, vs_numpy(mpix / t.wall).c_str(), mpix / t.cpu);
+      }
+      std::printf("%-26s %-9s frame check: RMS difference from the sampler's bilinear %.4f\n", "", view.name,
+                  std::sqrt(diff / env.size()));
     }
     if (view.numpy) std::printf("%-26s %-9s %4.1f %7d %8.2f %14s %11s %9s\n", "reference NumPy", view.name, view.xi, 1, numpy, "", "", "1.0");
   }
