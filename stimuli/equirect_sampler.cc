@@ -255,6 +255,77 @@ void ClassifyFootprints(const FootprintRow& r, float wf, float hf, bool wrap, bo
   }
 }
 
+// Per pixel of a row for TrilinearRowFullSphere: the two levels' texel indices and weights.
+struct TrilinearScratch {
+  std::vector<int> i0, j0, i1, j1, level;
+  std::vector<float> fx0, fy0, fx1, fy1, fl;
+  void Resize(int n) {
+    for (auto* v : {&i0, &j0, &i1, &j1, &level}) v->resize(n);
+    for (auto* v : {&fx0, &fy0, &fx1, &fy1, &fl}) v->resize(n);
+  }
+};
+
+// The bounded filter's common minified row: every pixel one trilinear tap at `lod` (levels
+// l and l + 1), full sphere, NC channels. As BilinearRowFullSphere, a vectorizable pass makes
+// the indices and weights, then a gather pass blends; a tap that crosses a pole goes through
+// AddBilinearTap. Same taps and weights as FilterFootprintRow's, in another order of operations.
+template <int NC>
+PERCAL_MULTIVERSION void TrilinearRowFullSphere(const std::vector<Level>& levels, const LevelScale* scale, const float* u,
+                                                const float* v, const float* lod, int n, TrilinearScratch& t, float* out) {
+  const int top = static_cast<int>(levels.size()) - 1;
+  const float ftop = static_cast<float>(top);
+  for (int k = 0; k < n; ++k) {
+    const float l = lod[k] < 0.0f ? 0.0f : (lod[k] > ftop ? ftop : lod[k]);
+    const int l0 = static_cast<int>(l);
+    const int l1 = l0 + 1 > top ? top : l0 + 1;
+    t.level[k] = l0;
+    t.fl[k] = l - static_cast<float>(l0);
+    const float x0 = u[k] * scale[l0].u - 0.5f, y0 = v[k] * scale[l0].v - 0.5f;
+    const float x1 = u[k] * scale[l1].u - 0.5f, y1 = v[k] * scale[l1].v - 0.5f;
+    const int a = static_cast<int>(x0 + 1.0f) - 1, b = static_cast<int>(y0 + 1.0f) - 1;  // x, y >= -1: floor
+    const int c = static_cast<int>(x1 + 1.0f) - 1, d = static_cast<int>(y1 + 1.0f) - 1;
+    t.i0[k] = a, t.j0[k] = b, t.i1[k] = c, t.j1[k] = d;
+    t.fx0[k] = x0 - static_cast<float>(a), t.fy0[k] = y0 - static_cast<float>(b);
+    t.fx1[k] = x1 - static_cast<float>(c), t.fy1[k] = y1 - static_cast<float>(d);
+  }
+  // One level's bilinear tap, weight w, added to o; false when it crosses a pole.
+  auto tap = [&](const Level& L, int i0, int j0, float fx, float fy, float w, float* o) {
+    if (j0 < 0 || j0 + 1 >= L.height) return false;
+    int i1 = i0 + 1;
+    i0 = i0 < 0 ? i0 + L.width : i0;
+    i1 = i1 >= L.width ? i1 - L.width : i1;
+    const float* r0 = L.texels.data() + static_cast<size_t>(j0) * L.width * NC;
+    const float* r1 = r0 + static_cast<size_t>(L.width) * NC;
+    const float *p00 = r0 + i0 * NC, *p10 = r0 + i1 * NC, *p01 = r1 + i0 * NC, *p11 = r1 + i1 * NC;
+    for (int ch = 0; ch < NC; ++ch) {
+      const float top_ = p00[ch] + fx * (p10[ch] - p00[ch]), bottom = p01[ch] + fx * (p11[ch] - p01[ch]);
+      o[ch] += w * (top_ + fy * (bottom - top_));
+    }
+    return true;
+  };
+  for (int k = 0; k < n; ++k) {
+    float* o = out + static_cast<size_t>(k) * NC;
+    for (int ch = 0; ch < NC; ++ch) o[ch] = 0.0f;
+    const int l0 = t.level[k], l1 = l0 + 1 > top ? top : l0 + 1;
+    const float fl = t.fl[k];
+    const bool ok = tap(levels[l0], t.i0[k], t.j0[k], t.fx0[k], t.fy0[k], 1.0f - fl, o) &&
+                    (fl <= 0.0f || tap(levels[l1], t.i1[k], t.j1[k], t.fx1[k], t.fy1[k], fl, o));
+    if (ok) continue;
+    for (int ch = 0; ch < NC; ++ch) o[ch] = 0.0f;  // over a pole: the general tap
+    AddBilinearTap<NC>(levels[l0], NC, true, u[k] * scale[l0].u, v[k] * scale[l0].v, 1.0f - fl, o);
+    if (fl > 0.0f) AddBilinearTap<NC>(levels[l1], NC, true, u[k] * scale[l1].u, v[k] * scale[l1].v, fl, o);
+  }
+}
+
+// Whether every pixel of a classified row is one trilinear tap (the bounded filter's isotropic
+// case, or magnified): the row then takes TrilinearRowFullSphere.
+PERCAL_MULTIVERSION
+bool AllSimple(const std::uint8_t* simple, int n) {
+  int count = 0;
+  for (int i = 0; i < n; ++i) count += simple[i] != 0;
+  return count == n;
+}
+
 // Whether every pixel of a classified row is one bilinear tap at level 0 (magnification): the
 // row then takes the bilinear fast path.
 PERCAL_MULTIVERSION
@@ -396,6 +467,8 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
   std::vector<std::uint8_t> simple(aa ? W : 0);
   std::vector<float> fx(aa ? W : 0), fy(aa ? W : 0);  // the fast path's weights (u1, v1 hold the next row)
   const float isotropic_ratio2 = max_taps == kAntialiasedTaps ? kIsotropicRatio * kIsotropicRatio : 0.0f;
+  TrilinearScratch trilinear;
+  if (aa) trilinear.Resize(W);
   std::vector<LevelScale> scale;
   for (const Level& level : levels_) scale.push_back({level.width / wf, level.height / hf});
   for (int j = row_begin; j < row_end; ++j) {
@@ -428,6 +501,11 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
     if (full && wrap_lon_ && (nc == 3 || nc == 4) && AllMagnified(lod.data(), simple.data(), W)) {
       if (nc == 3) BilinearRowFullSphere<3>(base, u0.data(), v0.data(), W, index.data(), fx.data(), fy.data(), row);
       else BilinearRowFullSphere<4>(base, u0.data(), v0.data(), W, index.data(), fx.data(), fy.data(), row);
+      continue;
+    }
+    if (full && wrap_lon_ && (nc == 3 || nc == 4) && AllSimple(simple.data(), W)) {
+      if (nc == 3) TrilinearRowFullSphere<3>(levels_, scale.data(), u0.data(), v0.data(), lod.data(), W, trilinear, row);
+      else TrilinearRowFullSphere<4>(levels_, scale.data(), u0.data(), v0.data(), lod.data(), W, trilinear, row);
       continue;
     }
     if (nc == 3) FilterFootprintRow<3>(levels_, nc, wrap_lon_, full, rows, lod.data(), simple.data(), row);
