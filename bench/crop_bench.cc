@@ -7,7 +7,10 @@
 //                the fly)
 //   NumPy        the reference generator's algorithm in NumPy (bench/reference_crop_numpy.py)
 // Then the quality table: each filter's error against a supersampled reference on a zone plate.
-// usage: bench_crop [--quick]
+// usage: bench_crop [--quick] | --quality | --psnr PANORAMA...
+//   --psnr  how much the default filter's output changed (2026-12-16, bounded trilinear) against
+//           the previous default (--filter anisotropic) on real panoramas: 7 seeded dataset crops
+//           per panorama (the dataset sampler, heights 384 and 144), PSNR of the display values
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/Imath.h>
@@ -27,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "camera/crop_sampler.h"
 #include "camera/field_of_view.h"
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/fast_math.h"  // PERCAL_MULTIVERSION
@@ -319,9 +323,51 @@ void PrintQuality() {
   }
 }
 
+// sRGB-encoded display value of a linear one, clamped to [0, 1] (the stimuli's encoding).
+double Display(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1 / 2.4) - 0.055;
+}
+
+int PrintPsnr(int count, char** paths) {
+  std::printf("PSNR (dB) of the default filter (bounded trilinear) against the previous default (anisotropic, 16 taps),\n"
+              "display values (clamped, sRGB), 7 dataset crops per panorama and height (seed 1)\n\n");
+  std::printf("%-44s %6s %11s %10s %12s %10s\n", "panorama", "height", "pooled PSNR", "min PSNR", "max |diff|",
+              "identical");
+  for (int p = 0; p < count; ++p) {
+    const stimuli::EquirectSampler sampler(stimuli::LoadPanorama(paths[p]));
+    for (const int height : {384, 144}) {
+      camera::CropSamplerConfig config = camera::CropSamplerConfig::Defaults();
+      config.height = height;
+      camera::Rng rng(1);
+      double pooled_se = 0, pooled_n = 0, worst = 1e9, max_diff = 0;
+      int identical = 0;
+      for (int k = 0; k < 7; ++k) {
+        const camera::Camera cam = camera::SampleCrop(config, k, rng).camera;
+        const OIIO::ImageBuf a = sampler.RenderCamera(cam, {stimuli::Filter::kAntialiased});
+        const OIIO::ImageBuf b = sampler.RenderCamera(cam, {stimuli::Filter::kAnisotropic});
+        const float *x = static_cast<const float*>(a.localpixels()), *y = static_cast<const float*>(b.localpixels());
+        const size_t n = static_cast<size_t>(cam.width) * cam.height * a.spec().nchannels;
+        double se = 0;
+        for (size_t i = 0; i < n; ++i) {
+          const double d = Display(x[i]) - Display(y[i]);
+          se += d * d, max_diff = std::max(max_diff, std::abs(d));
+        }
+        pooled_se += se, pooled_n += static_cast<double>(n);
+        if (se > 0) worst = std::min(worst, 10 * std::log10(n / se));
+        else ++identical;
+      }
+      std::printf("%-44s %6d %11.1f %10.1f %12.4f %8d/7\n", std::filesystem::path(paths[p]).filename().c_str(), height,
+                  pooled_se > 0 ? 10 * std::log10(pooled_n / pooled_se) : 99.0, worst, max_diff, identical);
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::strcmp(argv[1], "--psnr") == 0) return PrintPsnr(argc - 2, argv + 2);
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   if (argc > 1 && std::strcmp(argv[1], "--quality") == 0) {  // the quality table alone
     PrintQuality();
