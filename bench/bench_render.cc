@@ -44,7 +44,7 @@
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/render_layers.h"
 #include "stimuli/stimulus_quality.h"
-#include "stimuli/stimulus_set.h"
+#include "stimuli/render_stimulus_set.h"
 
 namespace fs = std::filesystem;
 using namespace percal::stimuli;

@@ -9,7 +9,9 @@
 //   bench_stimulus_quality [width=512] [height=384] [samples: 0 = RenderSettings' default]
 //                          [objects_per_panorama=7: fewer for a quick look, objects rotating over panoramas]
 // PERCAL_BENCH_DIR=DIR keeps the set (DIR/new: manifest, images, contact_sheet.jpg, renders in
-// .work) and writes the baseline's images and contact sheet to DIR/old.
+// .work) and writes the baseline's images and contact sheet to DIR/old. With PERCAL_BENCH_REENCODE=1
+// as well, nothing is rendered: the kept renders are encoded again (WritePairRecord, as
+// `percal render` does), for tuning the display transform.
 #include <unistd.h>
 
 #include <algorithm>
@@ -25,7 +27,7 @@
 #include "stimuli/design.h"
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/set_quality.h"
-#include "stimuli/stimulus_set.h"
+#include "stimuli/render_stimulus_set.h"
 
 namespace fs = std::filesystem;
 using namespace percal::stimuli;
@@ -93,7 +95,26 @@ int main(int argc, char** argv) {
   o.keep_renders = true;
   const auto t0 = std::chrono::steady_clock::now();
   const std::string load_before = LoadAverage();
-  const RenderSetReport report = RenderStimulusSet(design, o);
+  const char* reencode = std::getenv("PERCAL_BENCH_REENCODE");
+  RenderSetReport report;
+  if (reencode && *reencode == '1' && keep && *keep) {
+    for (const auto& pair : design.pairs) {
+      auto [gt, pert] = JobsForPair(pair, o.settings);
+      gt.output = (fs::path(o.out_dir) / ".work" / (gt.id + ".exr")).string();
+      pert.output = (fs::path(o.out_dir) / ".work" / (pert.id + ".exr")).string();
+      if (!fs::exists(gt.output) || !fs::exists(pert.output)) continue;
+      try {
+        WritePairRecord(pair, gt, pert, EquirectSampler(LoadPanorama(pair.panorama.path)), PairEncoding{}, o.out_dir);
+        ++report.rendered;
+      } catch (const std::exception& e) {
+        report.failures.push_back({pair.id, e.what()});
+      }
+    }
+    WriteManifest(design, o.out_dir);
+    WriteContactSheet(o.out_dir, ReadManifest(o.out_dir), (fs::path(o.out_dir) / "contact_sheet.jpg").string());
+  } else {
+    report = RenderStimulusSet(design, o);
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const auto& [id, why] : report.failures) std::cerr << "failed: " << id << ": " << why << "\n";
 
@@ -112,7 +133,12 @@ int main(int argc, char** argv) {
     pert.output = (fs::path(o.out_dir) / ".work" / (pert.id + ".exr")).string();
     if (!fs::exists(gt.output) || !fs::exists(pert.output)) continue;
     const EquirectSampler panorama(LoadPanorama(pair.panorama.path));
-    const ComposedPair c = ComposePair(pair, gt, pert, panorama);
+    ComposedPair c;
+    try {
+      c = ComposePair(pair, gt, pert, panorama);
+    } catch (const std::exception& e) {
+      continue;  // listed as failed above
+    }
     const DisplayTransform t = ChooseDisplayTransform(ToneCurve::kClip, {ExposureRule::Kind::kBackground, 0}, c.gt_linear,
                                                       c.perturbed_linear, c.background, &c.gt_layers, &c.perturbed_layers);
     const OIIO::ImageBuf g = ApplyDisplayTransform(c.gt_linear, t), p = ApplyDisplayTransform(c.perturbed_linear, t);

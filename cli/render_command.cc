@@ -4,7 +4,8 @@
 
 #include "cli/commands.h"
 #include "cli/run_cli.h"
-#include "stimuli/stimulus_set.h"
+#include "stimuli/merge_stimulus_sets.h"
+#include "stimuli/render_stimulus_set.h"
 
 namespace percal::cli {
 
@@ -36,10 +37,11 @@ int RunRender(int argc, char** argv) {
   app.add_option("--blender", o.blender.blender, "Blender executable (default $PERCAL_BLENDER or blender)");
   std::string tonemap = "filmic", exposure = "auto";
   app.add_option("--tonemap", tonemap,
-                 "tone curve: filmic (Blender's Filmic view through OpenColorIO: highlights roll off) or clip (exposure, clip, sRGB)")
+                 "tone curve: filmic (Blender's Filmic view, High Contrast look, through OpenColorIO: highlights roll off), filmic-base "
+                 "(the view without a look) or clip (exposure, clip, sRGB)")
       ->capture_default_str();
   app.add_option("--exposure", exposure,
-                 "auto (from the composite: neither object nor background clips), background (the background's log-average to 0.18, "
+                 "auto (keyed on the object within 2 stops of the scene's metering; neither object nor background clips), background (the background's log-average to 0.18, "
                  "the old rule) or a fixed exposure in stops (EV)")
       ->capture_default_str();
   app.add_flag("--resume", o.resume, "continue an interrupted set: finished pairs are skipped");
@@ -55,7 +57,7 @@ int RunRender(int argc, char** argv) {
     }
     if (samples) o.samples = samples;
     const auto curve = stimuli::ParseToneCurve(tonemap);
-    if (!curve) throw UsageError("--tonemap must be filmic or clip, not '" + tonemap + "'");
+    if (!curve) throw UsageError("--tonemap must be filmic, filmic-base or clip, not '" + tonemap + "'");
     const auto rule = stimuli::ParseExposureRule(exposure);
     if (!rule) throw UsageError("--exposure must be auto, background or a number of stops, not '" + exposure + "'");
     o.tone_curve = *curve, o.exposure = *rule;

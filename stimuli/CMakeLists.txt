@@ -12,6 +12,7 @@ add_library(percal_stimuli
   horizon_overlay.cc
   # object insertion, designs, stimulus sets
   render_job.cc
+  mesh_footprint.cc
   shadow_region.cc
   blender_driver.cc
   render_layers.cc
@@ -25,7 +26,9 @@ add_library(percal_stimuli
   camera_json.cc
   ground_picks.cc
   design.cc
-  stimulus_set.cc)
+  stimulus_pair_record.cc
+  render_stimulus_set.cc
+  merge_stimulus_sets.cc)
 target_include_directories(percal_stimuli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_stimuli PUBLIC percal_common percal_camera OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json Eigen3::Eigen Threads::Threads)
 # No errno from sqrt and no FP traps: lets the branch-free sampler loops vectorize.

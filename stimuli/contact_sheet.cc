@@ -53,6 +53,31 @@ std::vector<std::string> Caption(const nlohmann::json& record, const char* image
   return lines;
 }
 
+// Caption lines broken at spaces (or anywhere, for a word too long) so that none is wider than
+// `width` pixels in the caption font: at small tile widths the text would run into the next tile.
+std::vector<std::string> WrapToWidth(const std::vector<std::string>& lines, int width) {
+  auto fits = [&](const std::string& text) {
+    const OIIO::ROI r = OIIO::ImageBufAlgo::text_size(text, kFontSize, kFont);
+    return !r.defined() || r.width() <= width;
+  };
+  std::vector<std::string> out;
+  for (const std::string& line : lines) {
+    std::string rest = line;
+    while (!rest.empty()) {
+      size_t n = rest.size();
+      while (n > 1 && !fits(rest.substr(0, n))) --n;
+      if (n < rest.size()) {
+        const size_t space = rest.rfind(' ', n);
+        if (space != std::string::npos && space > 0) n = space;
+      }
+      out.push_back(rest.substr(0, n));
+      rest = rest.substr(n);
+      if (!rest.empty() && rest[0] == ' ') rest.erase(0, 1);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 int WriteContactSheet(const std::string& set_dir, const std::vector<nlohmann::json>& manifest, const std::string& out_path,
@@ -64,6 +89,7 @@ int WriteContactSheet(const std::string& set_dir, const std::vector<nlohmann::js
     OIIO::ImageBuf image;
     std::vector<std::string> caption;
     bool failing;
+    size_t id_lines = 1;  // the caption's first lines, the id: never red
   };
   std::vector<std::array<Tile, 2>> tiles;
   int tile_w = 0, tile_h = 0;
@@ -77,7 +103,16 @@ int WriteContactSheet(const std::string& set_dir, const std::vector<nlohmann::js
     }
     tiles.push_back(std::move(pair));
   }
-  const int caption_h = font ? 3 * kLine + 4 : 0;
+  size_t caption_lines = 0;
+  for (auto& pair : tiles)
+    for (Tile& t : pair) {
+      if (font) {
+        t.id_lines = WrapToWidth({t.caption.front()}, tile_w).size();
+        t.caption = WrapToWidth(t.caption, tile_w);
+      }
+      caption_lines = std::max(caption_lines, t.caption.size());
+    }
+  const int caption_h = font ? int(caption_lines) * kLine + 4 : 0;
   const int cell_w = 2 * tile_w + kGap, cell_h = tile_h + caption_h + kGap;
   const int cols = std::max(1, o.pairs_per_row), rows = (pairs + cols - 1) / cols;
   const int header = font ? 2 * kLine : 0;
@@ -99,7 +134,7 @@ int WriteContactSheet(const std::string& set_dir, const std::vector<nlohmann::js
       if (!font) continue;
       for (size_t l = 0; l < t.caption.size(); ++l)
         OIIO::ImageBufAlgo::render_text(sheet, x, y0 + t.image.spec().height + kLine * int(l + 1), t.caption[l], kFontSize, kFont,
-                                        t.failing && l > 0 ? red : white);
+                                        t.failing && l >= t.id_lines ? red : white);
     }
   }
   WriteImageAtomic(sheet, out_path, 95);

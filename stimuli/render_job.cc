@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 
 #include "camera/field_of_view.h"
 #include "common/resource_dir.h"
+#include "stimuli/mesh_footprint.h"
 #include "stimuli/shadow_region.h"
 
 namespace percal::stimuli {
@@ -47,7 +50,15 @@ std::string StanfordBunnyMesh() {
 }
 
 double FootprintRadius(const ObjectSpec& object) {
-  if (!object.mesh_path.empty()) return 1.0;  // unknown mesh: generous
+  if (!object.mesh_path.empty()) {
+    // Read once per mesh file: percal design asks for every drawn camera.
+    static std::mutex mutex;
+    static std::map<std::string, double> cache;
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = cache.find(object.mesh_path);
+    if (it == cache.end()) it = cache.emplace(object.mesh_path, MeshFootprintRadius(object.mesh_path).value_or(kUnknownFootprint)).first;
+    return it->second;
+  }
   if (object.name == "sphere") return 0.5;
   if (object.name == "cone") return 0.35;
   if (object.name == "square_prism") return 0.25;

@@ -8,7 +8,7 @@
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/lens_warp.h"
 #include "stimuli/render_layers.h"
-#include "stimuli/stimulus_set.h"
+#include "stimuli/render_stimulus_set.h"
 
 namespace percal::stimuli {
 namespace {

@@ -2,13 +2,13 @@
 //
 // Per pair: two Blender jobs (ground-truth and perturbed camera), then in C++ the lens warp
 // (xi > 0), the alignment of the perturbed render to the ground-truth one, the composite on
-// the shared background crop and one tone map. N workers each run one Blender process over
-// their share of the pairs. Every file is written atomically; a pair is finished when
-// SET/pairs/<id>.json exists, and --resume skips finished pairs. manifest.jsonl is rebuilt
-// from the pair records (design order) after every run, so a killed run loses no finished
-// pair. Pairs that still fail after the retries are listed in SET/failures.jsonl and reported.
-// Each record holds the pair's display transform (display_transform.h) and each image's quality
-// figures (stimulus_quality.h); SET/contact_sheet.jpg shows the set (contact_sheet.h).
+// the shared background crop and one display transform (stimulus_pair_record.h). N workers each
+// run one Blender process over their share of the pairs. Every file is written atomically; a
+// pair is finished when SET/pairs/<id>.json exists, and --resume skips finished pairs.
+// manifest.jsonl is rebuilt from the pair records (design order) after every run, so a killed
+// run loses no finished pair. Pairs that still fail after the retries are listed in
+// SET/failures.jsonl and reported. SET/contact_sheet.jpg shows the set (contact_sheet.h).
+// Merging sets: merge_stimulus_sets.h.
 //
 // Shards: shard K of N (1-based) takes the design's pairs with index % N == K - 1. Each shard
 // writes a self-contained set; MergeStimulusSets combines them.
@@ -23,6 +23,7 @@
 #include "stimuli/display_transform.h"
 #include "stimuli/render_job.h"
 #include "stimuli/set_quality.h"
+#include "stimuli/stimulus_pair_record.h"
 
 namespace percal::stimuli {
 
@@ -53,21 +54,5 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
 
 // The two render jobs of a pair (without output paths).
 std::pair<RenderJob, RenderJob> JobsForPair(const DesignPair& pair, const RenderSettings& settings);
-
-// A pair's renders in the target lens, aligned, and composited on the background crop, in
-// linear light, before the display transform (what `percal render` encodes).
-struct ComposedPair {
-  OIIO::ImageBuf gt_layers, perturbed_layers;  // render_layers.h
-  OIIO::ImageBuf background, gt_linear, perturbed_linear;
-};
-class EquirectSampler;
-ComposedPair ComposePair(const DesignPair& pair, const RenderJob& gt_job, const RenderJob& perturbed_job, const EquirectSampler& panorama);
-
-// Merges stimulus sets (e.g. shards) into `out_dir`: images are hard-linked (or copied) and
-// the manifests concatenated in id order. Throws std::invalid_argument on conflicting ids.
-int MergeStimulusSets(const std::vector<std::string>& sets, const std::string& out_dir);
-
-// Reads SET/manifest.jsonl (one JSON object per line).
-std::vector<nlohmann::json> ReadManifest(const std::string& set_dir);
 
 }  // namespace percal::stimuli

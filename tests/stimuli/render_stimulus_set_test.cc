@@ -1,5 +1,6 @@
 // The whole chain (design -> Blender -> warp, align, composite -> stimulus set) on tiny designs.
-#include "stimuli/stimulus_set.h"
+#include "stimuli/merge_stimulus_sets.h"
+#include "stimuli/render_stimulus_set.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <gtest/gtest.h>
