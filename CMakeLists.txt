@@ -46,6 +46,7 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 set(PERCAL_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/reference")
 
 add_subdirectory(common)
+add_subdirectory(storage)
 add_subdirectory(camera)
 add_subdirectory(measure)
 add_subdirectory(analysis)

@@ -27,4 +27,4 @@ add_library(percal_analysis
   http_participants.cc)
 target_include_directories(percal_analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_analysis PUBLIC percal_measure percal_camera Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3 Threads::Threads PkgConfig::HTTPLIB FastFloat::fast_float)
+  PRIVATE percal_common percal_storage Threads::Threads PkgConfig::HTTPLIB FastFloat::fast_float)

@@ -11,6 +11,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "common/stimulus_manifest.h"
 #include "measure/combination.h"
 #include "measure/plane_evaluator.h"
 
@@ -34,24 +35,22 @@ std::string ReadBytes(const std::string& path) {
 double Field(const nlohmann::json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : 0.0; }
 
 std::unordered_map<std::string, ManifestEntry> ReadManifest(const std::string& dir) {
-  std::ifstream in(dir + "/manifest.jsonl");
-  if (!in) throw std::runtime_error(dir + "/manifest.jsonl: cannot open");
   std::unordered_map<std::string, ManifestEntry> out;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto j = nlohmann::json::parse(line);
+  for (const auto& entry : common::ReadStimulusManifest(common::ManifestPathOfSet(dir))) {
+    const auto& j = entry.record;
     ManifestEntry e;
     StimulusInfo& s = e.info;
-    s.id = j.at("id").get<std::string>();
+    s.id = entry.id;
     s.kind = j.value("kind", "trial");
-    const auto& gt = j.at("gt_camera");
+    const auto& gt = entry.Field("gt_camera");
     const auto deltas = j.value("deltas", nlohmann::json::object());
     s.gt_value = {Field(gt, "horizon_midpoint"), Field(gt, "roll_deg"), Field(gt, "hfov_deg"), Field(gt, "xi")};
     s.error = {Field(deltas, "horizon_midpoint"), Field(deltas, "roll_deg"), Field(deltas, "hfov_deg"), Field(deltas, "xi")};
     for (const auto& name : j.value("perturbed", nlohmann::json::array()))
       if (const auto p = measure::ParseParameter(name.get<std::string>())) s.perturbed_mask |= uint8_t(1u << ParameterIndex(*p));
-    e.gt_image = ReadBytes(dir + "/" + j.at("images").at("gt").get<std::string>());
+    const auto& images = entry.Field("images");
+    if (!images.contains("gt") || !images.at("gt").is_string()) throw std::invalid_argument(entry.where + ": needs field \"images.gt\"");
+    e.gt_image = ReadBytes(dir + "/" + images.at("gt").get<std::string>());
     out.emplace(s.id, std::move(e));
   }
   return out;

@@ -1,7 +1,6 @@
 #include "analysis/simulated_observers.h"
 #include "common/atomic_file.h"
 
-#include <sqlite3.h>
 
 #include <algorithm>
 #include <charconv>
@@ -16,6 +15,7 @@
 #include <stdexcept>
 
 #include "analysis/parameter_axes.h"
+#include "storage/sqlite_database.h"
 
 namespace percal::analysis {
 
@@ -300,21 +300,13 @@ void WriteAnswersCsv(const ResponseTable& t, const std::string& path) {
 }
 
 // Writes the database at `tmp` (a fresh name: WriteAnswersDatabase moves it into place).
+// Every SQLite result is checked (storage::SqliteError), so a failed write never looks done.
 static void WriteAnswersDatabaseAt(const ResponseTable& t, const std::string& tmp, const std::string& schema_version) {
-  sqlite3* db = nullptr;
-  if (sqlite3_open(tmp.c_str(), &db) != SQLITE_OK) throw std::runtime_error(tmp + ": cannot create");
-  auto exec = [&](const std::string& sql) {
-    char* err = nullptr;
-    if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-      const std::string msg = err ? err : "?";
-      sqlite3_free(err);
-      sqlite3_close(db);
-      throw std::runtime_error(tmp + ": " + msg);
-    }
-  };
-  exec("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT)");
-  exec("INSERT INTO meta VALUES('schema_version', '" + schema_version + "')");
-  if (t.simulated) exec("INSERT INTO meta VALUES('simulated', '1')");
+  storage::Database db(tmp);
+  db.Exec("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT)");
+  storage::Statement meta(db, "INSERT INTO meta VALUES(?, ?)");
+  meta.Bind(1, "schema_version").Bind(2, schema_version).Run();
+  if (t.simulated) meta.Bind(1, "simulated").Bind(2, "1").Run();
   std::string create = "CREATE TABLE answers_export(", insert = "INSERT INTO answers_export VALUES(";
   std::vector<int> columns;
   for (int c = 0; c < kExportColumnCount; ++c)
@@ -323,23 +315,19 @@ static void WriteAnswersDatabaseAt(const ResponseTable& t, const std::string& tm
       insert += columns.empty() ? "?" : ",?";
       columns.push_back(c);
     }
-  exec(create + ")");
-  exec("BEGIN");
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(db, (insert + ")").c_str(), -1, &st, nullptr);
+  db.Exec(create + ")");
+  storage::Transaction transaction(db);
+  storage::Statement st(db, insert + ")");
   for (size_t i = 0; i < t.answers.size(); ++i) {
     const auto fields = ExportFields(t, i);
     for (size_t k = 0; k < columns.size(); ++k) {
       const std::string& f = fields[columns[k]];
-      if (f.empty()) sqlite3_bind_null(st, static_cast<int>(k) + 1);
-      else sqlite3_bind_text(st, static_cast<int>(k) + 1, f.c_str(), -1, SQLITE_TRANSIENT);
+      if (f.empty()) st.BindNull(static_cast<int>(k) + 1);
+      else st.Bind(static_cast<int>(k) + 1, f);
     }
-    sqlite3_step(st);
-    sqlite3_reset(st);
+    st.Run();
   }
-  sqlite3_finalize(st);
-  exec("COMMIT");
-  sqlite3_close(db);
+  transaction.Commit();
 }
 
 void WriteAnswersDatabase(const ResponseTable& t, const std::string& path, const std::string& schema_version) {

@@ -1,7 +1,5 @@
 #include "cli/study_pipeline.h"
 
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -14,9 +12,8 @@
 #include <stdexcept>
 
 #include "common/atomic_file.h"
+#include "common/child_process.h"
 #include "common/self_executable.h"
-
-extern char** environ;
 
 namespace percal::cli {
 
@@ -113,24 +110,12 @@ std::vector<Stage> PlanBuildStages(const StudyFile& study) {
 std::string SelfBinary() { return common::SelfExecutable().string(); }
 
 int SpawnPercal(const std::string& binary, const std::vector<std::string>& args) {
-  std::vector<std::string> all = {binary};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid;
-  if (posix_spawn(&pid, binary.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error("cannot start " + binary);
-  return pid;
+  std::vector<std::string> argv = {binary};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return common::StartChild(argv).pid;
 }
 
-int WaitForChild(int pid) {
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) throw std::runtime_error("waitpid failed");
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
+int WaitForChild(int pid) { return common::WaitChild(pid).code; }
 
 StageRunner SelfRunner() { return BinaryRunner(SelfBinary()); }
 

@@ -1,27 +1,21 @@
 #include "stimuli/blender_driver.h"
 
-#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <memory>
 #include <regex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "common/resource_dir.h"
-#include "common/shell_quote.h"
+#include "common/child_process.h"
 
 namespace percal::stimuli {
 
@@ -39,35 +33,28 @@ struct ProcessResult {
 // come and kills the process group when no job finishes for `timeout_s`.
 ProcessResult RunProcess(const std::vector<std::string>& argv, const std::string& log_path, double timeout_s,
                          const std::function<void(const std::string&)>& on_done) {
-  int fds[2];
-  if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
-  const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error("fork failed");
-  if (pid == 0) {
-    setpgid(0, 0);
-    prctl(PR_SET_PDEATHSIG, SIGKILL);  // a killed percal takes its Blender with it
-    dup2(fds[1], 1);
-    dup2(fds[1], 2);
-    close(fds[0]);
-    close(fds[1]);
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    execvp(args[0], args.data());
-    _exit(127);
-  }
-  close(fds[1]);
-  std::ofstream log(log_path, std::ios::app);
+  common::ChildOptions options;
+  options.pipe_stdout = options.stderr_to_output = true;
+  options.own_process_group = true;
+  options.die_with_parent = true;  // a killed percal takes its Blender with it
   ProcessResult result;
+  common::Child child;
+  try {
+    child = common::StartChild(argv, options);
+  } catch (const std::runtime_error& e) {
+    result.ended = e.what();
+    return result;
+  }
+  std::ofstream log(log_path, std::ios::app);
   std::string buffer;
   auto last_progress = std::chrono::steady_clock::now();
   bool killed = false;
   while (true) {
-    pollfd p{fds[0], POLLIN, 0};
+    pollfd p{child.output_fd, POLLIN, 0};
     const int r = poll(&p, 1, 500);
     if (r > 0) {
       char chunk[4096];
-      const ssize_t n = read(fds[0], chunk, sizeof chunk);
+      const ssize_t n = read(child.output_fd, chunk, sizeof chunk);
       if (n <= 0) break;
       buffer.append(chunk, n);
       log.write(chunk, n);
@@ -89,33 +76,21 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, const std::string
       }
     }
     if (!killed && std::chrono::duration<double>(std::chrono::steady_clock::now() - last_progress).count() > timeout_s) {
-      kill(-pid, SIGKILL);
+      common::KillChildGroup(child.pid, SIGKILL);
       killed = true;
       result.ended = "Blender timed out (no job finished within " + std::to_string(int(timeout_s)) + " s)";
     }
   }
-  close(fds[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  close(child.output_fd);
+  const common::ChildExit exit = common::WaitChild(child.pid);
   if (result.ended.empty()) {
-    if (WIFSIGNALED(status))
-      result.ended = "Blender crashed (signal " + std::to_string(WTERMSIG(status)) + ")";
-    else if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
-      result.ended = "Blender exited with status " + std::to_string(WEXITSTATUS(status)) + " (see " + log_path + ")";
+    if (exit.signal)
+      result.ended = "Blender crashed (signal " + std::to_string(exit.signal) + ")";
+    else if (exit.code != 0)
+      result.ended = "Blender exited with status " + std::to_string(exit.code) + " (see " + log_path + ")";
   }
   return result;
 }
-
-std::string CaptureOutput(const std::string& command) {
-  std::array<char, 512> buf{};
-  std::string out;
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
-  if (!pipe) return out;
-  while (fgets(buf.data(), buf.size(), pipe.get())) out += buf.data();
-  return out;
-}
-
-using common::ShellQuote;
 
 }  // namespace
 
@@ -126,7 +101,7 @@ BlenderInstallation FindBlender(const BlenderOptions& options) {
     const char* env = std::getenv("PERCAL_BLENDER");
     inst.executable = env && *env ? env : "blender";
   }
-  const std::string version = CaptureOutput(ShellQuote(inst.executable) + " --version 2>/dev/null");
+  const std::string version = common::RunCapturingOutput({inst.executable, "--version"}, /*discard_stderr=*/true).output;
   std::smatch m;
   if (!std::regex_search(version, m, std::regex("Blender (\\d+)\\.(\\d+)")))
     throw std::runtime_error("Blender not found or not runnable ('" + inst.executable +

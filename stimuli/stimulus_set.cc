@@ -15,6 +15,7 @@
 
 #include "stimuli/align.h"
 #include "common/atomic_file.h"
+#include "common/stimulus_manifest.h"
 #include "stimuli/camera_json.h"
 #include "stimuli/composite.h"
 #include "stimuli/contact_sheet.h"
@@ -309,13 +310,9 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
 }
 
 std::vector<json> ReadManifest(const std::string& set_dir) {
-  std::ifstream in(fs::path(set_dir) / "manifest.jsonl");
-  if (!in) throw std::invalid_argument("no manifest.jsonl in " + set_dir);
-  std::vector<json> out;
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) out.push_back(json::parse(line));
-  return out;
+  std::vector<json> records;
+  for (auto& entry : common::ReadStimulusManifest(common::ManifestPathOfSet(set_dir))) records.push_back(std::move(entry.record));
+  return records;
 }
 
 int MergeStimulusSets(const std::vector<std::string>& sets, const std::string& out_dir) {

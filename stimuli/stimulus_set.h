@@ -67,7 +67,8 @@ ComposedPair ComposePair(const DesignPair& pair, const RenderJob& gt_job, const 
 // the manifests concatenated in id order. Throws std::invalid_argument on conflicting ids.
 int MergeStimulusSets(const std::vector<std::string>& sets, const std::string& out_dir);
 
-// Reads SET/manifest.jsonl (one JSON object per line).
+// The records of SET/manifest.jsonl, in file order (common/stimulus_manifest.h: its policy,
+// std::invalid_argument naming file and line).
 std::vector<nlohmann::json> ReadManifest(const std::string& set_dir);
 
 }  // namespace percal::stimuli

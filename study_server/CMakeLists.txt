@@ -1,7 +1,6 @@
 # percal_study_server: HTTP server (cpp-httplib), SQLite schema, assignment, sentinels,
 # group-committed answers, admin, export; the web client is static files in web/.
 add_library(percal_study_server
-  sqlite_database.cc
   schema.cc
   study_config.cc
   stimulus_set.cc
@@ -20,4 +19,4 @@ add_library(percal_study_server
   study_server.cc
   point_picker.cc)
 target_include_directories(percal_study_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(percal_study_server PUBLIC percal_common SQLite::SQLite3 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(percal_study_server PUBLIC percal_common percal_storage SQLite::SQLite3 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,8 +1,8 @@
 #include "study_server/stimulus_set.h"
 
-#include <fstream>
-#include <set>
 #include <stdexcept>
+
+#include "common/stimulus_manifest.h"
 
 namespace percal::study_server {
 
@@ -32,35 +32,25 @@ std::string CheckedImagePath(const std::filesystem::path& root, const nlohmann::
 StimulusSet StimulusSet::Load(const std::filesystem::path& root) {
   StimulusSet set;
   set.root = std::filesystem::absolute(root);
-  const auto manifest = set.root / "manifest.jsonl";
-  std::ifstream in(manifest);
-  if (!in) throw std::invalid_argument("stimulus set: cannot read " + manifest.string());
-  std::set<std::string> ids;
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::string where = manifest.string() + ":" + std::to_string(n);
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw std::invalid_argument(where + ": not valid JSON: " + e.what());
-    }
+  const auto manifest = common::ManifestPathOfSet(set.root);
+  if (!std::filesystem::is_regular_file(manifest)) throw std::invalid_argument("stimulus set: cannot read " + manifest.string());
+  for (auto& entry : common::ReadStimulusManifest(manifest)) {
+    const std::string& where = entry.where;
     Stimulus s;
-    try {
-      s.id = j.at("id").get<std::string>();
-      s.kind = j.at("kind").get<std::string>();
-      s.experiment = j.value("experiment", "");
-    } catch (const nlohmann::json::exception&) {
-      throw std::invalid_argument(where + ": needs string fields id and kind");
-    }
+    s.id = entry.id;
+    const auto kind = entry.record.find("kind");
+    if (kind == entry.record.end() || !kind->is_string()) throw std::invalid_argument(where + ": needs string fields id and kind");
+    s.kind = kind->get<std::string>();
+    const auto experiment = entry.record.find("experiment");
+    if (experiment != entry.record.end() && !experiment->is_string()) throw std::invalid_argument(where + ": experiment must be a string");
+    if (experiment != entry.record.end()) s.experiment = experiment->get<std::string>();
     if (!IsValidId(s.id)) throw std::invalid_argument(where + ": id '" + s.id + "' is not a valid id ([A-Za-z0-9._-], 1-64 chars)");
     if (s.kind != "trial" && s.kind != "sentinel") throw std::invalid_argument(where + ": kind must be trial or sentinel");
-    if (!ids.insert(s.id).second) throw std::invalid_argument(where + ": duplicate id '" + s.id + "'");
-    if (!j.contains("images") || !j.at("images").is_object()) throw std::invalid_argument(where + ": images is missing");
-    s.image_gt = CheckedImagePath(set.root, j.at("images"), "gt", where);
-    s.image_perturbed = CheckedImagePath(set.root, j.at("images"), "perturbed", where);
-    s.manifest = std::move(j);
+    const auto images = entry.record.find("images");
+    if (images == entry.record.end() || !images->is_object()) throw std::invalid_argument(where + ": images is missing");
+    s.image_gt = CheckedImagePath(set.root, *images, "gt", where);
+    s.image_perturbed = CheckedImagePath(set.root, *images, "perturbed", where);
+    s.manifest = std::move(entry.record);
     set.stimuli.push_back(std::move(s));
   }
   if (set.stimuli.empty()) throw std::invalid_argument("stimulus set: " + manifest.string() + " holds no stimuli");

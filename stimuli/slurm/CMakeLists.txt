@@ -3,7 +3,6 @@
 add_library(percal_stimuli_slurm
   sharded_run.cc
   design_pairs.cc
-  subprocess.cc
   slurm_job.cc
   shard_contents.cc
   shard_task.cc

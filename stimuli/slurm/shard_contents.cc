@@ -1,7 +1,6 @@
 #include "stimuli/slurm/shard_contents.h"
 
 #include <fstream>
-#include <map>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -22,22 +21,21 @@ std::string FirstFew(const std::vector<std::string>& v) {
 }  // namespace
 
 std::string ShardContents::Problems() const {
-  std::string s;
+  std::string s = unreadable_manifest;
   auto add = [&](const char* what, const std::vector<std::string>& v) {
     if (!v.empty()) s += (s.empty() ? "" : "; ") + std::string(what) + ": " + FirstFew(v);
   };
   add("missing", missing);
-  add("listed twice", duplicated);
   add("not owed by this shard", not_owed);
   add("images missing", missing_images);
   return s;
 }
 
-std::vector<std::string> ImagePathsOfLine(const std::string& manifest_line) {
+std::vector<std::string> ImagePathsOf(const nlohmann::json& record) {
   std::vector<std::string> paths;
-  const auto j = nlohmann::json::parse(manifest_line, nullptr, false);
-  if (!j.is_object() || !j.contains("images") || !j["images"].is_object()) return paths;
-  for (const auto& [key, value] : j["images"].items())
+  const auto images = record.find("images");
+  if (images == record.end() || !images->is_object()) return paths;
+  for (const auto& [key, value] : images->items())
     if (value.is_string()) paths.push_back(value.get<std::string>());
   return paths;
 }
@@ -45,20 +43,23 @@ std::vector<std::string> ImagePathsOfLine(const std::string& manifest_line) {
 ShardContents InspectShardSet(const fs::path& set, const std::vector<std::string>& owed) {
   ShardContents c;
   const std::set<std::string> owed_set(owed.begin(), owed.end());
-  std::map<std::string, int> seen;
-  std::set<std::string> without_images;
-  std::ifstream in(set / "manifest.jsonl");
-  for (std::string line; std::getline(in, line);) {
-    const auto j = nlohmann::json::parse(line, nullptr, false);
-    if (!j.is_object() || !j.contains("id") || !j["id"].is_string()) continue;
-    const auto id = j["id"].get<std::string>();
-    if (++seen[id] == 2) c.duplicated.push_back(id);
-    if (!owed_set.count(id)) {
-      if (seen[id] == 1) c.not_owed.push_back(id);
+  std::set<std::string> seen, without_images;
+  const fs::path manifest = common::ManifestPathOfSet(set);
+  if (fs::exists(manifest)) {
+    try {
+      c.entries = common::ReadStimulusManifest(manifest);
+    } catch (const std::invalid_argument& e) {
+      c.unreadable_manifest = e.what();  // nothing in it counts as done
+    }
+  }
+  for (const auto& entry : c.entries) {
+    seen.insert(entry.id);
+    if (!owed_set.count(entry.id)) {
+      c.not_owed.push_back(entry.id);
       continue;
     }
-    for (const auto& p : ImagePathsOfLine(line))
-      if (!fs::exists(set / p)) c.missing_images.push_back(id + ": " + p), without_images.insert(id);
+    for (const auto& p : ImagePathsOf(entry.record))
+      if (!fs::exists(set / p)) c.missing_images.push_back(entry.id + ": " + p), without_images.insert(entry.id);
   }
   for (const auto& id : owed) {
     if (seen.count(id)) {

@@ -1,6 +1,10 @@
 // What a shard's stimulus-set folder holds against what the plan says the shard owes.
 #pragma once
 
+#include <nlohmann/json.hpp>
+
+#include "common/stimulus_manifest.h"
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -10,7 +14,6 @@ namespace percal::stimuli {
 struct ShardContents {
   std::vector<std::string> done;            // owed and present once with their images
   std::vector<std::string> missing;         // owed, absent from the manifest
-  std::vector<std::string> duplicated;      // listed more than once in the manifest
   std::vector<std::string> not_owed;        // present but owed by no one / another shard
   std::vector<std::string> missing_images;  // "id: images/x.jpg" for referenced files not on disk
   // Owed, not in the manifest yet, but finished per the renderer's own record
@@ -19,8 +22,13 @@ struct ShardContents {
   std::vector<std::string> recorded;
   // Failures the renderer listed in SET/failures.jsonl: "id: reason".
   std::vector<std::string> failures;
+  // The manifest's error under the one manifest policy (common/stimulus_manifest.h: bad line,
+  // missing id, duplicate id), naming file and line; empty when it reads.
+  std::string unreadable_manifest;
+  // The manifest as read (empty when absent or unreadable).
+  std::vector<common::ManifestEntry> entries;
   bool Complete() const {
-    return missing.empty() && duplicated.empty() && not_owed.empty() && missing_images.empty();
+    return missing.empty() && unreadable_manifest.empty() && not_owed.empty() && missing_images.empty();
   }
   // One-line summary of what is wrong, empty when Complete().
   std::string Problems() const;
@@ -30,7 +38,7 @@ struct ShardContents {
 // also SET/pairs/*.json and SET/failures.jsonl when the renderer wrote them.
 ShardContents InspectShardSet(const std::filesystem::path& set, const std::vector<std::string>& owed);
 
-// The image paths (relative to the set) one manifest line references, from its "images" object.
-std::vector<std::string> ImagePathsOfLine(const std::string& manifest_line);
+// The image paths (relative to the set) one manifest record references, from its "images" object.
+std::vector<std::string> ImagePathsOf(const nlohmann::json& record);
 
 }  // namespace percal::stimuli

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <unistd.h>
 
+#include "common/stimulus_manifest.h"
 #include "stimuli/slurm/shard_contents.h"
 #include "stimuli/slurm/shard_status.h"
 
@@ -43,7 +44,7 @@ MergeReport MergeShards(const RunLayout& run, const fs::path& out_arg) {
   if (fs::exists(out)) throw std::invalid_argument(out.string() + " exists; merge writes a new stimulus set");
   const RunStatus status = InspectRun(run);
   MergeReport report;
-  std::map<std::string, std::pair<std::string, int>> line_of;  // id -> (manifest line, shard)
+  std::map<std::string, std::pair<common::ManifestEntry, int>> entry_of;  // id -> (manifest entry, shard)
   for (int k = 1; k <= plan.shard_count; ++k) {
     const auto& owed = plan.pairs_of_shard[k - 1];
     const auto& s = status.shards[k - 1];
@@ -57,16 +58,12 @@ MergeReport MergeShards(const RunLayout& run, const fs::path& out_arg) {
     }
     const auto contents = InspectShardSet(run.ShardDone(k), owed);
     for (const auto& id : contents.missing) report.missing.push_back({id, k, "complete", s.job_id});
-    if (!contents.duplicated.empty() || !contents.not_owed.empty() || !contents.missing_images.empty()) {
+    if (!contents.unreadable_manifest.empty() || !contents.not_owed.empty() || !contents.missing_images.empty()) {
       ShardContents rest = contents;
       rest.missing.clear();
       report.problems.push_back("shard " + std::to_string(k) + ": " + rest.Problems());
     }
-    std::ifstream in(run.ShardDone(k) / "manifest.jsonl");
-    for (std::string line; std::getline(in, line);) {
-      const auto j = nlohmann::json::parse(line, nullptr, false);
-      if (j.is_object() && j.contains("id") && j["id"].is_string()) line_of.emplace(j["id"].get<std::string>(), std::pair{line, k});
-    }
+    for (const auto& entry : contents.entries) entry_of.emplace(entry.id, std::pair{entry, k});
   }
   if (!report.Ok()) return report;
 
@@ -76,9 +73,9 @@ MergeReport MergeShards(const RunLayout& run, const fs::path& out_arg) {
     fs::create_directories(tmp);
     std::ostringstream manifest;
     for (const auto& id : plan.pair_ids) {
-      const auto& [line, k] = line_of.at(id);
-      manifest << line << "\n";
-      for (const auto& rel : ImagePathsOfLine(line)) {
+      const auto& [entry, k] = entry_of.at(id);
+      manifest << entry.text << "\n";
+      for (const auto& rel : ImagePathsOf(entry.record)) {
         const fs::path from = run.ShardDone(k) / rel, to = tmp / rel;
         fs::create_directories(to.parent_path());
         std::error_code ec;

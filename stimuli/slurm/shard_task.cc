@@ -10,7 +10,7 @@
 
 #include "stimuli/slurm/shard_contents.h"
 #include "stimuli/slurm/slurm_job.h"
-#include "stimuli/slurm/subprocess.h"
+#include "common/child_process.h"
 
 namespace percal::stimuli {
 
@@ -95,13 +95,13 @@ int RunShardTask(const RunLayout& run, const ShardTaskOptions& options) {
   common::WriteFileAtomically(run.TaskRecord(k), record.dump(1) + "\n");
   std::cerr << tag << ": " << options.cpus << " CPUs, " << plan.workers << " worker(s) x " << threads
             << " Blender thread(s) on " << options.host << "\n"
-            << tag << ": " << CommandLineText(argv) << "\n";
+            << tag << ": " << common::CommandLineText(argv) << "\n";
 
   // The render command gets {threads}; this variable is there for custom renderers that read it.
   setenv("PERCAL_BLENDER_THREADS", std::to_string(threads).c_str(), 1);
   int signal = 0;
   double cpu_seconds = 0;
-  const int code = RunForwardingSignals(argv, &signal, &cpu_seconds);
+  const int code = common::RunForwardingSignals(argv, &signal, &cpu_seconds);
   record["ended_at"] = UtcNowIso8601();
   record["exit_code"] = code;
   record["render_cpu_seconds"] = cpu_seconds;

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <unistd.h>
 
+#include "common/stimulus_manifest.h"
+
 namespace percal::stimuli {
 
 namespace fs = std::filesystem;
@@ -133,15 +135,8 @@ std::string ReadFile(const fs::path& path) {
 
 std::vector<std::string> ManifestPairIds(const fs::path& manifest) {
   std::vector<std::string> ids;
-  std::ifstream in(manifest);
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto j = nlohmann::json::parse(line, nullptr, false);
-    if (!j.is_object() || !j.contains("id") || !j["id"].is_string())
-      throw std::runtime_error(manifest.string() + ":" + std::to_string(n) + ": not a manifest line with a string id");
-    ids.push_back(j["id"].get<std::string>());
-  }
+  if (!fs::exists(manifest)) return ids;
+  for (const auto& entry : common::ReadStimulusManifest(manifest)) ids.push_back(entry.id);
   return ids;
 }
 

@@ -89,7 +89,7 @@ void SaveShardPlan(const RunLayout& run, const ShardPlan& plan);
 
 std::string ReadFile(const std::filesystem::path& path);
 // Ids of the pairs listed in a stimulus-set manifest (SET/manifest.jsonl), in file order;
-// an absent manifest has none. Throws on a line that is not a JSON object with a string id.
+// an absent manifest has none. Errors as common/stimulus_manifest.h (std::invalid_argument).
 std::vector<std::string> ManifestPairIds(const std::filesystem::path& manifest);
 
 }  // namespace percal::stimuli

@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "common/shell_quote.h"
-#include "stimuli/slurm/subprocess.h"
+#include "common/child_process.h"
 
 namespace percal::stimuli {
 
@@ -22,6 +22,7 @@ std::string Trim(std::string s) {
   return s;
 }
 
+using common::RunCapturingOutput;
 using common::ShellQuote;
 
 }  // namespace

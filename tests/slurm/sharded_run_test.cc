@@ -13,7 +13,7 @@
 #include "stimuli/slurm/shard_task.h"
 #include "stimuli/slurm/sharded_run.h"
 #include "stimuli/slurm/slurm_job.h"
-#include "stimuli/slurm/subprocess.h"
+#include "common/child_process.h"
 
 namespace percal::stimuli {
 namespace {
@@ -130,19 +130,34 @@ TEST(SlurmJob, ArraySpecAndScript) {
     EXPECT_NE(script.find(line), std::string::npos) << line << "\n" << script;
 }
 
-TEST(ShardContents, FindsMissingDuplicatedForeignAndImagelessPairs) {
+TEST(ShardContents, FindsMissingForeignAndImagelessPairs) {
   TempDir tmp;
   MakeShardSet(tmp.path(), {"a", "b", "x"});
-  std::ofstream(tmp.path() / "manifest.jsonl", std::ios::app) << ManifestLine("a") << "\n" << ManifestLine("c") << "\n";
+  std::ofstream(tmp.path() / "manifest.jsonl", std::ios::app) << ManifestLine("c") << "\n";
   const auto c = InspectShardSet(tmp.path(), {"a", "b", "c", "d"});
   EXPECT_EQ(c.done, (std::vector<std::string>{"a", "b"}));
   EXPECT_EQ(c.missing, (std::vector<std::string>{"d"}));
-  EXPECT_EQ(c.duplicated, (std::vector<std::string>{"a"}));
   EXPECT_EQ(c.not_owed, (std::vector<std::string>{"x"}));
   EXPECT_EQ(c.missing_images.size(), 2u);  // c's two images
+  EXPECT_TRUE(c.unreadable_manifest.empty());
   EXPECT_FALSE(c.Complete());
   EXPECT_NE(c.Problems().find("missing: d"), std::string::npos);
   EXPECT_TRUE(InspectShardSet(tmp.path() / "absent", {}).Complete());
+}
+
+// A manifest that breaks the one manifest policy (here: an id listed twice) counts nothing as
+// done, and the problem names the file and the line.
+TEST(ShardContents, ManifestWithDuplicateIdIsAProblem) {
+  TempDir tmp;
+  MakeShardSet(tmp.path(), {"a", "b"});
+  std::ofstream(tmp.path() / "manifest.jsonl", std::ios::app) << ManifestLine("a") << "\n";
+  const auto c = InspectShardSet(tmp.path(), {"a", "b"});
+  EXPECT_TRUE(c.done.empty());
+  EXPECT_EQ(c.missing, (std::vector<std::string>{"a", "b"}));
+  EXPECT_FALSE(c.Complete());
+  const std::string where = (tmp.path() / "manifest.jsonl").string() + ":3: duplicate id 'a'";
+  EXPECT_NE(c.Problems().find(where), std::string::npos) << c.Problems();
+  EXPECT_THROW(ManifestPairIds(tmp.path() / "manifest.jsonl"), std::invalid_argument);
 }
 
 TEST(ShardContents, CountsRendererRecordsAndFailures) {

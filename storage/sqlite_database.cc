@@ -1,6 +1,6 @@
-#include "study_server/sqlite_database.h"
+#include "storage/sqlite_database.h"
 
-namespace percal::study_server {
+namespace percal::storage {
 
 void SqliteCheck(sqlite3* db, int rc, const char* what, int accepted_a, int accepted_b) {
   if (rc == SQLITE_OK || rc == accepted_a || rc == accepted_b) return;
@@ -9,8 +9,9 @@ void SqliteCheck(sqlite3* db, int rc, const char* what, int accepted_a, int acce
   throw SqliteError(msg, rc);
 }
 
-Database::Database(const std::string& path) {
-  const int rc = sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
+Database::Database(const std::string& path, Mode mode) {
+  const int flags = mode == Mode::kReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
     std::string msg = "SQLite: cannot open '" + path + "': " + (db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc));
     sqlite3_close(db_);
@@ -77,6 +78,11 @@ std::string Statement::Text(int col) const {
   return p ? std::string(reinterpret_cast<const char*>(p), sqlite3_column_bytes(stmt_, col)) : std::string();
 }
 
+std::string_view Statement::TextView(int col) const {
+  const auto* p = sqlite3_column_text(stmt_, col);
+  return p ? std::string_view(reinterpret_cast<const char*>(p), sqlite3_column_bytes(stmt_, col)) : std::string_view();
+}
+
 Transaction::Transaction(Database& db) : db_(db) { db_.Exec("BEGIN IMMEDIATE"); }
 
 Transaction::~Transaction() {
@@ -88,4 +94,4 @@ void Transaction::Commit() {
   done_ = true;
 }
 
-}  // namespace percal::study_server
+}  // namespace percal::storage
