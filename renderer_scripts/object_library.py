@@ -181,6 +181,3 @@ def normalize(obj):
     obj.data.update()
     return obj
 
-
-def footprint_radius(obj):
-    return max(math.hypot(v.co.x, v.co.y) for v in obj.data.vertices)

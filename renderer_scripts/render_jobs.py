@@ -324,7 +324,6 @@ def main():
         jobs = json.load(f)["jobs"]
     print(f"PERCAL_TIMING startup blender_start={seconds_since_process_start():.3f}", flush=True)
     cache = SceneCache()
-    failed = 0
     for job in jobs:
         timer = PhaseTimer()
         try:
@@ -332,7 +331,6 @@ def main():
             timer.report(job["id"])
             print(f"PERCAL_DONE {job['id']}", flush=True)
         except Exception as e:  # one bad job must not stop the others; percal reports it
-            failed += 1
             traceback.print_exc()
             reason = str(e).replace("\n", " ")
             print(f"PERCAL_FAILED {job['id']} {reason}", flush=True)
