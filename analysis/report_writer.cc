@@ -124,9 +124,8 @@ std::string Figure(const std::string& name, const std::string& caption, bool dra
          "\"></a><figcaption>" + Html(caption) + " (<a href=\"figures/" + name + ".svg\">SVG</a>)</figcaption></figure>\n";
 }
 
-std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool simulated, const ReportOutcome& figs) {
-  const StudySummary& s = r.summary;
-  std::ostringstream h;
+// The page head, the simulated-data banner and the source line.
+void WriteReportHead(std::ostream& h, const StudySummary& s, const ResponseTable& t, bool simulated, const ReportOutcome& figs) {
   h << "<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8><title>percal analysis</title><style>"
        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}table{border-collapse:collapse;margin:1em 0}"
        "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}td.l{text-align:left}"
@@ -140,6 +139,9 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
                           : "Flagged answers and all answers of rejected participants are excluded.")
     << "</p>\n";
   if (!figs.figures_drawn) h << "<p class=missing>Figures were not drawn: " << Html(figs.figures_message) << "</p>\n";
+}
+
+void WriteStudySection(std::ostream& h, const StudySummary& s) {
   h << "<h2>Study</h2><table>";
   auto row = [&](const std::string& k, const std::string& v) { h << "<tr><td class=l>" << k << "</td><td>" << v << "</td></tr>"; };
   row("participants", std::to_string(s.participants));
@@ -154,6 +156,10 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
   row("median response time (s)", Fixed(s.median_response_ms / 1000, 2));
   h << "</table>\n<p>Per-stimulus shares with Wilson 95 % intervals: <a href=stimulus_shares.csv>stimulus_shares.csv</a>.</p>\n";
 
+}
+
+// Sensitivity curves and the joint maps.
+void WriteCurvesSection(std::ostream& h, const AnalysisResult& r, const ReportOutcome& figs) {
   h << "<h2>Sensitivity curves</h2><p>Single-parameter pairs only (sentinels excluded); x = signed error "
        "(estimate &minus; ground truth; pitch as the horizon midpoint, +0.5 = top edge), median and quartiles across stimuli.</p>"
        "<table><tr><th>parameter</th><th>unit</th><th>mean IQR (share)</th></tr>";
@@ -168,6 +174,9 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
     h << Figure(std::string("joint_map_") + measure::ParameterName(m.parameter),
                 std::string("Joint map, ") + measure::ParameterName(m.parameter), figs.figures_drawn);
 
+}
+
+void WriteFitSection(std::ostream& h, const AnalysisResult& r, const ReportOutcome& figs) {
   h << "<h2>The fitted measure</h2><p>Per error sign and ground-truth value node, m(|e|) is monotone piecewise-linear "
        "from 50 % at zero error with knots at the grid's error nodes: it can stay at 50 % (a tolerance zone), rise, and "
        "level off at a plateau at or below 100 %; knots are interpolated linearly between value nodes. The share choosing the ground truth is lapse/2 + (1 &minus; lapse) m, with the lapse "
@@ -206,6 +215,9 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
   h << Figure("measure_grids", "The fitted measure on the 15 x 15 grids (percent) and the bootstrap interval width",
               figs.figures_drawn);
 
+}
+
+void WriteGroupsSection(std::ostream& h, const AnalysisResult& r, const ReportOutcome& figs) {
   h << "<h2>Group comparisons</h2><p>Logistic-regression likelihood-ratio test per factor and parameter "
        "(null: intercept and one slope per error sign; full: plus per-group intercept and slopes), single-parameter "
        "trials. Table also in <a href=group_tests.csv>group_tests.csv</a>.</p><table><tr><th>factor</th><th>parameter</th>"
@@ -223,6 +235,9 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
     if (factors.empty() || factors.back() != g.factor) factors.push_back(g.factor);
   for (const auto& f : factors) h << Figure("groups_" + f, "Per-group curves: " + f + " (Wilson 95 %)", figs.figures_drawn);
 
+}
+
+void WriteCombinationSection(std::ostream& h, const AnalysisResult& r, const ReportOutcome& figs) {
   const CombinationCheck& c = r.combination;
   h << "<h2>Combination rule</h2><p>Pairs with several perturbed parameters: observed share choosing the ground truth "
        "against this study's measure combined per rule (measure/combination.h), with the fitted lapse rate "
@@ -236,6 +251,16 @@ std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool sim
       << Fixed(rule.fit.weighted_mae_pp, 2) << "</td><td>" << Fixed(rule.fit.weighted_bias_pp, 2) << "</td></tr>";
   }
   h << "</table>\n" << Figure("combination", "Observed against predicted share, multi-parameter pairs", figs.figures_drawn);
+}
+
+std::string ReportHtml(const AnalysisResult& r, const ResponseTable& t, bool simulated, const ReportOutcome& figs) {
+  std::ostringstream h;
+  WriteReportHead(h, r.summary, t, simulated, figs);
+  WriteStudySection(h, r.summary);
+  WriteCurvesSection(h, r, figs);
+  WriteFitSection(h, r, figs);
+  WriteGroupsSection(h, r, figs);
+  WriteCombinationSection(h, r, figs);
   h << "</body></html>\n";
   return h.str();
 }
