@@ -51,6 +51,8 @@ add_subdirectory(camera)
 add_subdirectory(measure)
 add_subdirectory(analysis)
 add_subdirectory(stimuli)
+# Sharded renders on Slurm or by hand (percal slurm): it drives percal render as a child process.
+add_subdirectory(slurm)
 add_subdirectory(study_server)
 add_subdirectory(cli)
 

@@ -11,17 +11,17 @@
 #include "cli/commands.h"
 #include "cli/run_cli.h"
 #include "common/self_executable.h"
-#include "stimuli/slurm/design_pairs.h"
-#include "stimuli/slurm/shard_merge.h"
-#include "stimuli/slurm/shard_status.h"
-#include "stimuli/slurm/shard_task.h"
-#include "stimuli/slurm/sharded_run.h"
-#include "stimuli/slurm/slurm_job.h"
+#include "slurm/design_pairs.h"
+#include "slurm/shard_merge.h"
+#include "slurm/shard_status.h"
+#include "slurm/shard_task.h"
+#include "slurm/sharded_run.h"
+#include "slurm/slurm_job.h"
 
 namespace percal::cli {
 
 namespace fs = std::filesystem;
-using namespace percal::stimuli;
+using namespace percal::slurm;
 
 namespace {
 
@@ -75,39 +75,72 @@ int SubmitAndMaybeWait(const RunLayout& run, const ShardPlan& plan, const WaitOp
   return 0;
 }
 
+struct SubmitArgs {
+  std::string design, run_dir, render_command, render_args;
+  int shards = 0;
+  ShardPlan options_plan;  // workers and resources as given
+  bool no_submit = false;
+  WaitOptions wait;
+};
+
+void AddSubmitOptions(CLI::App& submit, SubmitArgs& a) {
+  SlurmResources& res = a.options_plan.resources;
+  submit.add_option("design", a.design, "design file (percal design)")->required();
+  submit.add_option("--run", a.run_dir, "run folder: plan, job script, shards, logs (on a shared file system)")->required();
+  submit.add_option("--shards", a.shards, "number of shards = array tasks")->required();
+  submit.add_option("--workers", a.options_plan.workers, "Blender workers per task (percal render --workers)")->capture_default_str();
+  submit.add_option("--cpus", res.cpus_per_task, "CPUs per task (--cpus-per-task); Blender threads = CPUs / workers")->capture_default_str();
+  submit.add_option("--mem", res.mem_mb, "memory per task, MB")->capture_default_str();
+  submit.add_option("--time", res.time_minutes, "time limit per task, minutes")->capture_default_str();
+  submit.add_option("--partition", res.partition, "Slurm partition (default: the cluster's)");
+  submit.add_option("--account", res.account, "Slurm account (default: yours)");
+  submit.add_option("--max-running", res.max_running, "at most this many tasks at once (0: no limit)")->capture_default_str();
+  submit.add_option("--sbatch", res.extra_sbatch, "another #SBATCH option, e.g. --sbatch=--qos=long (repeatable)");
+  submit.add_option("--render-command", a.render_command,
+                    "render command with placeholders {design} {out} {shard} {shards} {workers} {threads} "
+                    "(default: this percal's `render {design} --out {out} --shard {shard}/{shards} --workers "
+                    "{workers} --threads {threads} --resume`)");
+  submit.add_option("--render-args", a.render_args,
+                    "more options for percal render, appended to the render command (e.g. \"--samples 32 --timeout 900\")");
+  submit.add_flag("--no-submit", a.no_submit, "write the plan and RUN/job.sbatch, print the sbatch command, submit nothing");
+  AddWaitOptions(submit, a.wait);
+}
+
+// `percal slurm submit`: plans the run (refusing a run folder of another design), then
+// writes the job script only (--no-submit) or submits it.
+int RunSubmit(const SubmitArgs& a) {
+  const RunLayout run{fs::absolute(a.run_dir).lexically_normal()};
+  ShardPlan plan = MakeShardPlan(a.design, DesignPairIds(a.design), a.shards);
+  plan.workers = a.options_plan.workers;
+  plan.resources = a.options_plan.resources;
+  plan.render_command = a.render_command.empty() ? DefaultRenderCommand(ThisExecutable()) : SplitWords(a.render_command);
+  for (const auto& word : SplitWords(a.render_args)) plan.render_command.push_back(word);
+  if (const auto why = plan.Check(); !why.empty()) throw UsageError(why);
+  if (fs::exists(run.Plan())) {
+    const ShardPlan old = LoadShardPlan(run);
+    if (old.design != plan.design || old.shard_count != plan.shard_count || old.pair_ids != plan.pair_ids)
+      throw UsageError(run.root.string() + " holds a run of another design or shard count; use a new --run "
+                       "folder, or `percal slurm resubmit` to continue that one");
+  }
+  SaveShardPlan(run, plan);
+  if (!a.no_submit) return SubmitAndMaybeWait(run, plan, a.wait);
+  for (const char* sub : {"logs", "tasks", "shards"}) fs::create_directories(run.root / sub);
+  common::WriteFileAtomically(run.Script(), SbatchScript(run, plan, ThisExecutable()));
+  std::cout << "wrote " << run.Script().string() << "\nsubmit with: sbatch --array="
+            << ArraySpec(InspectRun(run).ShardsToSubmit(), plan.resources.max_running) << " " << run.Script().string()
+            << "\n(or `percal slurm resubmit " << run.root.string() << "`, which records the job for status)\n";
+  return 0;
+}
+
 }  // namespace
 
 int RunSlurm(int argc, char** argv) {
   CLI::App app{"Render a design on a Slurm cluster: an sbatch array job, one task per shard", "slurm"};
   app.require_subcommand(1);
 
-  // submit
   auto* submit = app.add_subcommand("submit", "plan a sharded run of DESIGN in RUN and submit it as an array job");
-  std::string design, run_dir, render_command, render_args;
-  int shards = 0;
-  ShardPlan options_plan;
-  SlurmResources& res = options_plan.resources;
-  bool no_submit = false;
-  WaitOptions wait_submit;
-  submit->add_option("design", design, "design file (percal design)")->required();
-  submit->add_option("--run", run_dir, "run folder: plan, job script, shards, logs (on a shared file system)")->required();
-  submit->add_option("--shards", shards, "number of shards = array tasks")->required();
-  submit->add_option("--workers", options_plan.workers, "Blender workers per task (percal render --workers)")->capture_default_str();
-  submit->add_option("--cpus", res.cpus_per_task, "CPUs per task (--cpus-per-task); Blender threads = CPUs / workers")->capture_default_str();
-  submit->add_option("--mem", res.mem_mb, "memory per task, MB")->capture_default_str();
-  submit->add_option("--time", res.time_minutes, "time limit per task, minutes")->capture_default_str();
-  submit->add_option("--partition", res.partition, "Slurm partition (default: the cluster's)");
-  submit->add_option("--account", res.account, "Slurm account (default: yours)");
-  submit->add_option("--max-running", res.max_running, "at most this many tasks at once (0: no limit)")->capture_default_str();
-  submit->add_option("--sbatch", res.extra_sbatch, "another #SBATCH option, e.g. --sbatch=--qos=long (repeatable)");
-  submit->add_option("--render-command", render_command,
-                     "render command with placeholders {design} {out} {shard} {shards} {workers} {threads} "
-                     "(default: this percal's `render {design} --out {out} --shard {shard}/{shards} --workers "
-                     "{workers} --threads {threads} --resume`)");
-  submit->add_option("--render-args", render_args,
-                     "more options for percal render, appended to the render command (e.g. \"--samples 32 --timeout 900\")");
-  submit->add_flag("--no-submit", no_submit, "write the plan and RUN/job.sbatch, print the sbatch command, submit nothing");
-  AddWaitOptions(*submit, wait_submit);
+  SubmitArgs submit_args;
+  AddSubmitOptions(*submit, submit_args);
 
   // resubmit
   auto* resubmit = app.add_subcommand("resubmit", "submit again every shard of RUN that is neither complete nor queued");
@@ -142,29 +175,7 @@ int RunSlurm(int argc, char** argv) {
   int code = 0;
   const int parse_code = RunCli(app, argc, argv, [&] {
     if (*submit) {
-      const RunLayout run{fs::absolute(run_dir).lexically_normal()};
-      ShardPlan plan = MakeShardPlan(design, DesignPairIds(design), shards);
-      plan.workers = options_plan.workers;
-      plan.resources = res;
-      plan.render_command = render_command.empty() ? DefaultRenderCommand(ThisExecutable()) : SplitWords(render_command);
-      for (const auto& word : SplitWords(render_args)) plan.render_command.push_back(word);
-      if (const auto why = plan.Check(); !why.empty()) throw UsageError(why);
-      if (fs::exists(run.Plan())) {
-        const ShardPlan old = LoadShardPlan(run);
-        if (old.design != plan.design || old.shard_count != plan.shard_count || old.pair_ids != plan.pair_ids)
-          throw UsageError(run.root.string() + " holds a run of another design or shard count; use a new --run "
-                           "folder, or `percal slurm resubmit` to continue that one");
-      }
-      SaveShardPlan(run, plan);
-      if (no_submit) {
-        for (const char* sub : {"logs", "tasks", "shards"}) fs::create_directories(run.root / sub);
-        common::WriteFileAtomically(run.Script(), SbatchScript(run, plan, ThisExecutable()));
-        std::cout << "wrote " << run.Script().string() << "\nsubmit with: sbatch --array="
-                  << ArraySpec(InspectRun(run).ShardsToSubmit(), res.max_running) << " " << run.Script().string()
-                  << "\n(or `percal slurm resubmit " << run.root.string() << "`, which records the job for status)\n";
-        return;
-      }
-      code = SubmitAndMaybeWait(run, plan, wait_submit);
+      code = RunSubmit(submit_args);
     } else if (*resubmit) {
       const RunLayout run{fs::absolute(resubmit_run).lexically_normal()};
       code = SubmitAndMaybeWait(run, LoadShardPlan(run), wait_resubmit);

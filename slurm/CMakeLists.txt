@@ -1,6 +1,6 @@
-# percal_stimuli_slurm: sharded renders of a design (Slurm array jobs, or shards by hand),
+# percal_slurm: sharded renders of a design (Slurm array jobs, or shards by hand),
 # their status and the merge into one stimulus set. Drives `percal render` as a child process.
-add_library(percal_stimuli_slurm
+add_library(percal_slurm
   sharded_run.cc
   design_pairs.cc
   slurm_job.cc
@@ -8,5 +8,5 @@ add_library(percal_stimuli_slurm
   shard_task.cc
   shard_status.cc
   shard_merge.cc)
-target_include_directories(percal_stimuli_slurm PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(percal_stimuli_slurm PUBLIC percal_stimuli nlohmann_json::nlohmann_json)
+target_include_directories(percal_slurm PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(percal_slurm PUBLIC percal_common nlohmann_json::nlohmann_json)

@@ -1,4 +1,4 @@
-#include "stimuli/slurm/design_pairs.h"
+#include "slurm/design_pairs.h"
 
 #include <fstream>
 #include <set>
@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
@@ -45,4 +45,4 @@ std::vector<std::string> DesignPairIds(const fs::path& design) {
   return ids;
 }
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

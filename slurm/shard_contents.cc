@@ -1,11 +1,11 @@
-#include "stimuli/slurm/shard_contents.h"
+#include "slurm/shard_contents.h"
 
 #include <fstream>
 #include <set>
 
 #include <nlohmann/json.hpp>
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
@@ -80,4 +80,4 @@ ShardContents InspectShardSet(const fs::path& set, const std::vector<std::string
   return c;
 }
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

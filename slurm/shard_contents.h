@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 struct ShardContents {
   std::vector<std::string> done;            // owed and present once with their images
@@ -41,4 +41,4 @@ ShardContents InspectShardSet(const std::filesystem::path& set, const std::vecto
 // The image paths (relative to the set) one manifest record references, from its "images" object.
 std::vector<std::string> ImagePathsOf(const nlohmann::json& record);
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

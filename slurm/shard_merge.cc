@@ -1,4 +1,4 @@
-#include "stimuli/slurm/shard_merge.h"
+#include "slurm/shard_merge.h"
 
 #include <algorithm>
 #include <fstream>
@@ -9,10 +9,10 @@
 #include <unistd.h>
 
 #include "common/stimulus_manifest.h"
-#include "stimuli/slurm/shard_contents.h"
-#include "stimuli/slurm/shard_status.h"
+#include "slurm/shard_contents.h"
+#include "slurm/shard_status.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
@@ -94,4 +94,4 @@ MergeReport MergeShards(const RunLayout& run, const fs::path& out_arg) {
   return report;
 }
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

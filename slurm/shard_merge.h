@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "stimuli/slurm/sharded_run.h"
+#include "slurm/sharded_run.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 struct MissingPair {
   std::string id;
@@ -43,4 +43,4 @@ struct MergeReport {
 // Writes OUT (which must not exist) when the run is complete and consistent.
 MergeReport MergeShards(const RunLayout& run, const std::filesystem::path& out);
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

@@ -1,4 +1,4 @@
-#include "stimuli/slurm/shard_status.h"
+#include "slurm/shard_status.h"
 
 #include <algorithm>
 #include <cctype>
@@ -8,10 +8,10 @@
 #include <set>
 #include <sstream>
 
-#include "stimuli/slurm/shard_contents.h"
-#include "stimuli/slurm/slurm_job.h"
+#include "slurm/shard_contents.h"
+#include "slurm/slurm_job.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
@@ -163,4 +163,4 @@ std::string RunStatus::Table() const {
   return o.str();
 }
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

@@ -14,9 +14,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "stimuli/slurm/sharded_run.h"
+#include "slurm/sharded_run.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 struct ShardStatus {
   int shard = 0;
@@ -49,4 +49,4 @@ RunStatus InspectRun(const RunLayout& run, int log_lines = 12);
 // `skip_prefix` (Blender's "Fra:" progress lines, which would crowd out the error).
 std::vector<std::string> TailLines(const std::filesystem::path& path, int n, const std::string& skip_prefix = "");
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

@@ -1,4 +1,4 @@
-#include "stimuli/slurm/shard_task.h"
+#include "slurm/shard_task.h"
 
 #include <csignal>
 #include <cstdlib>
@@ -8,11 +8,11 @@
 #include <thread>
 #include <unistd.h>
 
-#include "stimuli/slurm/shard_contents.h"
-#include "stimuli/slurm/slurm_job.h"
+#include "slurm/shard_contents.h"
+#include "slurm/slurm_job.h"
 #include "common/child_process.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
@@ -135,4 +135,4 @@ int RunShardTask(const RunLayout& run, const ShardTaskOptions& options) {
   return record["state"] == "complete" ? 0 : record["exit_code"].get<int>();
 }
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

@@ -7,9 +7,9 @@
 
 #include <string>
 
-#include "stimuli/slurm/sharded_run.h"
+#include "slurm/sharded_run.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 struct ShardTaskOptions {
   int shard = 0;  // 1..N
@@ -30,4 +30,4 @@ int ThreadsPerWorker(int cpus, int workers);
 // 4 when another task holds the shard.
 int RunShardTask(const RunLayout& run, const ShardTaskOptions& options);
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

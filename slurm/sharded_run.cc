@@ -1,4 +1,4 @@
-#include "stimuli/slurm/sharded_run.h"
+#include "slurm/sharded_run.h"
 
 #include <fstream>
 #include <sstream>
@@ -7,7 +7,7 @@
 
 #include "common/stimulus_manifest.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
@@ -140,4 +140,4 @@ std::vector<std::string> ManifestPairIds(const fs::path& manifest) {
   return ids;
 }
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

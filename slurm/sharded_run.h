@@ -20,7 +20,7 @@
 
 #include "common/atomic_file.h"  // WriteFileAtomically, used with the run layout's paths
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 // The shard (1..shard_count) that owes pair `pair_index` (0-based, design order).
 int ShardOfPair(int pair_index, int shard_count);
@@ -92,4 +92,4 @@ std::string ReadFile(const std::filesystem::path& path);
 // an absent manifest has none. Errors as common/stimulus_manifest.h (std::invalid_argument).
 std::vector<std::string> ManifestPairIds(const std::filesystem::path& manifest);
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

@@ -1,4 +1,4 @@
-#include "stimuli/slurm/slurm_job.h"
+#include "slurm/slurm_job.h"
 
 #include <algorithm>
 #include <chrono>
@@ -11,7 +11,7 @@
 #include "common/shell_quote.h"
 #include "common/child_process.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
@@ -145,4 +145,4 @@ void CancelShardTask(const std::string& job_id, int shard, const std::string& si
   if (r.exit_code != 0) throw std::runtime_error("scancel " + job_id + "_" + std::to_string(shard) + " failed");
 }
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

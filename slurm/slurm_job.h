@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "common/utc_time.h"
-#include "stimuli/slurm/sharded_run.h"
+#include "slurm/sharded_run.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 // RUN/job.sbatch: the plan's resources as #SBATCH lines, one log per shard (appended to
 // across resubmissions), and `exec PERCAL slurm task RUN` which renders shard
@@ -49,4 +49,4 @@ void CancelShardTask(const std::string& job_id, int shard, const std::string& si
 
 using common::UtcNowIso8601;  // the time stamps of submissions and task records
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

@@ -31,5 +31,3 @@ target_link_libraries(percal_stimuli PUBLIC percal_common percal_camera OpenImag
 # No errno from sqrt and no FP traps: lets the branch-free sampler loops vectorize.
 target_compile_options(percal_stimuli PRIVATE -fno-math-errno -fno-trapping-math)
 
-# Sharded renders on Slurm or by hand (percal slurm): its own target, it drives percal render.
-add_subdirectory(slurm)

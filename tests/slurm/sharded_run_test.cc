@@ -6,16 +6,16 @@
 #include <set>
 #include <sys/stat.h>
 
-#include "stimuli/slurm/design_pairs.h"
-#include "stimuli/slurm/shard_contents.h"
-#include "stimuli/slurm/shard_merge.h"
-#include "stimuli/slurm/shard_status.h"
-#include "stimuli/slurm/shard_task.h"
-#include "stimuli/slurm/sharded_run.h"
-#include "stimuli/slurm/slurm_job.h"
+#include "slurm/design_pairs.h"
+#include "slurm/shard_contents.h"
+#include "slurm/shard_merge.h"
+#include "slurm/shard_status.h"
+#include "slurm/shard_task.h"
+#include "slurm/sharded_run.h"
+#include "slurm/slurm_job.h"
 #include "common/child_process.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 namespace {
 
 namespace fs = std::filesystem;
@@ -304,4 +304,4 @@ TEST(ShardMerge, RefusesAPairInTheWrongShard) {
 }
 
 }  // namespace
-}  // namespace percal::stimuli
+}  // namespace percal::slurm
