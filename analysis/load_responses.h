@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "analysis/response_table.h"
+#include "storage/study_schema_version.h"
 
 namespace percal::analysis {
 
@@ -16,10 +17,13 @@ struct InputError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
-// The `meta.schema_version`s this reader understands: their `answers_export` views are the
-// same columns (versions 3 and 4 changed only the server's own tables and indexes; version 5
-// appends server_response_ms, which the reader does not need).
-inline const std::vector<std::string> kSupportedSchemaVersions = {"2", "3", "4", "5"};
+// The `meta.schema_version`s this reader understands, oldest first: every version from
+// storage::kOldestReadableSchemaVersion to the server's storage::kStudySchemaVersion.
+inline const std::vector<std::string> kSupportedSchemaVersions = [] {
+  std::vector<std::string> versions;
+  for (int v = storage::kOldestReadableSchemaVersion; v <= storage::kStudySchemaVersion; ++v) versions.push_back(std::to_string(v));
+  return versions;
+}();
 
 // The export columns the analysis reads; the others of the contract are ignored.
 const std::vector<std::string>& RequiredAnswerColumns();

@@ -3,11 +3,12 @@
 // newer percal. The view `answers_export` is the contract with analysis (docs/formats.md).
 #pragma once
 
+#include "storage/study_schema_version.h"
 #include "study_server/sqlite_database.h"
 
 namespace percal::study_server {
 
-constexpr int kSchemaVersion = 5;
+constexpr int kSchemaVersion = storage::kStudySchemaVersion;
 
 // WAL, synchronous=FULL, foreign keys: every commit is on disk before COMMIT returns.
 void ConfigureDurability(Database& db);
