@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "analysis/parameter_axes.h"
+#include "storage/answers_export_columns.h"
 #include "storage/sqlite_database.h"
 
 namespace percal::analysis {
@@ -47,14 +48,10 @@ std::string PerturbedNames(const StimulusInfo& s) {
   return out;
 }
 
-const char* const kExportColumns[] = {
-    "answer_id", "client_answer_id", "participant_id", "recruitment", "worker_id", "hit_id", "stimulus_id", "kind",
-    "experiment", "position", "gt_side", "chosen_side", "chose_gt", "response_ms", "answered_at", "flagged",
-    "flag_reasons", "participant_rejected", "gt_pitch_deg", "gt_roll_deg", "gt_hfov_deg", "gt_xi",
-    "gt_horizon_midpoint", "d_pitch_deg", "d_roll_deg", "d_hfov_deg", "d_xi", "d_horizon_midpoint", "perturbed",
-    "object", "object_height_fraction", "mean_brightness", "scene_type", "indoor", "insertion_x", "insertion_y",
-    "panorama"};
-constexpr int kExportColumnCount = sizeof(kExportColumns) / sizeof(kExportColumns[0]);
+// The export's columns (storage/answers_export_columns.h); the server's own timing
+// (server_response_ms) is not simulated, so the simulated export leaves it out.
+constexpr auto& kExportColumns = storage::kAnswersExportColumns;
+constexpr int kExportColumnCount = static_cast<int>(kExportColumns.size());
 
 // The export's fields for one answer, in kExportColumns order. Pitch in degrees is not part
 // of the simulation (the analysis reads the horizon midpoint), so those fields stay empty.
@@ -86,12 +83,13 @@ std::vector<std::string> ExportFields(const ResponseTable& t, size_t i) {
           num(s.gt_value[1]), num(s.gt_value[2]), num(s.gt_value[3]), num(s.gt_value[0]), "", num(s.error[1]),
           num(s.error[2]), num(s.error[3]), num(s.error[0]), PerturbedNames(s), s.object, num(s.object_height_fraction),
           num(s.mean_brightness), s.scene_type, s.indoor < 0 ? "" : std::to_string(s.indoor), num(s.insertion_x),
-          "200", s.panorama};
+          "200", s.panorama, /*server_response_ms=*/""};
 }
 
 // Whether column c is written: without server flags an export has no verdict columns.
 bool Written(const ResponseTable& t, int c) {
-  const std::string name = kExportColumns[c];
+  const std::string_view name = kExportColumns[c];
+  if (name == "server_response_ms") return false;
   return t.server_flags || (name != "flagged" && name != "flag_reasons" && name != "participant_rejected");
 }
 
@@ -281,7 +279,7 @@ void WriteAnswersCsv(const ResponseTable& t, const std::string& path) {
     std::string buf;
     bool first = true;
     for (int c = 0; c < kExportColumnCount; ++c)
-      if (Written(t, c)) buf += std::string(first ? "" : ",") + kExportColumns[c], first = false;
+      if (Written(t, c)) buf += std::string(first ? "" : ",") + std::string(kExportColumns[c]), first = false;
     buf += '\n';
     for (size_t i = 0; i < t.answers.size(); ++i) {
       const auto fields = ExportFields(t, i);
@@ -311,7 +309,7 @@ static void WriteAnswersDatabaseAt(const ResponseTable& t, const std::string& tm
   std::vector<int> columns;
   for (int c = 0; c < kExportColumnCount; ++c)
     if (Written(t, c)) {
-      create += std::string(columns.empty() ? "" : ",") + kExportColumns[c];
+      create += std::string(columns.empty() ? "" : ",") + std::string(kExportColumns[c]);
       insert += columns.empty() ? "?" : ",?";
       columns.push_back(c);
     }

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "common/atomic_file.h"
+#include "storage/answers_export_columns.h"
 #include "study_server/schema.h"
 
 namespace percal::study_server {
@@ -34,7 +35,7 @@ std::string NumberText(const Statement& s, int c) {
 }  // namespace
 
 void ExportAnswers(Database& db, ExportFormat format, std::ostream& out) {
-  Statement q(db, "SELECT * FROM answers_export ORDER BY answer_id");
+  Statement q(db, "SELECT " + storage::AnswersExportColumnList() + " FROM answers_export ORDER BY answer_id");
   if (format == ExportFormat::kCsv) {
     for (int c = 0; c < q.ColumnCount(); ++c) out << (c ? "," : "") << q.ColumnName(c);
     out << "\n";

@@ -2,10 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
 #include "analysis_test_util.h"
+#include "storage/answers_export_columns.h"
 
 namespace percal::analysis {
 namespace {
@@ -141,6 +143,13 @@ TEST(LoadResponses, ManifestGivesImageWidthsAndCountsUnknownStimuli) {
   EXPECT_EQ(AttachStimulusManifest(t, dir.string()), 1);
   EXPECT_EQ(t.stimuli[1].image_width, 640);
   ExpectInputError([&] { AttachStimulusManifest(t, (dir / "missing").string()); }, "cannot open");
+}
+
+// The analysis reads the server's export: every column it requires is one the export writes.
+TEST(LoadResponses, RequiredColumnsAreExportColumns) {
+  const auto& exported = storage::kAnswersExportColumns;
+  for (const auto& c : RequiredAnswerColumns())
+    EXPECT_NE(std::find(exported.begin(), exported.end(), c), exported.end()) << c;
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "live_server.h"
+#include "storage/answers_export_columns.h"
 #include "study_server/study_server.h"
 
 namespace percal::study_server::testing {
@@ -14,13 +15,9 @@ namespace {
 
 const char* kToken = "test-admin-token";
 
-// The column list of docs/formats.md, in order.
-const std::vector<std::string> kExportColumns = {
-    "answer_id", "client_answer_id", "participant_id", "recruitment", "worker_id", "hit_id", "stimulus_id", "kind",
-    "experiment", "position", "gt_side", "chosen_side", "chose_gt", "response_ms", "answered_at", "flagged", "flag_reasons",
-    "participant_rejected", "gt_pitch_deg", "gt_roll_deg", "gt_hfov_deg", "gt_xi", "gt_horizon_midpoint", "d_pitch_deg",
-    "d_roll_deg", "d_hfov_deg", "d_xi", "d_horizon_midpoint", "perturbed", "object", "object_height_fraction",
-    "mean_brightness", "scene_type", "indoor", "insertion_x", "insertion_y", "panorama", "server_response_ms"};
+// The column list of docs/formats.md, in order (the one definition; the view's SQL repeats it).
+const std::vector<std::string> kExportColumns(storage::kAnswersExportColumns.begin(),
+                                              storage::kAnswersExportColumns.end());
 
 StudyConfig ApiConfig() {
   StudyConfig c;
