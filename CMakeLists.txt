@@ -46,10 +46,13 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 set(PERCAL_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/reference")
 
 add_subdirectory(common)
+add_subdirectory(storage)
 add_subdirectory(camera)
 add_subdirectory(measure)
 add_subdirectory(analysis)
 add_subdirectory(stimuli)
+# Sharded renders on Slurm or by hand (percal slurm): it drives percal render as a child process.
+add_subdirectory(slurm)
 add_subdirectory(study_server)
 add_subdirectory(cli)
 

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "common/atomic_file.h"
+#include "common/stimulus_manifest.h"
 #include "stimuli/align.h"
 #include "stimuli/camera_json.h"
 #include "stimuli/composite.h"
@@ -99,13 +100,9 @@ void WriteManifest(const Design& design, const std::string& set_dir) {
 }
 
 std::vector<json> ReadManifest(const std::string& set_dir) {
-  std::ifstream in(fs::path(set_dir) / "manifest.jsonl");
-  if (!in) throw std::invalid_argument("no manifest.jsonl in " + set_dir);
-  std::vector<json> out;
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) out.push_back(json::parse(line));
-  return out;
+  std::vector<json> records;
+  for (auto& entry : common::ReadStimulusManifest(common::ManifestPathOfSet(set_dir))) records.push_back(std::move(entry.record));
+  return records;
 }
 
 }  // namespace percal::stimuli

@@ -43,7 +43,8 @@ bool PairFinished(const std::string& set_dir, const std::string& id);
 // SET/manifest.jsonl from the finished pairs' records, in design order.
 void WriteManifest(const Design& design, const std::string& set_dir);
 
-// Reads SET/manifest.jsonl (one JSON object per line); throws std::invalid_argument without one.
+// The records of SET/manifest.jsonl, in file order (common/stimulus_manifest.h: its policy,
+// std::invalid_argument naming file and line).
 std::vector<nlohmann::json> ReadManifest(const std::string& set_dir);
 
 }  // namespace percal::stimuli

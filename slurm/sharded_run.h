@@ -20,7 +20,7 @@
 
 #include "common/atomic_file.h"  // WriteFileAtomically, used with the run layout's paths
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 // The shard (1..shard_count) that owes pair `pair_index` (0-based, design order).
 int ShardOfPair(int pair_index, int shard_count);
@@ -89,7 +89,7 @@ void SaveShardPlan(const RunLayout& run, const ShardPlan& plan);
 
 std::string ReadFile(const std::filesystem::path& path);
 // Ids of the pairs listed in a stimulus-set manifest (SET/manifest.jsonl), in file order;
-// an absent manifest has none. Throws on a line that is not a JSON object with a string id.
+// an absent manifest has none. Errors as common/stimulus_manifest.h (std::invalid_argument).
 std::vector<std::string> ManifestPairIds(const std::filesystem::path& manifest);
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm

@@ -1,4 +1,4 @@
-#include "stimuli/slurm/shard_task.h"
+#include "slurm/shard_task.h"
 
 #include <csignal>
 #include <cstdlib>
@@ -8,11 +8,11 @@
 #include <thread>
 #include <unistd.h>
 
-#include "stimuli/slurm/shard_contents.h"
-#include "stimuli/slurm/slurm_job.h"
-#include "stimuli/slurm/subprocess.h"
+#include "slurm/shard_contents.h"
+#include "slurm/slurm_job.h"
+#include "common/child_process.h"
 
-namespace percal::stimuli {
+namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
@@ -95,13 +95,13 @@ int RunShardTask(const RunLayout& run, const ShardTaskOptions& options) {
   common::WriteFileAtomically(run.TaskRecord(k), record.dump(1) + "\n");
   std::cerr << tag << ": " << options.cpus << " CPUs, " << plan.workers << " worker(s) x " << threads
             << " Blender thread(s) on " << options.host << "\n"
-            << tag << ": " << CommandLineText(argv) << "\n";
+            << tag << ": " << common::CommandLineText(argv) << "\n";
 
   // The render command gets {threads}; this variable is there for custom renderers that read it.
   setenv("PERCAL_BLENDER_THREADS", std::to_string(threads).c_str(), 1);
   int signal = 0;
   double cpu_seconds = 0;
-  const int code = RunForwardingSignals(argv, &signal, &cpu_seconds);
+  const int code = common::RunForwardingSignals(argv, &signal, &cpu_seconds);
   record["ended_at"] = UtcNowIso8601();
   record["exit_code"] = code;
   record["render_cpu_seconds"] = cpu_seconds;
@@ -135,4 +135,4 @@ int RunShardTask(const RunLayout& run, const ShardTaskOptions& options) {
   return record["state"] == "complete" ? 0 : record["exit_code"].get<int>();
 }
 
-}  // namespace percal::stimuli
+}  // namespace percal::slurm
