@@ -45,6 +45,8 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # Where the shared reference data lives (tests only; never copied into the tree).
 set(PERCAL_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder holding shared/reference")
 
+include(cmake/build_speed.cmake)
+
 add_subdirectory(common)
 add_subdirectory(camera)
 add_subdirectory(measure)
@@ -52,6 +54,7 @@ add_subdirectory(analysis)
 add_subdirectory(stimuli)
 add_subdirectory(study_server)
 add_subdirectory(cli)
+percal_tune_unity_build()
 
 # Install: `cmake --install build --prefix P` gives P/bin/percal and its resources in
 # P/share/percal, laid out like the source tree (found at run time: common/resource_dir.h),
@@ -70,6 +73,8 @@ if(TARGET percal_python)
   install(TARGETS percal_python LIBRARY DESTINATION ${PERCAL_PYTHON_INSTALL_DIR})
 endif()
 
+# Tests and benchmarks: one translation unit per file (their batches are not checked yet).
+set(CMAKE_UNITY_BUILD OFF)
 if(PERCAL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
