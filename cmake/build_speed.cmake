@@ -17,9 +17,9 @@ function(percal_tune_unity_build)
   if(NOT PERCAL_UNITY_BUILD)
     return()
   endif()
-  # 17 command files that each include CLI11: two batches of 9 and 8 (both cores, CLI11 twice).
-  set_target_properties(percal_cli_commands PROPERTIES UNITY_BUILD_BATCH_SIZE 9)
-  # Both define Luminance() in an anonymous namespace, which one batch cannot hold twice.
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/stimuli/display_transform.cc
-    DIRECTORY ${PROJECT_SOURCE_DIR}/stimuli PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+  # One object per file where percal's start-up split needs it: `percal` links these static
+  # libraries with --as-needed and must pull no object that uses OpenImageIO (cli_startup
+  # test); a batch mixing image and non-image commands made OpenImageIO a DT_NEEDED of percal.
+  # Measured on cli/ alone, two batches would cost 0.23x the CPU (README, Build time).
+  set_target_properties(percal_cli_commands percal_stimuli percal_stimuli_slurm PROPERTIES UNITY_BUILD OFF)
 endfunction()
