@@ -1,8 +1,8 @@
 # Build-time levers (measured: README, Build time). Included before the module targets are made.
 #
-# Unity build: each target's sources are compiled in batches of up to 8 files per translation
-# unit, so CLI11 (about 6-10 CPU-s per file that includes it), nlohmann/json, Eigen and
-# OpenImageIO are parsed and instantiated once per batch instead of once per file. A batch
+# Unity build: a target's sources are compiled in batches of up to 8 files per translation
+# unit, so nlohmann/json, Eigen and httplib are parsed and instantiated once per batch instead
+# of once per file (0.42-0.58x the CPU on camera, measure, analysis, study_server). A batch
 # still compiles alone, so -j2 keeps both cores busy on targets of more than 8 files.
 # Off (-DPERCAL_UNITY_BUILD=OFF) gives one translation unit per file, e.g. to check that
 # each file includes what it uses.
