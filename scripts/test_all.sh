@@ -2,8 +2,11 @@
 # On a fresh Debian 12 machine: installs what percal needs, builds it, runs every test:
 #   1. the fast tier (`ctest -L fast`: unit tests, seconds each, no Blender, browser or Slurm),
 #   2. the slow tier (`ctest -L slow`: Blender renders, the browser, Slurm, end-to-end runs),
-#   3. the fast tier again under ASan/UBSan (PERCAL_SANITIZE=ON, -O1), built in build-asan/
-#      (only what the fast tier needs: target fast_tests). PERCAL_SANITIZE_TIER=0 leaves it out.
+#   3. with PERCAL_SANITIZE_TIER=1: the fast tier again under ASan/UBSan (PERCAL_SANITIZE=ON,
+#      -O1), built in build-asan/ (only what the fast tier needs: target fast_tests). Not by
+#      default: it builds nearly all of percal a second time at about 1.7x the CPU of the
+#      Release build, which takes CI from ~15 to an estimated 30-40 minutes on two cores
+#      (README, Tests), past the ~20 minutes the suite keeps to.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$here/scripts/setup.sh"
@@ -23,7 +26,7 @@ if [ "${CI:-}" = "true" ]; then export PERCAL_REQUIRE_SLURM=1; fi
 ctest -L '^fast$' --output-on-failure --timeout 600
 ctest -L '^slow$' --output-on-failure --timeout 1500
 
-if [ "${PERCAL_SANITIZE_TIER:-1}" != "0" ]; then
+if [ "${PERCAL_SANITIZE_TIER:-0}" = "1" ]; then
   # -O1: the usual level for sanitizer runs, and cheaper to compile than -O3.
   cmake -S "$here" -B "$here/build-asan" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
     -DPERCAL_SANITIZE=ON -DPERCAL_BUILD_BENCH=OFF >/dev/null
