@@ -22,4 +22,7 @@ function(percal_tune_unity_build)
   # test); a batch mixing image and non-image commands made OpenImageIO a DT_NEEDED of percal.
   # Measured on cli/ alone, two batches would cost 0.23x the CPU (README, Build time).
   set_target_properties(percal_cli_commands percal_stimuli percal_slurm PROPERTIES UNITY_BUILD OFF)
+  # study_server's SQLite VFS shims define the same file-method names in anonymous namespaces
+  # (wrapping_vfs.cc, wal_write_coalescing_vfs.cc): one batch cannot hold both.
+  set_target_properties(percal_study_server PROPERTIES UNITY_BUILD OFF)
 endfunction()
