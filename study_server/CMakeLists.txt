@@ -12,6 +12,7 @@ add_library(percal_study_server
   study_store_answers.cc
   study_store_admin.cc
   wal_checkpointer.cc
+  wal_syncer.cc
   wrapping_vfs.cc
   wal_write_coalescing_vfs.cc
   answer_committer.cc

@@ -1,5 +1,7 @@
 #include "study_server/answer_committer.h"
 
+#include "study_server/wal_write_coalescing_vfs.h"
+
 #include <pthread.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -9,6 +11,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 #include <ctime>
 #include <vector>
 
@@ -18,7 +22,9 @@ namespace percal::study_server {
 AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_starts)
     : store_(store), mode_(mode), max_starts_(max_starts) {
   if (mode_ == CommitMode::kGroup) {
+    syncer_ = std::make_unique<WalSyncer>(store_.WalFileName());
     notifier_ = std::thread([this] { NotifierLoop(); });
+    syncer_thread_ = std::thread([this] { SyncerLoop(); });
     writer_ = std::thread([this] { WriterLoop(); });
   }
 }
@@ -31,11 +37,17 @@ AnswerCommitter::~AnswerCommitter() {
   cv_.notify_all();
   if (writer_.joinable()) writer_.join();
   {
-    std::lock_guard lock(committed_mu_);
+    std::lock_guard lock(unsynced_mu_);
     writer_done_ = true;
   }
+  unsynced_cv_.notify_all();
+  if (syncer_thread_.joinable()) syncer_thread_.join();  // after every committed group is synced
+  {
+    std::lock_guard lock(committed_mu_);
+    syncer_done_ = true;
+  }
   committed_cv_.notify_all();
-  if (notifier_.joinable()) notifier_.join();  // after every committed outcome is handed over
+  if (notifier_.joinable()) notifier_.join();  // after every synced outcome is handed over
 }
 
 void AnswerCommitter::NotifierLoop() {
@@ -45,12 +57,47 @@ void AnswerCommitter::NotifierLoop() {
     std::deque<Committed> ready;
     {
       std::unique_lock lock(committed_mu_);
-      committed_cv_.wait(lock, [&] { return writer_done_ || !committed_.empty(); });
+      committed_cv_.wait(lock, [&] { return syncer_done_ || !committed_.empty(); });
       if (committed_.empty()) return;
       ready.swap(committed_);
     }
     for (auto& c : ready)
       for (size_t i = 0; i < c.batch.size(); ++i) c.batch[i]->done.set_value(std::move(c.outcomes[i]));
+  }
+}
+
+void AnswerCommitter::SyncerLoop() {
+  pthread_setname_np(pthread_self(), "percal-syncer");
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), -10);  // as the writer: every ack waits for it
+  for (;;) {
+    std::deque<Committed> groups;
+    {
+      std::unique_lock lock(unsynced_mu_);
+      unsynced_cv_.wait(lock, [&] { return writer_done_ || !unsynced_.empty(); });
+      if (unsynced_.empty()) return;
+      groups.swap(unsynced_);  // all committed (and written) before this sync begins
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const int rc = syncer_->Sync();
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    size_t writes = 0;
+    for (auto& c : groups) {
+      writes += c.batch.size();
+      if (rc == SQLITE_OK) continue;
+      for (auto& outcome : c.outcomes)
+        if (outcome.status == 200)
+          outcome = {503, {{"ok", false}, {"error", "the answer could not be confirmed on disk (WAL sync failed, SQLite error " +
+                                                        std::to_string(rc) + "); retry"}}};
+    }
+    {
+      std::lock_guard lock(committed_mu_);
+      for (auto& c : groups) committed_.push_back(std::move(c));
+    }
+    committed_cv_.notify_one();
+    std::lock_guard lock(mu_);
+    stats_.syncs++, stats_.sync_ms += ms;
+    if (stats_.sync_sizes.size() <= writes) stats_.sync_sizes.resize(writes + 1);
+    ++stats_.sync_sizes[writes];
   }
 }
 
@@ -120,17 +167,21 @@ void AnswerCommitter::WriterLoop() {
     CommitCosts costs;
     Committed committed;
     try {
-      committed.outcomes = store_.CommitWrites(writes, &costs);
+      committed.outcomes = store_.CommitWrites(writes, &costs, CommitSync::kByCaller);
+      // The frames go to the kernel before the sync thread can see this group, so its
+      // fdatasync covers them.
+      if (const int rc = FlushWalWritesOfThisThread(); rc != SQLITE_OK)
+        throw std::runtime_error("writing the WAL failed (SQLite error " + std::to_string(rc) + ")");
     } catch (const std::exception& e) {
       committed.outcomes.assign(batch.size(), StorageFailure(e));
     }
     const size_t n = batch.size();
     committed.batch = std::move(batch);
     {
-      std::lock_guard lock(committed_mu_);
-      committed_.push_back(std::move(committed));
+      std::lock_guard lock(unsynced_mu_);
+      unsynced_.push_back(std::move(committed));
     }
-    committed_cv_.notify_one();
+    unsynced_cv_.notify_one();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::lock_guard lock(mu_);
     stats_.transactions++, stats_.writes += static_cast<int64_t>(n), stats_.busy_ms += ms;

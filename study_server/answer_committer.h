@@ -1,9 +1,15 @@
 // Group commit: request threads hand their answer (or HIT start) to one writer thread and
-// block; the writer commits everything queued so far in one transaction (one fsync) and
-// wakes each waiter with its own outcome. While it waits on the disk the next batch gathers, so the
-// cost of an fsync is shared by all answers that arrived meanwhile. No answer is
-// acknowledged before the COMMIT holding it has returned. Waking the waiters (a futex call
-// each) is left to a second thread, so the writer goes straight on to the next transaction.
+// block; the writer commits everything queued so far in one transaction and wakes each
+// waiter with its own outcome, so the cost of an fsync is shared by all answers that
+// arrived meanwhile.
+// Pipelined sync: the writer's COMMIT writes the WAL frames without an fsync
+// (CommitSync::kByCaller) and a sync thread makes them durable (WalSyncer, an fdatasync of the
+// WAL). While group N syncs, the writer executes and commits group N+1; the next sync then
+// covers every group committed before it began. A group is acknowledged only after a sync
+// that began after its COMMIT returned (and after its frames were handed to the kernel), so
+// "committed and on disk before acknowledged" holds as with synchronous=FULL; a failed sync
+// turns the group's replies into 503 (a retry finds its answer stored and is acknowledged
+// after the next sync). Waking the waiters (a futex call each) is left to a third thread.
 // A transaction takes every queued answer, however many (the group grows with the disk's
 // fsync time, so a slow disk still carries the offered load), but at most max_starts HIT starts (each costs
 // several answers' work): when hundreds of participants finish a HIT at once, their next
@@ -11,7 +17,7 @@
 // (An answer never waits for a start queued before it: it carries a HIT id, so the start
 // that made that HIT has already been committed.)
 // CommitMode::kPerAnswer (the benchmark's baseline) commits each answer and each HIT start
-// on its own, in the request's thread.
+// on its own, in the request's thread, with synchronous=FULL.
 #pragma once
 
 #include <condition_variable>
@@ -22,18 +28,22 @@
 #include <vector>
 
 #include "study_server/study_store.h"
+#include "study_server/wal_syncer.h"
 
 namespace percal::study_server {
 
 // What the writer has done so far (the benchmark prints it).
 struct CommitterStats {
-  int64_t transactions = 0;  // group mode: one COMMIT (one WAL fsync) each
+  int64_t transactions = 0;  // group mode: one COMMIT each
+  int64_t syncs = 0;         // group mode: WAL syncs (each covers the transactions committed before it began)
+  double sync_ms = 0;        // time in them
   int64_t writes = 0;        // answers and HIT starts in them
   double busy_ms = 0;        // time spent in StudyStore::CommitWrites
   double max_ms = 0;         // longest single transaction
   double cpu_ms = 0;         // CPU time of the writer thread in them (busy - cpu: waiting for disk or CPU)
   CommitCosts costs;         // answers, HIT starts, CPU in the starts, time in COMMIT
   std::vector<int64_t> group_sizes;  // [n] = transactions of n writes
+  std::vector<int64_t> sync_sizes;   // [n] = syncs that acknowledged n writes
   std::vector<double> commit_ms;     // COMMIT wall time of each transaction
 };
 
@@ -62,6 +72,7 @@ class AnswerCommitter {
   };
   AnswerOutcome Enqueue(StoreWrite write, std::deque<Pending*>& queue);
   void WriterLoop();
+  void SyncerLoop();
   void NotifierLoop();
   static AnswerOutcome StorageFailure(const std::exception& e);
 
@@ -73,11 +84,16 @@ class AnswerCommitter {
   std::deque<Pending*> answers_, starts_;
   bool stop_ = false;
   CommitterStats stats_;  // guarded by mu_
+  std::unique_ptr<WalSyncer> syncer_;
+  std::mutex unsynced_mu_;
+  std::condition_variable unsynced_cv_;
+  std::deque<Committed> unsynced_;  // committed, waiting for a sync; guarded by unsynced_mu_
+  bool writer_done_ = false;        // guarded by unsynced_mu_
   std::mutex committed_mu_;
   std::condition_variable committed_cv_;
-  std::deque<Committed> committed_;  // guarded by committed_mu_
-  bool writer_done_ = false;         // guarded by committed_mu_
-  std::thread writer_, notifier_;
+  std::deque<Committed> committed_;  // synced, to be handed over; guarded by committed_mu_
+  bool syncer_done_ = false;         // guarded by committed_mu_
+  std::thread writer_, syncer_thread_, notifier_;
 };
 
 }  // namespace percal::study_server

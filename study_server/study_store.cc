@@ -117,6 +117,11 @@ std::string StudyStore::RandomToken(int hex_chars) {
   return common::HexToken(hex_chars, [this] { return static_cast<unsigned>(secure_()); });
 }
 
+const char* StudyStore::WalFileName() {
+  const char* db_name = sqlite3_db_filename(db_.handle(), "main");
+  return db_name && *db_name ? sqlite3_filename_wal(db_name) : nullptr;
+}
+
 void StudyStore::WithDatabase(const std::function<void(Database&)>& fn) {
   std::lock_guard lock(mu_);
   fn(db_);

@@ -13,7 +13,8 @@
 //             study_store_answers.cc (answers and checks), study_store_admin.cc (read-only queries).
 // ANSWERS     CommitWrites() validates and applies a batch of answers and HIT starts in one
 //             transaction (group commit) and returns only after COMMIT, i.e. after fsync
-//             (WAL + synchronous=FULL).
+//             (WAL + synchronous=FULL), unless the caller syncs the WAL itself
+//             (CommitSync::kByCaller: the group committer's pipelined sync).
 //             client_answer_id is UNIQUE: a retry returns the original acknowledgement.
 //             Answers must come in position order, to the caller's own active HIT.
 //             What an answer's checks read (HIT progress, items, the participant's resume
@@ -103,6 +104,8 @@ struct CommitCosts {
   double commit_cpu_ms = 0; // writer thread CPU inside the COMMIT (writing the WAL frames)
 };
 
+enum class CommitSync { kAtCommit, kByCaller };
+
 int64_t SystemNowMs();
 double ThreadCpuMs();  // CPU time of the calling thread
 std::string IsoUtc(int64_t ms);
@@ -122,7 +125,12 @@ class StudyStore {
   std::vector<AnswerOutcome> CommitAnswers(const std::vector<AnswerRequest>& batch);
   // Answers and HIT starts in one transaction, each with its own outcome (a refused answer
   // does not stop the others); throws only if the transaction itself fails.
-  std::vector<AnswerOutcome> CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs = nullptr);
+  // kByCaller: the COMMIT writes the WAL frames without an fsync (synchronous=NORMAL for this
+  // transaction only); the caller syncs the WAL (WalSyncer) before it acknowledges anything.
+  std::vector<AnswerOutcome> CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs = nullptr,
+                                          CommitSync sync = CommitSync::kAtCommit);
+  // The WAL file's name as SQLite's VFS takes it (for WalSyncer); nullptr for an in-memory database.
+  const char* WalFileName();
   void SaveFeedback(const std::string& hit_id, const std::string& secret, const std::string& text);
 
   // Relative image path of the pair at (hit, position) for side left|right; throws ApiError.

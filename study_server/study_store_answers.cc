@@ -163,8 +163,22 @@ std::vector<AnswerOutcome> StudyStore::CommitAnswers(const std::vector<AnswerReq
   return CommitWrites(std::vector<StoreWrite>(batch.begin(), batch.end()));
 }
 
-std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs) {
+std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs, CommitSync sync) {
   std::lock_guard lock(mu_);
+  // PRAGMA synchronous takes effect when it is prepared, so it is run afresh (not cached);
+  // every other write of the store keeps committing with synchronous=FULL.
+  struct SyncLevel {
+    Database& db;
+    bool by_caller;
+    SyncLevel(Database& d, bool b) : db(d), by_caller(b) { if (by_caller) db.Exec("PRAGMA synchronous=NORMAL"); }
+    ~SyncLevel() {
+      try {
+        if (by_caller) db.Exec("PRAGMA synchronous=FULL");
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "percal: cannot restore synchronous=FULL: %s\n", e.what());
+      }
+    }
+  } level(db_, sync == CommitSync::kByCaller);
   const int64_t now = now_ms_();
   CommitCosts local;
   std::vector<AnswerOutcome> out;
@@ -194,7 +208,7 @@ std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite
     }
     commit_start = std::chrono::steady_clock::now();
     commit_cpu0 = costs ? ThreadCpuMs() : 0.0;
-  });  // durable (synchronous=FULL) before anyone is acknowledged
+  });  // durable (synchronous=FULL), or written for the caller's sync, before anyone is acknowledged
   if (costs) {
     costs->answers += local.answers, costs->starts += local.starts, costs->start_cpu_ms += local.start_cpu_ms;
     costs->commit_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - commit_start).count();

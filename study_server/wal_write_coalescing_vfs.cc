@@ -121,6 +121,8 @@ const sqlite3_io_methods* OnOpen(WrappedFile* file) {
 
 }  // namespace
 
+int FlushWalWritesOfThisThread() { return FlushThisThread(); }
+
 void InstallWalWriteCoalescing() {
   static std::once_flag once;
   std::call_once(once, [] { RegisterWrappingVfs("percal-wal-coalescing", OnOpen); });

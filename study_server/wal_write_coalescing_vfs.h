@@ -16,4 +16,9 @@ namespace percal::study_server {
 // afterwards use it.
 void InstallWalWriteCoalescing();
 
+// Writes the WAL frames this thread has gathered (all of them are a committed transaction's
+// once its COMMIT has returned), so that a sync from another thread (WalSyncer) covers them.
+// Returns the SQLite result code of the writes.
+int FlushWalWritesOfThisThread();
+
 }  // namespace percal::study_server
