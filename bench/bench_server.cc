@@ -330,6 +330,11 @@ int main(int argc, char** argv) {
                 r.wal_sync_ms.empty() ? 0.0 : r.wal_sync_ms.back(), r.checkpoint_sync_ms.size(), Quantile(r.checkpoint_sync_ms, 0.5));
     const auto& c = r.commits;
     if (!c.transactions) continue;
+    if (c.syncs)
+      std::printf("%s: pipelined sync: %lld WAL syncs by the sync thread, %.2f ms mean, %.2f transactions and %.1f writes acknowledged "
+                  "by each\n",
+                  r.mode.c_str(), static_cast<long long>(c.syncs), c.sync_ms / static_cast<double>(c.syncs),
+                  static_cast<double>(c.transactions) / static_cast<double>(c.syncs), static_cast<double>(c.writes) / static_cast<double>(c.syncs));
     std::vector<double> commit_ms = c.commit_ms;
     std::sort(commit_ms.begin(), commit_ms.end());
     std::printf("%s: writer CPU %.1f us per answer (%lld answers; of which %.1f us in COMMIT, writing the WAL), %.0f us per HIT start "
