@@ -40,7 +40,7 @@ AnswerCommitter::~AnswerCommitter() {
     std::lock_guard lock(unsynced_mu_);
     writer_done_ = true;
   }
-  unsynced_cv_.notify_all();
+  sync_cv_.notify_all();
   if (syncer_thread_.joinable()) syncer_thread_.join();  // after every committed group is synced
   {
     std::lock_guard lock(committed_mu_);
@@ -73,13 +73,19 @@ void AnswerCommitter::SyncerLoop() {
     std::deque<Committed> groups;
     {
       std::unique_lock lock(unsynced_mu_);
-      unsynced_cv_.wait(lock, [&] { return writer_done_ || !unsynced_.empty(); });
+      sync_cv_.wait(lock, [&] { return writer_done_ || !unsynced_.empty(); });
       if (unsynced_.empty()) return;
       groups.swap(unsynced_);  // all committed (and written) before this sync begins
+      sync_started_ = std::chrono::steady_clock::now();
     }
+    unsynced_cv_.notify_all();  // the writer may commit the next group
     const auto t0 = std::chrono::steady_clock::now();
     const int rc = syncer_->Sync();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    {
+      std::lock_guard lock(unsynced_mu_);
+      sync_ms_estimate_ += 0.2 * (ms - sync_ms_estimate_);
+    }
     size_t writes = 0;
     for (auto& c : groups) {
       writes += c.batch.size();
@@ -150,6 +156,22 @@ void AnswerCommitter::WriterLoop() {
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), -10) != 0)
     std::fprintf(stderr, "percal: the answer writer runs at normal priority (setpriority: %s)\n", std::strerror(errno));
   for (;;) {
+    {
+      // A committed group waiting means a sync is running: what arrives meanwhile gathers and
+      // is committed just before that sync is expected to end (or when it ends, if sooner), so
+      // one transaction, not many, is ready for the next sync (the writer's CPU per
+      // transaction is shared by more answers) and no answer misses the next sync for it.
+      // Once that group is committed, the next waits for the sync to end.
+      std::unique_lock lock(unsynced_mu_);
+      if (!unsynced_.empty() && sync_started_ == gathered_during_) {
+        unsynced_cv_.wait(lock, [&] { return unsynced_.empty(); });
+      } else if (!unsynced_.empty()) {
+        const auto lead = std::chrono::duration<double, std::milli>(0.5 + 2 * commit_ms_estimate_);
+        const auto due = sync_started_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                             std::chrono::duration<double, std::milli>(sync_ms_estimate_) - lead);
+        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty(); })) gathered_during_ = sync_started_;
+      }
+    }
     std::vector<Pending*> batch;
     {
       std::unique_lock lock(mu_);
@@ -177,11 +199,13 @@ void AnswerCommitter::WriterLoop() {
     }
     const size_t n = batch.size();
     committed.batch = std::move(batch);
+    const double commit_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     {
       std::lock_guard lock(unsynced_mu_);
       unsynced_.push_back(std::move(committed));
+      commit_ms_estimate_ += 0.2 * (commit_ms - commit_ms_estimate_);
     }
-    unsynced_cv_.notify_one();
+    sync_cv_.notify_one();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::lock_guard lock(mu_);
     stats_.transactions++, stats_.writes += static_cast<int64_t>(n), stats_.busy_ms += ms;

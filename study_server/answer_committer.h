@@ -5,7 +5,9 @@
 // Pipelined sync: the writer's COMMIT writes the WAL frames without an fsync
 // (CommitSync::kByCaller) and a sync thread makes them durable (WalSyncer, an fdatasync of the
 // WAL). While group N syncs, the writer executes and commits group N+1; the next sync then
-// covers every group committed before it began. A group is acknowledged only after a sync
+// covers every group committed before it began. While a sync runs, what arrives gathers and
+// is committed just before the sync is expected to end, so a sync mostly acknowledges one
+// large transaction rather than many small ones (the writer's CPU per transaction is shared). A group is acknowledged only after a sync
 // that began after its COMMIT returned (and after its frames were handed to the kernel), so
 // "committed and on disk before acknowledged" holds as with synchronous=FULL; a failed sync
 // turns the group's replies into 503 (a retry finds its answer stored and is acknowledged
@@ -20,6 +22,7 @@
 // on its own, in the request's thread, with synchronous=FULL.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <future>
@@ -86,9 +89,15 @@ class AnswerCommitter {
   CommitterStats stats_;  // guarded by mu_
   std::unique_ptr<WalSyncer> syncer_;
   std::mutex unsynced_mu_;
-  std::condition_variable unsynced_cv_;
+  std::condition_variable sync_cv_;      // the sync thread waits on it for a committed group
+  std::condition_variable unsynced_cv_;  // the writer waits on it for the sync thread to take one
   std::deque<Committed> unsynced_;  // committed, waiting for a sync; guarded by unsynced_mu_
   bool writer_done_ = false;        // guarded by unsynced_mu_
+  // When the running sync began and moving averages of a sync's and a transaction's time
+  // (ms), to commit the next group just before the sync ends; guarded by unsynced_mu_.
+  std::chrono::steady_clock::time_point sync_started_;
+  std::chrono::steady_clock::time_point gathered_during_;  // the sync the writer committed a gathered group during
+  double sync_ms_estimate_ = 0, commit_ms_estimate_ = 0;
   std::mutex committed_mu_;
   std::condition_variable committed_cv_;
   std::deque<Committed> committed_;  // synced, to be handed over; guarded by committed_mu_
