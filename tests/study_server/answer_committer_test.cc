@@ -1,0 +1,118 @@
+// The group committer's pipelined sync, against a file database and a VFS that watches the
+// WAL's syncs: the writer's COMMITs do not sync, the sync thread does, every acknowledgement
+// follows a sync that ended before it, the store is back at synchronous=FULL afterwards, and
+// a failed sync refuses the group (503) while a retry after a good sync is acknowledged.
+#include <gtest/gtest.h>
+#include <pthread.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include "store_test_util.h"
+#include "study_server/answer_committer.h"
+#include "study_server/wrapping_vfs.h"
+
+namespace percal::study_server::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::mutex g_mu;
+std::vector<std::pair<std::string, Clock::time_point>> g_wal_syncs;  // thread name, end; guarded by g_mu
+std::atomic<bool> g_fail_syncs{false};
+
+int WatchedSync(sqlite3_file* f, int flags) {
+  if (!(Wrapped(f)->open_flags & SQLITE_OPEN_WAL)) return Real(f)->pMethods->xSync(Real(f), flags);
+  if (g_fail_syncs) return SQLITE_IOERR_FSYNC;
+  const int rc = Real(f)->pMethods->xSync(Real(f), flags);
+  char name[16] = "";
+  pthread_getname_np(pthread_self(), name, sizeof name);
+  std::lock_guard lock(g_mu);
+  g_wal_syncs.emplace_back(name, Clock::now());
+  return rc;
+}
+const sqlite3_io_methods kWatched = [] {
+  sqlite3_io_methods m = ForwardingIoMethods();
+  m.xSync = WatchedSync;
+  return m;
+}();
+void InstallWatch() {
+  static std::once_flag once;
+  std::call_once(once, [] { RegisterWrappingVfs("percal-test-sync-watch", [](WrappedFile*) { return &kWatched; }); });
+}
+
+StudyConfig Config() {
+  StudyConfig c;
+  c.pairs_per_hit = 6, c.sentinels_per_hit = 2, c.target_answers_per_stimulus = 50;
+  c.commit_mode = CommitMode::kGroup;
+  return c;
+}
+
+TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWal) {
+  InstallWatch();
+  const auto dir = FreshTempDir("committer");
+  StoreFixture f(Config(), {40, 6}, (dir / "study.sqlite").string());
+  constexpr int kParticipants = 8;
+  std::vector<std::string> hits;
+  for (int i = 0; i < kParticipants; ++i) hits.push_back(f.Lab("p" + std::to_string(i))["hit"]["hit_id"]);
+  {
+    std::lock_guard lock(g_mu);
+    g_wal_syncs.clear();
+  }
+  std::vector<std::vector<Clock::time_point>> acks(kParticipants);
+  {
+    AnswerCommitter committer(*f.store, CommitMode::kGroup);
+    std::vector<std::thread> threads;
+    for (int i = 0; i < kParticipants; ++i)
+      threads.emplace_back([&, i] {
+        for (int p = 0; p < 6; ++p) {
+          const auto out = committer.Submit(f.Request(hits[i], p, "left"));
+          acks[i].push_back(Clock::now());
+          EXPECT_EQ(out.status, 200) << out.body.dump();
+        }
+      });
+    for (auto& t : threads) t.join();
+    EXPECT_GT(committer.stats().syncs, 0);
+  }
+  std::vector<std::pair<std::string, Clock::time_point>> syncs;
+  {
+    std::lock_guard lock(g_mu);
+    syncs = g_wal_syncs;
+  }
+  int by_syncer = 0;
+  Clock::time_point first_sync_end = Clock::time_point::max();
+  for (const auto& [thread, end] : syncs) {
+    EXPECT_NE(thread, "percal-writer") << "a COMMIT of the writer synced the WAL itself";
+    if (thread == "percal-syncer") ++by_syncer, first_sync_end = std::min(first_sync_end, end);
+  }
+  EXPECT_GT(by_syncer, 0);
+  for (const auto& times : acks)
+    for (const auto& t : times) EXPECT_GE(t, first_sync_end) << "acknowledged before any sync of the WAL";
+  EXPECT_EQ(f.Count("PRAGMA synchronous"), 2) << "the store's other writes commit with synchronous=FULL";
+  EXPECT_EQ(f.Count("SELECT count(*) FROM answers"), kParticipants * 6);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(AnswerCommitter, AFailedWalSyncRefusesTheGroupAndTheRetryIsAcknowledgedAfterAGoodOne) {
+  InstallWatch();
+  const auto dir = FreshTempDir("committer_fail");
+  StoreFixture f(Config(), {40, 6}, (dir / "study.sqlite").string());
+  const std::string hit = f.Lab("p")["hit"]["hit_id"];
+  AnswerCommitter committer(*f.store, CommitMode::kGroup);
+  const auto answer = f.Request(hit, 0, "left");
+  g_fail_syncs = true;
+  const auto refused = committer.Submit(answer);
+  g_fail_syncs = false;
+  EXPECT_EQ(refused.status, 503) << refused.body.dump();
+  const auto retried = committer.Submit(answer);
+  ASSERT_EQ(retried.status, 200) << retried.body.dump();
+  EXPECT_EQ(retried.body["duplicate"], true) << "the committed answer is found, and acknowledged once synced";
+  EXPECT_EQ(f.Count("SELECT count(*) FROM answers"), 1);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace percal::study_server::testing
