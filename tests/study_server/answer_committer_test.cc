@@ -13,6 +13,7 @@
 
 #include "store_test_util.h"
 #include "study_server/answer_committer.h"
+#include "study_server/wal_write_coalescing_vfs.h"
 #include "study_server/wrapping_vfs.h"
 
 namespace percal::study_server::testing {
@@ -39,10 +40,19 @@ const sqlite3_io_methods kWatched = [] {
   m.xSync = WatchedSync;
   return m;
 }();
-void InstallWatch() {
-  static std::once_flag once;
-  std::call_once(once, [] { RegisterWrappingVfs("percal-test-sync-watch", [](WrappedFile*) { return &kWatched; }); });
-}
+// The watching VFS is the default for one test (over the store's coalescing VFS), then the
+// coalescing VFS is again, as the other tests of this binary expect.
+struct ScopedWatch {
+  sqlite3_vfs* previous;
+  ScopedWatch() {
+    InstallWalWriteCoalescing();
+    previous = sqlite3_vfs_find(nullptr);
+    static std::once_flag once;
+    std::call_once(once, [] { RegisterWrappingVfs("percal-test-sync-watch", [](WrappedFile*) { return &kWatched; }); });
+    sqlite3_vfs_register(sqlite3_vfs_find("percal-test-sync-watch"), 1);
+  }
+  ~ScopedWatch() { sqlite3_vfs_register(previous, 1); }
+};
 
 StudyConfig Config() {
   StudyConfig c;
@@ -52,7 +62,7 @@ StudyConfig Config() {
 }
 
 TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWal) {
-  InstallWatch();
+  ScopedWatch watch;
   const auto dir = FreshTempDir("committer");
   StoreFixture f(Config(), {40, 6}, (dir / "study.sqlite").string());
   constexpr int kParticipants = 8;
@@ -97,7 +107,7 @@ TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWa
 }
 
 TEST(AnswerCommitter, AFailedWalSyncRefusesTheGroupAndTheRetryIsAcknowledgedAfterAGoodOne) {
-  InstallWatch();
+  ScopedWatch watch;
   const auto dir = FreshTempDir("committer_fail");
   StoreFixture f(Config(), {40, 6}, (dir / "study.sqlite").string());
   const std::string hit = f.Lab("p")["hit"]["hit_id"];
