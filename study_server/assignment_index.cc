@@ -26,7 +26,7 @@ void AssignmentIndex::Load(Database& db) {
   }
   Statement q(db,
               "SELECT h.id, h.expires_at_ms, i.stimulus_id FROM hits h JOIN hit_items i ON i.hit_id = h.id "
-              "WHERE h.status = 'active' AND i.answer_id IS NULL");
+              "WHERE h.status = 'active' AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position)");
   while (q.Step()) {
     const std::string hit_id = q.Text(0);
     auto [it, inserted] = hits_.try_emplace(hit_id);

@@ -110,6 +110,11 @@ JOIN hit_items i ON i.hit_id = a.hit_id AND i.position = a.position
 JOIN participants p ON p.id = a.participant_id
 JOIN stimuli s ON s.id = a.stimulus_id;
 )sql",
+    // 5 -> 6: an answered item is the answer row with its (hit_id, position) (UNIQUE), so the
+    // writer no longer updates the item as well: one B-tree write less per answer.
+    R"sql(
+ALTER TABLE hit_items DROP COLUMN answer_id;
+)sql",
 };
 
 }  // namespace

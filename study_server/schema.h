@@ -7,7 +7,7 @@
 
 namespace percal::study_server {
 
-constexpr int kSchemaVersion = 5;
+constexpr int kSchemaVersion = 6;
 
 // WAL, synchronous=FULL, foreign keys: every commit is on disk before COMMIT returns.
 void ConfigureDurability(Database& db);

@@ -64,7 +64,7 @@ nlohmann::json StudyStore::AdminSummary() {
                 "(SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id) AS answers, "
                 "COALESCE(f.n, 0) AS in_flight FROM stimuli s LEFT JOIN "
                 "(SELECT i.stimulus_id, count(*) AS n FROM hits h CROSS JOIN hit_items i ON i.hit_id = h.id "
-                " WHERE h.status = 'active' AND h.expires_at_ms > ?1 AND i.answer_id IS NULL GROUP BY i.stimulus_id) f "
+                " WHERE h.status = 'active' AND h.expires_at_ms > ?1 AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) GROUP BY i.stimulus_id) f "
                 "ON f.stimulus_id = s.id ORDER BY s.id");
     q.Bind(1, now);
     out["stimuli"] = Rows(q);

@@ -122,7 +122,6 @@ int64_t StudyStore::InsertAnswer(const AnswerRequest& a, int64_t participant_id,
   else insert.Bind(12, a.server_response_ms);
   insert.Run();
   const int64_t answer_id = db_.LastInsertRowId();
-  Stmt("UPDATE hit_items SET answer_id = ? WHERE hit_id = ? AND position = ?").Bind(1, answer_id).Bind(2, a.hit_id).Bind(3, a.position).Run();
   return answer_id;
 }
 

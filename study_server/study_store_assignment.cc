@@ -50,10 +50,11 @@ std::string StudyStore::CreateHit(int64_t participant_id, int64_t now, std::vect
 nlohmann::json StudyStore::HitJson(const std::string& hit_id) {
   std::vector<std::string> items;
   int answered = 0;
-  auto& q = Stmt("SELECT stimulus_id, answer_id FROM hit_items WHERE hit_id = ? ORDER BY position");
+  auto& q = Stmt("SELECT i.stimulus_id, EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) "
+                 "FROM hit_items i WHERE i.hit_id = ? ORDER BY i.position");
   StatementScope scope(q);
   q.Bind(1, hit_id);
-  while (q.Step()) items.push_back(q.Text(0)), answered += q.IsNull(1) ? 0 : 1;
+  while (q.Step()) items.push_back(q.Text(0)), answered += static_cast<int>(q.Int(1));
   return HitJson(hit_id, items, answered);
 }
 

@@ -52,6 +52,33 @@ TEST(Schema, FreshDatabaseHasTheCurrentVersionAndOldOnesMigrate) {
   EXPECT_EQ(SchemaVersion(db), kSchemaVersion);
 }
 
+TEST(Schema, ASchema5DatabaseWithAnswersMigratesTo6AndKeepsThem) {
+  Database db(":memory:");
+  Migrate(db, 5);
+  db.Exec("INSERT INTO stimuli(id, kind, image_gt, image_perturbed, manifest_json) VALUES('s1', 'trial', 'g.png', 'p.png', '{}'), ('s2', 'trial', 'g2.png', 'p2.png', '{}');"
+          "INSERT INTO participants(id, recruitment, external_id, created_at) VALUES(1, 'lab', 'old', 'then');"
+          "INSERT INTO hits(id, participant_id, status, n_items, created_at, expires_at_ms) VALUES('h1', 1, 'active', 2, 'then', 0);"
+          "INSERT INTO answers(id, client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms,"
+          "  answered_at, answered_at_ms) VALUES(7, 'c1', 'h1', 0, 1, 's1', 'left', 1, 900, 'then', 0);"
+          "INSERT INTO hit_items(hit_id, position, stimulus_id, gt_side, answer_id) VALUES('h1', 0, 's1', 'left', 7), ('h1', 1, 's2', 'right', NULL);");
+  Migrate(db);
+  EXPECT_EQ(SchemaVersion(db), 6);
+  Statement columns(db, "SELECT count(*) FROM pragma_table_info('hit_items') WHERE name = 'answer_id'");
+  ASSERT_TRUE(columns.Step());
+  EXPECT_EQ(columns.Int(0), 0) << "the item no longer stores its answer";
+  Statement view(db, "SELECT answer_id, client_answer_id, gt_side FROM answers_export");
+  ASSERT_TRUE(view.Step());
+  EXPECT_EQ(view.Int(0), 7);
+  EXPECT_EQ(view.Text(1), "c1");
+  EXPECT_EQ(view.Text(2), "left");
+  EXPECT_FALSE(view.Step());
+  Statement unanswered(db, "SELECT i.position FROM hit_items i WHERE NOT EXISTS "
+                           "(SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position)");
+  ASSERT_TRUE(unanswered.Step());
+  EXPECT_EQ(unanswered.Int(0), 1);
+  EXPECT_FALSE(unanswered.Step());
+}
+
 TEST(Schema, ADatabaseFromANewerPercalIsRefused) {
   Database db(":memory:");
   Migrate(db);

@@ -82,7 +82,7 @@ struct StoreFixture {
       Statement q(db,
                   "SELECT s.id, (SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id AND a.valid = 1) + "
                   "(SELECT count(*) FROM hit_items i JOIN hits h ON h.id = i.hit_id WHERE i.stimulus_id = s.id "
-                  " AND i.answer_id IS NULL AND h.status = 'active' AND h.expires_at_ms > ?) FROM stimuli s WHERE s.kind = 'trial'");
+                  " AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) AND h.status = 'active' AND h.expires_at_ms > ?) FROM stimuli s WHERE s.kind = 'trial'");
       q.Bind(1, now);
       while (q.Step()) counts[q.Text(0)] = q.Int(1);
     });

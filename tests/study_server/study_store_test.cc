@@ -382,7 +382,7 @@ TEST(StudyStore, AdminInFlightCountsFollowActiveUnexpiredHits) {
     for (const auto& s : summary["stimuli"]) n += s["in_flight"].get<int64_t>();
     return n;
   };
-  const auto rule = "SELECT count(*) FROM hit_items i JOIN hits h ON h.id = i.hit_id WHERE i.answer_id IS NULL AND h.status = 'active' "
+  const auto rule = "SELECT count(*) FROM hit_items i JOIN hits h ON h.id = i.hit_id WHERE NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) AND h.status = 'active' "
                     "AND h.expires_at_ms > " + std::to_string(f.now);
   EXPECT_EQ(in_flight(), 6);  // b's whole HIT (trials and sentinels); a's is answered
   EXPECT_EQ(in_flight(), f.Count(rule));
