@@ -19,7 +19,7 @@ struct InputError : std::invalid_argument {
 // The `meta.schema_version`s this reader understands: their `answers_export` views are the
 // same columns (versions 3 and 4 changed only the server's own tables and indexes; version 5
 // appends server_response_ms, which the reader does not need).
-inline const std::vector<std::string> kSupportedSchemaVersions = {"2", "3", "4", "5"};
+inline const std::vector<std::string> kSupportedSchemaVersions = {"2", "3", "4", "5", "6"};
 
 // The export columns the analysis reads; the others of the contract are ignored.
 const std::vector<std::string>& RequiredAnswerColumns();
