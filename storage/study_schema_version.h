@@ -7,8 +7,8 @@
 
 namespace percal::storage {
 
-constexpr int kStudySchemaVersion = 5;
-// Versions 2 to 5 share the answers_export columns the analysis reads (3 and 4 changed only
+constexpr int kStudySchemaVersion = 6;
+// Versions 2 to 6 share the answers_export columns the analysis reads (3, 4 and 6 changed only
 // the server's own tables and indexes; 5 appends server_response_ms).
 constexpr int kOldestReadableSchemaVersion = 2;
 
