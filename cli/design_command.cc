@@ -28,7 +28,8 @@ int RunDesign(int argc, char** argv) {
   auto* size_max = app.add_option("--size-max", c.size_max, "largest object height, fraction of the image height");
   auto* sentinels = app.add_option("--sentinels", c.sentinel_fraction, "share of sentinel pairs");
   auto* multi = app.add_option("--multi", c.multi_fraction, "exp1: share of multi-parameter pairs");
-  app.add_option("--objects", objects, "objects as NAME[=MESH][:WEIGHT],... (built-ins: sphere, cone, square_prism, toy_rocket, metal_barrel, lattice_tower, stanford_bunny; a mesh: horse=statue.glb)");
+  app.add_option("--objects", objects, "objects as NAME[=MESH][:WEIGHT],... (built-ins: " + stimuli::BuiltinObjectNames() +
+                                     ", stanford_bunny; a mesh: horse=statue.glb)");
   return RunCli(app, argc, argv, [&] {
     stimuli::DesignConfig base;
     if (!config_file.empty()) {

@@ -17,9 +17,6 @@ from mathutils import Matrix, Vector
 GREY = (0.45, 0.45, 0.45)
 LIGHT_GREY = (0.55, 0.55, 0.55)
 
-BUILTIN = ("sphere", "cone", "square_prism", "toy_rocket", "metal_barrel", "lattice_tower")
-
-
 def _material(name, color, metallic=0.0, roughness=0.5):
     mat = bpy.data.materials.get(name)
     if mat is None:
@@ -76,6 +73,7 @@ def _beam(bm, p0, p1, thickness):
 
 
 def build_builtin(name):
+    """The built-in object `name`; the catalogue of names and footprints is stimuli/builtin_objects.h."""
     grey = _material("percal_grey", GREY)
     bm = bmesh.new()
     if name == "sphere":

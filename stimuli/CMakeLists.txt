@@ -11,6 +11,7 @@ add_library(percal_stimuli
   reproject.cc
   horizon_overlay.cc
   # object insertion, designs, stimulus sets
+  builtin_objects.cc
   render_job.cc
   shadow_region.cc
   blender_driver.cc

@@ -36,11 +36,6 @@ nlohmann::json Rows(const Eigen::Matrix4d& m) {
 
 }  // namespace
 
-const std::vector<std::string>& BuiltinObjects() {
-  static const std::vector<std::string> names = {"sphere", "cone", "square_prism", "toy_rocket", "metal_barrel", "lattice_tower"};
-  return names;
-}
-
 std::string StanfordBunnyMesh() {
   const char* env = std::getenv("PERCAL_BUNNY_MESH");
   return env && *env ? env : common::ResourcePath("data/generated/stanford_bunny.obj").string();
@@ -48,13 +43,7 @@ std::string StanfordBunnyMesh() {
 
 double FootprintRadius(const ObjectSpec& object) {
   if (!object.mesh_path.empty()) return 1.0;  // unknown mesh: generous
-  if (object.name == "sphere") return 0.5;
-  if (object.name == "cone") return 0.35;
-  if (object.name == "square_prism") return 0.25;
-  if (object.name == "toy_rocket") return 0.31;
-  if (object.name == "metal_barrel") return 0.36;
-  if (object.name == "lattice_tower") return 0.43;
-  return 1.0;
+  return BuiltinFootprintRadius(object.name).value_or(1.0);
 }
 
 Eigen::Matrix4d WorldFromBlenderCamera(const Camera& cam, double cam_height) {
