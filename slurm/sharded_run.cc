@@ -11,8 +11,6 @@ namespace percal::slurm {
 
 namespace fs = std::filesystem;
 
-int ShardOfPair(int pair_index, int shard_count) { return pair_index % shard_count + 1; }
-
 std::string SlurmResources::Check() const {
   if (cpus_per_task < 1) return "--cpus must be at least 1";
   if (mem_mb < 1) return "--mem must be at least 1 MB";

@@ -5,7 +5,7 @@
 // CONVENTIONS
 // - Shards are numbered K = 1..N (the Slurm array index is K).
 // - Pair i (0-based, in design order) belongs to shard (i mod N) + 1: the shard rule of
-//   `percal render --shard`, see ShardOfPair.
+//   `percal render --shard`, common/shard_of_pair.h.
 // - Folder layout of RUN (RunLayout): plan.json (what each shard owes), job.sbatch,
 //   submissions.jsonl (one line per sbatch call), shards/shard-K.partial (being rendered,
 //   resumable), shards/shard-K (complete: renamed from .partial only after the render
@@ -19,11 +19,12 @@
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"  // WriteFileAtomically, used with the run layout's paths
+#include "common/shard_of_pair.h"
 
 namespace percal::slurm {
 
 // The shard (1..shard_count) that owes pair `pair_index` (0-based, design order).
-int ShardOfPair(int pair_index, int shard_count);
+using common::ShardOfPair;
 
 // Resources each array task asks Slurm for.
 struct SlurmResources {

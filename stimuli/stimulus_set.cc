@@ -16,6 +16,7 @@
 #include "stimuli/align.h"
 #include "common/atomic_file.h"
 #include "common/stimulus_manifest.h"
+#include "common/shard_of_pair.h"
 #include "stimuli/camera_json.h"
 #include "stimuli/composite.h"
 #include "stimuli/contact_sheet.h"
@@ -189,7 +190,7 @@ RenderSetReport RenderStimulusSet(const Design& design, const RenderSetOptions& 
   std::vector<Work> all;
   std::set<std::string> ids;
   for (size_t i = 0; i < design.pairs.size(); ++i) {
-    if (int(i % options.shard_count) != options.shard - 1) continue;
+    if (common::ShardOfPair(static_cast<int>(i), options.shard_count) != options.shard) continue;
     const DesignPair& pair = design.pairs[i];
     if (!ids.insert(pair.id).second) throw std::invalid_argument("design has two pairs with id " + pair.id);
     if (!fs::is_regular_file(pair.panorama.path)) throw std::invalid_argument(pair.id + ": panorama not found: " + pair.panorama.path);

@@ -10,8 +10,8 @@
 // Each record holds the pair's display transform (display_transform.h) and each image's quality
 // figures (stimulus_quality.h); SET/contact_sheet.jpg shows the set (contact_sheet.h).
 //
-// Shards: shard K of N (1-based) takes the design's pairs with index % N == K - 1. Each shard
-// writes a self-contained set; MergeStimulusSets combines them.
+// Shards: shard K of N (1-based) takes the design's pairs that common::ShardOfPair gives to
+// K. Each shard writes a self-contained set; MergeStimulusSets combines them.
 #pragma once
 
 #include <optional>
