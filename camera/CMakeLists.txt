@@ -5,6 +5,6 @@ add_library(percal_camera
   horizon.cc
   reference_convention.cc
   distribution.cc
-  crop_sampler.cc)
+  camera_distribution_sampler.cc)
 target_include_directories(percal_camera PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_camera PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

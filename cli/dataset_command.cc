@@ -19,7 +19,7 @@ int RunDataset(int argc, char** argv) {
   app.add_option("--out", out_dir, "output folder (created if missing)")->required();
   app.add_option("--per-pano", options.per_pano, "crops per panorama")->capture_default_str();
   app.add_option("--seed", options.seed, "random seed")->capture_default_str();
-  app.add_option("--config", config_path, "sampler config JSON (camera/crop_sampler.h keys)");
+  app.add_option("--config", config_path, "sampler config JSON (camera/camera_distribution_sampler.h keys)");
   app.add_option("--height", height, "crop height in px (overrides the config's)");
   auto* meta_opt = app.add_option("--metadata", metadata, "regenerate the crops of these records (a .json file or a folder of them)");
   meta_opt->excludes(app.get_option("--per-pano"))->excludes(app.get_option("--seed"));

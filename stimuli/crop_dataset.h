@@ -1,4 +1,4 @@
-// Crop datasets: N crops per panorama with sampled cameras (camera/crop_sampler.h), and their
+// Crop datasets: N crops per panorama with sampled cameras (camera/camera_distribution_sampler.h), and their
 // regeneration from metadata.
 //
 // Layout of a dataset folder (as the authors publish theirs: one record per crop):
@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "camera/crop_sampler.h"
+#include "camera/camera_distribution_sampler.h"
 #include "camera/reference_convention.h"
 #include "stimuli/panorama_crop.h"
 

@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "camera/camera.h"
-#include "camera/crop_sampler.h"
+#include "camera/camera_distribution_sampler.h"
 #include "stimuli/ground_picks.h"
 
 namespace percal::stimuli {

@@ -3,7 +3,7 @@
 add_library(percal_study_server
   schema.cc
   study_config.cc
-  stimulus_set.cc
+  served_stimulus_set.cc
   assignment_index.cc
   answer_writer_state.cc
   study_store.cc

@@ -39,7 +39,7 @@
 #include "study_server/keep_alive_server.h"
 #include "study_server/rate_limiter.h"
 #include "study_server/response_clock.h"
-#include "study_server/stimulus_set.h"
+#include "study_server/served_stimulus_set.h"
 #include "study_server/study_store.h"
 
 namespace percal::study_server {

@@ -50,7 +50,7 @@
 #include "study_server/answer_writer_state.h"
 #include "study_server/assignment_index.h"
 #include "study_server/sqlite_database.h"
-#include "study_server/stimulus_set.h"
+#include "study_server/served_stimulus_set.h"
 #include "study_server/study_config.h"
 #include "study_server/wal_checkpointer.h"
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <functional>
 
-#include "camera/crop_sampler.h"
+#include "camera/camera_distribution_sampler.h"
 
 namespace percal::camera {
 namespace {

@@ -1,4 +1,4 @@
-// A stimulus set as the study server sees it: SET/manifest.jsonl (docs/formats.md) and the
+// The validated stimulus set the study server serves: SET/manifest.jsonl (docs/formats.md) and the
 // image files it names. Image paths are checked to stay inside SET (no traversal).
 #pragma once
 

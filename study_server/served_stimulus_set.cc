@@ -1,4 +1,4 @@
-#include "study_server/stimulus_set.h"
+#include "study_server/served_stimulus_set.h"
 
 #include <stdexcept>
 

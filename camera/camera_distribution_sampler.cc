@@ -1,4 +1,4 @@
-#include "camera/crop_sampler.h"
+#include "camera/camera_distribution_sampler.h"
 
 #include <cmath>
 #include <stdexcept>
