@@ -21,6 +21,7 @@
 #include <iostream>
 
 #include "stimuli/image_writer.h"
+#include "stimuli/builtin_objects.h"
 #include "stimuli/contact_sheet.h"
 #include "stimuli/design.h"
 #include "stimuli/equirect_sampler.h"
@@ -33,7 +34,12 @@ using namespace percal::stimuli;
 namespace {
 
 const char* const kPanoramas[] = {"city", "courtyard", "forest", "interior", "night", "studio", "sunrise", "sunset"};
-const char* const kObjects[] = {"sphere", "cone", "square_prism", "toy_rocket", "metal_barrel", "lattice_tower", "stanford_bunny"};
+// The built-in objects (stimuli/builtin_objects.h) and the Stanford bunny.
+std::vector<std::string> BenchObjects() {
+  std::vector<std::string> out = BuiltinObjects();
+  out.push_back("stanford_bunny");
+  return out;
+}
 
 std::string LoadAverage() {
   std::ifstream in("/proc/loadavg");
@@ -66,7 +72,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 8; ++i)
     for (int j = 0; j < objects_per_panorama; ++j) {
       const char* pano = kPanoramas[i];
-      const char* object = kObjects[(i + j) % 7];
+      const std::string object = BenchObjects()[(i + j) % BenchObjects().size()];
       std::ofstream((dir / "one.txt").string()) << world << pano << ".exr artificial outdoor\n";
       DesignConfig c;
       c.pairs = 1, c.width = width, c.height = height, c.seed = 1000 + k++, c.sentinel_fraction = 0;
