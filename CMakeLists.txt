@@ -50,6 +50,7 @@ add_subdirectory(storage)
 add_subdirectory(camera)
 add_subdirectory(measure)
 add_subdirectory(analysis)
+add_subdirectory(simulation)
 add_subdirectory(stimuli)
 # Sharded renders on Slurm or by hand (percal slurm): it drives percal render as a child process.
 add_subdirectory(slurm)

@@ -23,8 +23,7 @@ add_library(percal_analysis
   lapse_estimate.cc
   recovery_metrics.cc
   analyze.cc
-  report_writer.cc
-  http_participants.cc)
+  report_writer.cc)
 target_include_directories(percal_analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_analysis PUBLIC percal_measure percal_camera Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE percal_common percal_storage Threads::Threads PkgConfig::HTTPLIB FastFloat::fast_float)
+  PRIVATE percal_common percal_storage Threads::Threads FastFloat::fast_float)

@@ -19,7 +19,7 @@ add_library(percal_cli_commands
   run_command.cc)
 target_include_directories(percal_cli_commands PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_cli_commands PUBLIC percal_camera percal_stimuli percal_slurm percal_measure
-  percal_analysis percal_study_server CLI11::CLI11 PkgConfig::HTTPLIB)
+  percal_analysis percal_simulation percal_study_server CLI11::CLI11 PkgConfig::HTTPLIB)
 
 # percal-image: every command. percal: the same table (main.cc) without the commands that need
 # image I/O, which it hands to percal-image; --as-needed drops OpenImageIO and its ~260

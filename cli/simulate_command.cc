@@ -1,10 +1,10 @@
 // percal simulate: simulated observers following a known measure surface plus a lapse rate.
 // Offline: written as an answers export (CSV or a study-like SQLite file). With --url: they
-// play a running `percal serve` through its HTTP API (analysis/http_participants.h).
+// play a running `percal serve` through its HTTP API (simulation/http_participants.h).
 #include <iostream>
 
 #include "analysis/design_stimuli.h"
-#include "analysis/http_participants.h"
+#include "simulation/http_participants.h"
 #include "measure/measure_model.h"
 #include "analysis/simulated_observers.h"
 #include "cli/commands.h"

@@ -1,5 +1,5 @@
 // Closed loop through the real HTTP server: `percal serve` runs as a process on a free
-// port; simulated participants (analysis/http_participants.h) answer through its API; the
+// port; simulated participants (simulation/http_participants.h) answer through its API; the
 // analysis reads the server's answers_export view. Kept CI-sized (a few thousand answers):
 // it asserts that every posted choice arrives unchanged and that the fitted surface is
 // close to the truth at this size. The full-scale recovery assertion (10,000 stimuli x 11
@@ -14,7 +14,7 @@
 #include <sys/wait.h>
 
 #include "analysis/analyze.h"
-#include "analysis/http_participants.h"
+#include "simulation/http_participants.h"
 #include "analysis/load_responses.h"
 #include "analysis/parameter_axes.h"
 #include "analysis/simulated_observers.h"

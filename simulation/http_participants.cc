@@ -1,4 +1,4 @@
-#include "analysis/http_participants.h"
+#include "simulation/http_participants.h"
 
 #include <httplib.h>
 
