@@ -35,7 +35,8 @@ int RunDesign(int argc, char** argv) {
                "spread single-parameter pairs evenly over the possible (value bin, error bin) cells of each parameter's 7x7 grid "
                "(exp1: pitch, roll, hfov; exp2: xi), drawn uniformly in each cell; config keys \"stratify\", \"strata\" "
                "(docs/formats.md)");
-  app.add_option("--objects", objects, "objects as NAME[=MESH][:WEIGHT],... (built-ins: sphere, cone, square_prism, toy_rocket, metal_barrel, lattice_tower, stanford_bunny; a mesh: horse=statue.glb)");
+  app.add_option("--objects", objects, "objects as NAME[=MESH][:WEIGHT],... (built-ins: " + stimuli::BuiltinObjectNames() +
+                                     ", stanford_bunny; a mesh: horse=statue.glb)");
   return RunCli(app, argc, argv, [&] {
     stimuli::DesignConfig base;
     if (!config_file.empty()) {

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "common/atomic_file.h"
+#include "common/shard_of_pair.h"
 #include "stimuli/contact_sheet.h"
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/progress_bar.h"
@@ -88,7 +89,7 @@ std::vector<Work> ShardWork(const Design& design, const RenderSetOptions& option
   std::vector<Work> all;
   std::set<std::string> ids;
   for (size_t i = 0; i < design.pairs.size(); ++i) {
-    if (int(i % options.shard_count) != options.shard - 1) continue;
+    if (common::ShardOfPair(static_cast<int>(i), options.shard_count) != options.shard) continue;
     const DesignPair& pair = design.pairs[i];
     if (!ids.insert(pair.id).second) throw std::invalid_argument("design has two pairs with id " + pair.id);
     if (!fs::is_regular_file(pair.panorama.path)) throw std::invalid_argument(pair.id + ": panorama not found: " + pair.panorama.path);
