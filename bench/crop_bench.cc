@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "camera/crop_sampler.h"
+#include "camera/camera_distribution_sampler.h"
 #include "camera/field_of_view.h"
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/fast_math.h"  // PERCAL_MULTIVERSION
