@@ -73,8 +73,8 @@ TEST(Design, DefaultModeDrawsWhatItDrewBeforeStratification) {
   // The default mode's designs, pinned (same seeds): old design files must stay reproducible,
   // byte for byte. First pinned against the code from before the stratified mode; re-pinned
   // with folders stripped from the hash when the first pin turned out to depend on the
-  // checkout's location (it held absolute panorama and mesh paths), at a commit whose
-  // default mode draws as before apart from the bunny's footprint (its mesh's, since then).
+  // checkout's location (it held absolute panorama and mesh paths); the re-pin is of the
+  // merged code, in which the bunny's footprint also became its mesh's (render_job.cc).
   const auto dir = testing::TempDir("design_golden");
   DesignConfig c = Config("exp1", 40, dir);
   const std::uint64_t exp1 = PairsHash(MakeDesign(c));
