@@ -20,6 +20,7 @@ add_library(percal_stimuli
   lens_warp.cc
   align.cc
   composite.cc
+  image_statistics.cc
   display_transform.cc
   stimulus_quality.cc
   set_quality.cc

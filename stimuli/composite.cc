@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "stimuli/image_statistics.h"
 #include "stimuli/render_layers.h"
 
 namespace percal::stimuli {
@@ -22,8 +23,6 @@ void ForEachPixel(const OIIO::ImageBuf& image, Fn fn) {
       fn(x, y, p);
     }
 }
-
-double Luminance(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
 
 }  // namespace
 
@@ -46,11 +45,7 @@ OIIO::ImageBuf CompositeLinear(const OIIO::ImageBuf& layers, const OIIO::ImageBu
 }
 
 double ExposureForBackground(const OIIO::ImageBuf& background) {
-  const auto& s = background.spec();
-  double sum_log = 0;
-  ForEachPixel(background, [&](int, int, const float* p) { sum_log += std::log(1e-4 + std::max(0.0, Luminance(p))); });
-  const double log_average = std::exp(sum_log / (double(s.width) * s.height));
-  return 0.18 / std::max(1e-4, log_average);
+  return 0.18 / std::max(1e-4, LogAverageLuminance(background));
 }
 
 OIIO::ImageBuf ToneMapEncode(const OIIO::ImageBuf& linear, double exposure) {

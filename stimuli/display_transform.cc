@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "stimuli/composite.h"
+#include "stimuli/image_statistics.h"
 #include "stimuli/render_layers.h"
 
 namespace percal::stimuli {
@@ -76,15 +77,6 @@ const std::vector<float>& FilmicTable(ToneCurve curve) {
   return curve == ToneCurve::kFilmic ? with_look : base;
 }
 
-double Luminance(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
-
-double Percentile(std::vector<float> v, double q) {
-  if (v.empty()) return 0;
-  const size_t k = std::min(v.size() - 1, size_t(q * (v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
-}
-
 // Brightest channel of each pixel, split by the layers' alpha (object >= 0.5), and the object's
 // luminance.
 void CollectBrightest(const OIIO::ImageBuf& composite, const OIIO::ImageBuf* layers, std::vector<float>& object,
@@ -99,18 +91,6 @@ void CollectBrightest(const OIIO::ImageBuf& composite, const OIIO::ImageBuf* lay
       (on_object ? object : background).push_back(m);
       if (on_object) object_luma.push_back(float(Luminance(p)));
     }
-}
-
-double LogAverageLuminance(const OIIO::ImageBuf& image) {
-  const auto& s = image.spec();
-  double sum = 0;
-  for (int y = 0; y < s.height; ++y)
-    for (int x = 0; x < s.width; ++x) {
-      float p[3];
-      image.getpixel(x, y, p, 3);
-      sum += std::log(1e-4 + std::max(0.0, Luminance(p)));
-    }
-  return std::exp(sum / std::max(1.0, double(s.width) * s.height));
 }
 
 }  // namespace
@@ -191,7 +171,7 @@ DisplayTransform ChooseDisplayTransform(ToneCurve curve, const ExposureRule& rul
       t.rule = "fixed", t.exposure = std::exp2(rule.ev);
       return t;
     case ExposureRule::Kind::kBackground:
-      t.rule = "background", t.exposure = 0.18 / std::max(1e-4, LogAverageLuminance(background));
+      t.rule = "background", t.exposure = ExposureForBackground(background);
       return t;
     case ExposureRule::Kind::kAuto:
       break;

@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "camera/camera.h"
+#include "stimuli/image_statistics.h"
 
 namespace percal::stimuli {
 
@@ -50,7 +51,7 @@ GroundIrradiance GroundIrradianceOfImage(const EquirectImage& pano) {
     for (int x = 0; x < w; ++x) {
       const int i = std::clamp(int((x + 0.5) / w * kLonBins), 0, kLonBins - 1);
       const float* p = px + (size_t(y) * w + x) * c;
-      const double lum = c >= 3 ? 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2] : p[0];
+      const double lum = c >= 3 ? Luminance(p) : p[0];
       sum[j * kLonBins + i] += std::max(0.0, lum), ++count[j * kLonBins + i];
     }
   }

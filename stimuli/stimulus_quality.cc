@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "stimuli/composite.h"
+#include "stimuli/image_statistics.h"
 #include "stimuli/render_layers.h"
 
 namespace percal::stimuli {
@@ -18,13 +19,6 @@ std::string Percent(double share) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.1f %%", 100 * share);
   return buf;
-}
-
-double Percentile(std::vector<float> v, double q) {
-  if (v.empty()) return 0;
-  const size_t k = std::min(v.size() - 1, size_t(q * (v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
 }
 
 }  // namespace
@@ -54,9 +48,9 @@ ShadowProbe MakeShadowProbe(const DisplayTransform& transform, const OIIO::Image
     for (int x = 0; x < s.width; ++x) {
       float l[kLayerChannels], b[3];
       layers.getpixel(x, y, l, kLayerChannels);
-      if (l[kAlpha] >= 0.5f || 0.2126 * l[kShadow] + 0.7152 * l[kShadow + 1] + 0.0722 * l[kShadow + 2] > 0.9) continue;
+      if (l[kAlpha] >= 0.5f || Luminance(l + kShadow) > 0.9) continue;
       background.getpixel(x, y, b, 3);
-      under.push_back(float(0.2126 * b[0] + 0.7152 * b[1] + 0.0722 * b[2]));
+      under.push_back(float(Luminance(b)));
     }
   return {transform, Percentile(under, 0.5)};
 }
@@ -74,7 +68,7 @@ QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBu
       layers.getpixel(x, y, l, kLayerChannels);
       encoded.getpixel(x, y, p, 3);
       const size_t i = size_t(y) * w + x;
-      const double shadow = 0.2126 * l[kShadow] + 0.7152 * l[kShadow + 1] + 0.0722 * l[kShadow + 2];
+      const double shadow = Luminance(l + kShadow);
       zone[i] = l[kAlpha] >= 0.5f ? kObjectZone : shadow <= 0.9 ? kShadowZone : kBackgroundZone;
       for (int c = 0; c < 3; ++c) level[3 * i + c] = int(std::lround(255.0f * std::clamp(p[c], 0.0f, 1.0f)));
       // The noise pass reads shadow pixels from `noise_level`: the shadow alone on plain ground.
@@ -92,7 +86,7 @@ QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBu
     const bool clipped = std::max({v[0], v[1], v[2]}) >= kClipLevel;
     if (zone[i] == kObjectZone) {
       ++q.object_pixels, object_clipped += clipped;
-      luma.push_back(float((0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2]) / 255.0));
+      luma.push_back(float(Luminance(v) / 255.0));
     } else {
       ++background, background_clipped += clipped;
     }
