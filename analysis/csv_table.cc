@@ -1,10 +1,10 @@
 #include "analysis/csv_table.h"
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -21,24 +21,35 @@ namespace percal::analysis {
 
 namespace {
 
-constexpr size_t kPrefetchAhead = 2048;  // bytes: a few records (an export row is about 300)
+// What the fast split found at a record.
+enum class Split {
+  kDone,    // the record is in the fields, `next` is past it
+  kQuoted,  // a quote or a lone CR: the general path must read it
+  kShort,   // the buffer ends inside the record and the file has more
+};
 
 // Splits the record at `p` into `out` when it has no quote and ends with LF, CRLF or the end of
 // the file (the common case), in one pass that finds the commas and the record's end together:
-// SSE2 compares 16 bytes at a time, the tail goes byte by byte. Returns the first byte after
-// the record, or null when it met a quote or a lone CR (the general path then redoes it).
-const char* SplitUnquoted(const char* p, const char* end, std::vector<std::string_view>& out) {
+// SSE2 compares 16 bytes at a time, the tail goes byte by byte. `end` is the end of the bytes
+// read so far, `at_eof` whether the file ends there.
+Split SplitUnquoted(const char* p, const char* end, bool at_eof, std::vector<std::string_view>& out, const char** next) {
   const char* field = p;
   // `stop` is the first LF, CR or quote at or after the last field's start, or `end`.
-  auto finish = [&](const char* stop) -> const char* {
+  auto finish = [&](const char* stop) {
     if (stop == end) {
+      if (!at_eof) return Split::kShort;
       out.emplace_back(field, static_cast<size_t>(stop - field));
-      return end;
+      *next = end;
+      return Split::kDone;
     }
-    if (*stop == '"') return nullptr;
-    if (*stop == '\r' && (stop + 1 == end || stop[1] != '\n')) return nullptr;
+    if (*stop == '"') return Split::kQuoted;
+    if (*stop == '\r') {
+      if (stop + 1 == end) return at_eof ? Split::kQuoted : Split::kShort;
+      if (stop[1] != '\n') return Split::kQuoted;
+    }
     out.emplace_back(field, static_cast<size_t>(stop - field));
-    return stop + (*stop == '\r' ? 2 : 1);
+    *next = stop + (*stop == '\r' ? 2 : 1);
+    return Split::kDone;
   };
 #if defined(__SSE2__)
   const __m128i comma = _mm_set1_epi8(','), lf = _mm_set1_epi8('\n'), cr = _mm_set1_epi8('\r'), quote = _mm_set1_epi8('"');
@@ -78,49 +89,24 @@ bool ParseDouble(std::string_view text, double* value) {
   return result.ec == std::errc() && result.ptr == end;
 }
 
-CsvReader::CsvReader(const std::string& path) : path_(path) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) throw InputError(path + ": cannot open the CSV file (" + std::strerror(errno) + ")");
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    throw InputError(path + ": not a regular file");
-  }
-  size_ = static_cast<size_t>(st.st_size);
-  if (size_ > 0) {
-    // MAP_POPULATE: the whole file is read anyway; mapping it in one go saves a page fault per 4 KB.
-    void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
-    if (p == MAP_FAILED) {
-      ::close(fd);
-      throw InputError(path + ": cannot map the CSV file (" + std::strerror(errno) + ")");
-    }
-    ::madvise(p, size_, MADV_SEQUENTIAL);
-    data_ = static_cast<const char*>(p);
-  }
-  ::close(fd);
-  // No destructor runs when the constructor throws: release the mapping here.
-  auto unmap = [this] {
-    if (data_) ::munmap(const_cast<char*>(data_), size_);
-    data_ = nullptr;
-  };
-  bool has_header = false;
+CsvReader::CsvReader(const std::string& path, size_t buffer_bytes) : path_(path), buffer_(std::max<size_t>(buffer_bytes, 1)) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw InputError(path + ": cannot open the CSV file (" + std::strerror(errno) + ")");
+  // No destructor runs when the constructor throws: close the file here.
   try {
-    has_header = SplitRecord();
+    struct stat st {};
+    if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) throw InputError(path + ": not a regular file");
+    file_bytes_ = static_cast<size_t>(st.st_size);
+    ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);  // a larger read-ahead when the file is not cached
+    if (!SplitRecord()) throw InputError(path + ": empty file (no header row)");
   } catch (...) {
-    unmap();
+    ::close(fd_);
     throw;
-  }
-  if (!has_header) {
-    unmap();
-    throw InputError(path + ": empty file (no header row)");
   }
   header_.assign(fields_.begin(), fields_.end());
 }
 
-CsvReader::~CsvReader() {
-  if (data_) ::munmap(const_cast<char*>(data_), size_);
-  data_ = nullptr;
-}
+CsvReader::~CsvReader() { ::close(fd_); }
 
 int CsvReader::Column(std::string_view name) const {
   for (size_t i = 0; i < header_.size(); ++i)
@@ -150,62 +136,113 @@ double CsvReader::Number(int column) const {
   return x;
 }
 
-bool CsvReader::SplitRecord() {
-  fields_.clear();
-  if (pos_ >= size_) return false;
-  if (const char* next = SplitUnquoted(data_ + pos_, data_ + size_, fields_)) {
-    // The mapped file comes from memory, not the caches, and the hardware prefetcher stops at
-    // page boundaries: ask for the bytes kPrefetchAhead beyond this record (as many as it had).
-    for (size_t at = pos_ + kPrefetchAhead; at < static_cast<size_t>(next - data_) + kPrefetchAhead && at < size_; at += 64)
-      __builtin_prefetch(data_ + at);
-    pos_ = static_cast<size_t>(next - data_);
-    return true;
+std::string_view CsvReader::PeekNextField(int column) const {
+  const char* p = buffer_.data() + pos_;
+  const char* const end = buffer_.data() + filled_;
+  for (int commas = 0; commas < column; ++p) {
+    if (p == end || *p == '"' || *p == '\n' || *p == '\r') return {};
+    if (*p == ',') ++commas;
   }
-  fields_.clear();
-  SplitQuotedRecord();
-  return true;
+  const char* field_end = p;
+  while (field_end < end && *field_end != ',' && *field_end != '\n' && *field_end != '\r' && *field_end != '"') ++field_end;
+  if (field_end == end || *field_end == '"') return {};
+  return {p, static_cast<size_t>(field_end - p)};
 }
 
-void CsvReader::SplitQuotedRecord() {
-  size_t used_scratch = 0;
+void CsvReader::Refill() {
+  const size_t keep = filled_ - pos_;
+  if (keep == buffer_.size()) buffer_.resize(2 * buffer_.size());  // one record fills the whole buffer
+  else if (pos_ > 0) std::memmove(buffer_.data(), buffer_.data() + pos_, keep);
+  buffer_offset_ += pos_;
+  pos_ = 0;
+  filled_ = keep;
+  while (filled_ < buffer_.size()) {
+    const ssize_t n = ::read(fd_, buffer_.data() + filled_, buffer_.size() - filled_);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw InputError(path_ + ": cannot read the CSV file (" + std::strerror(errno) + ")");
+    if (n == 0) {
+      at_eof_ = true;
+      return;
+    }
+    filled_ += static_cast<size_t>(n);
+  }
+}
+
+bool CsvReader::SplitRecord() {
   while (true) {
-    if (pos_ < size_ && data_[pos_] == '"') {
+    fields_.clear();
+    if (pos_ == filled_) {
+      if (at_eof_) return false;
+      Refill();
+      continue;
+    }
+    const char* next = nullptr;
+    const Split split = SplitUnquoted(buffer_.data() + pos_, buffer_.data() + filled_, at_eof_, fields_, &next);
+    if (split == Split::kDone) {
+      pos_ = static_cast<size_t>(next - buffer_.data());
+      return true;
+    }
+    if (split == Split::kQuoted) {
+      fields_.clear();
+      if (SplitQuotedRecord()) return true;
+    }
+    Refill();  // the record goes on past the buffer: read more, split it again
+  }
+}
+
+bool CsvReader::SplitQuotedRecord() {
+  const char* data = buffer_.data();
+  const size_t size = filled_;
+  size_t at = pos_, used_scratch = 0;
+  // Whether the record may go on past `size`: then the caller refills and this starts again.
+  auto more = [&] { return at >= size && !at_eof_; };
+  while (true) {
+    if (more()) return false;
+    if (at < size && data[at] == '"') {
       if (used_scratch == scratch_.size()) scratch_.emplace_back();
       std::string& out = scratch_[used_scratch++];
       out.clear();
-      ++pos_;
+      ++at;
       while (true) {
-        if (pos_ >= size_) throw InputError(path_ + ": row " + std::to_string(row_) + ": unterminated quoted field");
-        const char c = data_[pos_];
+        if (more()) return false;
+        if (at >= size) throw InputError(path_ + ": row " + std::to_string(row_) + ": unterminated quoted field");
+        const char c = data[at];
         if (c == '"') {
-          if (pos_ + 1 < size_ && data_[pos_ + 1] == '"') {
+          if (at + 1 < size && data[at + 1] == '"') {
             out += '"';
-            pos_ += 2;
+            at += 2;
             continue;
           }
-          ++pos_;
+          ++at;
           break;
         }
         out += c;
-        ++pos_;
+        ++at;
       }
       fields_.emplace_back(out);
-      if (pos_ < size_ && data_[pos_] != ',' && data_[pos_] != '\n' && data_[pos_] != '\r')
+      if (more()) return false;
+      if (at < size && data[at] != ',' && data[at] != '\n' && data[at] != '\r')
         throw InputError(path_ + ": row " + std::to_string(row_) + ": text after a closing quote");
     } else {
-      const size_t start = pos_;
-      while (pos_ < size_ && data_[pos_] != ',' && data_[pos_] != '\n' && data_[pos_] != '\r') ++pos_;
-      fields_.emplace_back(data_ + start, pos_ - start);
+      const size_t start = at;
+      while (at < size && data[at] != ',' && data[at] != '\n' && data[at] != '\r') ++at;
+      if (more()) return false;
+      fields_.emplace_back(data + start, at - start);
     }
-    if (pos_ >= size_) return;
-    if (data_[pos_] == ',') {
-      ++pos_;
+    if (at >= size) break;  // the end of the file ends the record
+    if (data[at] == ',') {
+      ++at;
       continue;
     }
-    if (data_[pos_] == '\r') ++pos_;
-    if (pos_ < size_ && data_[pos_] == '\n') ++pos_;
-    return;
+    if (data[at] == '\r') {
+      if (at + 1 == size && !at_eof_) return false;  // CRLF or a lone CR: the next byte decides
+      ++at;
+    }
+    if (at < size && data[at] == '\n') ++at;
+    break;
   }
+  pos_ = at;
+  return true;
 }
 
 }  // namespace percal::analysis

@@ -18,6 +18,8 @@
 #include <string_view>
 #include <vector>
 
+#include "analysis/huge_pages.h"
+
 namespace percal::analysis {
 
 class IdIndex {
@@ -73,7 +75,9 @@ class IdIndex {
   void Grow() {
     std::vector<Slot> old;
     old.swap(slots_);
-    slots_.assign(old.empty() ? 1024 : 2 * old.size(), Slot{});
+    const size_t n = old.empty() ? 1024 : 2 * old.size();
+    ReserveOnHugePages(slots_, n);  // before assign() first writes it (huge_pages.h)
+    slots_.assign(n, Slot{});
     mask_ = slots_.size() - 1;
     for (const Slot& slot : old) {
       if (slot.index < 0) continue;

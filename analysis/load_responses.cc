@@ -58,8 +58,11 @@ ResponseTable LoadResponsesFromCsv(const std::string& path) {
   // Rows are of similar length: the first one sizes the answer table (10 % spare).
   const size_t first = std::max<size_t>(1, csv.offset() - header_end);
   builder.Reserve((csv.file_bytes() - header_end) / first * 11 / 10 + 16);
-  do builder.AddRow(csv.fields(), csv.row());
-  while (csv.Next());
+  const int stimulus_column = builder.stimulus_column();
+  do {
+    builder.PrefetchStimulus(csv.PeekNextField(stimulus_column));
+    builder.AddRow(csv.fields(), csv.row());
+  } while (csv.Next());
   return builder.Finish();
 }
 

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "analysis/csv_table.h"  // ParseDouble
+#include "analysis/huge_pages.h"
 #include "analysis/load_responses.h"
 
 namespace percal::analysis {
@@ -122,6 +123,8 @@ ResponseTableBuilder::ResponseTableBuilder(const std::vector<std::string>& heade
   if (!table_.server_flags) table_.attention_source = "none yet (the source has no server flags)";
 }
 
+int ResponseTableBuilder::stimulus_column() const { return col_[kStimulus]; }
+
 void ResponseTableBuilder::Fail(size_t row, const char* column, std::string_view value, const char* why) const {
   throw InputError(source_ + ": row " + std::to_string(row) + ", column " + column + ": " + why + " (got '" +
                    std::string(value.substr(0, 40)) + "')");
@@ -212,12 +215,12 @@ void ResponseTableBuilder::AddRow(const std::vector<std::string_view>& f, size_t
     s.mean_brightness = Number(f, kBrightness, row, true);
     s.insertion_x = Number(f, kInsertionX, row, true);
     s.image_width = kNaN;
-    table_.stimuli.push_back(std::move(s));
+    PushBackOnHugePages(table_.stimuli, std::move(s));
   }
-  table_.answers.push_back(a);
+  PushBackOnHugePages(table_.answers, a);
 }
 
-void ResponseTableBuilder::Reserve(size_t answers) { table_.answers.reserve(answers); }
+void ResponseTableBuilder::Reserve(size_t answers) { ReserveOnHugePages(table_.answers, answers); }
 
 ResponseTable ResponseTableBuilder::Finish() { return std::move(table_); }
 

@@ -23,6 +23,11 @@ class ResponseTableBuilder {
   // answer vector's regrowth and its page faults.
   void Reserve(size_t answers);
 
+  // Starts the memory access of the stimulus index for `stimulus_id`, a row or so before its
+  // AddRow (the index is larger than the caches; a miss cost about a third of the CSV load).
+  void PrefetchStimulus(std::string_view stimulus_id) const { stimulus_index_.Prefetch(IdIndex::Hash(stimulus_id)); }
+  int stimulus_column() const;  // position of stimulus_id in the header
+
   size_t column_count() const { return column_count_; }
   ResponseTable Finish();
 

@@ -21,10 +21,11 @@ fs::path Write(const std::string& dir, const std::string& text) {
   return path;
 }
 
-std::vector<std::vector<std::string>> ReadAll(const fs::path& path) {
-  CsvReader csv(path.string());
+std::vector<std::vector<std::string>> ReadAll(const fs::path& path, size_t buffer_bytes = CsvReader::kDefaultBufferBytes) {
+  CsvReader csv(path.string(), buffer_bytes);
   std::vector<std::vector<std::string>> rows{csv.header()};
   while (csv.Next()) rows.emplace_back(csv.fields().begin(), csv.fields().end());
+  EXPECT_EQ(csv.offset(), csv.file_bytes()) << "buffer " << buffer_bytes;
   return rows;
 }
 
@@ -70,6 +71,52 @@ TEST(CsvReader, QuotesCrLfBlankLinesAndNoFinalNewline) {
   EXPECT_EQ(rows[3], (std::vector<std::string>{"a field longer than sixteen bytes", "b", "the last one without a newline"}));
 }
 
+// The file is read in blocks: with every buffer size from 1 byte up, some record, quoted
+// field, doubled quote, CRLF or lone CR lies across the end of the bytes read so far, and
+// records longer than the buffer grow it. Each size must read what the default one reads.
+TEST(CsvReader, RecordsAcrossBufferRefills) {
+  const std::string text =
+      "a,b,c\r\n"
+      "\"x, y\",\"say \"\"hi\"\"\",\"two\nlines\"\r\n"
+      "\r\n"
+      "\n"
+      ",,\n"
+      "lone,cr,ends it\r"
+      "1,2,\"\"\n"
+      "a field longer than sixteen bytes,b,the last one without a newline";
+  const fs::path path = Write("refills", text);
+  const auto expected = ReadAll(path);
+  ASSERT_EQ(expected.size(), 6u);
+  EXPECT_EQ(expected[3], (std::vector<std::string>{"lone", "cr", "ends it"}));
+  EXPECT_EQ(expected[4], (std::vector<std::string>{"1", "2", ""}));
+  for (size_t bytes = 1; bytes <= text.size() + 1; ++bytes) EXPECT_EQ(ReadAll(path, bytes), expected) << "buffer " << bytes;
+  // Errors name the same row whatever the buffer.
+  // (A CRLF read as CR, then LF, would count a blank line and shift the row number.)
+  const fs::path quote = Write("refills_quote", "a,b\r\n\"1\",2\r\n3,\"4\r\n");
+  const fs::path count = Write("refills_count", "a,b\r\n\"1\",2\r\n3,4\r\n5,6,7\r\n");
+  for (size_t bytes = 1; bytes <= 24; ++bytes) {
+    EXPECT_NE(ErrorOf([&] { ReadAll(quote, bytes); }).find("row 2: unterminated quoted field"), std::string::npos) << bytes;
+    EXPECT_NE(ErrorOf([&] { ReadAll(count, bytes); }).find("row 3 has 3 fields"), std::string::npos) << bytes;
+  }
+}
+
+TEST(CsvReader, PeekNextFieldGuessesOrGivesUp) {
+  CsvReader csv(Write("peek", "id,name\n1,a\n2,bb\n\"3\",c\n4,d").string());
+  ASSERT_TRUE(csv.Next());
+  EXPECT_EQ(csv.PeekNextField(0), "2");
+  EXPECT_EQ(csv.PeekNextField(1), "bb");
+  ASSERT_TRUE(csv.Next());
+  EXPECT_EQ(csv.PeekNextField(0), "");  // a quote: no guess
+  ASSERT_TRUE(csv.Next());
+  EXPECT_EQ(csv.Field(0), "3");
+  EXPECT_EQ(csv.PeekNextField(0), "4");
+  EXPECT_EQ(csv.PeekNextField(1), "");  // runs to the end of the bytes read
+  EXPECT_EQ(csv.PeekNextField(5), "");  // no such field
+  ASSERT_TRUE(csv.Next());
+  EXPECT_EQ(csv.PeekNextField(0), "");
+  EXPECT_FALSE(csv.Next());
+}
+
 // Random tables with commas, quotes, line breaks and long fields, written by an independent
 // RFC 4180 writer, read back field for field.
 TEST(CsvReader, RoundTripsRandomTables) {
@@ -105,7 +152,9 @@ TEST(CsvReader, RoundTripsRandomTables) {
       }
       text += trial % 2 ? "\r\n" : "\n";
     }
-    EXPECT_EQ(ReadAll(Write("random", text)), table) << "trial " << trial;
+    const fs::path path = Write("random", text);
+    EXPECT_EQ(ReadAll(path), table) << "trial " << trial;
+    for (const size_t bytes : {7, 64, 1000}) EXPECT_EQ(ReadAll(path, bytes), table) << "trial " << trial << ", buffer " << bytes;
   }
 }
 

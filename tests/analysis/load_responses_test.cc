@@ -44,6 +44,20 @@ TEST(LoadResponses, CsvRoundTrip) {
   ExpectSameAnswers(t, LoadResponsesFromCsv(path));
 }
 
+// Megabytes of answers: records across many refills of the reader's 256 KB buffer, and a first
+// row ten times longer than the others, so that the answer table outgrows the reserve that
+// the first row's length sizes.
+TEST(LoadResponses, CsvAcrossBuffersAndBeyondTheReserve) {
+  ResponseTable t = SmallStudy(2000, 5, 20, 3);
+  t.stimuli[t.answers[0].stimulus].object = std::string(3000, 'o');
+  const fs::path path = TempDir("csv_large") / "export.csv";
+  WriteAnswersCsv(t, path);
+  ASSERT_GT(fs::file_size(path), 12u * 256 * 1024);
+  const ResponseTable back = LoadResponsesFromCsv(path);
+  ExpectSameAnswers(t, back);
+  EXPECT_EQ(back.stimuli[back.answers[0].stimulus].object, std::string(3000, 'o'));
+}
+
 TEST(LoadResponses, DatabaseRoundTripAndSimulatedFlag) {
   const ResponseTable t = Small();
   const fs::path path = TempDir("db") / "study.sqlite";
