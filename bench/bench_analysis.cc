@@ -1,9 +1,12 @@
 // bench_analysis: 1,000,000 simulated answers analysed end to end (load the export CSV,
 // filter, per-stimulus shares, curves, 7x7 maps, the fit, 200 bootstrap resamples, group
 // tests, combination check); target under 5 s. Baselines in the same run:
+//   read the file    the file read in the loader's 256 KB blocks, nothing parsed: the kernel's
+//                    copy out of the page cache, the floor under any loader on this machine
 //   reference parse  the same file read the textbook way (std::getline, split at commas,
 //                    std::strtod on the numeric fields): the yardstick for the CSV load, which
 //                    tells a slow machine from a slow change
+// The CSV load table also counts minor page faults (a 4 KB fault is expensive on a VM).
 //   exact refit      the bootstrap refitting the exact per-stimulus likelihood on one thread
 //                    (no pooled sufficient statistics), timed on a few resamples and
 //                    extrapolated to 200
@@ -16,7 +19,9 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <sys/resource.h>
 #include <thread>
+#include <vector>
 
 #include "analysis/analyze.h"
 #include "analysis/load_responses.h"
@@ -32,6 +37,12 @@ static double CpuSeconds() {
   timespec ts;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+static std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  return text;
 }
 static double LoadAverage() {
   double load = 0;
@@ -69,35 +80,68 @@ static ReferenceParse ParseReference(const std::string& path) {
   return r;
 }
 
-// Best of `runs` of the yardstick and of the loader (CPU seconds), printed as the CSV load table.
-static void PrintLoadTable(const std::string& csv, int runs) {
-  double yard = 1e30, load = 1e30, yard_wall = 0, load_wall = 0;
-  long yard_rows = 0;
+// The second yardstick: the file read in the loader's 256 KB blocks, nothing parsed: what the
+// kernel's copy out of the page cache costs on this machine, the floor under any loader.
+static long ReadFileOnly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> block(256 * 1024);
+  long sum = 0;
+  while (in.read(block.data(), static_cast<std::streamsize>(block.size())) || in.gcount() > 0) sum += block[in.gcount() - 1];
+  return sum;
+}
+
+// Wall seconds, CPU seconds and minor page faults of one call.
+struct Timed {
+  double wall = 0, cpu = 0;
+  long faults = 0;
+};
+static long MinorFaults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
+template <class F>
+static Timed Time(F&& f) {
+  const auto w0 = Clock::now();
+  const double c0 = CpuSeconds();
+  const long f0 = MinorFaults();
+  f();
+  return {Seconds(w0, Clock::now()), CpuSeconds() - c0, MinorFaults() - f0};
+}
+static void KeepBest(Timed& best, const Timed& t) {
+  if (best.cpu == 0 || t.cpu < best.cpu) best = t;
+}
+
+static void PrintLoadTable(const Timed& read, const Timed& yard, long yard_rows, const Timed& load, size_t rows) {
+  std::printf("\n%-52s %9s %9s %12s %9s %8s\n", "CSV load", "wall s", "CPU s", "M rows/CPU-s", "vs parse", "faults");
+  std::printf("%-52s %9.3f %9.3f %12s %9s %8ld\n", "yardstick: read the file (256 KB blocks, no parse)", read.wall, read.cpu, "-",
+              "-", read.faults);
+  std::printf("%-52s %9.3f %9.3f %12.2f %9s %8ld\n", "yardstick: reference parse (getline + strtod)", yard.wall, yard.cpu,
+              yard_rows / 1e6 / yard.cpu, "1.0", yard.faults);
+  std::printf("%-52s %9.3f %9.3f %12.2f %9.1f %8ld\n", "percal: LoadResponsesFromCsv", load.wall, load.cpu, rows / 1e6 / load.cpu,
+              yard.cpu / load.cpu, load.faults);
+  if (yard_rows != static_cast<long>(rows))
+    std::printf("WARNING: the reference parse read %ld rows, the loader %zu\n", yard_rows, rows);
+}
+
+// Best of `runs` of each (CPU seconds), alternating, printed as the CSV load table.
+static void PrintBestLoadTable(const std::string& csv, int runs) {
+  Timed read, yard, load;
+  long yard_rows = 0, sum = 0;
   size_t rows = 0;
   double checksum = 0;
   for (int r = 0; r < runs; ++r) {
-    const auto w0 = Clock::now();
-    const double c0 = CpuSeconds();
-    const ReferenceParse reference = ParseReference(csv);
-    const double c1 = CpuSeconds();
-    const auto w1 = Clock::now();
-    const ResponseTable table = LoadResponsesFromCsv(csv);
-    const double c2 = CpuSeconds();
-    const auto w2 = Clock::now();
-    if (c1 - c0 < yard) yard = c1 - c0, yard_wall = Seconds(w0, w1);
-    if (c2 - c1 < load) load = c2 - c1, load_wall = Seconds(w1, w2);
-    yard_rows = reference.rows, rows = table.answers.size(), checksum += reference.checksum;
+    KeepBest(read, Time([&] { sum += ReadFileOnly(csv); }));
+    KeepBest(yard, Time([&] {
+      const ReferenceParse reference = ParseReference(csv);
+      yard_rows = reference.rows, checksum += reference.checksum;
+    }));
+    KeepBest(load, Time([&] { rows = LoadResponsesFromCsv(csv).answers.size(); }));
   }
-  std::printf("\nload average %.1f on %u hardware threads; best of %d runs\n", LoadAverage(),
+  std::printf("\n%s, load average %.1f on %u hardware threads; best of %d runs\n", UtcNow().c_str(), LoadAverage(),
               std::thread::hardware_concurrency(), runs);
-  std::printf("\n%-52s %10s %10s %12s %10s\n", "CSV load", "wall s", "CPU s", "M rows/CPU-s", "speed-up");
-  std::printf("%-52s %10.3f %10.3f %12.2f %10s\n", "yardstick: reference parse (getline + strtod)", yard_wall, yard,
-              yard_rows / 1e6 / yard, "1.0");
-  std::printf("%-52s %10.3f %10.3f %12.2f %10.1f\n", "percal: LoadResponsesFromCsv", load_wall, load, rows / 1e6 / load,
-              yard / load);
-  if (yard_rows != static_cast<long>(rows))
-    std::printf("WARNING: the reference parse read %ld rows, the loader %zu\n", yard_rows, rows);
-  std::printf("(reference checksum %.6g)\n", checksum);
+  PrintLoadTable(read, yard, yard_rows, load, rows);
+  std::printf("(reference checksum %.6g, read checksum %ld)\n", checksum, sum);
 }
 
 int main(int argc, char** argv) {
@@ -120,21 +164,19 @@ int main(int argc, char** argv) {
   std::printf("input: %s, %.0f MB, %d stimuli x %d answers\n", csv.c_str(),
               std::filesystem::file_size(csv) / 1e6, sim.stimuli, sim.answers_per_stimulus);
   if (load_only) {
-    PrintLoadTable(csv, 3);
+    PrintBestLoadTable(csv, 3);
     std::filesystem::remove(csv);
     return 0;
   }
 
   const double load_before = LoadAverage();
-  // The yardstick first, so both parses find the file in the page cache alike.
-  const auto r0 = Clock::now();
-  const double rc0 = CpuSeconds();
-  const ReferenceParse reference = ParseReference(csv);
-  const auto r1 = Clock::now();
-  const double rc1 = CpuSeconds();
-  const auto t0 = Clock::now();
-  const double c0 = CpuSeconds();
-  const ResponseTable table = LoadResponsesFromCsv(csv);
+  // The yardsticks first, so that every read finds the file in the page cache alike.
+  long read_sum = 0;
+  const Timed read = Time([&] { read_sum = ReadFileOnly(csv); });
+  ReferenceParse reference;
+  const Timed yard = Time([&] { reference = ParseReference(csv); });
+  ResponseTable table;
+  const Timed load = Time([&] { table = LoadResponsesFromCsv(csv); });
   const auto t1 = Clock::now();
   const double c1 = CpuSeconds();
   AnalyzeOptions options;
@@ -162,25 +204,20 @@ int main(int argc, char** argv) {
   const int baseline_resamples = 4;
   const double baseline = time_bootstrap(exact, baseline_resamples, 1) * 200.0 / baseline_resamples;
 
-  std::printf("\nload average %.1f on %u hardware threads\n", load_before, std::thread::hardware_concurrency());
-  const double rows = static_cast<double>(table.answers.size());
-  std::printf("\n%-52s %10s %10s %12s %10s\n", "CSV load", "wall s", "CPU s", "M rows/CPU-s", "speed-up");
-  std::printf("%-52s %10.3f %10.3f %12.2f %10s\n", "yardstick: reference parse (getline + strtod)", Seconds(r0, r1), rc1 - rc0,
-              reference.rows / 1e6 / (rc1 - rc0), "1.0");
-  std::printf("%-52s %10.3f %10.3f %12.2f %10.1f\n", "percal: CsvReader (mmap, SSE2 split, fast_float)", Seconds(t0, t1),
-              c1 - c0, rows / 1e6 / (c1 - c0), (rc1 - rc0) / (c1 - c0));
-  if (reference.rows != static_cast<long>(table.answers.size()))
-    std::printf("WARNING: the reference parse read %ld rows, the loader %zu\n", reference.rows, table.answers.size());
+  std::printf("\n%s, load average %.1f on %u hardware threads\n", UtcNow().c_str(), load_before,
+              std::thread::hardware_concurrency());
+  PrintLoadTable(read, yard, reference.rows, load, table.answers.size());
   std::printf("\n%-52s %10s %10s\n", "stage (1,000,000 answers)", "wall s", "CPU s");
-  std::printf("%-52s %10.3f %10.3f\n", "load export CSV", Seconds(t0, t1), c1 - c0);
+  std::printf("%-52s %10.3f %10.3f\n", "load export CSV", load.wall, load.cpu);
   std::printf("%-52s %10.3f %10.3f\n", "analyze (fit + 200 bootstrap + groups + checks)", Seconds(t1, t2), c2 - c1);
-  std::printf("%-52s %10.3f %10.3f   %s (CPU time, target < 5 s)\n", "total", Seconds(t0, t2), c2 - c0,
-              c2 - c0 < 5 ? "PASS" : "FAIL");
+  std::printf("%-52s %10.3f %10.3f   %s (CPU time, target < 5 s)\n", "total", load.wall + Seconds(t1, t2), load.cpu + c2 - c1,
+              load.cpu + c2 - c1 < 5 ? "PASS" : "FAIL");
   std::printf("\n%-52s %10s %10s\n", "bootstrap, 200 resamples", "CPU s", "speed-up");
   std::printf("%-52s %10.2f %10s\n", "baseline: exact per-stimulus refit, 1 thread (x50 from 4)", baseline, "1.0");
   std::printf("%-52s %10.3f %10.1f\n", "pooled sufficient statistics, 1 thread", fast_one, baseline / fast_one);
   std::printf("%-52s %10.3f %10.1f\n", "pooled sufficient statistics, all threads (CPU sum)", fast_all, baseline / fast_all);
-  std::printf("\nreference parse checksum %.6g (keeps it from being optimized away)\n", reference.checksum);
+  std::printf("\nreference parse checksum %.6g, read checksum %ld (keep them from being optimized away)\n", reference.checksum,
+              read_sum);
   std::printf("\nused trial answers %ld, lapse (from sentinels) %.3f\n", result.summary.trial_answers_used, result.lapse);
   std::filesystem::remove(csv);
   return 0;

@@ -5,12 +5,15 @@
 //            scattered-data interpolator without a spatial index does.
 // Planes: the authors' published grids when ../shared/reference is present, otherwise a
 // seeded synthetic 15 x 15 plane (the table says which). Points: uniform over each plane's
-// grid, 5 % of them outside it (undefined), seeded.
+// grid, 5 % of them outside it (undefined), seeded. The baseline, timed in the same run on
+// the same points, is the yardstick: the speed-up column tells a slow machine from a slow
+// change. The UTC time and the load average are printed before and after the table.
 #include <chrono>
 #include <ctime>
 #include <cmath>
 #include <functional>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -54,6 +57,18 @@ Measure SyntheticMeasure() {
   return m;
 }
 
+// "2026-12-21 23:45 UTC, load average 1.23 1.10 0.90 (1, 5, 15 min)".
+std::string TimeAndLoad() {
+  const std::time_t now = std::time(nullptr);
+  char when[32];
+  std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) != 3) return std::string(when) + ", load average unknown";
+  char text[96];
+  std::snprintf(text, sizeof text, "%s, load average %.2f %.2f %.2f (1, 5, 15 min)", when, load[0], load[1], load[2]);
+  return text;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -61,8 +76,8 @@ int main(int argc, char** argv) {
   const bool reference = std::filesystem::exists(planes_dir);
   const Measure m = reference ? ImportReferencePlanes(planes_dir) : SyntheticMeasure();
   const size_t n = 10'000'000, n_baseline = 200'000;
-  std::printf("bench_measure: %s planes, %zu points per plane (baseline %zu), one thread, thread CPU time\n\n",
-              reference ? "authors' reference" : "synthetic 15x15", n, n_baseline);
+  std::printf("bench_measure: %s planes, %zu points per plane (baseline %zu), one thread, thread CPU time\n%s\n\n",
+              reference ? "authors' reference" : "synthetic 15x15", n, n_baseline, TimeAndLoad().c_str());
   std::printf("%-6s | %-26s | %12s | %10s | %8s | %s\n", "plane", "method", "M points/s", "ns/point", "speed-up",
               "max |diff| vs baseline");
   std::printf("-------+----------------------------+--------------+------------+----------+-----------------------\n");
@@ -102,5 +117,6 @@ int main(int argc, char** argv) {
                 rate_naive / 1e6, 1e9 / rate_naive, 1.0, max_diff);
   }
   std::printf("\nslowest plane: %.1f M points/s; target >= 10 M points/s: %s\n", worst / 1e6, worst >= 1e7 ? "met" : "NOT met");
+  std::printf("%s\n", TimeAndLoad().c_str());
   return 0;
 }
