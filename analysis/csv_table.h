@@ -10,10 +10,11 @@
 //     double ms = csv.Number(rt);               // NaN for an empty field
 //   }
 //
-// Why a buffer and not mmap: scanning a memory-mapped 350 MB file cost 8x the same scan of a
-// buffer filled by pread (0.18 s against 0.02 s scan + 0.03 s kernel copy, bench_analysis
-// --load-only): every 4 KB page of the mapping is a TLB miss (a nested page walk in a VM) and
-// the hardware prefetcher stops at each page, while the kernel copies through its huge-page map.
+// Why a buffer and not mmap: one SSE2 pass over a memory-mapped 353 MB file cost 0.18 s CPU,
+// the same pass over a 256 KB buffer filled by read() 0.02 s plus 0.03 s of kernel copy
+// (analysis/README.md, the load section of 2026-12-21): every 4 KB page of the mapping is a
+// TLB miss (a nested page walk in a VM) and the hardware prefetcher stops at each page, while
+// the kernel copies through its own huge-page map. A file larger than memory also streams.
 //
 // Conventions: comma-separated; the first record is the header; fields may be quoted
 // ("a,b", "say ""hi""", embedded line breaks); records end with LF, CRLF or a lone CR; the last
