@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fast_float/fast_float.h>
 #include <limits>
@@ -53,6 +54,26 @@ Split SplitUnquoted(const char* p, const char* end, bool at_eof, std::vector<std
   };
 #if defined(__SSE2__)
   const __m128i comma = _mm_set1_epi8(','), lf = _mm_set1_epi8('\n'), cr = _mm_set1_epi8('\r'), quote = _mm_set1_epi8('"');
+  // 64 bytes a step (four 16-byte compares into 64-bit masks): a fifth of the branches of the
+  // 16-byte loop below, which takes the tail.
+  for (; end - p >= 64; p += 64) {
+    uint64_t commas = 0, stops = 0;
+    for (int k = 0; k < 4; ++k) {
+      const __m128i chunk = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * k));
+      const __m128i special = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi8(chunk, lf), _mm_cmpeq_epi8(chunk, cr)),
+                                           _mm_cmpeq_epi8(chunk, quote));
+      commas |= static_cast<uint64_t>(static_cast<uint16_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(chunk, comma)))) << (16 * k);
+      stops |= static_cast<uint64_t>(static_cast<uint16_t>(_mm_movemask_epi8(special))) << (16 * k);
+    }
+    if (stops) commas &= (uint64_t{1} << __builtin_ctzll(stops)) - 1;  // only the commas before the stop
+    while (commas) {
+      const char* c = p + __builtin_ctzll(commas);
+      out.emplace_back(field, static_cast<size_t>(c - field));
+      field = c + 1;
+      commas &= commas - 1;
+    }
+    if (stops) return finish(p + __builtin_ctzll(stops));
+  }
   for (; end - p >= 16; p += 16) {
     const __m128i chunk = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
     unsigned commas = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(chunk, comma)));
