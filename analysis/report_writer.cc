@@ -1,7 +1,7 @@
 #include "analysis/report_writer.h"
 #include "common/atomic_file.h"
+#include "common/child_process.h"
 #include "common/resource_dir.h"
-#include "common/shell_quote.h"
 
 #include <cmath>
 #include <cstdio>
@@ -292,10 +292,10 @@ ReportOutcome WriteAnalysisReport(const AnalysisResult& r, const ResponseTable& 
     if (!fs::exists(script)) {
       outcome.figures_message = "plotting script " + script + " not found";
     } else {
-      using common::ShellQuote;
-      const std::string cmd = ShellQuote(options.python) + " " + ShellQuote(script) + " " + ShellQuote(out_dir) + " > " +
-                              ShellQuote((fs::path(out_dir) / "figures" / "plots.log").string()) + " 2>&1";
-      const int rc = std::system(cmd.c_str());
+      common::ChildOptions to_log;
+      to_log.output_file = (fs::path(out_dir) / "figures" / "plots.log").string();
+      to_log.stderr_to_output = true;
+      const int rc = common::RunToEnd({options.python, script, out_dir}, to_log);
       outcome.figures_drawn = rc == 0;
       if (rc != 0) outcome.figures_message = "plots.py failed (see figures/plots.log); needs python3-matplotlib";
     }

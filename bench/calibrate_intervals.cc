@@ -20,6 +20,7 @@
 #include "analysis/design_stimuli.h"
 #include "analysis/parameter_axes.h"
 #include "analysis/simulated_observers.h"
+#include "common/child_process.h"
 
 using namespace percal::analysis;
 namespace fs = std::filesystem;
@@ -37,11 +38,13 @@ std::vector<StimulusInfo> PaperDesign(const fs::path& dir) {
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
     const fs::path out = dir / (std::string(experiment) + ".json");
-    const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/bin/percal design --experiment " + experiment + " --pairs " +
-                            std::to_string(pairs) + " --seed 77 --panoramas " + (dir / "panoramas.txt").string() + " --out " +
-                            out.string() + " > /dev/null";
-    if (std::system(cmd.c_str()) != 0) {
-      std::fprintf(stderr, "calibrate_intervals: %s failed\n", cmd.c_str());
+    const std::vector<std::string> argv = {std::string(PERCAL_BINARY_DIR) + "/bin/percal", "design", "--experiment", experiment,
+                                           "--pairs", std::to_string(pairs), "--seed", "77", "--panoramas",
+                                           (dir / "panoramas.txt").string(), "--out", out.string()};
+    percal::common::ChildOptions quiet;
+    quiet.output_file = "/dev/null";
+    if (percal::common::RunToEnd(argv, quiet) != 0) {
+      std::fprintf(stderr, "calibrate_intervals: %s failed\n", percal::common::CommandLineText(argv).c_str());
       std::exit(2);
     }
     auto part = StimuliFromDesignFile(out.string());

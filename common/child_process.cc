@@ -50,9 +50,17 @@ Child StartChild(const std::vector<std::string>& argv, const ChildOptions& optio
   std::vector<char*> c_argv;
   for (const auto& a : argv) c_argv.push_back(const_cast<char*>(a.c_str()));
   c_argv.push_back(nullptr);
+  if (options.pipe_stdout && !options.output_file.empty()) throw std::invalid_argument("pipe_stdout and output_file together");
   int output[2] = {-1, -1}, exec_error[2];
   if (options.pipe_stdout && pipe2(output, O_CLOEXEC) != 0) throw SystemError("pipe");
-  if (pipe2(exec_error, O_CLOEXEC) != 0) throw SystemError("pipe");
+  if (!options.output_file.empty()) {
+    output[1] = open(options.output_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (output[1] < 0) throw SystemError("cannot start '" + argv[0] + "': cannot write " + options.output_file);
+  }
+  if (pipe2(exec_error, O_CLOEXEC) != 0) {
+    if (output[1] >= 0) close(output[1]);
+    throw SystemError("pipe");
+  }
   const pid_t pid = fork();
   if (pid < 0) throw SystemError("fork");
   if (pid == 0) ExecChild(c_argv.data(), options, output[1], exec_error[1]);
@@ -86,6 +94,17 @@ ChildExit WaitChild(int pid) {
 
 void KillChildGroup(int pid, int signal) {
   if (pid > 0) kill(-pid, signal);
+}
+
+int RunToEnd(const std::vector<std::string>& argv, const ChildOptions& options) {
+  Child child;
+  try {
+    child = StartChild(argv, options);
+  } catch (const std::runtime_error&) {
+    return 127;
+  }
+  if (child.output_fd >= 0) close(child.output_fd);  // pipe_stdout without a reader: the child sees a closed pipe
+  return WaitChild(child.pid).code;
 }
 
 CapturedRun RunCapturingOutput(const std::vector<std::string>& argv, bool discard_stderr) {

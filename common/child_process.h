@@ -15,6 +15,7 @@ struct ChildOptions {
   bool discard_stderr = false;     // stderr to /dev/null
   bool own_process_group = false;  // a group of its own, so KillChildGroup reaches its children
   bool die_with_parent = false;    // SIGKILL when percal dies (Linux PR_SET_PDEATHSIG)
+  std::string output_file;         // not empty: stdout (and stderr, with stderr_to_output) to this file, truncated
 };
 
 struct Child {
@@ -23,7 +24,7 @@ struct Child {
 };
 
 // Starts argv. Throws std::runtime_error "cannot start 'X': reason" when the program cannot
-// be executed (the child is reaped first), std::invalid_argument for an empty argv.
+// be executed (the child is reaped first) or options.output_file cannot be opened, std::invalid_argument for an empty argv.
 // Safe to call from several threads: the child only runs async-signal-safe calls before exec.
 Child StartChild(const std::vector<std::string>& argv, const ChildOptions& options = {});
 
@@ -44,6 +45,10 @@ struct CapturedRun {
   std::string output;
 };
 CapturedRun RunCapturingOutput(const std::vector<std::string>& argv, bool discard_stderr = false);
+
+// Runs argv to the end (StartChild, WaitChild): its exit code, 127 when it could not be
+// started, e.g. when options.output_file cannot be opened.
+int RunToEnd(const std::vector<std::string>& argv, const ChildOptions& options = {});
 
 // Runs argv in a process group of its own and waits. SIGTERM, SIGINT and SIGHUP that reach
 // us meanwhile (scancel, preemption) go to the whole group, so its workers stop too.

@@ -1,7 +1,7 @@
 #include "measure/score_report.h"
 #include "common/atomic_file.h"
+#include "common/child_process.h"
 #include "common/resource_dir.h"
-#include "common/shell_quote.h"
 
 #include <algorithm>
 #include <cmath>
@@ -59,7 +59,6 @@ std::string Num(double x, int precision = 6) {
   return s.str();
 }
 
-using common::ShellQuote;
 
 }  // namespace
 
@@ -288,10 +287,10 @@ ReportFiles WriteScoreReport(const ScoredPredictions& scored, const std::string&
   if (plot) {
     for (const char* figure : {"cumulative", "bands"}) {
       const auto prefix = std::filesystem::path(dir) / figure;
-      const std::string cmd = "/usr/bin/python3 " + ShellQuote(common::ResourcePath(std::string("measure/plot_") + figure + ".py").string()) +
-                              " " + ShellQuote(prefix.string() + ".csv") + " " + ShellQuote(prefix.string());
-      if (std::system(cmd.c_str()) != 0) {
-        files.figure_error += (files.figure_error.empty() ? "" : "; ") + std::string("drawing the figure failed: ") + cmd;
+      const std::vector<std::string> argv = {"/usr/bin/python3", common::ResourcePath(std::string("measure/plot_") + figure + ".py").string(),
+                                             prefix.string() + ".csv", prefix.string()};
+      if (common::RunToEnd(argv) != 0) {
+        files.figure_error += (files.figure_error.empty() ? "" : "; ") + std::string("drawing the figure failed: ") + common::CommandLineText(argv);
       } else {
         files.written.push_back(prefix.string() + ".png");
         files.written.push_back(prefix.string() + ".svg");

@@ -5,6 +5,9 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "common/child_process.h"
 
@@ -17,6 +20,21 @@ TEST(ChildProcess, CapturesOutputAndExitCode) {
   EXPECT_EQ(r.exit_code, 3);
   // No shell in between: the argument arrives as one word, quotes and all.
   EXPECT_EQ(RunCapturingOutput({"printf", "%s|", "it's $HOME"}).output, "it's $HOME|");
+}
+
+TEST(ChildProcess, RunsToEndWithOutputToAFile) {
+  const std::string log = (std::filesystem::temp_directory_path() / "percal child it's a log").string();
+  ChildOptions to_log;
+  to_log.output_file = log;
+  to_log.stderr_to_output = true;
+  EXPECT_EQ(RunToEnd({"/bin/sh", "-c", "printf out; printf err >&2; exit 4"}, to_log), 4);
+  std::ifstream in(log);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "outerr");
+  std::filesystem::remove(log);
+  to_log.output_file = "/nonexistent-folder/log";
+  EXPECT_EQ(RunToEnd({"/bin/true"}, to_log), 127);  // the file cannot be opened: not started
+  EXPECT_THROW(StartChild({"/bin/true"}, to_log), std::runtime_error);
+  EXPECT_EQ(RunToEnd({"/nonexistent/percal-no-such-program"}), 127);
 }
 
 TEST(ChildProcess, StartFailureIs127OrAnError) {

@@ -115,7 +115,8 @@ TEST(ScoreReport, BandDistributionByHand) {
 TEST(ScoreReport, WritesAllFilesAndTheFigure) {
   const MeasureEvaluator eval(testing::VMeasure());
   const auto scored = TwoMethods(eval, 30, 1);
-  const std::string dir = testing::TempPath("report");
+  // A ' and a space in the folder: the plotting scripts get it as one argument, no shell in between.
+  const std::string dir = testing::TempPath("it's a report");
   std::filesystem::remove_all(dir);
   std::ostringstream tables;
   const auto files = WriteScoreReport(scored, dir, 200, 1, true, &tables);
