@@ -9,4 +9,4 @@ add_library(percal_slurm
   shard_status.cc
   shard_merge.cc)
 target_include_directories(percal_slurm PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(percal_slurm PUBLIC percal_common nlohmann_json::nlohmann_json)
+target_link_libraries(percal_slurm PUBLIC percal_common nlohmann_json::nlohmann_json PRIVATE percal_stimuli)

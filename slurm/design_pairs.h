@@ -7,9 +7,9 @@
 
 namespace percal::slurm {
 
-// Reads a design file: a JSON object whose "pairs" array holds objects with a string "id",
-// or JSON Lines with one such object per line. Throws std::invalid_argument for a missing
-// or unreadable design, a pair without id, or an id given twice.
+// Reads a design file written by `percal design` (stimuli::LoadDesign, docs/formats.md
+// "Design file"). Throws std::invalid_argument for a missing or malformed design, a design
+// without pairs, or an id given twice.
 std::vector<std::string> DesignPairIds(const std::filesystem::path& design);
 
 }  // namespace percal::slurm

@@ -1,7 +1,7 @@
 # Unit tests of the sharded-run library (no cluster needed).
 percal_add_test(slurm
   SOURCES sharded_run_test.cc
-  LIBS percal_slurm)
+  LIBS percal_slurm percal_stimuli)
 
 # Against a real single-node Slurm cluster started by the harness (skips, exit 77, with the
 # reason printed, where the daemons cannot run; PERCAL_REQUIRE_SLURM=1 makes that a failure).

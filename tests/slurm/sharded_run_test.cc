@@ -14,6 +14,7 @@
 #include "slurm/sharded_run.h"
 #include "slurm/slurm_job.h"
 #include "common/child_process.h"
+#include "stimuli/design.h"
 
 namespace percal::slurm {
 namespace {
@@ -62,12 +63,22 @@ std::vector<std::string> Ids(int n) {
   return ids;
 }
 
-fs::path WriteDesign(const fs::path& dir, int n) {
-  std::string text;
-  for (const auto& id : Ids(n)) text += R"({"id": ")" + id + "\"}\n";
-  Write(dir / "design.jsonl", text);
-  return dir / "design.jsonl";
+// A design file as `percal design` writes it, with these pair ids (the stand-in reads only the ids).
+fs::path WriteDesign(const fs::path& dir, const std::vector<std::string>& ids, const std::string& name = "design.json") {
+  stimuli::Design design;
+  for (const auto& id : ids) {
+    stimuli::DesignPair pair;
+    pair.id = id, pair.kind = "trial", pair.experiment = "exp1";
+    pair.gt.width = 96, pair.gt.height = 72, pair.gt.f_px = 80;
+    pair.perturbed = pair.gt;
+    pair.object.name = "cube";
+    design.pairs.push_back(pair);
+  }
+  fs::create_directories(dir);
+  stimuli::SaveDesign(design, (dir / name).string());
+  return dir / name;
 }
+fs::path WriteDesign(const fs::path& dir, int n) { return WriteDesign(dir, Ids(n)); }
 
 ShardPlan StandInPlan(const fs::path& design, int n, int shards) {
   ShardPlan plan = MakeShardPlan(design, Ids(n), shards);
@@ -88,7 +99,7 @@ TEST(ShardPlan, EveryPairInExactlyOneShardRoundRobin) {
 }
 
 TEST(ShardPlan, JsonRoundTripAndChecks) {
-  auto plan = StandInPlan("/x/design.jsonl", 5, 2);
+  auto plan = StandInPlan("/x/design.json", 5, 2);
   plan.resources.partition = "gpu";
   plan.resources.extra_sbatch = {"--qos=long"};
   const auto back = ShardPlan::FromJson(plan.ToJson());
@@ -173,17 +184,18 @@ TEST(ShardContents, CountsRendererRecordsAndFailures) {
   EXPECT_EQ(c.failures[0], "c: Blender exited with status 1 (see /x/w0.log)");
 }
 
-TEST(DesignPairs, JsonLinesAndPairsObject) {
+TEST(DesignPairs, IdsOfADesignFileInOrder) {
   TempDir tmp;
   EXPECT_EQ(DesignPairIds(WriteDesign(tmp.path(), 3)), Ids(3));
-  Write(tmp.path() / "d.json", R"({"seed": 1, "pairs": [{"id": "b"}, {"id": "a"}]})");
-  EXPECT_EQ(DesignPairIds(tmp.path() / "d.json"), (std::vector<std::string>{"b", "a"}));
-  Write(tmp.path() / "dup.jsonl", "{\"id\": \"a\"}\n{\"id\": \"a\"}\n");
-  EXPECT_THROW(DesignPairIds(tmp.path() / "dup.jsonl"), std::invalid_argument);
+  EXPECT_EQ(DesignPairIds(WriteDesign(tmp.path(), {"b", "a"}, "d.json")), (std::vector<std::string>{"b", "a"}));
+  EXPECT_THROW(DesignPairIds(WriteDesign(tmp.path(), {"a", "a"}, "dup.json")), std::invalid_argument);
+  EXPECT_THROW(DesignPairIds(WriteDesign(tmp.path(), {}, "empty.json")), std::invalid_argument);
   EXPECT_THROW(DesignPairIds(tmp.path() / "none.json"), std::invalid_argument);
-  // percal design's file: {"format": "percal-design", "config": {"pairs": N, ...}, "pairs": [...]}
-  Write(tmp.path() / "design.json", R"({"format": "percal-design", "config": {"pairs": 2}, "pairs": [{"id": "exp1-00000", "kind": "trial"}, {"id": "exp1-00001"}]})");
-  EXPECT_EQ(DesignPairIds(tmp.path() / "design.json"), (std::vector<std::string>{"exp1-00000", "exp1-00001"}));
+  // One parser (stimuli::LoadDesign): JSON Lines and objects that are not percal designs are errors.
+  Write(tmp.path() / "design.jsonl", "{\"id\": \"a\"}\n{\"id\": \"b\"}\n");
+  EXPECT_THROW(DesignPairIds(tmp.path() / "design.jsonl"), std::invalid_argument);
+  Write(tmp.path() / "ids.json", R"({"seed": 1, "pairs": [{"id": "b"}, {"id": "a"}]})");
+  EXPECT_THROW(DesignPairIds(tmp.path() / "ids.json"), std::invalid_argument);
 }
 
 TEST(ShardTask, RendersResumesAndCommitsByRename) {

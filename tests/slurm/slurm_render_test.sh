@@ -40,8 +40,11 @@ shard_field() {  # shard_field K FIELD
 
 case "$renderer" in
   stand-in)
-    design="$work/design.jsonl"
-    for i in $(seq -w 1 12); do echo "{\"id\": \"pair-$i\"}"; done >"$design"
+    # A real design (percal design reads the panorama list, not the pixels); the stand-in renders nothing.
+    for name in street forest; do echo "placeholder: the design never reads the pixels" >"$work/$name.exr"; done
+    printf '%s urban outdoor street\n%s nature outdoor\n' "$work/street.exr" "$work/forest.exr" >"$work/panoramas.txt"
+    design="$work/design.json"
+    "$percal" design --pairs 12 --width 160 --height 120 --seed 3 --panoramas "$work/panoramas.txt" --out "$design"
     export STAND_IN_SECONDS_PER_PAIR=1.5
     render_command="$here/stand_in_render.py {design} --out {out} --shard {shard}/{shards} --workers {workers} --threads {threads} --resume"
     step "reference: single-machine render (stand-in renderer)"
@@ -67,10 +70,7 @@ case "$renderer" in
 esac
 ids=($(/usr/bin/python3 -c "
 import json
-text = open('$design').read()
-try: pairs = json.loads(text)['pairs']
-except ValueError: pairs = [json.loads(l) for l in text.splitlines() if l.strip()]
-print('\n'.join(p['id'] for p in pairs))"))
+print('\n'.join(p['id'] for p in json.load(open('$design'))['pairs']))"))
 rendered_in() {  # rendered_in SET ID: in the manifest, or finished per percal render's pairs/ID.json
   [ -f "$1/pairs/$2.json" ] && return 0
   [ -f "$1/manifest.jsonl" ] && /usr/bin/python3 -c "import json,sys; sys.exit(0 if sys.argv[2] in [json.loads(l)['id'] for l in open(sys.argv[1]) if l.strip()] else 1)" "$1/manifest.jsonl" "$2"

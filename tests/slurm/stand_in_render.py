@@ -32,7 +32,7 @@ def main():
     ap.add_argument("--seconds-per-pair", type=float, default=float(os.environ.get("STAND_IN_SECONDS_PER_PAIR", "1")))
     a = ap.parse_args()
     k, n = (int(x) for x in a.shard.split("/"))
-    ids = [json.loads(l)["id"] for l in open(a.design) if l.strip()]
+    ids = [p["id"] for p in json.load(open(a.design))["pairs"]]  # a `percal design` file
     owed = [pid for i, pid in enumerate(ids) if i % n + 1 == k]
     os.makedirs(os.path.join(a.out, "images"), exist_ok=True)
     os.makedirs(os.path.join(a.out, "logs"), exist_ok=True)
