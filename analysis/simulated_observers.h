@@ -90,10 +90,4 @@ ResponseTable SimulateAnswers(std::vector<StimulusInfo> stimuli, const Simulatio
 // (the server serves them as opaque bytes; simulated observers tell them apart by content).
 void WriteSimulatedStimulusSet(const std::vector<StimulusInfo>& stimuli, const std::string& dir);
 
-// Writes the table in the export's CSV format (every column of docs/formats.md), atomically.
-void WriteAnswersCsv(const ResponseTable& table, const std::string& path);
-// Writes a database with meta(schema_version) and a table `answers_export` in the export's
-// columns (stands in for the server's view in tests), atomically.
-void WriteAnswersDatabase(const ResponseTable& table, const std::string& path, const std::string& schema_version = "3");
-
 }  // namespace percal::analysis

@@ -23,7 +23,7 @@ endif()
 
 # Analysis of 1,000,000 answers with 200 bootstrap resamples vs an exact per-resample refit.
 add_executable(bench_analysis bench_analysis.cc)
-target_link_libraries(bench_analysis PRIVATE percal_analysis)
+target_link_libraries(bench_analysis PRIVATE percal_analysis percal_simulation)
 
 # Measure evaluation points/s vs a naive triangle search.
 add_executable(bench_measure bench_measure.cc)
@@ -37,7 +37,7 @@ add_custom_target(bench_slurm_overhead
 
 # Closed-loop recovery per answer: the stratified design (percal design --stratify) vs the default one.
 add_executable(bench_design_recovery bench_design_recovery.cc)
-target_link_libraries(bench_design_recovery PRIVATE percal_analysis percal_stimuli)
+target_link_libraries(bench_design_recovery PRIVATE percal_analysis percal_simulation percal_stimuli)
 target_compile_definitions(bench_design_recovery PRIVATE PERCAL_SHARED_DIR="${PERCAL_SHARED_DIR}")
 
 # Calibration of the fitted measure's intervals against replicate simulated studies (analysis/README.md, "Intervals").

@@ -21,6 +21,7 @@
 #include "analysis/analyze.h"
 #include "analysis/load_responses.h"
 #include "analysis/simulated_observers.h"
+#include "simulation/simulated_export.h"
 
 using namespace percal::analysis;
 using Clock = std::chrono::steady_clock;
@@ -116,7 +117,7 @@ int main(int argc, char** argv) {
   sim.answers_per_stimulus = 11;
   sim.stimuli = static_cast<int>(answers / sim.answers_per_stimulus);
   sim.seed = 2026;
-  WriteAnswersCsv(SimulateStudy(sim), csv);
+  percal::simulation::WriteAnswersCsv(SimulateStudy(sim), csv);
   std::printf("input: %s, %.0f MB, %d stimuli x %d answers\n", csv.c_str(),
               std::filesystem::file_size(csv) / 1e6, sim.stimuli, sim.answers_per_stimulus);
   if (load_only) {

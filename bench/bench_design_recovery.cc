@@ -32,6 +32,7 @@
 #include "analysis/simulated_observers.h"
 #include "measure/reference_import.h"
 #include "stimuli/design.h"
+#include "simulation/simulated_export.h"
 
 namespace fs = std::filesystem;
 using namespace percal;
@@ -138,7 +139,7 @@ analysis::AnalysisResult Study(const std::vector<StimulusInfo>& design, const an
   // Raw answers per image so that about 124.7k exp1 and 24 x 200 exp2 answers survive filtering.
   sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
   const std::string csv = (kScratch / "answers.csv").string();
-  analysis::WriteAnswersCsv(analysis::SimulateAnswers(design, sim), csv);
+  simulation::WriteAnswersCsv(analysis::SimulateAnswers(design, sim), csv);
   const analysis::ResponseTable table = analysis::LoadResponsesFromCsv(csv);
   analysis::AnalyzeOptions options;
   options.bootstrap.resamples = resamples;

@@ -5,6 +5,7 @@
 
 #include "analysis/design_stimuli.h"
 #include "simulation/http_participants.h"
+#include "simulation/simulated_export.h"
 #include "measure/measure_model.h"
 #include "analysis/simulated_observers.h"
 #include "cli/commands.h"
@@ -25,7 +26,7 @@ int RunSimulate(int argc, char** argv) {
   auto* csv_opt = app.add_option("--csv", csv, "write the export CSV here");
   auto* db_opt = app.add_option("--db", db, "write a SQLite file with meta and answers_export here");
   csv_opt->excludes(db_opt);
-  analysis::HttpParticipantsOptions http;
+  simulation::HttpParticipantsOptions http;
   auto* url_opt = app.add_option("--url", http.url, "play a running study server at this URL instead of writing a file");
   url_opt->excludes(csv_opt)->excludes(db_opt);
   app.add_option("--set", http.stimulus_set, "with --url: the stimulus set the server serves");
@@ -49,7 +50,7 @@ int RunSimulate(int argc, char** argv) {
     if (*url_opt) {
       if (http.stimulus_set.empty()) throw UsageError("--url needs --set SET (to recognise the ground-truth image)");
       http.truth = o.truth, http.seed = o.seed;
-      const auto r = analysis::RunHttpParticipants(http);
+      const auto r = simulation::RunHttpParticipants(http);
       std::cout << r.participants << " participants, " << r.hits << " HITs, " << r.answers << " answers posted to " << http.url
                 << " (" << r.retries << " retries after 429, " << r.undefined_truth << " pairs outside the measure)\n";
       return;
@@ -68,8 +69,8 @@ int RunSimulate(int argc, char** argv) {
     o.server_flags = !no_flags;
     const analysis::ResponseTable t = design.empty() ? analysis::SimulateStudy(o)
                                                      : analysis::SimulateAnswers(analysis::StimuliFromDesignFile(design), o);
-    if (!csv.empty()) analysis::WriteAnswersCsv(t, csv);
-    else analysis::WriteAnswersDatabase(t, db);
+    if (!csv.empty()) simulation::WriteAnswersCsv(t, csv);
+    else simulation::WriteAnswersDatabase(t, db);
     std::cout << "wrote " << t.answers.size() << " simulated answers to " << (csv.empty() ? db : csv) << "\n";
   });
 }

@@ -15,7 +15,11 @@
 #include "measure/combination.h"
 #include "measure/plane_evaluator.h"
 
-namespace percal::analysis {
+namespace percal::simulation {
+
+using analysis::Parameter;
+using analysis::ParameterIndex;
+using analysis::StimulusInfo;
 
 namespace {
 
@@ -159,4 +163,4 @@ HttpParticipantsReport RunHttpParticipants(const HttpParticipantsOptions& o) {
   return report;
 }
 
-}  // namespace percal::analysis
+}  // namespace percal::simulation

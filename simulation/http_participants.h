@@ -13,7 +13,7 @@
 
 #include "analysis/simulated_observers.h"
 
-namespace percal::analysis {
+namespace percal::simulation {
 
 struct HttpParticipantsOptions {
   std::string url = "http://localhost:8080";
@@ -22,7 +22,7 @@ struct HttpParticipantsOptions {
   int hits_per_participant = 1;
   double random_clicker_share = 0;   // participants answering at random (fail sentinels)
   std::string measure_path;          // empty: TruthSurface below; else a measure file + truth.lapse
-  TruthSurface truth;
+  analysis::TruthSurface truth;
   uint64_t seed = 1;
   std::string id_prefix = "sim";
   // The server's admin token: sent as a bearer token, it marks the participants as the study's
@@ -42,4 +42,4 @@ struct HttpParticipantsReport {
 // other than 429.
 HttpParticipantsReport RunHttpParticipants(const HttpParticipantsOptions& options);
 
-}  // namespace percal::analysis
+}  // namespace percal::simulation

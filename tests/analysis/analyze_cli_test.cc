@@ -11,6 +11,7 @@
 #include "analysis/parameter_axes.h"
 #include "test_kit/run_percal.h"
 #include "measure/measure_model.h"
+#include "simulation/simulated_export.h"
 
 namespace percal::analysis {
 namespace {
@@ -27,7 +28,7 @@ TEST(AnalyzeCli, BadInputExitsWithTwoAndWritesNothing) {
   EXPECT_EQ(RunPercal("--db " + (d / "missing.sqlite").string() + " --out " + (d / "o1").string()), 2);
   std::ofstream(d / "corrupt.sqlite") << std::string(8192, 'z');
   EXPECT_EQ(RunPercal("--db " + (d / "corrupt.sqlite").string() + " --out " + (d / "o2").string()), 2);
-  WriteAnswersDatabase(Small(), (d / "old.sqlite").string(), "1");
+  simulation::WriteAnswersDatabase(Small(), (d / "old.sqlite").string(), "1");
   EXPECT_EQ(RunPercal("--db " + (d / "old.sqlite").string() + " --out " + (d / "o3").string()), 2);
   std::ofstream(d / "cols.csv") << "participant_id,stimulus_id\na,b\n";
   EXPECT_EQ(RunPercal("--responses " + (d / "cols.csv").string() + " --out " + (d / "o4").string()), 2);
@@ -37,7 +38,7 @@ TEST(AnalyzeCli, BadInputExitsWithTwoAndWritesNothing) {
 
 TEST(AnalyzeCli, WritesMeasureDataFiguresAndReport) {
   const fs::path d = Dir("cli_good");
-  WriteAnswersDatabase(Small(), (d / "study.sqlite").string());
+  simulation::WriteAnswersDatabase(Small(), (d / "study.sqlite").string());
   // A ' in the output folder: the plotting command quotes every path (figures are checked below).
   const fs::path out = d / "it's out";
   ASSERT_EQ(RunPercal("--db " + (d / "study.sqlite").string() + " --out \"" + out.string() + "\" --bootstrap 20 --seed 3"), 0);

@@ -23,6 +23,7 @@
 #include "analysis/parameter_axes.h"
 #include "analysis/recovery_metrics.h"
 #include "measure/reference_import.h"
+#include "simulation/simulated_export.h"
 
 namespace percal::analysis {
 namespace {
@@ -72,7 +73,7 @@ StudyRun Simulate(const TruthSurface& truth, int scale, int resamples, uint64_t 
   // Raw answers per image so that about 124.7k exp1 and 24 x 200 exp2 answers survive filtering.
   sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
   const fs::path csv = FreshTestDir("closed_loop_csv") / "answers.csv";
-  WriteAnswersCsv(SimulateAnswers(PaperDesign(), sim), csv.string());
+  simulation::WriteAnswersCsv(SimulateAnswers(PaperDesign(), sim), csv.string());
   StudyRun run;
   run.table = LoadResponsesFromCsv(csv.string());
   AnalyzeOptions options;

@@ -76,13 +76,13 @@ TEST(HttpClosedLoop, AnswersThroughTheServerArriveIntactAndRecoverTheSurface) {
 
   ServeProcess server(dir / "set", dir / "study.sqlite", dir / "config.json");
   ASSERT_FALSE(server.url().empty()) << "percal serve did not start:\n" << server.log();
-  HttpParticipantsOptions o;
+  simulation::HttpParticipantsOptions o;
   o.url = server.url();
   o.stimulus_set = (dir / "set").string();
   o.participants = 130;  // more than needed: the server stops assigning once targets are met
   o.seed = 5;
   o.admin_token = "test-token-123";  // simulated participants: no per-address limit, their own response times
-  const HttpParticipantsReport report = RunHttpParticipants(o);
+  const simulation::HttpParticipantsReport report = simulation::RunHttpParticipants(o);
   server.Stop();
   std::printf("%d participants, %d HITs, %d answers over HTTP (%d retries)\n", report.participants, report.hits,
               report.answers, report.retries);

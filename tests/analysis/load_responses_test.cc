@@ -8,6 +8,7 @@
 
 #include "analysis_test_util.h"
 #include "storage/answers_export_columns.h"
+#include "simulation/simulated_export.h"
 
 namespace percal::analysis {
 namespace {
@@ -40,14 +41,14 @@ void ExpectSameAnswers(const ResponseTable& a, const ResponseTable& b) {
 TEST(LoadResponses, CsvRoundTrip) {
   const ResponseTable t = Small();
   const fs::path path = TempDir("csv") / "export.csv";
-  WriteAnswersCsv(t, path);
+  simulation::WriteAnswersCsv(t, path);
   ExpectSameAnswers(t, LoadResponsesFromCsv(path));
 }
 
 TEST(LoadResponses, DatabaseRoundTripAndSimulatedFlag) {
   const ResponseTable t = Small();
   const fs::path path = TempDir("db") / "study.sqlite";
-  WriteAnswersDatabase(t, path);
+  simulation::WriteAnswersDatabase(t, path);
   const ResponseTable back = LoadResponsesFromDatabase(path);
   ExpectSameAnswers(t, back);
   EXPECT_TRUE(back.simulated);
@@ -163,7 +164,7 @@ TEST(LoadResponses, BadInputGivesClearErrors) {
   std::ofstream(dir / "garbage.sqlite") << std::string(4096, 'x');
   ExpectInputError([&] { LoadResponsesFromDatabase(dir / "garbage.sqlite"); }, "not a SQLite database");
 
-  WriteAnswersDatabase(Small(), dir / "v9.sqlite", "9");
+  simulation::WriteAnswersDatabase(Small(), dir / "v9.sqlite", "9");
   ExpectInputError([&] { LoadResponsesFromDatabase(dir / "v9.sqlite"); }, "schema version 9");
 
   std::ofstream(dir / "columns.csv") << "participant_id,hit_id,stimulus_id\np,h,s\n";
@@ -173,7 +174,7 @@ TEST(LoadResponses, BadInputGivesClearErrors) {
   ExpectInputError([&] { LoadResponsesFromCsv(dir / "empty.csv"); }, "empty file");
 
   // A valid file with one bad value in row 3.
-  WriteAnswersCsv(Small(), dir / "value.csv");
+  simulation::WriteAnswersCsv(Small(), dir / "value.csv");
   std::ifstream in(dir / "value.csv");
   std::string text((std::istreambuf_iterator<char>(in)), {}), line;
   size_t at = 0;
