@@ -337,7 +337,7 @@ int PrintPsnr(int count, char** paths) {
   for (int p = 0; p < count; ++p) {
     const stimuli::EquirectSampler sampler(stimuli::LoadPanorama(paths[p]));
     for (const int height : {384, 144}) {
-      camera::CropSamplerConfig config = camera::CropSamplerConfig::Defaults();
+      camera::CameraDistributionConfig config = camera::CameraDistributionConfig::Defaults();
       config.height = height;
       camera::Rng rng(1);
       double pooled_se = 0, pooled_n = 0, worst = 1e9, max_diff = 0;

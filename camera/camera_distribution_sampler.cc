@@ -7,9 +7,9 @@
 
 namespace percal::camera {
 
-CropSamplerConfig CropSamplerConfig::Defaults() {
+CameraDistributionConfig CameraDistributionConfig::Defaults() {
   using nlohmann::json;
-  CropSamplerConfig c;
+  CameraDistributionConfig c;
   c.focal_mm = Distribution::FromJson({{"type", "lognormal"}, {"s", 0.8}, {"loc", 14.0}, {"scale", 16.0}, {"clip", {0.0, 100.0}}});
   c.aspect_ratios = {{1, 1, 0.09}, {5, 4, 0.01}, {4, 3, 0.66}, {3, 2, 0.20}, {16, 9, 0.04}};
   c.roll = Distribution::FromJson(
@@ -25,7 +25,7 @@ CropSamplerConfig CropSamplerConfig::Defaults() {
   return c;
 }
 
-CropSamplerConfig CropSamplerConfig::FromJson(const nlohmann::json& j) {
+CameraDistributionConfig CameraDistributionConfig::FromJson(const nlohmann::json& j) {
   if (!j.is_object()) throw std::invalid_argument("sampler config must be a JSON object");
   static const char* kKeys[] = {"height", "focal_mm", "aspect_ratios", "portrait_probability",
                                 "sensor_height_landscape_mm", "sensor_height_portrait_mm",
@@ -35,7 +35,7 @@ CropSamplerConfig CropSamplerConfig::FromJson(const nlohmann::json& j) {
     for (const char* k : kKeys) known |= key == k;
     if (!known) throw std::invalid_argument("unknown sampler config key \"" + key + "\"");
   }
-  CropSamplerConfig c = Defaults();
+  CameraDistributionConfig c = Defaults();
   auto number = [&](const char* key, double* out) {
     if (!j.contains(key)) return;
     if (!j[key].is_number()) throw std::invalid_argument(std::string("\"") + key + "\" must be a number");
@@ -75,7 +75,7 @@ CropSamplerConfig CropSamplerConfig::FromJson(const nlohmann::json& j) {
   return c;
 }
 
-nlohmann::json CropSamplerConfig::ToJson() const {
+nlohmann::json CameraDistributionConfig::ToJson() const {
   nlohmann::json ar = nlohmann::json::array();
   for (const auto& a : aspect_ratios) ar.push_back({{"w", a.w}, {"h", a.h}, {"p", a.p}});
   return {{"height", height}, {"focal_mm", focal_mm.ToJson()}, {"aspect_ratios", ar},
@@ -85,7 +85,7 @@ nlohmann::json CropSamplerConfig::ToJson() const {
           {"roll", roll.ToJson()}, {"horizon_fraction", horizon_fraction.ToJson()}, {"xi", xi.ToJson()}};
 }
 
-SampledCrop SampleCrop(const CropSamplerConfig& config, int index, Rng& rng) {
+SampledCrop SampleCrop(const CameraDistributionConfig& config, int index, Rng& rng) {
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   SampledCrop s;
   s.focal_mm = config.focal_mm.Sample(rng);

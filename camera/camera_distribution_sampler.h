@@ -1,5 +1,5 @@
 // Samples crop cameras with the dataset distributions of the authors' public generator
-// (docs/design.md). Every distribution is configurable: CropSamplerConfig::FromJson reads
+// (docs/design.md). Every distribution is configurable: CameraDistributionConfig::FromJson reads
 // a config file whose keys mirror the fields below; missing keys keep the defaults.
 #pragma once
 
@@ -17,7 +17,7 @@ struct AspectRatio {
   double p = 1.0;
 };
 
-struct CropSamplerConfig {
+struct CameraDistributionConfig {
   int height = 1024;                    // px; the width follows from the aspect ratio
   Distribution focal_mm;                // 35 mm-equivalent focal (36 mm sensor width)
   std::vector<AspectRatio> aspect_ratios;
@@ -33,9 +33,9 @@ struct CropSamplerConfig {
   Distribution horizon_fraction;        // horizon midpoint m, fraction of the height from the top
   Distribution xi;
 
-  static CropSamplerConfig Defaults();
+  static CameraDistributionConfig Defaults();
   // Defaults overridden by the keys present; throws std::invalid_argument on bad input.
-  static CropSamplerConfig FromJson(const nlohmann::json& j);
+  static CameraDistributionConfig FromJson(const nlohmann::json& j);
   nlohmann::json ToJson() const;
 };
 
@@ -48,6 +48,6 @@ struct SampledCrop {
 
 // The `index`-th crop of a panorama (picks the yaw sector). Pitch from the horizon midpoint
 // as the reference does: pitch = atan((0.5 - m) * sensor / focal).
-SampledCrop SampleCrop(const CropSamplerConfig& config, int index, Rng& rng);
+SampledCrop SampleCrop(const CameraDistributionConfig& config, int index, Rng& rng);
 
 }  // namespace percal::camera

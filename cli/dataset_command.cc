@@ -37,7 +37,7 @@ int RunDataset(int argc, char** argv) {
       } catch (const std::exception& e) {
         throw UsageError("sampler config '" + config_path + "' is not valid JSON: " + e.what());
       }
-      options.sampler = camera::CropSamplerConfig::FromJson(j);
+      options.sampler = camera::CameraDistributionConfig::FromJson(j);
     }
     if (app.count("--height")) {
       if (height < 2 || height > 65536) throw UsageError("--height must be in [2, 65536]");

@@ -23,7 +23,7 @@ namespace percal::stimuli {
 struct DatasetOptions {
   int per_pano = 7;
   unsigned long long seed = 1;
-  camera::CropSamplerConfig sampler = camera::CropSamplerConfig::Defaults();
+  camera::CameraDistributionConfig sampler = camera::CameraDistributionConfig::Defaults();
   CropOptions crop;
   std::string image_extension = ".jpg";
   bool progress = false;  // draw a progress bar with ETA on stderr

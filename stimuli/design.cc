@@ -303,7 +303,7 @@ void SetHfov(Camera& c, double hfov) { c.f_px = camera::FocalFromFov(hfov, c.wid
 class Drawer {
  public:
   explicit Drawer(const DesignConfig& c) : c_(c), rng_(c.seed) {
-    sampler_ = camera::CropSamplerConfig::FromJson(c.camera_sampler);
+    sampler_ = camera::CameraDistributionConfig::FromJson(c.camera_sampler);
     sampler_.height = c.height;
     sampler_.aspect_ratios = {{c.width, c.height, 1.0}};
     sampler_.portrait_probability = 0;
@@ -618,7 +618,7 @@ class Drawer {
 
   const DesignConfig& c_;
   Rng rng_;
-  camera::CropSamplerConfig sampler_;
+  camera::CameraDistributionConfig sampler_;
   std::vector<PanoramaEntry> panoramas_;
   std::vector<PickedPoint> points_;
   GroundPicks ground_picks_;

@@ -86,7 +86,7 @@ struct DesignConfig {
   int exp2a_positions = 5;
   double distance_min = 2, distance_max = 40;        // ground distance of automatic insertion points, m
   double margin = 0.03;                              // keep the object this far (fraction of height) inside the image
-  nlohmann::json camera_sampler = nlohmann::json::object();  // camera::CropSamplerConfig overrides
+  nlohmann::json camera_sampler = nlohmann::json::object();  // camera::CameraDistributionConfig overrides
   // Stratified mode (design_strata.h): single-parameter trial pairs spread evenly over the
   // possible (value bin, error bin) cells of each parameter's grid; `strata` overrides grids.
   // Off: the draws are those of designs made before the mode existed (and the config's JSON

@@ -1,4 +1,4 @@
-// The core crop sampler: renders the view of a unified-spherical camera from an
+// Pixel resampling (the equirectangular sampler): renders the view of a unified-spherical camera from an
 // equirectangular source (equirect_image.h). Reusable for panorama crops and for warping
 // equirectangular renders into the exact unified model.
 //

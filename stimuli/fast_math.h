@@ -1,4 +1,4 @@
-// Branch-free float approximations for the crop sampler's inner loops (vectorizable).
+// Branch-free float approximations for the equirectangular sampler's inner loops (equirect_sampler.h) (vectorizable).
 #pragma once
 
 #include <cmath>

@@ -1,7 +1,7 @@
 // The lens-distortion warp for xi > 0: Cycles renders the camera's field through its
 // equirectangular panoramic camera (a longitude/latitude window around the optical axis,
 // render_job.h), and this resamples those layers into the exact unified spherical image with
-// the crop sampler (equirect_sampler.h), so object, shadow and background share one lens.
+// the equirectangular sampler (equirect_sampler.h), so object, shadow and background share one lens.
 #pragma once
 
 #include <OpenImageIO/imagebuf.h>

@@ -26,15 +26,15 @@ double KsStatistic(std::vector<double> x, const std::function<double(double)>& c
   return d;
 }
 
-std::vector<SampledCrop> Draw(const CropSamplerConfig& c, uint64_t seed) {
+std::vector<SampledCrop> Draw(const CameraDistributionConfig& c, uint64_t seed) {
   Rng rng(seed);
   std::vector<SampledCrop> v;
   for (int i = 0; i < kDraws; ++i) v.push_back(SampleCrop(c, i, rng));
   return v;
 }
 
-TEST(CropSampler, FocalIsLognormalCappedAt100) {
-  const auto c = CropSamplerConfig::Defaults();
+TEST(CameraDistributionSampler, FocalIsLognormalCappedAt100) {
+  const auto c = CameraDistributionConfig::Defaults();
   const auto draws = Draw(c, 1);
   std::vector<double> below;
   int capped = 0;
@@ -50,8 +50,8 @@ TEST(CropSampler, FocalIsLognormalCappedAt100) {
   for (const auto& d : draws) ASSERT_GT(d.focal_mm, 14.0);
 }
 
-TEST(CropSampler, RollIsTruncatedCauchyMixture) {
-  const auto c = CropSamplerConfig::Defaults();
+TEST(CameraDistributionSampler, RollIsTruncatedCauchyMixture) {
+  const auto c = CameraDistributionConfig::Defaults();
   std::vector<double> roll;
   for (const auto& d : Draw(c, 2)) roll.push_back(d.camera.roll);
   for (double r : roll) ASSERT_LE(std::abs(r), 0.75);
@@ -63,8 +63,8 @@ TEST(CropSampler, RollIsTruncatedCauchyMixture) {
   EXPECT_LT(near_level, 0.40);
 }
 
-TEST(CropSampler, XiIsTriangularMixture) {
-  const auto c = CropSamplerConfig::Defaults();
+TEST(CameraDistributionSampler, XiIsTriangularMixture) {
+  const auto c = CameraDistributionConfig::Defaults();
   std::vector<double> xi;
   for (const auto& d : Draw(c, 3)) xi.push_back(d.camera.xi);
   EXPECT_LT(KsStatistic(xi, [&](double x) { return c.xi.RawCdf(x); }), kKsCritical);
@@ -74,8 +74,8 @@ TEST(CropSampler, XiIsTriangularMixture) {
   EXPECT_NEAR(mean, 0.1 / 3 + 0.9 * 1.3 / 3, 0.005);
 }
 
-TEST(CropSampler, HorizonAspectPortraitAndYaw) {
-  const auto c = CropSamplerConfig::Defaults();
+TEST(CameraDistributionSampler, HorizonAspectPortraitAndYaw) {
+  const auto c = CameraDistributionConfig::Defaults();
   const auto draws = Draw(c, 4);
   std::vector<double> m;
   int portrait = 0, square = 0, four_three = 0;
@@ -104,36 +104,36 @@ TEST(CropSampler, HorizonAspectPortraitAndYaw) {
   near(four_three / double(kDraws), 0.66);
 }
 
-TEST(CropSampler, ConfigOverridesAndErrors) {
+TEST(CameraDistributionSampler, ConfigOverridesAndErrors) {
   const auto j = nlohmann::json::parse(R"({"height": 512, "xi": {"type": "constant", "value": 0.5},
     "aspect_ratios": [{"w": 16, "h": 9, "p": 1}], "portrait_probability": 0})");
-  const auto c = CropSamplerConfig::FromJson(j);
+  const auto c = CameraDistributionConfig::FromJson(j);
   Rng rng(5);
   const auto s = SampleCrop(c, 0, rng);
   EXPECT_EQ(s.camera.height, 512);
   EXPECT_EQ(s.camera.width, 910);
   EXPECT_EQ(s.camera.xi, 0.5);
   // The dump of a config reads back to the same draws.
-  const auto again = CropSamplerConfig::FromJson(c.ToJson());
+  const auto again = CameraDistributionConfig::FromJson(c.ToJson());
   Rng a(9), b(9);
   EXPECT_EQ(SampleCrop(c, 3, a).camera.roll, SampleCrop(again, 3, b).camera.roll);
-  EXPECT_THROW(CropSamplerConfig::FromJson(nlohmann::json::parse(R"({"hieght": 5})")), std::invalid_argument);
-  EXPECT_THROW(CropSamplerConfig::FromJson(nlohmann::json::parse(R"({"xi": {"type": "gamma"}})")), std::invalid_argument);
+  EXPECT_THROW(CameraDistributionConfig::FromJson(nlohmann::json::parse(R"({"hieght": 5})")), std::invalid_argument);
+  EXPECT_THROW(CameraDistributionConfig::FromJson(nlohmann::json::parse(R"({"xi": {"type": "gamma"}})")), std::invalid_argument);
   EXPECT_THROW(Distribution::FromJson(nlohmann::json::parse(R"({"type": "uniform", "min": 2, "max": 1})")), std::invalid_argument);
 }
 
-TEST(CropSampler, FocalPixelRuleOfThePublishedMetadata) {
-  auto c = CropSamplerConfig::FromJson(nlohmann::json::parse(R"({"focal_px_rule": "sensor_height", "portrait_probability": 0})"));
+TEST(CameraDistributionSampler, FocalPixelRuleOfThePublishedMetadata) {
+  auto c = CameraDistributionConfig::FromJson(nlohmann::json::parse(R"({"focal_px_rule": "sensor_height", "portrait_probability": 0})"));
   Rng rng(12);
   for (int i = 0; i < 100; ++i) {
     const auto s = SampleCrop(c, i, rng);
     ASSERT_NEAR(s.camera.f_px, s.focal_mm * s.camera.height / 24.0, 1e-9);
   }
-  EXPECT_THROW(CropSamplerConfig::FromJson(nlohmann::json::parse(R"({"focal_px_rule": "diagonal"})")), std::invalid_argument);
+  EXPECT_THROW(CameraDistributionConfig::FromJson(nlohmann::json::parse(R"({"focal_px_rule": "diagonal"})")), std::invalid_argument);
 }
 
 TEST(Distribution, SeededDrawsAreReproducible) {
-  const auto c = CropSamplerConfig::Defaults();
+  const auto c = CameraDistributionConfig::Defaults();
   Rng a(42), b(42);
   for (int i = 0; i < 100; ++i) {
     const auto x = SampleCrop(c, i, a), y = SampleCrop(c, i, b);
