@@ -7,12 +7,12 @@
 #include <iomanip>
 #include <iterator>
 #include <iostream>
-#include <random>
 #include <sstream>
 #include <stdexcept>
 
 #include "common/atomic_file.h"
 #include "common/child_process.h"
+#include "common/hex_token.h"
 #include "common/self_executable.h"
 
 namespace percal::cli {
@@ -166,12 +166,10 @@ std::string AdminToken(const StudyFile& study) {
   if (study.server.contains("admin_token") && study.server["admin_token"].is_string()) return study.server["admin_token"];
   const fs::path path = study.work_dir / "admin_token";
   if (fs::exists(path)) return ReadFile(path);
-  std::random_device rd;
-  std::ostringstream token;
-  for (int i = 0; i < 4; ++i) token << std::hex << std::setw(8) << std::setfill('0') << rd();
-  WriteAtomically(path, token.str());
+  const std::string token = common::RandomHexToken(32);
+  WriteAtomically(path, token);
   fs::permissions(path, fs::perms::owner_read | fs::perms::owner_write);
-  return token.str();
+  return token;
 }
 
 std::vector<std::string> ServeArgs(const StudyFile& study, int port, const std::string& admin_token) {

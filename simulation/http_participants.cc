@@ -11,6 +11,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "common/hex_token.h"
 #include "common/stimulus_manifest.h"
 #include "measure/combination.h"
 #include "measure/plane_evaluator.h"
@@ -127,8 +128,8 @@ HttpParticipantsReport RunHttpParticipants(const HttpParticipantsOptions& o) {
   for (int i = 0; i < o.participants; ++i) {
     const std::string who = o.id_prefix + "-" + std::to_string(o.seed) + "-" + std::to_string(i);
     const bool clicker = u(rng) < o.random_clicker_share;
-    std::string secret;  // the participant's resume secret (a page makes its own the same way)
-    for (int k = 0; k < 32; ++k) secret += "0123456789abcdef"[static_cast<int>(u(rng) * 16) & 15];
+    // The participant's resume secret (a page makes its own the same way), seeded like the rest.
+    const std::string secret = common::HexToken(32, [&] { return static_cast<unsigned>(u(rng) * 16); });
     ++report.participants;
     for (int h = 0; h < o.hits_per_participant; ++h) {
       const auto session = api.Post("/api/session", {{"recruitment", "lab"}, {"participant", who}, {"secret", secret}});

@@ -155,13 +155,8 @@ int PanoramaPicker::Bind(const std::string& host, int port) {
 }
 
 void PanoramaPicker::Save() {
-  const auto tmp = picks_path_.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << nlohmann::json{{"format", "percal-ground-picks"}, {"version", 1}, {"panoramas", picks_}}.dump(1) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-  }
-  std::filesystem::rename(tmp, picks_path_);
+  common::WriteFileAtomically(picks_path_.string(),
+                              nlohmann::json{{"format", "percal-ground-picks"}, {"version", 1}, {"panoramas", picks_}}.dump(1) + "\n");
 }
 
 }  // namespace percal::study_server
