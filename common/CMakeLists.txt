@@ -1,6 +1,6 @@
 # percal_common: the leaf library of building blocks every module shares (atomic file writes,
 # shell quoting, child processes, the running executable and its resources, hex tokens, UTC
-# times, the stimulus-manifest reader). It depends on the C++ standard library and
+# times, the stimulus-manifest reader, the stimulus labels). It depends on the C++ standard library and
 # nlohmann-json (header-only) only.
 add_library(percal_common
   atomic_file.cc
@@ -10,6 +10,7 @@ add_library(percal_common
   hex_token.cc
   utc_time.cc
   stimulus_manifest.cc
+  stimulus_labels.cc
   child_process.cc)
 target_include_directories(percal_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_common PUBLIC nlohmann_json::nlohmann_json)

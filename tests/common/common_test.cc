@@ -1,5 +1,5 @@
 // common/: atomic writes leave the old file or the new one and no temporary; ShellQuote
-// survives /bin/sh; hex tokens; UTC formatting; the resource folder.
+// survives /bin/sh; hex tokens; UTC formatting; the resource folder; the stimulus labels.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -12,6 +12,7 @@
 #include "common/hex_token.h"
 #include "common/resource_dir.h"
 #include "common/shell_quote.h"
+#include "common/stimulus_labels.h"
 #include "common/utc_time.h"
 
 namespace percal::common {
@@ -84,6 +85,24 @@ TEST(Common, HexTokens) {
   EXPECT_FALSE(IsHexToken(t, 31));
   EXPECT_FALSE(IsHexToken(std::string(32, 'g'), 32));
   EXPECT_FALSE(IsHexToken(std::string(32, 'A'), 32));
+}
+
+TEST(Common, StimulusLabelsRoundTripAndNameTheAllowedValues) {
+  for (StimulusKind k : {StimulusKind::kTrial, StimulusKind::kSentinel}) EXPECT_EQ(ParseStimulusKind(ToString(k)), k);
+  for (Experiment e : {Experiment::kExp1, Experiment::kExp2, Experiment::kExp2a}) EXPECT_EQ(ParseExperiment(ToString(e)), e);
+  for (SentinelFault f : {SentinelFault::kNone, SentinelFault::kTilted, SentinelFault::kFloating})
+    EXPECT_EQ(ParseSentinelFault(ToString(f)), f);
+  EXPECT_EQ(ToString(StimulusKind::kSentinel), "sentinel");
+  EXPECT_EQ(ToString(Experiment::kExp2a), "exp2a");
+  EXPECT_EQ(ToString(SentinelFault::kNone), "");
+  try {
+    ParseStimulusKind("Trial");
+    FAIL() << "case matters";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "kind must be trial or sentinel, not 'Trial'");
+  }
+  EXPECT_THROW(ParseExperiment("exp3"), std::invalid_argument);
+  EXPECT_THROW(ParseSentinelFault("none"), std::invalid_argument);
 }
 
 TEST(Common, UtcFormats) {
