@@ -68,7 +68,7 @@ std::vector<StimulusInfo> PaperDesign(bool stratify, uint64_t seed, const std::v
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
     stimuli::DesignConfig c;
-    c.experiment = experiment, c.pairs = pairs, c.seed = seed, c.stratify = stratify;
+    c.experiment = common::ParseExperiment(experiment), c.pairs = pairs, c.seed = seed, c.stratify = stratify;
     c.panoramas = PanoramaList();
     if (match) {
       const int trials = Trials(*match, experiment), sentinels = Count(*match, experiment, false);

@@ -14,10 +14,10 @@ namespace percal::cli {
 int RunDesign(int argc, char** argv) {
   CLI::App app{"Draw a study design (pairs of ground-truth and perturbed cameras, objects, insertion points)", "design"};
   stimuli::DesignConfig c;
-  std::string config_file, out, objects;
+  std::string config_file, out, objects, experiment;
   app.add_option("--config", config_file, "design config JSON (keys as in docs/formats.md); flags override it");
   app.add_option("--out,-o", out, "design file to write")->required();
-  auto* exp = app.add_option("--experiment", c.experiment, "exp1 | exp2 | exp2a");
+  auto* exp = app.add_option("--experiment", experiment, "exp1 | exp2 | exp2a");
   auto* pairs = app.add_option("--pairs", c.pairs, "number of stimulus pairs");
   auto* seed = app.add_option("--seed", c.seed, "random seed");
   auto* width = app.add_option("--width", c.width, "image width (px)");
@@ -45,7 +45,7 @@ int RunDesign(int argc, char** argv) {
       base = stimuli::DesignConfig::FromJson(nlohmann::json::parse(in));
     }
     // Flags given on the command line override the config file.
-    if (*exp) base.experiment = c.experiment;
+    if (*exp) base.experiment = common::ParseExperiment(experiment);
     if (*pairs) base.pairs = c.pairs;
     if (*seed) base.seed = c.seed;
     if (*width) base.width = c.width;
@@ -79,7 +79,7 @@ int RunDesign(int argc, char** argv) {
     const stimuli::Design d = stimuli::MakeDesign(base);
     stimuli::SaveDesign(d, out);
     int sentinel_count = 0;
-    for (const auto& p : d.pairs) sentinel_count += p.kind == "sentinel";
+    for (const auto& p : d.pairs) sentinel_count += p.kind == common::StimulusKind::kSentinel;
     int on_picks = 0;
     for (const auto& p : d.pairs) on_picks += p.ground_pick >= 0;
     std::cout << "wrote " << out << ": " << d.pairs.size() << " pairs (" << sentinel_count << " sentinels), " << on_picks

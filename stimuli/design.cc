@@ -26,6 +26,9 @@ using camera::Deg2Rad;
 using camera::Rad2Deg;
 using Eigen::Vector2d;
 using nlohmann::json;
+using common::Experiment;
+using common::SentinelFault;
+using common::StimulusKind;
 
 std::vector<PanoramaEntry> LoadPanoramaList(const std::string& path) {
   std::ifstream in(path);
@@ -134,7 +137,11 @@ DesignConfig DesignConfig::FromJson(const json& j) {
       throw std::invalid_argument(std::string("design config: \"") + key + "\" has the wrong type");
     }
   };
-  get("experiment", c.experiment), get("pairs", c.pairs), get("seed", c.seed), get("width", c.width), get("height", c.height);
+  if (j.contains("experiment")) {
+    if (!j["experiment"].is_string()) throw std::invalid_argument("design config: \"experiment\" has the wrong type");
+    c.experiment = common::ParseExperiment(j["experiment"].get<std::string>());
+  }
+  get("pairs", c.pairs), get("seed", c.seed), get("width", c.width), get("height", c.height);
   get("panoramas", c.panoramas), get("points", c.points), get("ground_picks", c.ground_picks), get("size_min", c.size_min), get("size_max", c.size_max);
   get("sentinel_fraction", c.sentinel_fraction), get("multi_fraction", c.multi_fraction);
   get("pitch_delta_min", c.pitch_delta_min), get("pitch_delta_max", c.pitch_delta_max);
@@ -160,7 +167,7 @@ DesignConfig DesignConfig::FromJson(const json& j) {
 json DesignConfig::ToJson() const {
   json objs = json::array();
   for (const auto& o : objects) objs.push_back({{"name", o.name}, {"mesh", o.mesh}, {"weight", o.weight}});
-  json out = {{"experiment", experiment}, {"pairs", pairs}, {"seed", seed}, {"width", width}, {"height", height},
+  json out = {{"experiment", ToString(experiment)}, {"pairs", pairs}, {"seed", seed}, {"width", width}, {"height", height},
           {"panoramas", panoramas}, {"points", points}, {"ground_picks", ground_picks}, {"objects", objs}, {"size_min", size_min}, {"size_max", size_max},
           {"sentinel_fraction", sentinel_fraction}, {"multi_fraction", multi_fraction},
           {"pitch_delta_min", pitch_delta_min}, {"pitch_delta_max", pitch_delta_max},
@@ -175,7 +182,6 @@ json DesignConfig::ToJson() const {
 }
 
 std::string DesignConfig::Check() const {
-  if (experiment != "exp1" && experiment != "exp2" && experiment != "exp2a") return "experiment must be exp1, exp2 or exp2a";
   if (pairs < 1) return "pairs must be >= 1";
   if (width < 16 || height < 16 || width > 16384 || height > 16384) return "width and height must be in [16, 16384]";
   if (panoramas.empty()) return "give a panorama list file (panoramas)";
@@ -213,20 +219,22 @@ json DesignPair::Deltas() const {
 }
 
 json DesignPair::ToJson() const {
-  return {{"id", id}, {"kind", kind}, {"experiment", experiment}, {"panorama", panorama.path},
+  return {{"id", id}, {"kind", ToString(kind)}, {"experiment", ToString(experiment)}, {"panorama", panorama.path},
           {"scene", {{"type", panorama.scene.type}, {"indoor", panorama.scene.indoor}, {"tags", panorama.scene.tags}}},
           {"gt_camera", CameraToJson(gt)}, {"perturbed_camera", CameraToJson(perturbed)}, {"deltas", Deltas()},
           {"perturbed", perturbed_params},
           {"object", {{"name", object.name}, {"mesh", object.mesh}, {"rotation_deg", rotation_deg}}},
           {"insertion_pixel", {insertion_pixel.x(), insertion_pixel.y()}}, {"object_height_fraction", height_fraction},
-          {"sentinel", sentinel.empty() ? json(nullptr) : json(sentinel)}, {"sentinel_amount", sentinel_amount},
+          {"sentinel", sentinel == SentinelFault::kNone ? json(nullptr) : json(ToString(sentinel))}, {"sentinel_amount", sentinel_amount},
           {"render_seed", render_seed}, {"ground_pick", ground_pick >= 0 ? json(ground_pick) : json(nullptr)}};
 }
 
 DesignPair DesignPair::FromJson(const json& j) {
   try {
     DesignPair p;
-    p.id = j.at("id"), p.kind = j.at("kind"), p.experiment = j.at("experiment");
+    p.id = j.at("id");
+    p.kind = common::ParseStimulusKind(j.at("kind").get<std::string>());
+    p.experiment = common::ParseExperiment(j.at("experiment").get<std::string>());
     p.panorama.path = j.at("panorama");
     p.panorama.scene.type = j.at("scene").at("type");
     p.panorama.scene.indoor = j.at("scene").at("indoor");
@@ -238,12 +246,14 @@ DesignPair DesignPair::FromJson(const json& j) {
     p.rotation_deg = j.at("object").at("rotation_deg");
     p.insertion_pixel = Vector2d(j.at("insertion_pixel").at(0), j.at("insertion_pixel").at(1));
     p.height_fraction = j.at("object_height_fraction");
-    p.sentinel = j.at("sentinel").is_null() ? "" : j.at("sentinel").get<std::string>();
+    p.sentinel = j.at("sentinel").is_null() ? SentinelFault::kNone : common::ParseSentinelFault(j.at("sentinel").get<std::string>());
     p.sentinel_amount = j.value("sentinel_amount", 0.0);
     p.render_seed = j.value("render_seed", 0u);
     if (j.contains("ground_pick") && j["ground_pick"].is_number_integer()) p.ground_pick = j["ground_pick"];
     return p;
   } catch (const json::exception& e) {
+    throw std::invalid_argument(std::string("design pair ") + j.value("id", "?") + ": " + e.what());
+  } catch (const std::invalid_argument& e) {  // a label that is not one of common/stimulus_labels.h's
     throw std::invalid_argument(std::string("design pair ") + j.value("id", "?") + ": " + e.what());
   }
 }
@@ -309,17 +319,17 @@ class Drawer {
     sampler_.portrait_probability = 0;
     for (const auto& p : LoadPanoramaList(c.panoramas)) {
       const std::string& t = p.scene.type;
-      const bool ok = c.experiment == "exp1" || (c.experiment == "exp2" && t == "urban") ||
-                      (c.experiment == "exp2a" && (t == "urban" || t == "nature" || t == "artificial"));
+      const bool ok = c.experiment == Experiment::kExp1 || (c.experiment == Experiment::kExp2 && t == "urban") ||
+                      (c.experiment == Experiment::kExp2a && (t == "urban" || t == "nature" || t == "artificial"));
       if (ok) panoramas_.push_back(p);
     }
     if (panoramas_.empty())
-      throw std::invalid_argument(c.experiment == "exp2" ? "exp2 needs panoramas typed 'urban' in the list"
-                                                          : "no panorama of a usable scene type for " + c.experiment);
+      throw std::invalid_argument(c.experiment == Experiment::kExp2 ? "exp2 needs panoramas typed 'urban' in the list"
+                                                          : "no panorama of a usable scene type for " + std::string(ToString(c.experiment)));
     if (!c.points.empty()) points_ = LoadPointsFile(c.points);
     if (!c.ground_picks.empty()) ground_picks_ = LoadGroundPicks(c.ground_picks);
     objects_ = c.objects;
-    if (c.experiment != "exp1") objects_ = {{"square_prism", "", 1.0}};
+    if (c.experiment != Experiment::kExp1) objects_ = {{"square_prism", "", 1.0}};
     if (c.stratify) {
       strata_ = MakeStrata(c);
       for (const auto& s : strata_) fill_.emplace_back(s.cells.size(), 0);
@@ -341,12 +351,12 @@ class Drawer {
   Camera SampleGt(int index) {
     for (int attempt = 0; attempt < 1000; ++attempt) {
       Camera cam = camera::SampleCrop(sampler_, index, rng_).camera;
-      if (c_.experiment == "exp1") {
+      if (c_.experiment == Experiment::kExp1) {
         cam.xi = 0;
         const double h = Rad2Deg(Hfov(cam));
         if (h < c_.hfov_min || h > c_.hfov_max) continue;
       } else {
-        if (c_.experiment == "exp2a") cam.xi = Uniform(rng_, 0, 1) < 0.5 ? 0.0 : 1.0;
+        if (c_.experiment == Experiment::kExp2a) cam.xi = Uniform(rng_, 0, 1) < 0.5 ? 0.0 : 1.0;
         SetHfov(cam, Deg2Rad(Uniform(rng_, c_.exp2_hfov_min, c_.exp2_hfov_max)));
       }
       if (plan_ && !SetParameter(cam, StrataOf(*plan_).grid.parameter, plan_->value)) continue;
@@ -454,7 +464,7 @@ class Drawer {
   // Perturbs `p` in place (exp1 / exp2 / exp2a); false when the result is invalid.
   bool Perturb(Camera& p, std::vector<std::string>& params) {
     if (c_.stratify) return PerturbStratified(p, params);
-    if (c_.experiment == "exp1") {
+    if (c_.experiment == Experiment::kExp1) {
       std::vector<std::string> all = {"pitch", "roll", "hfov"};
       std::shuffle(all.begin(), all.end(), rng_);
       const bool multi = Uniform(rng_, 0, 1) < c_.multi_fraction;
@@ -464,7 +474,7 @@ class Drawer {
       return PerturbParams(p, params);
     }
     const double hfov = Hfov(p);
-    p.xi = c_.experiment == "exp2" ? p.xi + Uniform(rng_, -p.xi, 1 - p.xi) : 1 - p.xi;
+    p.xi = c_.experiment == Experiment::kExp2 ? p.xi + Uniform(rng_, -p.xi, 1 - p.xi) : 1 - p.xi;
     params = {"xi"};
     if (hfov / 2 >= camera::MaxFov(p.xi) / 2) return false;
     SetHfov(p, hfov);
@@ -483,7 +493,7 @@ class Drawer {
   // exp2's centre band); the object's footprint must lie inside the spot.
   bool DrawOnGroundPick(const std::vector<GroundPick>& picks, int index, const WeightedObject& object, double fraction,
                         DesignPair& p) {
-    const double xi_lo = c_.experiment == "exp2" ? 0.5 - c_.exp2_center_exclusion / 2 : 0.5;
+    const double xi_lo = c_.experiment == Experiment::kExp2 ? 0.5 - c_.exp2_center_exclusion / 2 : 0.5;
     for (int attempt = 0; attempt < 200; ++attempt) {
       const int k = std::uniform_int_distribution<int>(0, int(picks.size()) - 1)(rng_);
       const GroundPick& pick = picks[k];
@@ -495,7 +505,7 @@ class Drawer {
       if (AngleFromPick(pick, ground, camera::kDefaultCameraHeight) > r) continue;
       Camera cam = SampleGt(index);
       double u = Uniform(rng_, c_.margin, 1 - c_.margin);
-      if (c_.experiment == "exp2" && std::abs(u - 0.5) < 0.5 - xi_lo) continue;
+      if (c_.experiment == Experiment::kExp2 && std::abs(u - 0.5) < 0.5 - xi_lo) continue;
       // Turn the camera about world up so the point's azimuth is that of the pixel at u of the
       // width on the centre row (the point then lands near that column; projected below).
       cam.yaw = 0;
@@ -525,36 +535,36 @@ class Drawer {
   }
 
   Vector2d SampleInsertion(const Camera& cam) {
-    const double x_lo = c_.experiment == "exp2" ? 0.5 - c_.exp2_center_exclusion / 2 : 0.5;
+    const double x_lo = c_.experiment == Experiment::kExp2 ? 0.5 - c_.exp2_center_exclusion / 2 : 0.5;
     while (true) {
       Vector2d px(Uniform(rng_, 0, cam.width), Uniform(rng_, 0, cam.height));
-      if (c_.experiment == "exp2" && std::abs(px.x() / cam.width - 0.5) < 0.5 - x_lo) continue;
+      if (c_.experiment == Experiment::kExp2 && std::abs(px.x() / cam.width - 0.5) < 0.5 - x_lo) continue;
       return px;
     }
   }
 
   DesignPair DrawPair(int i, const std::vector<DesignPair>& previous) {
     char id[64];
-    std::snprintf(id, sizeof id, "%s-%05d", c_.experiment.c_str(), i);
-    std::string kind;
+    std::snprintf(id, sizeof id, "%s-%05d", std::string(ToString(c_.experiment)).c_str(), i);
+    StimulusKind kind = StimulusKind::kTrial;
     for (int attempt = 0; attempt < 2000; ++attempt) {
       DesignPair p;
       p.id = id;
       p.experiment = c_.experiment;
       // The stratified mode draws the kind (and multi or single) once per pair: redrawn per
       // attempt, the kinds that fail less often (sentinels) would exceed their share.
-      if (!c_.stratify || attempt == 0) kind = Uniform(rng_, 0, 1) < c_.sentinel_fraction ? "sentinel" : "trial";
+      if (!c_.stratify || attempt == 0) kind = Uniform(rng_, 0, 1) < c_.sentinel_fraction ? StimulusKind::kSentinel : StimulusKind::kTrial;
       p.kind = kind;
       p.object = PickObject();
       p.rotation_deg = Uniform(rng_, 0, 360);
       p.render_seed = std::uint32_t(rng_() & 0x7fffffff);
       plan_.reset();
-      if (c_.stratify && p.kind == "trial") {
-        if (attempt == 0) multi_ = c_.experiment == "exp1" && Uniform(rng_, 0, 1) < c_.multi_fraction;
+      if (c_.stratify && p.kind == StimulusKind::kTrial) {
+        if (attempt == 0) multi_ = c_.experiment == Experiment::kExp1 && Uniform(rng_, 0, 1) < c_.multi_fraction;
         if (!multi_) PlanStratifiedTrial();
       }
-      const int sweep = c_.experiment == "exp2a" ? i % c_.exp2a_positions : 0;
-      if (c_.experiment == "exp2a" && sweep > 0 && !previous.empty()) {
+      const int sweep = c_.experiment == Experiment::kExp2a ? i % c_.exp2a_positions : 0;
+      if (c_.experiment == Experiment::kExp2a && sweep > 0 && !previous.empty()) {
         // Same background, camera and size as the sweep's first pair; the object moves right.
         const DesignPair& first = previous[previous.size() - sweep];
         p.panorama = first.panorama, p.gt = first.gt, p.perturbed = first.perturbed, p.perturbed_params = first.perturbed_params;
@@ -574,7 +584,7 @@ class Drawer {
         if (ground_picks) {
           p.height_fraction = Uniform(rng_, c_.size_min, c_.size_max);
           if (!DrawOnGroundPick(*ground_picks, i, p.object, p.height_fraction, p)) continue;
-          if (c_.experiment == "exp2a") p.insertion_pixel.x() = 0.1 * c_.width;  // the sweep starts at the left
+          if (c_.experiment == Experiment::kExp2a) p.insertion_pixel.x() = 0.1 * c_.width;  // the sweep starts at the left
         } else {
           // Draw order as before ground picks existed, so designs without picks stay byte for byte.
           p.gt = pick && pick->camera ? *pick->camera : SampleGt(i);
@@ -583,15 +593,15 @@ class Drawer {
                                         ", the design is " + std::to_string(c_.width) + "x" + std::to_string(c_.height));
           p.height_fraction = Uniform(rng_, c_.size_min, c_.size_max);
           p.insertion_pixel = pick ? Vector2d(pick->x * c_.width, pick->y * c_.height)
-                                   : (c_.experiment == "exp2a" ? Vector2d(0.1 * c_.width, Uniform(rng_, 0, c_.height)) : SampleInsertion(p.gt));
+                                   : (c_.experiment == Experiment::kExp2a ? Vector2d(0.1 * c_.width, Uniform(rng_, 0, c_.height)) : SampleInsertion(p.gt));
         }
         p.perturbed = p.gt;
-        if (p.kind == "trial" && !Perturb(p.perturbed, p.perturbed_params)) continue;
+        if (p.kind == StimulusKind::kTrial && !Perturb(p.perturbed, p.perturbed_params)) continue;
       }
-      if (p.kind == "sentinel") {
+      if (p.kind == StimulusKind::kSentinel) {
         p.perturbed = p.gt, p.perturbed_params.clear();
-        p.sentinel = Uniform(rng_, 0, 1) < 0.5 ? "tilted" : "floating";
-        p.sentinel_amount = p.sentinel == "tilted" ? Uniform(rng_, 35, 60) : Uniform(rng_, 0.3, 0.6);
+        p.sentinel = Uniform(rng_, 0, 1) < 0.5 ? SentinelFault::kTilted : SentinelFault::kFloating;
+        p.sentinel_amount = p.sentinel == SentinelFault::kTilted ? Uniform(rng_, 35, 60) : Uniform(rng_, 0.3, 0.6);
       }
       // A picked point is the user's choice: only the lens's limits apply to it.
       const bool chosen = !points_.empty() || p.ground_pick >= 0;

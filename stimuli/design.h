@@ -28,6 +28,7 @@
 
 #include "camera/camera.h"
 #include "camera/camera_distribution_sampler.h"
+#include "common/stimulus_labels.h"
 #include "stimuli/ground_picks.h"
 
 namespace percal::stimuli {
@@ -62,7 +63,7 @@ struct PickedPoint {
 std::vector<PickedPoint> LoadPointsFile(const std::string& path);
 
 struct DesignConfig {
-  std::string experiment = "exp1";  // exp1 | exp2 | exp2a
+  common::Experiment experiment = common::Experiment::kExp1;
   int pairs = 100;
   std::uint64_t seed = 1;
   int width = 512, height = 384;
@@ -101,8 +102,8 @@ struct DesignConfig {
 
 struct DesignPair {
   std::string id;
-  std::string kind;        // trial | sentinel
-  std::string experiment;
+  common::StimulusKind kind = common::StimulusKind::kTrial;
+  common::Experiment experiment = common::Experiment::kExp1;
   PanoramaEntry panorama;
   camera::Camera gt, perturbed;
   std::vector<std::string> perturbed_params;  // pitch, roll, hfov, xi
@@ -110,7 +111,7 @@ struct DesignPair {
   double rotation_deg = 0;
   Eigen::Vector2d insertion_pixel = Eigen::Vector2d::Zero();
   double height_fraction = 0.3;
-  std::string sentinel;    // "", "tilted" or "floating"
+  common::SentinelFault sentinel = common::SentinelFault::kNone;
   double sentinel_amount = 0;  // tilt (deg) or lift (fraction of the object height)
   std::uint32_t render_seed = 0;
   int ground_pick = -1;    // index of the panorama's ground pick the object stands on (-1: none)

@@ -97,17 +97,17 @@ bool StrataPointPossible(const DesignConfig& c, const std::string& parameter, do
 }
 
 std::vector<ParameterStrata> MakeStrata(const DesignConfig& c) {
-  if (c.experiment == "exp2a") throw std::invalid_argument("stratify: exp2a has nothing to stratify (every pair changes xi by exactly 1)");
-  const std::vector<std::string> parameters = c.experiment == "exp2" ? std::vector<std::string>{"xi"}
+  if (c.experiment == common::Experiment::kExp2a) throw std::invalid_argument("stratify: exp2a has nothing to stratify (every pair changes xi by exactly 1)");
+  const std::vector<std::string> parameters = c.experiment == common::Experiment::kExp2 ? std::vector<std::string>{"xi"}
                                                                      : std::vector<std::string>{"pitch", "roll", "hfov"};
   if (!c.strata.is_null() && !c.strata.is_object()) throw std::invalid_argument("strata must be an object keyed by parameter");
   const nlohmann::json given = c.strata.is_object() ? c.strata : nlohmann::json::object();
   for (const auto& [key, value] : given.items())
     if (std::find(parameters.begin(), parameters.end(), key) == parameters.end())
-      throw std::invalid_argument("strata: " + c.experiment + " stratifies " + (c.experiment == "exp2" ? "xi only" : "pitch, roll and hfov") +
+      throw std::invalid_argument("strata: " + std::string(ToString(c.experiment)) + " stratifies " + (c.experiment == common::Experiment::kExp2 ? "xi only" : "pitch, roll and hfov") +
                                   ", not \"" + key + "\"");
   // Expected single-parameter trial stimuli per parameter.
-  const double per_parameter = c.pairs * (1 - c.sentinel_fraction) * (c.experiment == "exp2" ? 1.0 : (1 - c.multi_fraction) / 3);
+  const double per_parameter = c.pairs * (1 - c.sentinel_fraction) * (c.experiment == common::Experiment::kExp2 ? 1.0 : (1 - c.multi_fraction) / 3);
   std::vector<ParameterStrata> out;
   constexpr int kSub = 24;
   for (const auto& name : parameters) {
@@ -143,7 +143,7 @@ StrataFill CountPerCell(const std::vector<ParameterStrata>& strata, const Design
   StrataFill fill;
   for (const auto& s : strata) fill.counts.emplace_back(s.cells.size(), 0), fill.outside.push_back(0);
   for (const auto& p : design.pairs) {
-    if (p.kind != "trial" || p.perturbed_params.size() != 1) continue;
+    if (p.kind != common::StimulusKind::kTrial || p.perturbed_params.size() != 1) continue;
     for (size_t k = 0; k < strata.size(); ++k) {
       const ParameterStrata& s = strata[k];
       if (p.perturbed_params[0] != s.grid.parameter) continue;

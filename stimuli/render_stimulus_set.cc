@@ -236,8 +236,8 @@ std::pair<RenderJob, RenderJob> JobsForPair(const DesignPair& pair, const Render
     job->settings = settings;
     job->seed = int(pair.render_seed % 1000003);
   }
-  if (pair.sentinel == "tilted") p.placement.tilt = camera::Deg2Rad(pair.sentinel_amount);
-  if (pair.sentinel == "floating") p.placement.lift_m = pair.sentinel_amount * p.placement.height_m;
+  if (pair.sentinel == common::SentinelFault::kTilted) p.placement.tilt = camera::Deg2Rad(pair.sentinel_amount);
+  if (pair.sentinel == common::SentinelFault::kFloating) p.placement.lift_m = pair.sentinel_amount * p.placement.height_m;
   PrepareJobGeometry(gt);
   PrepareJobGeometry(p);
   return {gt, p};

@@ -49,7 +49,7 @@ ComposedPair ComposePair(const DesignPair& pair, const RenderJob& gt_job, const 
   ComposedPair c;
   c.gt_layers = LayersInTargetLens(gt_job);
   c.perturbed_layers = LayersInTargetLens(p_job);
-  if (pair.sentinel.empty()) {
+  if (pair.sentinel == common::SentinelFault::kNone) {
     c.perturbed_layers = ApplyAlignment(c.perturbed_layers, ComputeAlignment(c.gt_layers, c.perturbed_layers));
   } else if (MaskBounds(c.gt_layers).Empty() || MaskBounds(c.perturbed_layers).Empty()) {
     throw std::runtime_error("the object is not visible in the render");
@@ -74,7 +74,7 @@ void WritePairRecord(const DesignPair& pair, const RenderJob& gt_job, const Rend
   const std::string gt_rel = "images/" + pair.id + "_gt" + ext, p_rel = "images/" + pair.id + "_perturbed" + ext;
   WriteImageAtomic(gt_image, (out / gt_rel).string(), 95);
   WriteImageAtomic(p_image, (out / p_rel).string(), 95);
-  json record = {{"id", pair.id}, {"kind", pair.kind}, {"experiment", pair.experiment},
+  json record = {{"id", pair.id}, {"kind", common::ToString(pair.kind)}, {"experiment", common::ToString(pair.experiment)},
                  {"panorama", fs::path(pair.panorama.path).filename().string()},
                  {"scene", {{"type", pair.panorama.scene.type}, {"indoor", pair.panorama.scene.indoor}, {"tags", pair.panorama.scene.tags}}},
                  {"gt_camera", CameraToJson(pair.gt)}, {"perturbed_camera", CameraToJson(pair.perturbed)},
@@ -82,7 +82,7 @@ void WritePairRecord(const DesignPair& pair, const RenderJob& gt_job, const Rend
                  {"object", {{"name", pair.object.name}, {"rotation_deg", pair.rotation_deg}}},
                  {"insertion_pixel", {pair.insertion_pixel.x(), pair.insertion_pixel.y()}},
                  {"object_height_fraction", pair.height_fraction}, {"mean_brightness", MeanBrightness(gt_image)},
-                 {"sentinel", pair.sentinel.empty() ? json(nullptr) : json(pair.sentinel)},
+                 {"sentinel", pair.sentinel == common::SentinelFault::kNone ? json(nullptr) : json(common::ToString(pair.sentinel))},
                  {"images", {{"gt", gt_rel}, {"perturbed", p_rel}}}, {"display_transform", transform.ToJson()},
                  {"quality", {{"gt", MeasureQuality(gt_image, gt, &gt_probe).ToJson()}, {"perturbed", MeasureQuality(p_image, pert, &p_probe).ToJson()}}}};
   common::WriteFileAtomically(PairRecordPath(out, pair.id), record.dump() + "\n");

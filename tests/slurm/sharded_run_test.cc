@@ -68,7 +68,7 @@ fs::path WriteDesign(const fs::path& dir, const std::vector<std::string>& ids, c
   stimuli::Design design;
   for (const auto& id : ids) {
     stimuli::DesignPair pair;
-    pair.id = id, pair.kind = "trial", pair.experiment = "exp1";
+    pair.id = id;  // a trial of exp1 (the defaults)
     pair.gt.width = 96, pair.gt.height = 72, pair.gt.f_px = 80;
     pair.perturbed = pair.gt;
     pair.object.name = "cube";

@@ -107,7 +107,7 @@ TEST(BlenderRender, AlignmentMatchesContactPointAndHeight) {
   const auto dir = testing::TempDir("alignment");
   DesignPair pair;
   pair.id = "align";
-  pair.kind = "trial";
+  pair.kind = common::StimulusKind::kTrial;
   pair.panorama.path = testing::StudioLight("courtyard.exr");
   pair.gt = testing::SmallCamera(96, 72, 55, 0.0, 8, 2, 10);
   pair.perturbed = testing::SmallCamera(96, 72, 80, 0.0, 20, -10, 10);
@@ -154,7 +154,7 @@ TEST(BlenderRender, ADetailPassRendersTheObjectAsOnePassWouldAndTheRegionPassIts
   const auto dir = testing::TempDir("detail_pass");
   DesignPair pair;
   pair.id = "detail";
-  pair.kind = "trial";
+  pair.kind = common::StimulusKind::kTrial;
   pair.panorama.path = testing::StudioLight("courtyard.exr");
   pair.gt = pair.perturbed = testing::SmallCamera(96, 72, 60, 0.0, 8, 2, 10);
   pair.object = {"sphere", "", 1};

@@ -28,7 +28,7 @@ std::string PanoramaList(const std::filesystem::path& dir) {
 
 DesignConfig Config(const std::string& experiment, int pairs, const std::filesystem::path& dir) {
   DesignConfig c;
-  c.experiment = experiment, c.pairs = pairs, c.width = 96, c.height = 72, c.seed = 11;
+  c.experiment = common::ParseExperiment(experiment), c.pairs = pairs, c.width = 96, c.height = 72, c.seed = 11;
   c.panoramas = PanoramaList(dir);
   return c;
 }
@@ -104,7 +104,7 @@ void ExpectEvenStrata(const Design& d) {
     EXPECT_EQ(fill.outside[k], 0);
   }
   for (const auto& p : d.pairs) {
-    if (p.kind != "trial" || p.perturbed_params.size() != 1) continue;
+    if (p.kind != common::StimulusKind::kTrial || p.perturbed_params.size() != 1) continue;
     const auto& name = p.perturbed_params[0];
     const StrataGrid g = DefaultStrataGrid(name);
     const auto [value, error] = StrataCoordinates(p, name);
@@ -127,18 +127,20 @@ TEST(Design, StratifiedExp1FillsEveryPossibleCellEvenly) {
   for (const auto& cell : strata[2].cells) EXPECT_GT(strata[2].value_lo(cell) + strata[2].value_width() + strata[2].error_lo(cell) + strata[2].error_width(), c.hfov_min);
   int sentinels = 0, multi = 0, single = 0;
   for (const auto& p : d.pairs) {
-    sentinels += p.kind == "sentinel";
-    multi += p.kind == "trial" && p.perturbed_params.size() > 1;
-    single += p.kind == "trial" && p.perturbed_params.size() == 1;
-    if (p.kind == "sentinel") EXPECT_TRUE(p.sentinel == "tilted" || p.sentinel == "floating");
+    sentinels += p.kind == common::StimulusKind::kSentinel;
+    multi += p.kind == common::StimulusKind::kTrial && p.perturbed_params.size() > 1;
+    single += p.kind == common::StimulusKind::kTrial && p.perturbed_params.size() == 1;
+    if (p.kind == common::StimulusKind::kSentinel) {
+      EXPECT_TRUE(p.sentinel == common::SentinelFault::kTilted || p.sentinel == common::SentinelFault::kFloating);
+    }
     EXPECT_TRUE(InsertionValid(p.gt, p.insertion_pixel, p.height_fraction, c.distance_min, c.distance_max, c.margin)) << p.id;
     EXPECT_TRUE(InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c.margin)) << p.id;
     EXPECT_GE(p.height_fraction, c.size_min);
     EXPECT_LE(p.height_fraction, c.size_max);
-    if (p.kind == "trial" && p.perturbed_params == std::vector<std::string>{"roll"}) {
+    if (p.kind == common::StimulusKind::kTrial && p.perturbed_params == std::vector<std::string>{"roll"}) {
       EXPECT_GE(std::abs(Rad2Deg(p.perturbed.roll - p.gt.roll)), c.roll_delta_min - 1e-9);
     }
-    if (p.kind == "trial" && p.perturbed_params == std::vector<std::string>{"pitch"}) {
+    if (p.kind == common::StimulusKind::kTrial && p.perturbed_params == std::vector<std::string>{"pitch"}) {
       EXPECT_GE(std::abs(Rad2Deg(p.perturbed.pitch - p.gt.pitch)), c.pitch_delta_min - 1e-9);
     }
   }
@@ -164,7 +166,7 @@ TEST(Design, StratifiedExp2SpreadsXiOverTheCellsWithValidEstimates) {
   for (const auto& p : d.pairs) {
     EXPECT_EQ(p.object.name, "square_prism");
     EXPECT_GE(std::abs(p.insertion_pixel.x() / c.width - 0.5), 0.1) << p.id;
-    if (p.kind != "trial") continue;
+    if (p.kind != common::StimulusKind::kTrial) continue;
     EXPECT_GE(p.perturbed.xi, 0);
     EXPECT_LE(p.perturbed.xi, 1);
     EXPECT_NEAR(Hfov(p.perturbed), Hfov(p.gt), 1e-6);
@@ -252,9 +254,9 @@ TEST(Design, Exp1PerturbationsStayInTheirRanges) {
     EXPECT_LE(p.height_fraction, 0.5);
     EXPECT_TRUE(InsertionValid(p.gt, p.insertion_pixel, p.height_fraction, c.distance_min, c.distance_max, c.margin)) << p.id;
     EXPECT_TRUE(InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c.margin)) << p.id;
-    if (p.kind == "sentinel") {
+    if (p.kind == common::StimulusKind::kSentinel) {
       ++sentinels;
-      EXPECT_TRUE(p.sentinel == "tilted" || p.sentinel == "floating");
+      EXPECT_TRUE(p.sentinel == common::SentinelFault::kTilted || p.sentinel == common::SentinelFault::kFloating);
       EXPECT_EQ(p.ToJson().dump().find("\"perturbed\":[]") != std::string::npos, true);
       continue;
     }
@@ -308,9 +310,10 @@ TEST(Design, Exp2aSweepsTheObjectWithFullDistortionChanges) {
 
 TEST(Design, RejectsBadConfigsWithClearMessages) {
   const auto dir = testing::TempDir("design_bad");
-  DesignConfig c = Config("exp3", 5, dir);
-  EXPECT_THROW(MakeDesign(c), std::invalid_argument);
-  c = Config("exp1", 5, dir);
+  EXPECT_THROW(Config("exp3", 5, dir), std::invalid_argument);  // common::ParseExperiment
+  EXPECT_THROW(DesignConfig::FromJson({{"experiment", "exp3"}}), std::invalid_argument);
+  EXPECT_THROW(DesignConfig::FromJson({{"experiment", 1}}), std::invalid_argument);
+  DesignConfig c = Config("exp1", 5, dir);
   c.size_min = 0.9, c.size_max = 0.2;
   EXPECT_THROW(MakeDesign(c), std::invalid_argument);
   c = Config("exp1", 5, dir);

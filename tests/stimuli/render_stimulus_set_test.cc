@@ -26,7 +26,7 @@ Design TinyDesign(const fs::path& dir, const std::string& experiment, int pairs,
   std::ofstream((dir / "panoramas.txt").string()) << testing::StudioLight("city.exr") << " urban\n"
                                                   << testing::StudioLight("courtyard.exr") << " urban\n";
   DesignConfig c;
-  c.experiment = experiment, c.pairs = pairs, c.width = 96, c.height = 72, c.seed = 5, c.sentinel_fraction = sentinels;
+  c.experiment = common::ParseExperiment(experiment), c.pairs = pairs, c.width = 96, c.height = 72, c.seed = 5, c.sentinel_fraction = sentinels;
   c.size_min = 0.25, c.size_max = 0.5;
   c.panoramas = (dir / "panoramas.txt").string();
   return MakeDesign(c);
@@ -46,7 +46,7 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
   const Design d2 = TinyDesign(dir, "exp2", 1, 0);  // xi > 0: the equirectangular path and the warp
   d.pairs.push_back(d2.pairs[0]);
   bool has_sentinel = false;
-  for (const auto& p : d.pairs) has_sentinel |= p.kind == "sentinel";
+  for (const auto& p : d.pairs) has_sentinel |= p.kind == common::StimulusKind::kSentinel;
   RenderSetOptions o = TinyOptions(dir / "set");
   o.workers = 2;
   o.settings.base_samples = 4;  // the objects' rectangles in a second pass of 8 samples (render_job.h)
