@@ -40,12 +40,15 @@ StimulusSet StimulusSet::Load(const std::filesystem::path& root) {
     s.id = entry.id;
     const auto kind = entry.record.find("kind");
     if (kind == entry.record.end() || !kind->is_string()) throw std::invalid_argument(where + ": needs string fields id and kind");
-    s.kind = kind->get<std::string>();
     const auto experiment = entry.record.find("experiment");
     if (experiment != entry.record.end() && !experiment->is_string()) throw std::invalid_argument(where + ": experiment must be a string");
     if (experiment != entry.record.end()) s.experiment = experiment->get<std::string>();
     if (!IsValidId(s.id)) throw std::invalid_argument(where + ": id '" + s.id + "' is not a valid id ([A-Za-z0-9._-], 1-64 chars)");
-    if (s.kind != "trial" && s.kind != "sentinel") throw std::invalid_argument(where + ": kind must be trial or sentinel");
+    try {
+      s.kind = common::ParseStimulusKind(kind->get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + ": " + e.what());
+    }
     const auto images = entry.record.find("images");
     if (images == entry.record.end() || !images->is_object()) throw std::invalid_argument(where + ": images is missing");
     s.image_gt = CheckedImagePath(set.root, *images, "gt", where);

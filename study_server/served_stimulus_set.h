@@ -8,12 +8,14 @@
 #include <string>
 #include <vector>
 
+#include "common/stimulus_labels.h"
+
 namespace percal::study_server {
 
 struct Stimulus {
   std::string id;
-  std::string kind;        // "trial" or "sentinel"
-  std::string experiment;
+  common::StimulusKind kind = common::StimulusKind::kTrial;
+  std::string experiment;  // the manifest's label, stored as given (test sets use their own)
   std::string image_gt;    // relative to the set folder
   std::string image_perturbed;
   nlohmann::json manifest; // the whole manifest line

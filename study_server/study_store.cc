@@ -179,7 +179,7 @@ void StudyStore::ImportStimuli(const StimulusSet& set, bool allow_added) {
     }
     const auto& m = s.manifest;
     StatementScope scope(insert);
-    insert.Bind(1, s.id).Bind(2, s.kind).Bind(3, s.experiment);
+    insert.Bind(1, s.id).Bind(2, std::string(common::ToString(s.kind))).Bind(3, s.experiment);
     for (const auto& c : kManifestColumns) BindManifestValue(insert, c, m);
     std::string perturbed;
     if (m.contains("perturbed") && m.at("perturbed").is_array())

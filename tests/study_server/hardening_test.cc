@@ -671,7 +671,7 @@ TEST(StimulusSetCheck, AUsedDatabaseRefusesAnotherSetAndASupersetNeedsTheFlag) {
   const auto other = StimulusSet::Load(WriteSyntheticSet(dir / "b", {14, 2}));  // exp1-00000..13, sent-0014..15
   auto larger = small;                                                            // small + exp1-00010..13
   for (const auto& s : other.stimuli)
-    if (s.kind == "trial" && s.id >= "exp1-00010") larger.stimuli.push_back(s);
+    if (s.kind == common::StimulusKind::kTrial && s.id >= "exp1-00010") larger.stimuli.push_back(s);
   StudyStore store(":memory:", StudyConfig{});
   store.ImportStimuli(small);
   store.ImportStimuli(small);  // the same set again: fine

@@ -34,7 +34,7 @@ TEST(StudyStore, NewHitsTakeTheLeastAnsweredStimuliAndPlaceSentinels) {
       if (id.rfind("exp1", 0) == 0) assigned[id]++;
     int lo = 1 << 30, hi = 0;
     for (const auto& st : f.set.stimuli)
-      if (st.kind == "trial") lo = std::min(lo, assigned[st.id]), hi = std::max(hi, assigned[st.id]);
+      if (st.kind == common::StimulusKind::kTrial) lo = std::min(lo, assigned[st.id]), hi = std::max(hi, assigned[st.id]);
     EXPECT_LE(hi - lo, 1) << "after HIT " << i << " the in-flight counts drifted";
   }
   for (const auto& [id, n] : assigned) EXPECT_EQ(n, 2) << id;  // 15 HITs x 4 trials over 30 stimuli
