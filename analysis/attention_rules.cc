@@ -25,7 +25,7 @@ AttentionOutcome ApplyAttentionRules(ResponseTable& t, const AttentionRules& rul
   for (size_t i : order) {
     const AnswerRecord& a = t.answers[i];
     if (std::isfinite(a.response_ms) && a.response_ms < rules.min_response_ms) flagged[i] = 1;
-    if (t.stimuli[a.stimulus].kind != "sentinel") continue;
+    if (t.stimuli[a.stimulus].kind != common::StimulusKind::kSentinel) continue;
     const int p = a.participant;
     ++sentinels[p];
     correct[p] += a.chose_gt;

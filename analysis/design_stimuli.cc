@@ -22,7 +22,11 @@ std::vector<StimulusInfo> StimuliFromDesign(const nlohmann::json& design) {
     try {
       StimulusInfo s;
       s.id = id;
-      s.kind = pair.at("kind").get<std::string>();
+      try {
+        s.kind = common::ParseStimulusKind(pair.at("kind").get<std::string>());
+      } catch (const std::invalid_argument& e) {
+        throw InputError("design pair " + id + ": " + e.what());
+      }
       s.experiment = pair.at("experiment").get<std::string>();
       const auto& gt = pair.at("gt_camera");
       const auto& d = pair.at("deltas");

@@ -34,7 +34,7 @@ std::vector<Factor> MakeFactors(const ResponseTable& t, const std::vector<Stimul
   const double brightness_median = MedianOver(t, shares, &StimulusInfo::mean_brightness);
   std::vector<double> xs;
   for (const auto& sh : shares)
-    if (t.stimuli[sh.stimulus].experiment == "exp2a" && std::isfinite(t.stimuli[sh.stimulus].insertion_x))
+    if (t.stimuli[sh.stimulus].experiment == common::ToString(common::Experiment::kExp2a) && std::isfinite(t.stimuli[sh.stimulus].insertion_x))
       xs.push_back(t.stimuli[sh.stimulus].insertion_x);
   const double x1 = Quantile(xs, 1.0 / 3), x2 = Quantile(xs, 2.0 / 3);
   auto split = [](double x, double median, const char* lo, const char* hi) -> std::string {
@@ -81,7 +81,7 @@ std::vector<GroupComparison> CompareGroups(const ResponseTable& t, const std::ve
       std::vector<std::vector<double>> k_bins, n_bins;
       for (const auto& sh : shares) {
         const StimulusInfo& s = t.stimuli[sh.stimulus];
-        if (s.SingleParameter() != pi || (factor.exp2a_only && s.experiment != "exp2a")) continue;
+        if (s.SingleParameter() != pi || (factor.exp2a_only && s.experiment != common::ToString(common::Experiment::kExp2a))) continue;
         const std::string label = factor.label(s);
         if (label.empty() || !std::isfinite(s.error[pi])) continue;
         auto [it, inserted] = group_index.try_emplace(label, static_cast<int>(group_index.size()));

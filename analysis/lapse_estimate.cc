@@ -28,7 +28,7 @@ SentinelCounts CountSentinels(const ResponseTable& t, const std::vector<size_t>&
   c.rejected.assign(P, 0);
   for (const auto& a : t.answers) {
     c.rejected[a.participant] |= a.participant_rejected;
-    if (t.stimuli[a.stimulus].kind != "sentinel") continue;
+    if (t.stimuli[a.stimulus].kind != common::StimulusKind::kSentinel) continue;
     if (std::isfinite(a.response_ms) && a.response_ms < rules.min_response_ms) continue;
     c.answered[a.participant] += 1;
     c.wrong[a.participant] += a.chose_gt ? 0 : 1;

@@ -96,7 +96,7 @@ std::string StimulusSharesCsv(const AnalysisResult& r, const ResponseTable& t) {
     for (Parameter p : measure::kAllParameters)
       if (s.Perturbs(p)) perturbed += (perturbed.empty() ? "" : ";") + std::string(measure::ParameterName(p));
     const int single = s.SingleParameter();
-    out << '"' << s.id << "\"," << s.kind << ',' << s.experiment << ',' << perturbed << ',';
+    out << '"' << s.id << "\"," << common::ToString(s.kind) << ',' << s.experiment << ',' << perturbed << ',';
     if (single >= 0)
       out << measure::ParameterName(measure::kAllParameters[single]) << ',' << s.gt_value[single] << ',' << s.error[single];
     else

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "common/stimulus_labels.h"
 #include "measure/measure_model.h"
 
 namespace percal::analysis {
@@ -25,8 +26,8 @@ inline int ParameterIndex(Parameter p) { return static_cast<int>(p); }
 
 struct StimulusInfo {
   std::string id;
-  std::string kind;        // "trial" or "sentinel"
-  std::string experiment;  // "exp1", "exp2a", ...
+  common::StimulusKind kind = common::StimulusKind::kTrial;
+  std::string experiment;  // the export's label: "exp1", "exp2a", ... (common/stimulus_labels.h) or another study's own
   std::array<double, 4> gt_value{};  // indexed by ParameterIndex, measure units (above)
   std::array<double, 4> error{};     // estimate - ground truth, measure units
   uint8_t perturbed_mask = 0;        // bit ParameterIndex(p) set when p was perturbed on purpose
@@ -39,7 +40,7 @@ struct StimulusInfo {
   double insertion_x = 0;
   double image_width = 0;  // from the stimulus manifest when given, else NaN
 
-  bool IsTrial() const { return kind == "trial"; }
+  bool IsTrial() const { return kind == common::StimulusKind::kTrial; }
   int PerturbedCount() const { return __builtin_popcount(perturbed_mask); }
   bool Perturbs(Parameter p) const { return perturbed_mask & (1u << ParameterIndex(p)); }
   // The single perturbed parameter of a one-parameter trial; -1 otherwise.

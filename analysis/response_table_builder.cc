@@ -185,8 +185,11 @@ void ResponseTableBuilder::AddRow(const std::vector<std::string_view>& f, size_t
   if (inserted) {  // metadata is read once per stimulus
     StimulusInfo s;
     s.id = std::string(stimulus_id);
-    s.kind = std::string(f[col_[kKind]]);
-    if (s.kind != "trial" && s.kind != "sentinel") Fail(row, "kind", s.kind, "expected trial or sentinel");
+    try {
+      s.kind = common::ParseStimulusKind(f[col_[kKind]]);
+    } catch (const std::invalid_argument&) {
+      Fail(row, "kind", f[col_[kKind]], "expected trial or sentinel");
+    }
     s.experiment = std::string(f[col_[kExperiment]]);
     const bool trial = s.IsTrial();
     s.gt_value = {Number(f, kGtMidpoint, row, !trial), Number(f, kGtRoll, row, !trial), Number(f, kGtHfov, row, !trial),

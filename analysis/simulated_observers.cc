@@ -98,7 +98,7 @@ std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& o) {
     std::snprintf(id, sizeof id, "sim-%06d", i);
     s.id = id;
     const double u = Uniform(rng, 0, 1);
-    s.kind = u < o.sentinel_share ? "sentinel" : "trial";
+    s.kind = u < o.sentinel_share ? common::StimulusKind::kSentinel : common::StimulusKind::kTrial;
     for (Parameter p : measure::kAllParameters) {
       const ParameterAxes& ax = AxesOf(p);
       s.gt_value[ParameterIndex(p)] = Uniform(rng, ax.value_min, ax.value_max);
@@ -189,7 +189,7 @@ void WriteSimulatedStimulusSet(const std::vector<StimulusInfo>& stimuli, const s
     std::ofstream(fs::path(dir) / gt) << "ground truth of " << s.id << "\n";
     std::ofstream(fs::path(dir) / other) << "perturbed version of " << s.id << "\n";
     const nlohmann::json j = {
-        {"id", s.id}, {"kind", s.kind}, {"experiment", s.experiment}, {"panorama", s.panorama},
+        {"id", s.id}, {"kind", common::ToString(s.kind)}, {"experiment", s.experiment}, {"panorama", s.panorama},
         {"scene", {{"type", s.scene_type}, {"indoor", s.indoor == 1}}},
         {"gt_camera", {{"width", 512}, {"height", 384}, {"horizon_midpoint", s.gt_value[0]}, {"roll_deg", s.gt_value[1]},
                        {"hfov_deg", s.gt_value[2]}, {"xi", s.gt_value[3]}}},

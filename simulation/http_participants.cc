@@ -46,7 +46,7 @@ std::unordered_map<std::string, ManifestEntry> ReadManifest(const std::string& d
     ManifestEntry e;
     StimulusInfo& s = e.info;
     s.id = entry.id;
-    s.kind = j.value("kind", "trial");
+    s.kind = common::ParseStimulusKind(j.value("kind", "trial"));
     const auto& gt = entry.Field("gt_camera");
     const auto deltas = j.value("deltas", nlohmann::json::object());
     s.gt_value = {Field(gt, "horizon_midpoint"), Field(gt, "roll_deg"), Field(gt, "hfov_deg"), Field(gt, "xi")};

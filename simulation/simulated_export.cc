@@ -55,7 +55,7 @@ std::vector<std::string> ExportFields(const ResponseTable& t, size_t i) {
   const bool gt_left = (i % 2) == 0;
   const std::string chosen = (a.chose_gt != 0) == gt_left ? "left" : "right";
   return {std::to_string(i + 1), "c" + std::to_string(i + 1), t.participant_ids[a.participant], "lab",
-          "w-" + t.participant_ids[a.participant], t.hit_ids[a.hit], s.id, s.kind, s.experiment, std::to_string(i % 100),
+          "w-" + t.participant_ids[a.participant], t.hit_ids[a.hit], s.id, std::string(common::ToString(s.kind)), s.experiment, std::to_string(i % 100),
           gt_left ? "left" : "right", chosen, std::to_string(a.chose_gt), num(a.response_ms), IsoTime(a.answered_at_ms),
           std::to_string(a.flagged), a.flagged ? "too_fast" : "", std::to_string(a.participant_rejected), "",
           num(s.gt_value[1]), num(s.gt_value[2]), num(s.gt_value[3]), num(s.gt_value[0]), "", num(s.error[1]),

@@ -107,7 +107,7 @@ TEST(PiecewiseFit, PooledCellsAgreeWithTheExactLikelihood) {
   std::vector<double> k, n;
   for (int i = 0; i < 3000; ++i) {
     StimulusInfo s;
-    s.kind = "trial";
+    s.kind = common::StimulusKind::kTrial;
     s.perturbed_mask = 1u << ParameterIndex(Parameter::kHfov);
     s.gt_value[2] = ax.value_min + next() * (ax.value_max - ax.value_min);
     s.error[2] = ax.error_min + next() * (ax.error_max - ax.error_min);

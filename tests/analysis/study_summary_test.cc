@@ -13,8 +13,8 @@ ResponseTable Handmade() {
   t.participant_ids = {"a", "b", "c"};
   t.hit_ids = {"h1", "h2", "h3", "h4"};
   t.stimuli.resize(3);
-  t.stimuli[0].kind = t.stimuli[1].kind = "trial";
-  t.stimuli[2].kind = "sentinel";
+  t.stimuli[0].kind = t.stimuli[1].kind = common::StimulusKind::kTrial;
+  t.stimuli[2].kind = common::StimulusKind::kSentinel;
   auto add = [&](int p, int h, int s, int y, int flagged, int rejected, float ms) {
     t.answers.push_back({p, h, s, uint8_t(y), uint8_t(flagged), uint8_t(rejected), ms});
   };
