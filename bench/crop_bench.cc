@@ -32,6 +32,7 @@
 
 #include "camera/camera_distribution_sampler.h"
 #include "camera/field_of_view.h"
+#include "common/child_process.h"
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/fast_math.h"  // PERCAL_MULTIVERSION
 #include "stimuli/parallel_rows.h"
@@ -122,16 +123,13 @@ std::string LoadAverage() {
 }
 
 double NumpyMpixPerSecond(double xi, int repeats) {
-  const std::string cmd = "/usr/bin/python3 " PERCAL_BENCH_DIR "/reference_crop_numpy.py " + std::to_string(kPanoW) + " " +
-                          std::to_string(kPanoH) + " " + std::to_string(kCropW) + " " + std::to_string(kCropH) + " " +
-                          std::to_string(xi) + " " + std::to_string(repeats) + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return std::nan("");
-  char line[256];
+  const auto run = common::RunCapturingOutput({"/usr/bin/python3", PERCAL_BENCH_DIR "/reference_crop_numpy.py", std::to_string(kPanoW),
+                                               std::to_string(kPanoH), std::to_string(kCropW), std::to_string(kCropH),
+                                               std::to_string(xi), std::to_string(repeats)});
   double mpix = std::nan("");
-  while (fgets(line, sizeof line, pipe))
-    if (std::strncmp(line, "mpix_per_s=", 11) == 0) mpix = std::atof(line + 11);
-  pclose(pipe);
+  const std::string& out = run.output;
+  for (size_t at = out.find("mpix_per_s="); at != std::string::npos; at = out.find("mpix_per_s=", at + 1))
+    if (at == 0 || out[at - 1] == '\n') mpix = std::atof(out.c_str() + at + 11);
   return mpix;
 }
 
