@@ -67,11 +67,7 @@ TEST(AnalyzeCli, WritesMeasureDataFiguresAndReport) {
 namespace percal::analysis {
 namespace {
 
-int RunSimulate(const std::string& args) {
-  const std::string cmd = std::string(PERCAL_BINARY_DIR) + "/bin/percal simulate " + args + " > /dev/null 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+int RunSimulate(const std::string& args) { return test_kit::RunPercal("simulate " + args).exit_code; }
 
 // Offline, --measure is honoured (answers follow the file: a flat 50 % measure gives chance
 // answers on trials) or refused with exit 2 when the file is unusable; --no-server-flags
