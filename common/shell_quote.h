@@ -1,6 +1,7 @@
-// Quoting for /bin/sh: every command line percal hands to a shell (std::system, popen, the
-// Slurm batch script) quotes each word with ShellQuote, so paths with spaces, quotes or `$`
-// arrive as one unchanged argument.
+// Quoting for /bin/sh. percal starts programs from argv (child_process.h), never through a
+// shell; the one command line it writes for a shell, the Slurm batch script, quotes each word
+// with ShellQuote, so paths with spaces, quotes or `$` arrive as one unchanged argument (and
+// CommandLineText uses it for messages).
 #pragma once
 
 #include <string>
