@@ -52,6 +52,10 @@ Statement& Statement::Bind(int i, const std::string& v) {
   SqliteCheck(db_, sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT), "bind text");
   return *this;
 }
+Statement& Statement::BindUnowned(int i, std::string_view v) {
+  SqliteCheck(db_, sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_STATIC), "bind text");
+  return *this;
+}
 Statement& Statement::BindNull(int i) {
   SqliteCheck(db_, sqlite3_bind_null(stmt_, i), "bind null");
   return *this;

@@ -57,6 +57,9 @@ class Statement {
   Statement& Bind(int i, const std::string& v);
   Statement& Bind(int i, const char* v) { return Bind(i, std::string(v)); }
   Statement& BindNull(int i);
+  // Text bound without a copy: `v` must stay valid until the statement is reset (Run() resets
+  // it), e.g. a caller's string for one Run().
+  Statement& BindUnowned(int i, std::string_view v);
   Statement& Bind(int i, const std::optional<std::string>& v) { return v ? Bind(i, *v) : BindNull(i); }
 
   // True while a row is available; false when done.

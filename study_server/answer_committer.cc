@@ -7,6 +7,7 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -161,15 +162,19 @@ void AnswerCommitter::WriterLoop() {
       // is committed just before that sync is expected to end (or when it ends, if sooner), so
       // one transaction, not many, is ready for the next sync (the writer's CPU per
       // transaction is shared by more answers) and no answer misses the next sync for it.
-      // Once that group is committed, the next waits for the sync to end.
+      // A sync that runs longer (a disk stall of 100 ms or more) does not stop the writer:
+      // it commits again every expected sync time, so when the stall ends everything that
+      // arrived during it is committed and the next sync covers it at once.
       std::unique_lock lock(unsynced_mu_);
-      if (!unsynced_.empty() && sync_started_ == gathered_during_) {
-        unsynced_cv_.wait(lock, [&] { return unsynced_.empty(); });
-      } else if (!unsynced_.empty()) {
-        const auto lead = std::chrono::duration<double, std::milli>(0.5 + 2 * commit_ms_estimate_);
-        const auto due = sync_started_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                             std::chrono::duration<double, std::milli>(sync_ms_estimate_) - lead);
-        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty(); })) gathered_during_ = sync_started_;
+      if (!unsynced_.empty()) {
+        const auto ms = [](double v) {
+          return std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double, std::milli>(v));
+        };
+        const auto lead = 0.5 + 2 * commit_ms_estimate_;
+        const auto due = sync_started_ == gathered_during_ ? last_gathered_ + ms(std::max(sync_ms_estimate_, 1.0))
+                                                           : sync_started_ + ms(sync_ms_estimate_ - lead);
+        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty(); }))
+          gathered_during_ = sync_started_, last_gathered_ = std::chrono::steady_clock::now();
       }
     }
     std::vector<Pending*> batch;

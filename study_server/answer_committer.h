@@ -7,7 +7,9 @@
 // WAL). While group N syncs, the writer executes and commits group N+1; the next sync then
 // covers every group committed before it began. While a sync runs, what arrives gathers and
 // is committed just before the sync is expected to end, so a sync mostly acknowledges one
-// large transaction rather than many small ones (the writer's CPU per transaction is shared). A group is acknowledged only after a sync
+// large transaction rather than many small ones (the writer's CPU per transaction is shared);
+// a sync that takes longer (a disk stall) gets another gathered group every expected sync
+// time, so the writer never stops for it. A group is acknowledged only after a sync
 // that began after its COMMIT returned (and after its frames were handed to the kernel), so
 // "committed and on disk before acknowledged" holds as with synchronous=FULL; a failed sync
 // turns the group's replies into 503 (a retry finds its answer stored and is acknowledged
@@ -97,6 +99,7 @@ class AnswerCommitter {
   // (ms), to commit the next group just before the sync ends; guarded by unsynced_mu_.
   std::chrono::steady_clock::time_point sync_started_;
   std::chrono::steady_clock::time_point gathered_during_;  // the sync the writer committed a gathered group during
+  std::chrono::steady_clock::time_point last_gathered_;    // when it last did
   double sync_ms_estimate_ = 0, commit_ms_estimate_ = 0;
   std::mutex committed_mu_;
   std::condition_variable committed_cv_;

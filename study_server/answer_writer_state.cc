@@ -2,13 +2,15 @@
 
 #include <functional>
 
+#include "study_server/schema.h"
+
 namespace percal::study_server {
 
 uint64_t AnswerWriterState::IdHash(const std::string& client_answer_id) {
   return static_cast<uint64_t>(std::hash<std::string>{}(client_answer_id));
 }
 
-void AnswerWriterState::Load(Database& db) {
+void AnswerWriterState::Load(Database& db, int64_t hit_timeout_ms) {
   sentinels_.clear(), hits_.clear(), participants_.clear(), answer_ids_.clear();
   {
     Statement q(db, "SELECT id FROM stimuli WHERE kind = 'sentinel'");
@@ -38,7 +40,7 @@ void AnswerWriterState::Load(Database& db) {
     while (q.Step()) participants_[q.Int(0)].failed_sentinels.push_back({q.Int(1), q.Text(2)});
   }
   {
-    Statement q(db, "SELECT id, participant_id, status, n_items, expires_at_ms, failed_sentinel FROM hits");
+    Statement q(db, "SELECT h.id, h.participant_id, h.status, h.n_items, " + HitExpirySql(hit_timeout_ms) + ", h.failed_sentinel FROM hits h");
     while (q.Step()) {
       Hit& h = hits_[q.Text(0)];
       h.participant_id = q.Int(1);

@@ -8,7 +8,7 @@
 // IN STEP WITH THE DATABASE  As AssignmentIndex: only StudyStore changes it, under its
 // mutex, inside the transaction that writes the same rows; when such a transaction does not
 // commit the store rebuilds it (Load). Every statement that changes hits.status,
-// hits.expires_at_ms, hits.failed_sentinel, participants.rejected or resume_secret, or inserts
+// a HIT's expiry, hits.failed_sentinel, participants.rejected or resume_secret, or inserts
 // answers must tell this state in the same transaction.
 // MEMORY  Items are kept for active HITs only; a completed or expired HIT keeps its progress
 // (a retry of one of its answers is acknowledged with it). About 100 bytes per answer stored
@@ -51,8 +51,8 @@ class AnswerWriterState {
     std::vector<std::pair<int64_t, std::string>> failed_sentinels;
   };
 
-  // Rebuilds everything from the tables.
-  void Load(Database& db);
+  // Rebuilds everything from the tables; a HIT's expiry follows HitExpirySql (schema.h).
+  void Load(Database& db, int64_t hit_timeout_ms);
 
   // nullptr for an unknown HIT.
   Hit* FindHit(const std::string& hit_id);

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <tuple>
 
+#include "study_server/schema.h"
+
 namespace percal::study_server {
 
-void AssignmentIndex::Load(Database& db) {
+void AssignmentIndex::Load(Database& db, int64_t hit_timeout_ms) {
   ids_.clear(), index_.clear(), count_.clear(), hits_.clear(), expiry_.clear(), sentinels_.clear();
   {
     Statement q(db, "SELECT id FROM stimuli WHERE kind = 'sentinel' ORDER BY id");
@@ -25,7 +27,7 @@ void AssignmentIndex::Load(Database& db) {
       if (const int i = IndexOf(q.Text(0)); i >= 0) count_[i] += q.Int(1);
   }
   Statement q(db,
-              "SELECT h.id, h.expires_at_ms, i.stimulus_id FROM hits h JOIN hit_items i ON i.hit_id = h.id "
+              "SELECT h.id, " + HitExpirySql(hit_timeout_ms) + ", i.stimulus_id FROM hits h JOIN hit_items i ON i.hit_id = h.id "
               "WHERE h.status = 'active' AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position)");
   while (q.Step()) {
     const std::string hit_id = q.Text(0);

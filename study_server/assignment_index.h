@@ -26,8 +26,9 @@ namespace percal::study_server {
 
 class AssignmentIndex {
  public:
-  // Rebuilds everything from the valid answers and the unanswered items of active HITs.
-  void Load(Database& db);
+  // Rebuilds everything from the valid answers and the unanswered items of active HITs (their
+  // expiry as HitExpirySql in schema.h has it).
+  void Load(Database& db, int64_t hit_timeout_ms);
 
   // Up to `n` trial stimuli with the lowest COUNT below `target` at time `now`, none of them in
   // `exclude`; ties are broken at random with `rng`.

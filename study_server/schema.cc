@@ -115,6 +115,16 @@ JOIN stimuli s ON s.id = a.stimulus_id;
     R"sql(
 ALTER TABLE hit_items DROP COLUMN answer_id;
 )sql",
+    // 6 -> 7: two indexes fewer for every answer to insert into (each a scattered B-tree page
+    // per answer at COMMIT). The per-stimulus and per-participant counts of the admin page come
+    // from one pass over answers (or from memory); the rare writer queries by participant go
+    // through hits_by_participant and answers' UNIQUE(hit_id, position). A HIT with answers now
+    // expires hit_timeout after its last answer (HitExpirySql), so an answer no longer rewrites
+    // hits.expires_at_ms, which keeps the reservation's expiry.
+    R"sql(
+DROP INDEX answers_by_stimulus;
+DROP INDEX answers_by_participant;
+)sql",
 };
 
 }  // namespace
@@ -135,6 +145,13 @@ int SchemaVersion(Database& db) {
   if (has.Int(0) == 0) return 0;
   Statement v(db, "SELECT value FROM meta WHERE key='schema_version'");
   return v.Step() ? std::stoi(v.Text(0)) : 0;
+}
+
+std::string HitExpirySql(int64_t hit_timeout_ms) {
+  // The last answer is the one at the highest position (answers come in position order), found
+  // through UNIQUE(hit_id, position).
+  return "max(h.expires_at_ms, COALESCE((SELECT a.answered_at_ms FROM answers a WHERE a.hit_id = h.id ORDER BY a.position DESC LIMIT 1) + " +
+         std::to_string(hit_timeout_ms) + ", 0))";
 }
 
 void Migrate(Database& db, int target) {

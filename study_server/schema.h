@@ -3,6 +3,9 @@
 // newer percal. The view `answers_export` is the contract with analysis (docs/formats.md).
 #pragma once
 
+#include <cstdint>
+#include <string>
+
 #include "storage/study_schema_version.h"
 #include "study_server/sqlite_database.h"
 
@@ -15,5 +18,11 @@ void ConfigureDurability(Database& db);
 // Brings the schema to kSchemaVersion (or to `target` for tests of old versions).
 void Migrate(Database& db, int target = kSchemaVersion);
 int SchemaVersion(Database& db);
+
+// A HIT's expiry as an SQL expression over the hits row aliased `h`: its reservation
+// (hits.expires_at_ms) or `hit_timeout_ms` after its last answer, whichever is later. Since
+// schema 7 an answer does not rewrite the HIT's row: the answers, which are durable, decide
+// (the in-memory state keeps the same rule, and a restart rebuilds it from this).
+std::string HitExpirySql(int64_t hit_timeout_ms);
 
 }  // namespace percal::study_server

@@ -148,6 +148,7 @@ class StudyStore {
   std::map<std::string, int64_t> AssignmentCounts();
 
   const StudyConfig& config() const { return config_; }
+  int64_t HitTimeoutMs() const { return int64_t{config_.hit_timeout_minutes} * 60000; }
 
  private:
   // The prepared statement for this SQL text (prepared once, cached by its text).

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <map>
 
+#include "study_server/schema.h"
 #include "study_server/study_store.h"
 
 namespace percal::study_server {
@@ -58,13 +59,15 @@ nlohmann::json StudyStore::AdminSummary() {
   nlohmann::json out;
   out["target_answers_per_stimulus"] = config_.target_answers_per_stimulus;
   {
+    // Answers are counted in one pass (answers has no index by stimulus since schema 7).
     Statement q(db_,
-                "SELECT s.id, s.kind, s.experiment, s.perturbed, "
-                "(SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id AND a.valid = 1) AS valid_answers, "
-                "(SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id) AS answers, "
-                "COALESCE(f.n, 0) AS in_flight FROM stimuli s LEFT JOIN "
+                "SELECT s.id, s.kind, s.experiment, s.perturbed, COALESCE(c.valid_answers, 0) AS valid_answers, "
+                "COALESCE(c.answers, 0) AS answers, COALESCE(f.n, 0) AS in_flight FROM stimuli s "
+                "LEFT JOIN (SELECT stimulus_id, sum(valid) AS valid_answers, count(*) AS answers FROM answers GROUP BY stimulus_id) c "
+                "ON c.stimulus_id = s.id LEFT JOIN "
                 "(SELECT i.stimulus_id, count(*) AS n FROM hits h CROSS JOIN hit_items i ON i.hit_id = h.id "
-                " WHERE h.status = 'active' AND h.expires_at_ms > ?1 AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) GROUP BY i.stimulus_id) f "
+                " WHERE h.status = 'active' AND " + HitExpirySql(HitTimeoutMs()) +
+                " > ?1 AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) GROUP BY i.stimulus_id) f "
                 "ON f.stimulus_id = s.id ORDER BY s.id");
     q.Bind(1, now);
     out["stimuli"] = Rows(q);
@@ -80,10 +83,10 @@ nlohmann::json StudyStore::AdminSummary() {
                 "SELECT p.id, p.recruitment, p.external_id, p.created_at, p.rejected, p.reject_reason, p.user_agent, p.feedback, "
                 "(SELECT count(*) FROM hits h WHERE h.participant_id = p.id AND h.status = 'completed') AS hits_completed, "
                 "(SELECT count(*) FROM hits h WHERE h.participant_id = p.id AND h.status = 'active') AS hits_active, "
-                "(SELECT count(*) FROM answers a WHERE a.participant_id = p.id) AS answers, "
-                "(SELECT count(*) FROM answers a JOIN stimuli s ON s.id = a.stimulus_id WHERE a.participant_id = p.id AND s.kind = 'sentinel') AS sentinels, "
-                "(SELECT COALESCE(sum(a.chose_gt), 0) FROM answers a JOIN stimuli s ON s.id = a.stimulus_id WHERE a.participant_id = p.id AND s.kind = 'sentinel') AS sentinels_correct "
-                "FROM participants p ORDER BY p.id");
+                "COALESCE(c.answers, 0) AS answers, COALESCE(c.sentinels, 0) AS sentinels, COALESCE(c.sentinels_correct, 0) AS sentinels_correct "
+                "FROM participants p LEFT JOIN (SELECT a.participant_id, count(*) AS answers, sum(s.kind = 'sentinel') AS sentinels, "
+                "sum(s.kind = 'sentinel' AND a.chose_gt) AS sentinels_correct FROM answers a JOIN stimuli s ON s.id = a.stimulus_id "
+                "GROUP BY a.participant_id) c ON c.participant_id = p.id ORDER BY p.id");
     out["participants"] = Rows(q);
   }
   {

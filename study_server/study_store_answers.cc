@@ -23,7 +23,7 @@ void StudyStore::RunInvalidation(Statement& update, int64_t value) {
 void StudyStore::InvalidateAnswers(const char* column, int64_t value) {
   const bool by_id = std::string(column) == "id";
   RunInvalidation(Stmt(by_id ? "UPDATE answers SET valid = 0 WHERE id = ? AND valid = 1 RETURNING stimulus_id"
-                             : "UPDATE answers SET valid = 0 WHERE participant_id = ? AND valid = 1 RETURNING stimulus_id"),
+                             : "UPDATE answers SET valid = 0 WHERE hit_id IN (SELECT id FROM hits WHERE participant_id = ?) AND valid = 1 RETURNING stimulus_id"),
                   value);
 }
 
@@ -38,7 +38,7 @@ void StudyStore::ApplySentinelFailure(const std::string& hit_id, int64_t partici
   }
   if (config_.burst_window_seconds > 0) {
     const auto window = static_cast<int64_t>(config_.burst_window_seconds * 1000);
-    auto& q = Stmt("SELECT id FROM answers WHERE participant_id = ? AND hit_id <> ? AND answered_at_ms BETWEEN ? AND ?");
+    auto& q = Stmt("SELECT a.id FROM hits h JOIN answers a ON a.hit_id = h.id WHERE h.participant_id = ? AND h.id <> ? AND a.answered_at_ms BETWEEN ? AND ?");
     StatementScope scope(q);
     q.Bind(1, participant_id).Bind(2, hit_id).Bind(3, answer_ms - window).Bind(4, answer_ms + window);
     while (q.Step()) to_flag.push_back({q.Int(0), "burst_near_failed_sentinel"});
@@ -116,8 +116,10 @@ int64_t StudyStore::InsertAnswer(const AnswerRequest& a, int64_t participant_id,
   auto& insert = Stmt(
       "INSERT INTO answers(client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms, "
       "answered_at, answered_at_ms, valid, server_response_ms) VALUES(?,?,?,?,?,?,?,?,?,?,?,?)");
-  insert.Bind(1, a.client_answer_id).Bind(2, a.hit_id).Bind(3, a.position).Bind(4, participant_id).Bind(5, a.stimulus_id)
-      .Bind(6, a.chosen_side).Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms).Bind(9, AnsweredAt(now)).Bind(10, now).Bind(11, valid ? 1 : 0);
+  // The request's strings outlive this Run(): bound without copies.
+  insert.BindUnowned(1, a.client_answer_id).BindUnowned(2, a.hit_id).Bind(3, a.position).Bind(4, participant_id)
+      .BindUnowned(5, a.stimulus_id).BindUnowned(6, a.chosen_side).Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms)
+      .BindUnowned(9, AnsweredAt(now)).Bind(10, now).Bind(11, valid ? 1 : 0);
   if (std::isnan(a.server_response_ms)) insert.BindNull(12);
   else insert.Bind(12, a.server_response_ms);
   insert.Run();
@@ -142,7 +144,7 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   for (int f = 0; f < n_flags; ++f)
     Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).Bind(2, flags[f]).Bind(3, AnsweredAt(now)).Run();
   const bool hit_done = hit.answered + 1 == hit.n_items;
-  const int64_t expires_at_ms = now + int64_t{config_.hit_timeout_minutes} * 60000;
+  const int64_t expires_at_ms = now + HitTimeoutMs();  // in memory only: the answer row itself sets it (HitExpirySql)
   assignment_.Answered(a.hit_id, a.stimulus_id, valid, expires_at_ms, hit_done);
   writer_state_.Answered(hit, a.client_answer_id, sentinel, chose_gt, expires_at_ms);  // a finished HIT drops its items
 
@@ -153,8 +155,6 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   if (sentinel) UpdateRejection(pid, participant, now);
   if (hit_done)
     Stmt("UPDATE hits SET status = 'completed', completed_at = ? WHERE id = ?").Bind(1, AnsweredAt(now)).Bind(2, a.hit_id).Run();
-  else
-    Stmt("UPDATE hits SET expires_at_ms = ? WHERE id = ?").Bind(1, expires_at_ms).Bind(2, a.hit_id).Run();
   return AnswerAck(a, answer_id, false, hit);
 }
 
@@ -166,18 +166,24 @@ std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite
   std::lock_guard lock(mu_);
   // PRAGMA synchronous takes effect when it is prepared, so it is run afresh (not cached);
   // every other write of the store keeps committing with synchronous=FULL.
-  struct SyncLevel {
+  // Foreign keys: every key a group writes (an answer's HIT, participant and stimulus, a new
+  // HIT's participant and stimuli) is one the writer has just checked against its in-memory
+  // state, which is what the tables hold; SQLite's own check would be three B-tree seeks per
+  // answer. Every other write of the store keeps them on.
+  struct GroupPragmas {
     Database& db;
     bool by_caller;
-    SyncLevel(Database& d, bool b) : db(d), by_caller(b) { if (by_caller) db.Exec("PRAGMA synchronous=NORMAL"); }
-    ~SyncLevel() {
+    GroupPragmas(Database& d, bool b) : db(d), by_caller(b) {
+      db.Exec(by_caller ? "PRAGMA foreign_keys=OFF; PRAGMA synchronous=NORMAL" : "PRAGMA foreign_keys=OFF");
+    }
+    ~GroupPragmas() {
       try {
-        if (by_caller) db.Exec("PRAGMA synchronous=FULL");
+        db.Exec(by_caller ? "PRAGMA foreign_keys=ON; PRAGMA synchronous=FULL" : "PRAGMA foreign_keys=ON");
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "percal: cannot restore synchronous=FULL: %s\n", e.what());
+        std::fprintf(stderr, "percal: cannot restore foreign_keys=ON, synchronous=FULL: %s\n", e.what());
       }
     }
-  } level(db_, sync == CommitSync::kByCaller);
+  } pragmas(db_, sync == CommitSync::kByCaller);
   const int64_t now = now_ms_();
   CommitCosts local;
   std::vector<AnswerOutcome> out;

@@ -5,6 +5,7 @@
 #include <unordered_set>
 
 #include "study_server/constant_time_equal.h"
+#include "study_server/schema.h"
 #include "study_server/study_store.h"
 #include "study_server/utf8_text.h"
 
@@ -28,7 +29,7 @@ std::string StudyStore::CreateHit(int64_t participant_id, int64_t now, std::vect
   std::string code;
   for (int i = 0; i < 10; ++i) code += "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"[secure_() % 32];
   // Reserved for reservation_minutes: a session that never answers frees its items soon; the
-  // first answer extends the HIT to hit_timeout_minutes (CommitOne).
+  // first answer extends the HIT to hit_timeout_minutes after each answer (HitExpirySql).
   const int64_t expires_at_ms = now + int64_t{config_.reservation_minutes} * 60000;
   Stmt("INSERT INTO hits(id, participant_id, status, n_items, created_at, expires_at_ms, completion_code) VALUES(?,?,'active',?,?,?,?)")
       .Bind(1, hit_id).Bind(2, participant_id).Bind(3, static_cast<int64_t>(items.size())).Bind(4, IsoUtc(now))
@@ -138,7 +139,8 @@ nlohmann::json StudyStore::StartOrResumeLocked(const ParticipantInfo& who, int64
     Stmt("UPDATE participants SET assignment_id = ?, turk_submit_to = ? WHERE id = ?")
         .Bind(1, who.assignment_id).Bind(2, who.turk_submit_to).Bind(3, pid).Run();
   {
-    auto& q = Stmt("UPDATE hits SET status = 'expired' WHERE participant_id = ? AND status = 'active' AND expires_at_ms <= ? RETURNING id");
+    auto& q = Stmt("UPDATE hits AS h SET status = 'expired' WHERE participant_id = ? AND status = 'active' AND " + HitExpirySql(HitTimeoutMs()) +
+                   " <= ? RETURNING id");
     StatementScope scope(q);
     q.Bind(1, pid).Bind(2, now);
     while (q.Step()) writer_state_.HitExpired(q.Text(0));

@@ -105,6 +105,48 @@ TEST(AnswerWriterState, ARestartRebuildsProgressDuplicatesAndChecks) {
   std::filesystem::remove_all(dir);
 }
 
+// Since schema 7 an answer does not rewrite hits.expires_at_ms (the reservation's expiry stays
+// in the row): the HIT expires hit_timeout after its last answer, which a restart finds in the
+// answers. Here the reservation has lapsed but the last answer is recent: the HIT stays active
+// across restarts, its items keep counting, and it expires hit_timeout after its last answer.
+TEST(AnswerWriterState, ARestartHonoursTheExpiryOfTheLastAnswerNotTheReservation) {
+  const auto dir = FreshTempDir("writer_state_expiry");
+  const auto db = dir / "study.sqlite";
+  auto c = CheckedConfig();
+  c.reservation_minutes = 2, c.hit_timeout_minutes = 30;
+  StoreFixture f(c, {30, 6}, db.string());
+  auto answer = [&](const std::string& hit, int p) { return f.Answer(f.Request(hit, p, f.ItemColumn(hit, "gt_side")[static_cast<size_t>(p)])).status; };
+  const std::string hit = f.Lab("p")["hit"]["hit_id"];
+  const int64_t reserved_until = f.now + 2 * 60000;
+  f.now += 60000;
+  ASSERT_EQ(answer(hit, 0), 200);
+  EXPECT_EQ(f.Count("SELECT expires_at_ms FROM hits WHERE id = '" + hit + "'"), reserved_until) << "the answer did not rewrite the HIT";
+  f.now += 29 * 60000;  // 28 min past the reservation, 1 min before the timeout after the answer
+  Restart(f, db);
+  f.ExpectValidCountsConsistent();
+  EXPECT_EQ(f.Count("SELECT count(*) FROM hits WHERE status = 'active'"), 1);
+  ASSERT_EQ(answer(hit, 1), 200) << "a restart must not expire a HIT whose last answer is recent";
+  f.now += 29 * 60000;
+  Restart(f, db);
+  EXPECT_EQ(f.Lab("p")["hit"]["hit_id"], hit) << "the session resumes the same HIT";
+  f.ExpectValidCountsConsistent();
+  f.now += 60000;  // 30 min after the last answer
+  Restart(f, db);
+  f.ExpectValidCountsConsistent();
+  EXPECT_EQ(answer(hit, 2), 410);
+  EXPECT_NE(f.Lab("p")["hit"]["hit_id"], hit) << "a session after the expiry gets a new HIT";
+  std::string status;
+  f.store->WithDatabase([&](Database& d) {
+    Statement q(d, "SELECT status FROM hits WHERE id = ?");
+    q.Bind(1, hit);
+    q.Step();
+    status = q.Text(0);
+  });
+  EXPECT_EQ(status, "expired");
+  f.store.reset();
+  std::filesystem::remove_all(dir);
+}
+
 // The resume secret is checked from memory (no SQL per answer): it survives a restart, a
 // participant stored before schema 5 (no secret) passes with anything until a session stores
 // one, and feedback is checked the same way.
@@ -337,6 +379,9 @@ TEST(AnswerWriterState, FlagsEqualTheSqlRulesOnARecordedSequence) {
   EXPECT_GT(by_reason["failed_sentinel"], 20);
   EXPECT_GT(by_reason["burst_near_failed_sentinel"], 10);
   EXPECT_GE(stored.reject_reason.size(), 2u);
+  // The group commits ran without SQLite's foreign-key checks (the writer checks the keys in
+  // memory): every key they wrote resolves.
+  EXPECT_EQ(f.Count("SELECT count(*) FROM pragma_foreign_key_check"), 0);
   EXPECT_GT(answers, 500);
   EXPECT_GT(duplicates, 20);
   EXPECT_GT(refused, 10);

@@ -61,7 +61,7 @@ TEST(Schema, ASchema5DatabaseWithAnswersMigratesTo6AndKeepsThem) {
           "INSERT INTO answers(id, client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms,"
           "  answered_at, answered_at_ms) VALUES(7, 'c1', 'h1', 0, 1, 's1', 'left', 1, 900, 'then', 0);"
           "INSERT INTO hit_items(hit_id, position, stimulus_id, gt_side, answer_id) VALUES('h1', 0, 's1', 'left', 7), ('h1', 1, 's2', 'right', NULL);");
-  Migrate(db);
+  Migrate(db, 6);
   EXPECT_EQ(SchemaVersion(db), 6);
   Statement columns(db, "SELECT count(*) FROM pragma_table_info('hit_items') WHERE name = 'answer_id'");
   ASSERT_TRUE(columns.Step());
@@ -77,6 +77,41 @@ TEST(Schema, ASchema5DatabaseWithAnswersMigratesTo6AndKeepsThem) {
   ASSERT_TRUE(unanswered.Step());
   EXPECT_EQ(unanswered.Int(0), 1);
   EXPECT_FALSE(unanswered.Step());
+}
+
+// Schema 7 drops answers_by_stimulus and answers_by_participant and stops rewriting
+// hits.expires_at_ms per answer: the answers, the view and a HIT's expiry (the later of the
+// stored one, as schema 6 wrote it after each answer, and the last answer + hit_timeout) carry over.
+TEST(Schema, ASchema6DatabaseWithAnswersMigratesTo7AndKeepsThemAndTheirExpiry) {
+  Database db(":memory:");
+  Migrate(db, 6);
+  db.Exec("INSERT INTO stimuli(id, kind, image_gt, image_perturbed, manifest_json) VALUES('s1', 'trial', 'g.png', 'p.png', '{}'), ('s2', 'trial', 'g2.png', 'p2.png', '{}');"
+          "INSERT INTO participants(id, recruitment, external_id, created_at) VALUES(1, 'lab', 'old', 'then');"
+          "INSERT INTO hits(id, participant_id, status, n_items, created_at, expires_at_ms) VALUES('h1', 1, 'active', 2, 'then', 5000), ('h2', 1, 'active', 2, 'then', 9000);"
+          "INSERT INTO hit_items(hit_id, position, stimulus_id, gt_side) VALUES('h1', 0, 's1', 'left'), ('h1', 1, 's2', 'right'), ('h2', 0, 's2', 'left'), ('h2', 1, 's1', 'left');"
+          "INSERT INTO answers(id, client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms,"
+          "  answered_at, answered_at_ms) VALUES(7, 'c1', 'h1', 0, 1, 's1', 'left', 1, 900, 'then', 1000);");
+  Migrate(db);
+  EXPECT_EQ(SchemaVersion(db), 7);
+  Statement indexes(db, "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name IN ('answers_by_stimulus', 'answers_by_participant')");
+  ASSERT_TRUE(indexes.Step());
+  EXPECT_EQ(indexes.Int(0), 0);
+  Statement view(db, "SELECT answer_id, client_answer_id, gt_side, stimulus_id FROM answers_export");
+  ASSERT_TRUE(view.Step());
+  EXPECT_EQ(view.Int(0), 7);
+  EXPECT_EQ(view.Text(1), "c1");
+  EXPECT_EQ(view.Text(2), "left");
+  EXPECT_EQ(view.Text(3), "s1");
+  EXPECT_FALSE(view.Step());
+  // h1: answered at 1000 with a 10 s timeout -> 11000 (later than the stored 5000);
+  // h2: no answer -> its stored reservation, 9000; with a 1 s timeout h1 keeps its stored 5000.
+  Statement expiry(db, "SELECT h.id, " + HitExpirySql(10000) + ", " + HitExpirySql(1000) + " FROM hits h ORDER BY h.id");
+  ASSERT_TRUE(expiry.Step());
+  EXPECT_EQ(expiry.Int(1), 11000);
+  EXPECT_EQ(expiry.Int(2), 5000);
+  ASSERT_TRUE(expiry.Step());
+  EXPECT_EQ(expiry.Int(1), 9000);
+  EXPECT_EQ(expiry.Int(2), 9000);
 }
 
 TEST(Schema, ADatabaseFromANewerPercalIsRefused) {

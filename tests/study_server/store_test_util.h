@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "study_server/schema.h"
 #include "study_server/study_store.h"
 #include "synthetic_set.h"
 
@@ -82,7 +83,8 @@ struct StoreFixture {
       Statement q(db,
                   "SELECT s.id, (SELECT count(*) FROM answers a WHERE a.stimulus_id = s.id AND a.valid = 1) + "
                   "(SELECT count(*) FROM hit_items i JOIN hits h ON h.id = i.hit_id WHERE i.stimulus_id = s.id "
-                  " AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) AND h.status = 'active' AND h.expires_at_ms > ?) FROM stimuli s WHERE s.kind = 'trial'");
+                  " AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) AND h.status = 'active' AND " +
+                      HitExpirySql(store->HitTimeoutMs()) + " > ?) FROM stimuli s WHERE s.kind = 'trial'");
       q.Bind(1, now);
       while (q.Step()) counts[q.Text(0)] = q.Int(1);
     });

@@ -383,7 +383,7 @@ TEST(StudyStore, AdminInFlightCountsFollowActiveUnexpiredHits) {
     return n;
   };
   const auto rule = "SELECT count(*) FROM hit_items i JOIN hits h ON h.id = i.hit_id WHERE NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) AND h.status = 'active' "
-                    "AND h.expires_at_ms > " + std::to_string(f.now);
+                    "AND " + HitExpirySql(f.store->HitTimeoutMs()) + " > " + std::to_string(f.now);
   EXPECT_EQ(in_flight(), 6);  // b's whole HIT (trials and sentinels); a's is answered
   EXPECT_EQ(in_flight(), f.Count(rule));
   f.now += 11 * 60000;
