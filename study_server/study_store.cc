@@ -74,16 +74,19 @@ StudyStore::StudyStore(const std::string& db_path, StudyConfig config, std::func
   Migrate(db_);
   if (db_path != ":memory:" && !db_path.empty()) {
     db_.Exec("PRAGMA wal_autocheckpoint=0");
+    pipelined_db_ = std::make_unique<Database>(db_path);
+    pipelined_db_->Exec("PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=OFF; PRAGMA cache_size=-65536; PRAGMA wal_autocheckpoint=0");
     checkpointer_ = std::make_unique<WalCheckpointer>(db_path, std::chrono::milliseconds(200));
   }
 }
 
 Statement& StudyStore::Stmt(std::string_view sql) {
-  const auto it = statements_.find(sql);
-  if (it != statements_.end()) return it->second->statement;
-  auto cached = std::make_unique<CachedStatement>(db_, sql);
+  StatementCache& cache = writing_ == &db_ ? statements_ : pipelined_statements_;
+  const auto it = cache.find(sql);
+  if (it != cache.end()) return it->second->statement;
+  auto cached = std::make_unique<CachedStatement>(*writing_, sql);
   const std::string_view key = cached->sql;
-  return statements_.emplace(key, std::move(cached)).first->second->statement;
+  return cache.emplace(key, std::move(cached)).first->second->statement;
 }
 
 void StudyStore::LoadMemoryIfStale() {
@@ -96,7 +99,7 @@ void StudyStore::LoadMemoryIfStale() {
 void StudyStore::InTransaction(const std::function<void()>& fn) {
   LoadMemoryIfStale();
   try {
-    Transaction txn(db_);
+    Transaction txn(*writing_);
     fn();
     txn.Commit();
   } catch (const ApiError&) {

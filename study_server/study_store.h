@@ -151,7 +151,8 @@ class StudyStore {
   int64_t HitTimeoutMs() const { return int64_t{config_.hit_timeout_minutes} * 60000; }
 
  private:
-  // The prepared statement for this SQL text (prepared once, cached by its text).
+  // The prepared statement for this SQL text on the running transaction's connection
+  // (prepared once per connection, cached by its text).
   Statement& Stmt(std::string_view sql);
   // Rebuilds the in-memory state (assignment counts, writer state) if a transaction did not commit.
   void LoadMemoryIfStale();
@@ -179,12 +180,17 @@ class StudyStore {
   // Inserts the answer row and marks its item answered; returns the answer's id.
   int64_t InsertAnswer(const AnswerRequest& a, int64_t participant_id, bool chose_gt, bool valid, int64_t now);
   AnswerOutcome AnswerAck(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit);
-  void FlagAnswer(int64_t answer_id, const std::string& reason, int64_t now);
-  // Steps an "UPDATE answers SET valid = 0 ... RETURNING stimulus_id" bound to `value`.
-  void RunInvalidation(Statement& update, int64_t value);
-  // Sets valid = 0 on answers where `column` ("id" or "participant_id") = value, keeping
-  // the assignment index in step.
-  void InvalidateAnswers(const char* column, int64_t value);
+  struct AnswerToFlag {
+    int64_t id;
+    std::string stimulus_id;
+    bool valid;
+  };
+  // The rows of a bound query selecting (id, stimulus_id, valid) of answers.
+  std::vector<AnswerToFlag> AnswersToFlag(Statement& query);
+  // Adds the flag and, if the answer was valid, invalidates it.
+  void FlagAnswer(const AnswerToFlag& a, const char* reason, int64_t now);
+  // Sets valid = 0 on a valid answer, keeping the assignment index in step.
+  void Invalidate(const AnswerToFlag& a);
   void ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now);
   void UpdateRejection(int64_t participant_id, AnswerWriterState::Participant& p, int64_t now);
   // answered_at text of `now`, formatted once per group commit.
@@ -196,7 +202,13 @@ class StudyStore {
   StudyConfig config_;
   std::function<int64_t()> now_ms_;
   std::mutex mu_;
-  Database db_;
+  Database db_;  // reads and every write at synchronous=FULL with foreign keys checked
+  // File databases: the pipelined group commits' own connection, kept at synchronous=NORMAL
+  // (the caller syncs the WAL) and without SQLite's foreign-key checks (the writer checks
+  // every key it writes against its in-memory state). Switching one connection between the
+  // two would re-prepare every cached statement: PRAGMA foreign_keys expires them.
+  std::unique_ptr<Database> pipelined_db_;
+  Database* writing_ = &db_;  // the connection of the running transaction (Stmt, InTransaction)
   AssignmentIndex assignment_;
   AnswerWriterState writer_state_;
   bool memory_stale_ = true;  // reload both before use (start-up, or a transaction rolled back)
@@ -205,7 +217,8 @@ class StudyStore {
     std::string sql;
     Statement statement;
   };
-  std::unordered_map<std::string_view, std::unique_ptr<CachedStatement>> statements_;  // keys view their own sql
+  using StatementCache = std::unordered_map<std::string_view, std::unique_ptr<CachedStatement>>;  // keys view their own sql
+  StatementCache statements_, pipelined_statements_;  // of db_, of pipelined_db_
   std::pair<int64_t, std::string> answered_at_{-1, ""};
   std::mt19937_64 rng_;       // study randomization: seeded, reproducible
   std::random_device secure_; // HIT ids and completion codes: unguessable

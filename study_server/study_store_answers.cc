@@ -9,41 +9,41 @@
 
 namespace percal::study_server {
 
-void StudyStore::FlagAnswer(int64_t answer_id, const std::string& reason, int64_t now) {
-  Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).Bind(2, reason).Bind(3, IsoUtc(now)).Run();
-  InvalidateAnswers("id", answer_id);
+// The rows to flag or invalidate are read first and changed one by one: an UPDATE ... RETURNING
+// buffers its rows in a temporary table (a B-tree opened and closed per statement), which cost
+// more than the update itself.
+void StudyStore::FlagAnswer(const AnswerToFlag& a, const char* reason, int64_t now) {
+  Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)")
+      .Bind(1, a.id).BindUnowned(2, reason).BindUnowned(3, AnsweredAt(now)).Run();
+  if (a.valid) Invalidate(a);
 }
 
-void StudyStore::RunInvalidation(Statement& update, int64_t value) {
-  StatementScope scope(update);
-  update.Bind(1, value);
-  while (update.Step()) assignment_.Invalidated(update.Text(0), 1);  // one row per answer made invalid
+void StudyStore::Invalidate(const AnswerToFlag& a) {
+  Stmt("UPDATE answers SET valid = 0 WHERE id = ?").Bind(1, a.id).Run();
+  assignment_.Invalidated(a.stimulus_id, 1);
 }
 
-void StudyStore::InvalidateAnswers(const char* column, int64_t value) {
-  const bool by_id = std::string(column) == "id";
-  RunInvalidation(Stmt(by_id ? "UPDATE answers SET valid = 0 WHERE id = ? AND valid = 1 RETURNING stimulus_id"
-                             : "UPDATE answers SET valid = 0 WHERE hit_id IN (SELECT id FROM hits WHERE participant_id = ?) AND valid = 1 RETURNING stimulus_id"),
-                  value);
+std::vector<StudyStore::AnswerToFlag> StudyStore::AnswersToFlag(Statement& query) {
+  std::vector<AnswerToFlag> rows;
+  StatementScope scope(query);
+  while (query.Step()) rows.push_back({query.Int(0), query.Text(1), query.Int(2) != 0});
+  return rows;
 }
 
 void StudyStore::ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now) {
   Stmt("UPDATE hits SET failed_sentinel = 1 WHERE id = ?").Bind(1, hit_id).Run();
-  std::vector<std::pair<int64_t, const char*>> to_flag;
   if (config_.failed_sentinel_flags_hit) {
-    auto& q = Stmt("SELECT id FROM answers WHERE hit_id = ?");
-    StatementScope scope(q);
+    auto& q = Stmt("SELECT id, stimulus_id, valid FROM answers WHERE hit_id = ?");
     q.Bind(1, hit_id);
-    while (q.Step()) to_flag.push_back({q.Int(0), "failed_sentinel"});
+    for (const auto& a : AnswersToFlag(q)) FlagAnswer(a, "failed_sentinel", now);
   }
   if (config_.burst_window_seconds > 0) {
     const auto window = static_cast<int64_t>(config_.burst_window_seconds * 1000);
-    auto& q = Stmt("SELECT a.id FROM hits h JOIN answers a ON a.hit_id = h.id WHERE h.participant_id = ? AND h.id <> ? AND a.answered_at_ms BETWEEN ? AND ?");
-    StatementScope scope(q);
+    auto& q = Stmt("SELECT a.id, a.stimulus_id, a.valid FROM hits h JOIN answers a ON a.hit_id = h.id "
+                   "WHERE h.participant_id = ? AND h.id <> ? AND a.answered_at_ms BETWEEN ? AND ?");
     q.Bind(1, participant_id).Bind(2, hit_id).Bind(3, answer_ms - window).Bind(4, answer_ms + window);
-    while (q.Step()) to_flag.push_back({q.Int(0), "burst_near_failed_sentinel"});
+    for (const auto& a : AnswersToFlag(q)) FlagAnswer(a, "burst_near_failed_sentinel", now);
   }
-  for (const auto& [id, reason] : to_flag) FlagAnswer(id, reason, now);
 }
 
 void StudyStore::UpdateRejection(int64_t participant_id, AnswerWriterState::Participant& p, int64_t now) {
@@ -56,7 +56,9 @@ void StudyStore::UpdateRejection(int64_t participant_id, AnswerWriterState::Part
   std::snprintf(reason, sizeof reason, "sentinel accuracy %lld/%lld = %.2f below %.2f (at %s)", static_cast<long long>(correct),
                 static_cast<long long>(n), accuracy, config_.sentinel_accuracy_threshold, IsoUtc(now).c_str());
   Stmt("UPDATE participants SET rejected = 1, reject_reason = ? WHERE id = ? AND rejected = 0").Bind(1, reason).Bind(2, participant_id).Run();
-  InvalidateAnswers("participant_id", participant_id);
+  auto& q = Stmt("SELECT a.id, a.stimulus_id, a.valid FROM hits h JOIN answers a ON a.hit_id = h.id WHERE h.participant_id = ? AND a.valid = 1");
+  q.Bind(1, participant_id);
+  for (const auto& a : AnswersToFlag(q)) Invalidate(a);
   p.rejected = true;
 }
 
@@ -123,7 +125,7 @@ int64_t StudyStore::InsertAnswer(const AnswerRequest& a, int64_t participant_id,
   if (std::isnan(a.server_response_ms)) insert.BindNull(12);
   else insert.Bind(12, a.server_response_ms);
   insert.Run();
-  const int64_t answer_id = db_.LastInsertRowId();
+  const int64_t answer_id = writing_->LastInsertRowId();
   return answer_id;
 }
 
@@ -142,7 +144,7 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   const bool valid = !participant.rejected && n_flags == 0;
   const int64_t answer_id = InsertAnswer(a, pid, chose_gt, valid, now);
   for (int f = 0; f < n_flags; ++f)
-    Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).Bind(2, flags[f]).Bind(3, AnsweredAt(now)).Run();
+    Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).BindUnowned(2, flags[f]).BindUnowned(3, AnsweredAt(now)).Run();
   const bool hit_done = hit.answered + 1 == hit.n_items;
   const int64_t expires_at_ms = now + HitTimeoutMs();  // in memory only: the answer row itself sets it (HitExpirySql)
   assignment_.Answered(a.hit_id, a.stimulus_id, valid, expires_at_ms, hit_done);
@@ -164,26 +166,28 @@ std::vector<AnswerOutcome> StudyStore::CommitAnswers(const std::vector<AnswerReq
 
 std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs, CommitSync sync) {
   std::lock_guard lock(mu_);
-  // PRAGMA synchronous takes effect when it is prepared, so it is run afresh (not cached);
-  // every other write of the store keeps committing with synchronous=FULL.
-  // Foreign keys: every key a group writes (an answer's HIT, participant and stimulus, a new
-  // HIT's participant and stimuli) is one the writer has just checked against its in-memory
-  // state, which is what the tables hold; SQLite's own check would be three B-tree seeks per
-  // answer. Every other write of the store keeps them on.
-  struct GroupPragmas {
-    Database& db;
-    bool by_caller;
-    GroupPragmas(Database& d, bool b) : db(d), by_caller(b) {
-      db.Exec(by_caller ? "PRAGMA foreign_keys=OFF; PRAGMA synchronous=NORMAL" : "PRAGMA foreign_keys=OFF");
+  // kByCaller: a file database's group goes through the pipelined connection (synchronous=NORMAL,
+  // no foreign-key checks: every key a group writes, an answer's HIT, participant and stimulus
+  // or a new HIT's participant and stimuli, has just been checked against the in-memory state,
+  // which is what the tables hold). An in-memory database has one connection: there the group
+  // commits at synchronous=NORMAL for this transaction only (PRAGMA synchronous takes effect
+  // when it is prepared, so it is run afresh, not cached) and with foreign keys checked.
+  struct Connection {
+    StudyStore& store;
+    bool toggled;
+    Connection(StudyStore& s, bool by_caller) : store(s), toggled(by_caller && !s.pipelined_db_) {
+      if (by_caller && store.pipelined_db_) store.writing_ = store.pipelined_db_.get();
+      if (toggled) store.db_.Exec("PRAGMA synchronous=NORMAL");
     }
-    ~GroupPragmas() {
+    ~Connection() {
+      store.writing_ = &store.db_;
       try {
-        db.Exec(by_caller ? "PRAGMA foreign_keys=ON; PRAGMA synchronous=FULL" : "PRAGMA foreign_keys=ON");
+        if (toggled) store.db_.Exec("PRAGMA synchronous=FULL");
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "percal: cannot restore foreign_keys=ON, synchronous=FULL: %s\n", e.what());
+        std::fprintf(stderr, "percal: cannot restore synchronous=FULL: %s\n", e.what());
       }
     }
-  } pragmas(db_, sync == CommitSync::kByCaller);
+  } connection(*this, sync == CommitSync::kByCaller);
   const int64_t now = now_ms_();
   CommitCosts local;
   std::vector<AnswerOutcome> out;

@@ -128,7 +128,7 @@ nlohmann::json StudyStore::StartOrResumeLocked(const ParticipantInfo& who, int64
         .Bind(1, who.recruitment).Bind(2, who.external_id).Bind(3, who.assignment_id).Bind(4, who.mturk_hit_id)
         .Bind(5, who.turk_submit_to).Bind(6, who.study_id).Bind(7, who.session_id).Bind(8, SafeUtf8(who.user_agent, 300))
         .Bind(9, IsoUtc(now)).Bind(10, secret).Run();
-    pid = db_.LastInsertRowId();
+    pid = writing_->LastInsertRowId();
     created = true;
     writer_state_.SecretStored(pid, secret);
   } else if (stored_secret_was_null) {

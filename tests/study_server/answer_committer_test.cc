@@ -1,6 +1,7 @@
 // The group committer's pipelined sync, against a file database and a VFS that watches the
 // WAL's syncs: the writer's COMMITs do not sync, the sync thread does, every acknowledgement
-// follows a sync that ended before it, the store is back at synchronous=FULL afterwards, and
+// follows a sync that ended before it, the store's own connection stays at synchronous=FULL with
+// foreign keys checked, every key the pipelined connection wrote resolves, and
 // a failed sync refuses the group (503) while a retry after a good sync is acknowledged.
 #include <gtest/gtest.h>
 #include <pthread.h>
@@ -85,6 +86,14 @@ TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWa
         }
       });
     for (auto& t : threads) t.join();
+    // A HIT started through the committer too (its participant, HIT and items are written on
+    // the pipelined connection, as its answers are).
+    ParticipantInfo who;
+    who.recruitment = "lab", who.external_id = "via-committer", who.secret = StoreFixture::SecretFor("lab:via-committer");
+    const auto started = committer.Start(who);
+    ASSERT_EQ(started.status, 200) << started.body.dump();
+    const std::string hit = started.body["hit"]["hit_id"];
+    for (int p = 0; p < 6; ++p) EXPECT_EQ(committer.Submit(f.Request(hit, p, "left")).status, 200);
     EXPECT_GT(committer.stats().syncs, 0);
   }
   std::vector<std::pair<std::string, Clock::time_point>> syncs;
@@ -102,7 +111,11 @@ TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWa
   for (const auto& times : acks)
     for (const auto& t : times) EXPECT_GE(t, first_sync_end) << "acknowledged before any sync of the WAL";
   EXPECT_EQ(f.Count("PRAGMA synchronous"), 2) << "the store's other writes commit with synchronous=FULL";
-  EXPECT_EQ(f.Count("SELECT count(*) FROM answers"), kParticipants * 6);
+  EXPECT_EQ(f.Count("PRAGMA foreign_keys"), 1) << "and with foreign keys checked";
+  // The pipelined connection skips SQLite's foreign-key checks (the writer checks every key
+  // against its in-memory state): every key it wrote resolves.
+  EXPECT_EQ(f.Count("SELECT count(*) FROM pragma_foreign_key_check"), 0);
+  EXPECT_EQ(f.Count("SELECT count(*) FROM answers"), (kParticipants + 1) * 6);
   std::filesystem::remove_all(dir);
 }
 

@@ -379,9 +379,6 @@ TEST(AnswerWriterState, FlagsEqualTheSqlRulesOnARecordedSequence) {
   EXPECT_GT(by_reason["failed_sentinel"], 20);
   EXPECT_GT(by_reason["burst_near_failed_sentinel"], 10);
   EXPECT_GE(stored.reject_reason.size(), 2u);
-  // The group commits ran without SQLite's foreign-key checks (the writer checks the keys in
-  // memory): every key they wrote resolves.
-  EXPECT_EQ(f.Count("SELECT count(*) FROM pragma_foreign_key_check"), 0);
   EXPECT_GT(answers, 500);
   EXPECT_GT(duplicates, 20);
   EXPECT_GT(refused, 10);
