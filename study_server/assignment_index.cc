@@ -33,7 +33,7 @@ void AssignmentIndex::Load(Database& db, int64_t hit_timeout_ms) {
     const std::string hit_id = q.Text(0);
     auto [it, inserted] = hits_.try_emplace(hit_id);
     if (inserted) {
-      it->second.expires_at_ms = q.Int(1);
+      it->second.expires_at_ms = it->second.queued_ms = q.Int(1);
       expiry_.insert({q.Int(1), hit_id});
     }
     if (const int i = IndexOf(q.Text(2)); i >= 0) it->second.unanswered.push_back(i), ++count_[i];
@@ -49,12 +49,23 @@ void AssignmentIndex::Forget(const std::string& hit_id) {
   const auto it = hits_.find(hit_id);
   if (it == hits_.end()) return;
   for (const int i : it->second.unanswered) --count_[i];
-  expiry_.erase({it->second.expires_at_ms, hit_id});
+  expiry_.erase({it->second.queued_ms, hit_id});
   hits_.erase(it);
 }
 
 void AssignmentIndex::Expire(int64_t now) {
-  while (!expiry_.empty() && expiry_.begin()->first <= now) Forget(std::string(expiry_.begin()->second));
+  while (!expiry_.empty() && expiry_.begin()->first <= now) {
+    std::string hit_id = expiry_.begin()->second;
+    const auto it = hits_.find(hit_id);
+    if (it == hits_.end() || it->second.expires_at_ms <= now) {
+      if (it == hits_.end()) expiry_.erase(expiry_.begin());
+      else Forget(hit_id);
+      continue;
+    }
+    expiry_.erase(expiry_.begin());  // extended by answers since it was queued
+    it->second.queued_ms = it->second.expires_at_ms;
+    expiry_.insert({it->second.queued_ms, std::move(hit_id)});
+  }
 }
 
 std::vector<std::string> AssignmentIndex::Pick(size_t n, int64_t target, int64_t now, const std::unordered_set<std::string>& exclude,
@@ -100,7 +111,7 @@ std::vector<std::string> AssignmentIndex::PickSentinels(size_t n, const std::uno
 void AssignmentIndex::HitCreated(const std::string& hit_id, int64_t expires_at_ms, const std::vector<std::string>& stimulus_ids) {
   Forget(hit_id);
   auto& hit = hits_[hit_id];
-  hit.expires_at_ms = expires_at_ms;
+  hit.expires_at_ms = hit.queued_ms = expires_at_ms;
   expiry_.insert({expires_at_ms, hit_id});
   for (const auto& id : stimulus_ids)
     if (const int i = IndexOf(id); i >= 0) hit.unanswered.push_back(i), ++count_[i];
@@ -118,9 +129,7 @@ void AssignmentIndex::Answered(const std::string& hit_id, const std::string& sti
     --count_[i];
   }
   if (hit_done) return Forget(hit_id);
-  expiry_.erase({it->second.expires_at_ms, hit_id});
-  it->second.expires_at_ms = expires_at_ms;
-  expiry_.insert({expires_at_ms, hit_id});
+  it->second.expires_at_ms = expires_at_ms;  // re-queued by Expire() when its old key passes
 }
 
 void AssignmentIndex::Invalidated(const std::string& stimulus_id, int64_t n) {

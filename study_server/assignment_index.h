@@ -52,6 +52,9 @@ class AssignmentIndex {
  private:
   struct ActiveHit {
     int64_t expires_at_ms = 0;
+    // Its key in expiry_: an answer extends expires_at_ms without touching the set; Expire()
+    // re-queues a HIT whose key has passed but whose expiry has not.
+    int64_t queued_ms = 0;
     std::vector<int> unanswered;  // trial indices, one per unanswered item
   };
   void Expire(int64_t now);
@@ -63,7 +66,7 @@ class AssignmentIndex {
   std::unordered_map<std::string, int> index_;
   std::vector<int64_t> count_;            // COUNT per trial index
   std::unordered_map<std::string, ActiveHit> hits_;
-  std::set<std::pair<int64_t, std::string>> expiry_;  // (expires_at_ms, hit id) of hits_
+  std::set<std::pair<int64_t, std::string>> expiry_;  // (queued_ms, hit id) of hits_
 };
 
 }  // namespace percal::study_server

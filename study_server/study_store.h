@@ -19,13 +19,17 @@
 //             Answers must come in position order, to the caller's own active HIT.
 //             What an answer's checks read (HIT progress, items, the participant's resume
 //             secret and state, the stored ids) is in memory (AnswerWriterState), so an answer costs its writes:
-//             the answer row, its item, its flags and the HIT's progress.
+//             the answer row and its flags (the HIT's row only when the answer completes it).
+//             File databases: the pipelined group commits (kByCaller) run on a second
+//             connection at synchronous=NORMAL without SQLite's foreign-key checks (the writer
+//             checks every key against its in-memory state); everything else on the first.
 // IDENTITY    A participant's first session stores its resume secret (the client's, else a
 //             random one) and every session reply returns it; a later session, an answer or
 //             feedback for that participant without it is refused (409 for a session, 403
 //             otherwise) before anything is written or shown.
 // RESERVATION A new HIT holds its items for hit.reservation_minutes; its first answer
-//             extends it to hit.hit_timeout_minutes after each answer.
+//             extends it to hit.hit_timeout_minutes after each answer. The row keeps the
+//             reservation's expiry; the last answer's time decides after it (HitExpirySql).
 // CHECKS      too_fast (the server's response time, else the client's, below
 //             checks.min_response_ms); failed_sentinel (a wrong sentinel flags every
 //             answer of its HIT); burst_near_failed_sentinel (the participant's answers
