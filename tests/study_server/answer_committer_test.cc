@@ -22,10 +22,20 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+struct WalSync {
+  std::string thread;
+  Clock::time_point end;
+  bool after_header;  // the thread's last write to the WAL was its header (offset 0)
+};
 std::mutex g_mu;
-std::vector<std::pair<std::string, Clock::time_point>> g_wal_syncs;  // thread name, end; guarded by g_mu
+std::vector<WalSync> g_wal_syncs;  // guarded by g_mu
 std::atomic<bool> g_fail_syncs{false};
+thread_local sqlite3_int64 t_last_wal_write = -1;
 
+int WatchedWrite(sqlite3_file* f, const void* data, int n, sqlite3_int64 offset) {
+  if (Wrapped(f)->open_flags & SQLITE_OPEN_WAL) t_last_wal_write = offset;
+  return Real(f)->pMethods->xWrite(Real(f), data, n, offset);
+}
 int WatchedSync(sqlite3_file* f, int flags) {
   if (!(Wrapped(f)->open_flags & SQLITE_OPEN_WAL)) return Real(f)->pMethods->xSync(Real(f), flags);
   if (g_fail_syncs) return SQLITE_IOERR_FSYNC;
@@ -33,11 +43,12 @@ int WatchedSync(sqlite3_file* f, int flags) {
   char name[16] = "";
   pthread_getname_np(pthread_self(), name, sizeof name);
   std::lock_guard lock(g_mu);
-  g_wal_syncs.emplace_back(name, Clock::now());
+  g_wal_syncs.push_back({name, Clock::now(), t_last_wal_write == 0});
   return rc;
 }
 const sqlite3_io_methods kWatched = [] {
   sqlite3_io_methods m = ForwardingIoMethods();
+  m.xWrite = WatchedWrite;
   m.xSync = WatchedSync;
   return m;
 }();
@@ -96,16 +107,18 @@ TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWa
     for (int p = 0; p < 6; ++p) EXPECT_EQ(committer.Submit(f.Request(hit, p, "left")).status, 200);
     EXPECT_GT(committer.stats().syncs, 0);
   }
-  std::vector<std::pair<std::string, Clock::time_point>> syncs;
+  std::vector<WalSync> syncs;
   {
     std::lock_guard lock(g_mu);
     syncs = g_wal_syncs;
   }
   int by_syncer = 0;
   Clock::time_point first_sync_end = Clock::time_point::max();
-  for (const auto& [thread, end] : syncs) {
-    EXPECT_NE(thread, "percal-writer") << "a COMMIT of the writer synced the WAL itself";
-    if (thread == "percal-syncer") ++by_syncer, first_sync_end = std::min(first_sync_end, end);
+  for (const auto& s : syncs) {
+    // The one sync SQLite makes in a COMMIT at synchronous=NORMAL: the new WAL header's, when
+    // the transaction restarts the WAL after a complete checkpoint.
+    if (s.thread == "percal-writer") EXPECT_TRUE(s.after_header) << "a COMMIT of the writer synced the WAL's frames itself";
+    if (s.thread == "percal-syncer") ++by_syncer, first_sync_end = std::min(first_sync_end, s.end);
   }
   EXPECT_GT(by_syncer, 0);
   for (const auto& times : acks)
