@@ -19,13 +19,17 @@
 //             Answers must come in position order, to the caller's own active HIT.
 //             What an answer's checks read (HIT progress, items, the participant's resume
 //             secret and state, the stored ids) is in memory (AnswerWriterState), so an answer costs its writes:
-//             the answer row, its item, its flags and the HIT's progress.
+//             the answer row and its flags (the HIT's row only when the answer completes it).
+//             File databases: the pipelined group commits (kByCaller) run on a second
+//             connection at synchronous=NORMAL without SQLite's foreign-key checks (the writer
+//             checks every key against its in-memory state); everything else on the first.
 // IDENTITY    A participant's first session stores its resume secret (the client's, else a
 //             random one) and every session reply returns it; a later session, an answer or
 //             feedback for that participant without it is refused (409 for a session, 403
 //             otherwise) before anything is written or shown.
 // RESERVATION A new HIT holds its items for hit.reservation_minutes; its first answer
-//             extends it to hit.hit_timeout_minutes after each answer.
+//             extends it to hit.hit_timeout_minutes after each answer. The row keeps the
+//             reservation's expiry; the last answer's time decides after it (HitExpirySql).
 // CHECKS      too_fast (the server's response time, else the client's, below
 //             checks.min_response_ms); failed_sentinel (a wrong sentinel flags every
 //             answer of its HIT); burst_near_failed_sentinel (the participant's answers
@@ -148,9 +152,11 @@ class StudyStore {
   std::map<std::string, int64_t> AssignmentCounts();
 
   const StudyConfig& config() const { return config_; }
+  int64_t HitTimeoutMs() const { return int64_t{config_.hit_timeout_minutes} * 60000; }
 
  private:
-  // The prepared statement for this SQL text (prepared once, cached by its text).
+  // The prepared statement for this SQL text on the running transaction's connection
+  // (prepared once per connection, cached by its text).
   Statement& Stmt(std::string_view sql);
   // Rebuilds the in-memory state (assignment counts, writer state) if a transaction did not commit.
   void LoadMemoryIfStale();
@@ -178,12 +184,17 @@ class StudyStore {
   // Inserts the answer row and marks its item answered; returns the answer's id.
   int64_t InsertAnswer(const AnswerRequest& a, int64_t participant_id, bool chose_gt, bool valid, int64_t now);
   AnswerOutcome AnswerAck(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit);
-  void FlagAnswer(int64_t answer_id, const std::string& reason, int64_t now);
-  // Steps an "UPDATE answers SET valid = 0 ... RETURNING stimulus_id" bound to `value`.
-  void RunInvalidation(Statement& update, int64_t value);
-  // Sets valid = 0 on answers where `column` ("id" or "participant_id") = value, keeping
-  // the assignment index in step.
-  void InvalidateAnswers(const char* column, int64_t value);
+  struct AnswerToFlag {
+    int64_t id;
+    std::string stimulus_id;
+    bool valid;
+  };
+  // The rows of a bound query selecting (id, stimulus_id, valid) of answers.
+  std::vector<AnswerToFlag> AnswersToFlag(Statement& query);
+  // Adds the flag and, if the answer was valid, invalidates it.
+  void FlagAnswer(const AnswerToFlag& a, const char* reason, int64_t now);
+  // Sets valid = 0 on a valid answer, keeping the assignment index in step.
+  void Invalidate(const AnswerToFlag& a);
   void ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now);
   void UpdateRejection(int64_t participant_id, AnswerWriterState::Participant& p, int64_t now);
   // answered_at text of `now`, formatted once per group commit.
@@ -195,7 +206,13 @@ class StudyStore {
   StudyConfig config_;
   std::function<int64_t()> now_ms_;
   std::mutex mu_;
-  Database db_;
+  Database db_;  // reads and every write at synchronous=FULL with foreign keys checked
+  // File databases: the pipelined group commits' own connection, kept at synchronous=NORMAL
+  // (the caller syncs the WAL) and without SQLite's foreign-key checks (the writer checks
+  // every key it writes against its in-memory state). Switching one connection between the
+  // two would re-prepare every cached statement: PRAGMA foreign_keys expires them.
+  std::unique_ptr<Database> pipelined_db_;
+  Database* writing_ = &db_;  // the connection of the running transaction (Stmt, InTransaction)
   AssignmentIndex assignment_;
   AnswerWriterState writer_state_;
   bool memory_stale_ = true;  // reload both before use (start-up, or a transaction rolled back)
@@ -204,7 +221,8 @@ class StudyStore {
     std::string sql;
     Statement statement;
   };
-  std::unordered_map<std::string_view, std::unique_ptr<CachedStatement>> statements_;  // keys view their own sql
+  using StatementCache = std::unordered_map<std::string_view, std::unique_ptr<CachedStatement>>;  // keys view their own sql
+  StatementCache statements_, pipelined_statements_;  // of db_, of pipelined_db_
   std::pair<int64_t, std::string> answered_at_{-1, ""};
   std::mt19937_64 rng_;       // study randomization: seeded, reproducible
   std::random_device secure_; // HIT ids and completion codes: unguessable

@@ -9,41 +9,41 @@
 
 namespace percal::study_server {
 
-void StudyStore::FlagAnswer(int64_t answer_id, const std::string& reason, int64_t now) {
-  Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).Bind(2, reason).Bind(3, IsoUtc(now)).Run();
-  InvalidateAnswers("id", answer_id);
+// The rows to flag or invalidate are read first and changed one by one: an UPDATE ... RETURNING
+// buffers its rows in a temporary table (a B-tree opened and closed per statement), which cost
+// more than the update itself.
+void StudyStore::FlagAnswer(const AnswerToFlag& a, const char* reason, int64_t now) {
+  Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)")
+      .Bind(1, a.id).BindUnowned(2, reason).BindUnowned(3, AnsweredAt(now)).Run();
+  if (a.valid) Invalidate(a);
 }
 
-void StudyStore::RunInvalidation(Statement& update, int64_t value) {
-  StatementScope scope(update);
-  update.Bind(1, value);
-  while (update.Step()) assignment_.Invalidated(update.Text(0), 1);  // one row per answer made invalid
+void StudyStore::Invalidate(const AnswerToFlag& a) {
+  Stmt("UPDATE answers SET valid = 0 WHERE id = ?").Bind(1, a.id).Run();
+  assignment_.Invalidated(a.stimulus_id, 1);
 }
 
-void StudyStore::InvalidateAnswers(const char* column, int64_t value) {
-  const bool by_id = std::string(column) == "id";
-  RunInvalidation(Stmt(by_id ? "UPDATE answers SET valid = 0 WHERE id = ? AND valid = 1 RETURNING stimulus_id"
-                             : "UPDATE answers SET valid = 0 WHERE participant_id = ? AND valid = 1 RETURNING stimulus_id"),
-                  value);
+std::vector<StudyStore::AnswerToFlag> StudyStore::AnswersToFlag(Statement& query) {
+  std::vector<AnswerToFlag> rows;
+  StatementScope scope(query);
+  while (query.Step()) rows.push_back({query.Int(0), query.Text(1), query.Int(2) != 0});
+  return rows;
 }
 
 void StudyStore::ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now) {
   Stmt("UPDATE hits SET failed_sentinel = 1 WHERE id = ?").Bind(1, hit_id).Run();
-  std::vector<std::pair<int64_t, const char*>> to_flag;
   if (config_.failed_sentinel_flags_hit) {
-    auto& q = Stmt("SELECT id FROM answers WHERE hit_id = ?");
-    StatementScope scope(q);
+    auto& q = Stmt("SELECT id, stimulus_id, valid FROM answers WHERE hit_id = ?");
     q.Bind(1, hit_id);
-    while (q.Step()) to_flag.push_back({q.Int(0), "failed_sentinel"});
+    for (const auto& a : AnswersToFlag(q)) FlagAnswer(a, "failed_sentinel", now);
   }
   if (config_.burst_window_seconds > 0) {
     const auto window = static_cast<int64_t>(config_.burst_window_seconds * 1000);
-    auto& q = Stmt("SELECT id FROM answers WHERE participant_id = ? AND hit_id <> ? AND answered_at_ms BETWEEN ? AND ?");
-    StatementScope scope(q);
+    auto& q = Stmt("SELECT a.id, a.stimulus_id, a.valid FROM hits h JOIN answers a ON a.hit_id = h.id "
+                   "WHERE h.participant_id = ? AND h.id <> ? AND a.answered_at_ms BETWEEN ? AND ?");
     q.Bind(1, participant_id).Bind(2, hit_id).Bind(3, answer_ms - window).Bind(4, answer_ms + window);
-    while (q.Step()) to_flag.push_back({q.Int(0), "burst_near_failed_sentinel"});
+    for (const auto& a : AnswersToFlag(q)) FlagAnswer(a, "burst_near_failed_sentinel", now);
   }
-  for (const auto& [id, reason] : to_flag) FlagAnswer(id, reason, now);
 }
 
 void StudyStore::UpdateRejection(int64_t participant_id, AnswerWriterState::Participant& p, int64_t now) {
@@ -56,7 +56,9 @@ void StudyStore::UpdateRejection(int64_t participant_id, AnswerWriterState::Part
   std::snprintf(reason, sizeof reason, "sentinel accuracy %lld/%lld = %.2f below %.2f (at %s)", static_cast<long long>(correct),
                 static_cast<long long>(n), accuracy, config_.sentinel_accuracy_threshold, IsoUtc(now).c_str());
   Stmt("UPDATE participants SET rejected = 1, reject_reason = ? WHERE id = ? AND rejected = 0").Bind(1, reason).Bind(2, participant_id).Run();
-  InvalidateAnswers("participant_id", participant_id);
+  auto& q = Stmt("SELECT a.id, a.stimulus_id, a.valid FROM hits h JOIN answers a ON a.hit_id = h.id WHERE h.participant_id = ? AND a.valid = 1");
+  q.Bind(1, participant_id);
+  for (const auto& a : AnswersToFlag(q)) Invalidate(a);
   p.rejected = true;
 }
 
@@ -116,12 +118,14 @@ int64_t StudyStore::InsertAnswer(const AnswerRequest& a, int64_t participant_id,
   auto& insert = Stmt(
       "INSERT INTO answers(client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms, "
       "answered_at, answered_at_ms, valid, server_response_ms) VALUES(?,?,?,?,?,?,?,?,?,?,?,?)");
-  insert.Bind(1, a.client_answer_id).Bind(2, a.hit_id).Bind(3, a.position).Bind(4, participant_id).Bind(5, a.stimulus_id)
-      .Bind(6, a.chosen_side).Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms).Bind(9, AnsweredAt(now)).Bind(10, now).Bind(11, valid ? 1 : 0);
+  // The request's strings outlive this Run(): bound without copies.
+  insert.BindUnowned(1, a.client_answer_id).BindUnowned(2, a.hit_id).Bind(3, a.position).Bind(4, participant_id)
+      .BindUnowned(5, a.stimulus_id).BindUnowned(6, a.chosen_side).Bind(7, chose_gt ? 1 : 0).Bind(8, a.response_ms)
+      .BindUnowned(9, AnsweredAt(now)).Bind(10, now).Bind(11, valid ? 1 : 0);
   if (std::isnan(a.server_response_ms)) insert.BindNull(12);
   else insert.Bind(12, a.server_response_ms);
   insert.Run();
-  const int64_t answer_id = db_.LastInsertRowId();
+  const int64_t answer_id = writing_->LastInsertRowId();
   return answer_id;
 }
 
@@ -140,9 +144,9 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   const bool valid = !participant.rejected && n_flags == 0;
   const int64_t answer_id = InsertAnswer(a, pid, chose_gt, valid, now);
   for (int f = 0; f < n_flags; ++f)
-    Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).Bind(2, flags[f]).Bind(3, AnsweredAt(now)).Run();
+    Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).BindUnowned(2, flags[f]).BindUnowned(3, AnsweredAt(now)).Run();
   const bool hit_done = hit.answered + 1 == hit.n_items;
-  const int64_t expires_at_ms = now + int64_t{config_.hit_timeout_minutes} * 60000;
+  const int64_t expires_at_ms = now + HitTimeoutMs();  // in memory only: the answer row itself sets it (HitExpirySql)
   assignment_.Answered(a.hit_id, a.stimulus_id, valid, expires_at_ms, hit_done);
   writer_state_.Answered(hit, a.client_answer_id, sentinel, chose_gt, expires_at_ms);  // a finished HIT drops its items
 
@@ -153,8 +157,6 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   if (sentinel) UpdateRejection(pid, participant, now);
   if (hit_done)
     Stmt("UPDATE hits SET status = 'completed', completed_at = ? WHERE id = ?").Bind(1, AnsweredAt(now)).Bind(2, a.hit_id).Run();
-  else
-    Stmt("UPDATE hits SET expires_at_ms = ? WHERE id = ?").Bind(1, expires_at_ms).Bind(2, a.hit_id).Run();
   return AnswerAck(a, answer_id, false, hit);
 }
 
@@ -164,20 +166,28 @@ std::vector<AnswerOutcome> StudyStore::CommitAnswers(const std::vector<AnswerReq
 
 std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs, CommitSync sync) {
   std::lock_guard lock(mu_);
-  // PRAGMA synchronous takes effect when it is prepared, so it is run afresh (not cached);
-  // every other write of the store keeps committing with synchronous=FULL.
-  struct SyncLevel {
-    Database& db;
-    bool by_caller;
-    SyncLevel(Database& d, bool b) : db(d), by_caller(b) { if (by_caller) db.Exec("PRAGMA synchronous=NORMAL"); }
-    ~SyncLevel() {
+  // kByCaller: a file database's group goes through the pipelined connection (synchronous=NORMAL,
+  // no foreign-key checks: every key a group writes, an answer's HIT, participant and stimulus
+  // or a new HIT's participant and stimuli, has just been checked against the in-memory state,
+  // which is what the tables hold). An in-memory database has one connection: there the group
+  // commits at synchronous=NORMAL for this transaction only (PRAGMA synchronous takes effect
+  // when it is prepared, so it is run afresh, not cached) and with foreign keys checked.
+  struct Connection {
+    StudyStore& store;
+    bool toggled;
+    Connection(StudyStore& s, bool by_caller) : store(s), toggled(by_caller && !s.pipelined_db_) {
+      if (by_caller && store.pipelined_db_) store.writing_ = store.pipelined_db_.get();
+      if (toggled) store.db_.Exec("PRAGMA synchronous=NORMAL");
+    }
+    ~Connection() {
+      store.writing_ = &store.db_;
       try {
-        if (by_caller) db.Exec("PRAGMA synchronous=FULL");
+        if (toggled) store.db_.Exec("PRAGMA synchronous=FULL");
       } catch (const std::exception& e) {
         std::fprintf(stderr, "percal: cannot restore synchronous=FULL: %s\n", e.what());
       }
     }
-  } level(db_, sync == CommitSync::kByCaller);
+  } connection(*this, sync == CommitSync::kByCaller);
   const int64_t now = now_ms_();
   CommitCosts local;
   std::vector<AnswerOutcome> out;
