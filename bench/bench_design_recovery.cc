@@ -60,9 +60,8 @@ int Count(const std::vector<StimulusInfo>& stimuli, const std::string& experimen
 int Trials(const std::vector<StimulusInfo>& stimuli, const std::string& experiment) { return Count(stimuli, experiment, true); }
 
 // The default design at the paper's counts; the stratified one with as many trial and sentinel
-// pairs per experiment (its kinds are drawn once per pair, the default's per attempt, which
-// leaves the default with more sentinels than sentinel_fraction; sentinels per HIT change how
-// many HITs the attention rules drop), so both get the same answers.
+// pairs per experiment (both draw the kind once per pair, so the counts differ only by chance;
+// sentinels per HIT change how many HITs the attention rules drop), so both get the same answers.
 std::vector<StimulusInfo> PaperDesign(bool stratify, uint64_t seed, const std::vector<StimulusInfo>* match = nullptr) {
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {

@@ -429,12 +429,28 @@ class Drawer {
       if (!SetParameter(p, name, plan_->value + plan_->error)) return false;
       return std::abs(Rad2Deg(p.pitch - pitch)) >= (name == "pitch" ? c_.pitch_delta_min : 0);
     }
-    // A multi-parameter pair (exp1), drawn as in the default mode.
+    // A multi-parameter pair (exp1), drawn as in the default mode but kept on the grids: each
+    // perturbed parameter's ground-truth value and error inside its strata grid (redrawn else).
     std::vector<std::string> all = {"pitch", "roll", "hfov"};
     std::shuffle(all.begin(), all.end(), rng_);
-    params.assign(all.begin(), all.begin() + (Uniform(rng_, 0, 1) < 0.5 ? 2 : 3));
+    params.assign(all.begin(), all.begin() + parameters_);
     std::sort(params.begin(), params.end());
-    return PerturbParams(p, params);
+    return PerturbParams(p, params) && OnTheGrids(p, params);
+  }
+
+  // The gt camera of the pair being drawn (set before Perturb) and `perturbed` inside every
+  // perturbed parameter's strata grid.
+  bool OnTheGrids(const Camera& perturbed, const std::vector<std::string>& params) const {
+    DesignPair pair;
+    pair.gt = *gt_, pair.perturbed = perturbed;
+    for (const auto& name : params) {
+      const auto it = std::find_if(strata_.begin(), strata_.end(), [&](const ParameterStrata& s) { return s.grid.parameter == name; });
+      if (it == strata_.end()) continue;
+      const auto [value, error] = StrataCoordinates(pair, name);
+      const StrataGrid& g = it->grid;
+      if (!(value >= g.value_min && value <= g.value_max && error >= g.error_min && error <= g.error_max)) return false;
+    }
+    return true;
   }
 
   // Adds the default mode's exp1 deltas of `params` to `p`; false when the result is invalid.
@@ -457,9 +473,7 @@ class Drawer {
     if (c_.experiment == "exp1") {
       std::vector<std::string> all = {"pitch", "roll", "hfov"};
       std::shuffle(all.begin(), all.end(), rng_);
-      const bool multi = Uniform(rng_, 0, 1) < c_.multi_fraction;
-      const int n = multi ? (Uniform(rng_, 0, 1) < 0.5 ? 2 : 3) : 1;
-      params.assign(all.begin(), all.begin() + n);
+      params.assign(all.begin(), all.begin() + parameters_);
       std::sort(params.begin(), params.end());
       return PerturbParams(p, params);
     }
@@ -541,17 +555,19 @@ class Drawer {
       DesignPair p;
       p.id = id;
       p.experiment = c_.experiment;
-      // The stratified mode draws the kind (and multi or single) once per pair: redrawn per
-      // attempt, the kinds that fail less often (sentinels) would exceed their share.
-      if (!c_.stratify || attempt == 0) kind = Uniform(rng_, 0, 1) < c_.sentinel_fraction ? "sentinel" : "trial";
+      // The kind and the number of perturbed parameters are drawn once per pair: redrawn per
+      // attempt, the kinds that fail less often (sentinels, 2 parameters rather than 3) would
+      // exceed their shares (12.8 % sentinels for a 10 % setting did).
+      if (attempt == 0) kind = Uniform(rng_, 0, 1) < c_.sentinel_fraction ? "sentinel" : "trial";
       p.kind = kind;
       p.object = PickObject();
       p.rotation_deg = Uniform(rng_, 0, 360);
       p.render_seed = std::uint32_t(rng_() & 0x7fffffff);
       plan_.reset();
-      if (c_.stratify && p.kind == "trial") {
-        if (attempt == 0) multi_ = c_.experiment == "exp1" && Uniform(rng_, 0, 1) < c_.multi_fraction;
-        if (!multi_) PlanStratifiedTrial();
+      if (p.kind == "trial") {
+        if (attempt == 0)
+          parameters_ = c_.experiment == "exp1" && Uniform(rng_, 0, 1) < c_.multi_fraction ? (Uniform(rng_, 0, 1) < 0.5 ? 2 : 3) : 1;
+        if (c_.stratify && parameters_ == 1) PlanStratifiedTrial();
       }
       const int sweep = c_.experiment == "exp2a" ? i % c_.exp2a_positions : 0;
       if (c_.experiment == "exp2a" && sweep > 0 && !previous.empty()) {
@@ -586,6 +602,7 @@ class Drawer {
                                    : (c_.experiment == "exp2a" ? Vector2d(0.1 * c_.width, Uniform(rng_, 0, c_.height)) : SampleInsertion(p.gt));
         }
         p.perturbed = p.gt;
+        gt_ = &p.gt;
         if (p.kind == "trial" && !Perturb(p.perturbed, p.perturbed_params)) continue;
       }
       if (p.kind == "sentinel") {
@@ -626,7 +643,8 @@ class Drawer {
   std::vector<ParameterStrata> strata_;   // stratified mode only
   std::vector<std::vector<int>> fill_;    // pairs drawn per possible cell
   std::optional<CellPlan> plan_;          // the current attempt's cell (single-parameter trials)
-  bool multi_ = false;                    // the current pair is a multi-parameter one
+  int parameters_ = 1;                    // perturbed parameters of the current pair (exp1 trials: 1, 2 or 3)
+  const Camera* gt_ = nullptr;            // the current attempt's ground-truth camera
 };
 
 }  // namespace

@@ -15,9 +15,13 @@
 // Stratified (stratify): exp1 and exp2 single-parameter trial pairs get their perturbed
 //   parameter's ground-truth value and error from a (value, error) cell of its grid, the
 //   least-filled one (so every possible cell gets the same count within 1), drawn uniformly
-//   in the cell; exp1's parameters take turns. Sentinels and multi-parameter pairs as above.
+//   in the cell; exp1's parameters take turns. Sentinels as above; multi-parameter pairs as
+//   above but redrawn until every perturbed parameter's value and error lie on its grid.
 // Sentinels (sentinel_fraction of the pairs): same camera, and the perturbed image shows the
 //   object tilted (35-60 deg) or floating (lifted 0.3-0.6 of its height); `gt` is right.
+// A pair's kind (sentinel or trial) and its number of perturbed parameters are drawn once;
+//   only the cameras and insertion are redrawn when invalid, so the realised shares are the
+//   settings' (redrawing the kind per attempt gave 12.8 % sentinels for 10 %).
 #pragma once
 
 #include <cstdint>

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include "camera/field_of_view.h"
@@ -75,13 +76,17 @@ TEST(Design, DefaultModeDrawsWhatItDrewBeforeStratification) {
   // with folders stripped from the hash when the first pin turned out to depend on the
   // checkout's location (it held absolute panorama and mesh paths); the re-pin is of the
   // merged code, in which the bunny's footprint also became its mesh's (render_job.cc).
+  // Re-pinned on purpose on 2026-12-21 (issue 15, item 6): the kind and the number of
+  // perturbed parameters are now drawn once per pair instead of on every failed attempt, so
+  // the realised shares match the settings (exp1 at the paper's 11,450 pairs, seed 15:
+  // sentinels 12.79 % -> 9.63 % for 10 %, multi-parameter 24.8 % -> 30.1 % for 30 %).
   const auto dir = testing::TempDir("design_golden");
   DesignConfig c = Config("exp1", 40, dir);
   const std::uint64_t exp1 = PairsHash(MakeDesign(c));
   c = Config("exp2", 20, dir);
   const std::uint64_t exp2 = PairsHash(MakeDesign(c));
-  EXPECT_EQ(exp1, 1182206722847031465ull);
-  EXPECT_EQ(exp2, 3682985616688027728ull);
+  EXPECT_EQ(exp1, 8136813887832731145ull);
+  EXPECT_EQ(exp2, 17018677980266918060ull);
   // Off, the config has no stratification keys (old design files stay byte for byte), and an
   // explicit "stratify": false draws the same design.
   const Design d = MakeDesign(c);
@@ -140,6 +145,16 @@ TEST(Design, StratifiedExp1FillsEveryPossibleCellEvenly) {
     }
     if (p.kind == "trial" && p.perturbed_params == std::vector<std::string>{"pitch"}) {
       EXPECT_GE(std::abs(Rad2Deg(p.perturbed.pitch - p.gt.pitch)), c.pitch_delta_min - 1e-9);
+    }
+  }
+  // Multi-parameter pairs stay on every perturbed parameter's grid too.
+  for (const auto& p : d.pairs) {
+    if (p.kind != "trial" || p.perturbed_params.size() < 2) continue;
+    for (const auto& name : p.perturbed_params) {
+      const StrataGrid g = DefaultStrataGrid(name);
+      const auto [value, error] = StrataCoordinates(p, name);
+      EXPECT_TRUE(value >= g.value_min && value <= g.value_max && error >= g.error_min && error <= g.error_max)
+          << p.id << " " << name << " value " << value << " error " << error;
     }
   }
   // The kinds keep their shares (drawn once per pair, not per attempt).
@@ -271,6 +286,28 @@ TEST(Design, Exp1PerturbationsStayInTheirRanges) {
   }
   EXPECT_NEAR(sentinels / 300.0, 0.1, 0.05);
   EXPECT_NEAR(multi / double(300 - sentinels), 0.3, 0.08);
+}
+
+TEST(Design, DefaultModeRealisesTheSentinelAndMultiParameterShares) {
+  // The kind and the number of perturbed parameters are drawn once per pair; redrawn on every
+  // failed attempt (the code before 2026-12-21), 10 % sentinels came out as 12.8 %, because
+  // trials fail their checks more often than sentinels. Binomial SD at 2000 pairs: 0.7 pp.
+  const auto dir = testing::TempDir("design_shares");
+  DesignConfig c = Config("exp1", 2000, dir);
+  c.sentinel_fraction = 0.1, c.multi_fraction = 0.3;
+  const Design d = MakeDesign(c);
+  int sentinels = 0, multi = 0, three = 0;
+  for (const auto& p : d.pairs) {
+    sentinels += p.kind == "sentinel";
+    multi += p.kind == "trial" && p.perturbed_params.size() > 1;
+    three += p.kind == "trial" && p.perturbed_params.size() == 3;
+  }
+  const double trials = 2000.0 - sentinels;
+  std::printf("sentinels %.4f, multi-parameter %.4f of trials, 3 of multi %.3f\n", sentinels / 2000.0, multi / trials,
+              three / double(multi));
+  EXPECT_NEAR(sentinels / 2000.0, 0.10, 0.02);
+  EXPECT_NEAR(multi / trials, 0.30, 0.03);
+  EXPECT_NEAR(three / double(multi), 0.5, 0.06);
 }
 
 TEST(Design, Exp2IsUrbanPrismOffCentreWithValidXi) {
