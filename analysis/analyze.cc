@@ -56,9 +56,9 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
                                            {"scheme", "participants and stimuli (stratified by parameter) with replacement, "
                                                       "answer weight a_p * b_s; half-width = hypot(interval_scale x percentile distance, "
                                                       "model_error_scale x |estimate - less-smoothed fit|, model_error_floor)"},
-                                           {"interval_scale", bootstrap.interval_scale},
-                                           {"model_error_scale", bootstrap.model_error_scale},
-                                           {"model_error_floor_pp", bootstrap.model_error_floor},
+                                           {"interval_scale", bootstrap.calibration[i].scale},
+                                           {"model_error_scale", bootstrap.calibration[i].model_error_scale},
+                                           {"model_error_floor_pp", bootstrap.calibration[i].floor},
                                            {"lapse_95", {bootstrap.planes[i].lapse_lower, bootstrap.planes[i].lapse_upper}}}
                           : nlohmann::json()},
         {"source", source},

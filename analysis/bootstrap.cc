@@ -126,9 +126,7 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
 
   BootstrapResult result;
   result.resamples = R;
-  result.interval_scale = options.interval_scale;
-  result.model_error_scale = options.model_error_scale;
-  result.model_error_floor = options.model_error_floor;
+  result.calibration = options.calibration;
   for (int p = 0; p < 4; ++p) {
     const int rows = kGridNodes, cols = kGridNodes;
     PlaneIntervals& out = result.planes[p];
@@ -136,7 +134,7 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
     out.upper = out.lower;
     const Eigen::MatrixXd estimate = fits[p].SampleGrid(value_nodes[p], error_nodes[p]);
     const Eigen::MatrixXd rough_grid = rough ? (*rough)[p].SampleGrid(value_nodes[p], error_nodes[p]) : estimate;
-    const double c = options.interval_scale, km = options.model_error_scale;
+    const double c = options.calibration[p].scale, km = options.calibration[p].model_error_scale;
     std::vector<double> values;
     for (int i = 0; i < rows; ++i)
       for (int j = 0; j < cols; ++j) {
@@ -147,7 +145,7 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
         const double lo = Quantile(values, 0.025), hi = Quantile(values, 0.975), e = estimate(i, j);
         if (!std::isfinite(e)) continue;
         const double d = std::hypot(std::isfinite(rough_grid(i, j)) ? km * std::abs(rough_grid(i, j) - e) : 0.0,
-                                    options.model_error_floor);
+                                    options.calibration[p].floor);
         out.lower(i, j) = std::clamp(e - std::hypot(c * std::max(0.0, e - lo), d), 50.0, 100.0);
         out.upper(i, j) = std::clamp(e + std::hypot(c * std::max(0.0, hi - e), d), 50.0, 100.0);
       }

@@ -9,10 +9,10 @@
 // resampled participants' sentinels (lapse_estimate.h) unless it is fixed.
 //
 // Intervals: the 2.5 and 97.5 percentiles over resamples give the distances below and above
-// the point estimate; both are multiplied by `interval_scale` and combined in quadrature
-// with a model-error term (the estimate's distance from a less-smoothed fit, times
-// `model_error_scale`): the bootstrap sees the smoothing's variance, not its bias. Both
-// scales are calibrated against replicate simulated studies of a family the closed-loop
+// the point estimate; both are multiplied by a scale and combined in quadrature with a
+// model-error term (the estimate's distance from a less-smoothed fit, times a second scale):
+// the bootstrap sees the smoothing's variance, not its bias (IntervalCalibration, per plane).
+// The scales are calibrated against replicate simulated studies of a family the closed-loop
 // test does not use (analysis/README.md "Intervals"). Clipped to [50, 100]. Resample r uses its own generator seeded from
 // (seed, r), so results do not depend on the number of threads.
 #pragma once
@@ -27,15 +27,23 @@
 
 namespace percal::analysis {
 
+// One plane's interval rule: half-width = sqrt((scale x percentile distance)^2 +
+// (model_error_scale x |estimate - less-smoothed fit|)^2 + floor^2), floor in pp.
+struct IntervalCalibration {
+  double scale = 1, model_error_scale = 0, floor = 0;
+};
+
+// Per plane (pitch, roll, hfov, xi), calibrated by bench/calibrate_intervals against replicate
+// simulated studies of three observer families the closed-loop test does not use
+// (analysis/README.md, "Intervals").
+inline constexpr std::array<IntervalCalibration, 4> kCalibratedIntervals = {{
+    {1.30, 1.0, 1.0}, {1.25, 0.5, 1.0}, {0.70, 1.5, 0.0}, {0.50, 3.0, 3.0}}};
+
 struct BootstrapOptions {
   int resamples = 200;
   uint64_t seed = 1;
   int threads = 0;  // 0: all hardware threads
-  // Calibrated by bench/calibrate_intervals against replicate simulated studies of held-out
-  // observer families (analysis/README.md, "Intervals").
-  double interval_scale = 0.9;
-  double model_error_scale = 3.0;
-  double model_error_floor = 0.0;  // pp, added in quadrature everywhere
+  std::array<IntervalCalibration, 4> calibration = kCalibratedIntervals;
 };
 
 // Where each resample's lapse comes from.
@@ -52,14 +60,14 @@ struct PlaneIntervals {
 
 struct BootstrapResult {
   int resamples = 0;
-  double interval_scale = 1.0, model_error_scale = 1.0, model_error_floor = 0.0;
+  std::array<IntervalCalibration, 4> calibration;  // what the intervals were made with
   std::array<PlaneIntervals, 4> planes;
 };
 
 // `fits`: the full-data fit (point estimates and warm starts; each plane refits with its own
 // options). `rough`: the same data fitted with less smoothing, or nullptr; its distance d
 // from the estimate is the model-error term: each half-width is
-// sqrt((interval_scale x percentile distance)^2 + (model_error_scale x d)^2 + floor^2).
+// sqrt((scale x percentile distance)^2 + (model_error_scale x d)^2 + floor^2), per plane.
 BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<size_t>& used, const FitLayout& layout,
                                  const std::array<PlaneFit, 4>& fits, const LapseInput& lapse,
                                  const BootstrapOptions& options, const std::array<PlaneFit, 4>* rough = nullptr);

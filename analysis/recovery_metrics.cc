@@ -7,43 +7,52 @@
 namespace percal::analysis {
 
 std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, const TruthSurface& truth,
-                                                const ResponseTable& design, int min_stimuli) {
+                                                const ResponseTable& design, int min_stimuli, const std::vector<int>& answers) {
   std::array<RecoveryMetrics, 4> out;
+  std::vector<int> per_stimulus = answers;
+  if (per_stimulus.empty()) {
+    per_stimulus.assign(design.stimuli.size(), 0);
+    for (const AnswerRecord& a : design.answers) ++per_stimulus[a.stimulus];
+  }
   for (Parameter p : measure::kAllParameters) {
     const int pi = ParameterIndex(p);
     const measure::Plane& plane = fitted.plane(p);
     const auto& vn = plane.value_axis.nodes;
     const auto& en = plane.error_axis.nodes;
     const double dv = vn[1] - vn[0], de = en[1] - en[0];
-    Eigen::MatrixXi count = Eigen::MatrixXi::Zero(vn.size(), en.size());
-    for (const StimulusInfo& s : design.stimuli) {
+    Eigen::MatrixXi count = Eigen::MatrixXi::Zero(vn.size(), en.size()), answered = count;
+    for (size_t si = 0; si < design.stimuli.size(); ++si) {
+      const StimulusInfo& s = design.stimuli[si];
       if (s.SingleParameter() != pi) continue;
       const double v = s.gt_value[pi], e = s.error[pi];
       if (!std::isfinite(v) || !std::isfinite(e)) continue;
       const long i = std::lround((v - vn.front()) / dv), j = std::lround((e - en.front()) / de);
       if (i < 0 || j < 0 || i >= static_cast<long>(vn.size()) || j >= static_cast<long>(en.size())) continue;
-      if (std::abs(v - vn[i]) <= dv / 2 && std::abs(e - en[j]) <= de / 2) ++count(i, j);
+      if (std::abs(v - vn[i]) <= dv / 2 && std::abs(e - en[j]) <= de / 2) ++count(i, j), answered(i, j) += per_stimulus[si];
     }
     RecoveryMetrics& m = out[pi];
     const bool intervals = plane.percent_lower.size() > 0;
-    double covered = 0, width = 0, sum = 0;
+    double covered = 0, width = 0, sum = 0, sd_sum = 0;
     for (size_t i = 0; i < vn.size(); ++i)
       for (size_t j = 0; j < en.size(); ++j) {
         if (en[j] == 0 || count(i, j) < min_stimuli || !std::isfinite(plane.percent(i, j))) continue;
         const double t = truth.Percent(p, vn[i], en[j]);
         const double err = std::abs(plane.percent(i, j) - t);
+        const double share = truth.lapse / 2 + (1 - truth.lapse) * t / 100;
+        const double sd = 100 * std::sqrt(share * (1 - share) / std::max(1, answered(i, j))) / (1 - truth.lapse);
         ++m.nodes;
-        sum += err;
+        sum += err, sd_sum += sd;
         if (err >= m.max_error)
           m.max_error = err, m.worst_value = vn[i], m.worst_error = en[j], m.worst_truth = t,
-          m.worst_estimate = plane.percent(i, j), m.worst_stimuli = count(i, j);
+          m.worst_estimate = plane.percent(i, j), m.worst_stimuli = count(i, j), m.worst_answers = answered(i, j),
+          m.worst_binomial_sd = sd;
         if (intervals) {
           covered += t >= plane.percent_lower(i, j) - 1e-9 && t <= plane.percent_upper(i, j) + 1e-9;
           width += plane.percent_upper(i, j) - plane.percent_lower(i, j);
         }
       }
     if (m.nodes > 0) {
-      m.mae = sum / m.nodes;
+      m.mae = sum / m.nodes, m.mean_binomial_sd = sd_sum / m.nodes;
       if (intervals) m.coverage = covered / m.nodes, m.mean_width = width / m.nodes;
     }
   }

@@ -3,10 +3,15 @@
 // stimuli of the plane within half a node spacing of the node on both axes; the zero-error
 // column (50 % by definition) is left out. Coverage: the truth lies inside the node's
 // [percent_lower, percent_upper] (no slack).
+// Binomial floor: the standard deviation of the lapse-free share read from a node's own
+// answers alone (the answers to its stimuli within half a node spacing, at the truth's share):
+// 100 sqrt(p (1 - p) / n) / (1 - lapse). An estimate from the node's data alone is off by
+// about 0.8 of it on average; smoothing can do better only by borrowing from neighbours.
 #pragma once
 
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "analysis/response_table.h"
 #include "analysis/simulated_observers.h"
@@ -22,9 +27,14 @@ struct RecoveryMetrics {
   // Where the largest error sits: the node's value and error, its stimuli, truth and estimate.
   double worst_value = std::nan(""), worst_error = std::nan(""), worst_truth = std::nan(""), worst_estimate = std::nan("");
   int worst_stimuli = 0;
+  int worst_answers = 0;
+  double worst_binomial_sd = std::nan("");  // pp, at the worst node
+  double mean_binomial_sd = std::nan("");   // pp, over the nodes
 };
 
+// `answers`: used answers per stimulus of `design` (empty: every answer in design.answers).
 std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, const TruthSurface& truth,
-                                                const ResponseTable& design, int min_stimuli = 3);
+                                                const ResponseTable& design, int min_stimuli = 3,
+                                                const std::vector<int>& answers = {});
 
 }  // namespace percal::analysis

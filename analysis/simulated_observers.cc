@@ -125,20 +125,26 @@ double TruthSurface::Percent(Parameter p, double value, double error) const {
     const double x = (*evaluator)(p, v, e);
     return std::isfinite(x) ? std::clamp(x, 50.0, 100.0) : 50.0;
   }
+  const double t = std::clamp(2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1, -1.0, 1.0);
+  // Through (-1, at_m1), (0, at_0), (1, at_1).
+  auto quad = [t](double at_m1, double at_0, double at_1) {
+    return at_0 + 0.5 * (at_1 - at_m1) * t + 0.5 * (at_1 + at_m1 - 2 * at_0) * t * t;
+  };
+  const double range = std::max(std::abs(ax.error_min), std::abs(ax.error_max));
   if (family == TruthFamily::kWeibull) {
     const auto& w = weibull[ParameterIndex(p)][error > 0 ? 1 : 0];
-    const double t = std::clamp(2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1, -1.0, 1.0);
-    auto quad = [t](double at_m1, double at_0, double at_1) {
-      return at_0 + 0.5 * (at_1 - at_m1) * t + 0.5 * (at_1 + at_m1 - 2 * at_0) * t * t;
-    };
-    const double range = std::max(std::abs(ax.error_min), std::abs(ax.error_max));
     const double plateau = quad(w[0], w[1], w[2]), a = range * quad(w[3], w[4], w[5]);
     return 100.0 * (0.5 + (plateau - 0.5) * (1 - std::exp(-std::pow(std::abs(error) / a, 3.0))));
   }
+  if (family == TruthFamily::kPiecewise) {
+    const auto& w = piecewise[ParameterIndex(p)][error > 0 ? 1 : 0];
+    const double plateau = quad(w[0], w[1], w[2]), tolerance = std::max(0.0, range * quad(w[3], w[4], w[5])),
+                 ramp = std::max(1e-6 * range, range * quad(w[6], w[7], w[8]));
+    return 100.0 * (0.5 + (plateau - 0.5) * std::clamp((std::abs(error) - tolerance) / ramp, 0.0, 1.0));
+  }
   const auto& [w0, b, c] = width[ParameterIndex(p)][error > 0 ? 1 : 0];
-  const double t = 2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1;
-  const double range = std::max(std::abs(ax.error_min), std::abs(ax.error_max));
-  const double w = w0 * range * std::exp(b * t + c * t * t);
+  const double u = 2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1;  // not clamped: the edge widths continue
+  const double w = w0 * range * std::exp(b * u + c * u * u);
   return 100.0 * std::min(1.0, 0.5 + std::abs(error) / (2 * w));
 }
 

@@ -7,6 +7,9 @@
 //              (no tolerance zone, every row reaches 100 %);
 //   kWeibull   m = 0.5 + (P(v) - 0.5) (1 - exp(-(|e| / a(v))^k)), k = 3: a soft tolerance
 //              zone, a ramp and a plateau P(v) below 100 % that changes with the value;
+//   kPiecewise m = 50 % up to a sharp tolerance T(v), a straight ramp of width W(v) up to a
+//              plateau P(v) below 100 %, flat beyond (hard kinks; the calibration's held-out
+//              family, bench/calibrate_intervals);
 //   kMeasure   a measure file (e.g. the authors' planes), evaluated as measure/ does, with
 //              value and error clamped into the grid's range (the edge rows continue).
 // Sentinels are answered right with probability 1 - lapse / 2 (they are obvious), random
@@ -27,7 +30,7 @@
 
 namespace percal::analysis {
 
-enum class TruthFamily { kSlopes, kWeibull, kMeasure };
+enum class TruthFamily { kSlopes, kWeibull, kPiecewise, kMeasure };
 
 struct TruthSurface {
   TruthFamily family = TruthFamily::kSlopes;
@@ -45,6 +48,13 @@ struct TruthSurface {
       {{{0.97, 0.90, 0.82, 0.30, 0.35, 0.45}, {0.82, 0.90, 0.97, 0.45, 0.35, 0.30}}},  // roll
       {{{0.70, 0.78, 0.88, 0.55, 0.45, 0.35}, {0.90, 0.80, 0.72, 0.35, 0.40, 0.50}}},  // hfov
       {{{0.85, 0.80, 0.75, 0.50, 0.45, 0.40}, {0.78, 0.88, 0.95, 0.45, 0.35, 0.30}}},  // xi
+  }};
+  // kPiecewise: [parameter][side] = {P, T / R, W / R, each at t = -1, 0, 1 (quadratic)}.
+  std::array<std::array<std::array<double, 9>, 2>, 4> piecewise = {{
+      {{{0.88, 0.95, 0.78, 0.06, 0.02, 0.10, 0.45, 0.35, 0.55}, {0.70, 0.85, 0.92, 0.10, 0.04, 0.02, 0.50, 0.40, 0.30}}},  // pitch
+      {{{0.92, 0.86, 0.95, 0.15, 0.12, 0.08, 0.40, 0.50, 0.35}, {0.95, 0.86, 0.92, 0.08, 0.12, 0.15, 0.35, 0.50, 0.40}}},  // roll
+      {{{0.80, 0.90, 0.75, 0.10, 0.05, 0.10, 0.50, 0.40, 0.60}, {0.75, 0.85, 0.95, 0.05, 0.08, 0.12, 0.45, 0.55, 0.40}}},  // hfov
+      {{{0.90, 0.80, 0.70, 0.10, 0.15, 0.20, 0.50, 0.45, 0.40}, {0.72, 0.82, 0.92, 0.20, 0.12, 0.06, 0.45, 0.40, 0.35}}},  // xi
   }};
   std::shared_ptr<const measure::Measure> measure;            // kMeasure
   std::shared_ptr<const measure::MeasureEvaluator> evaluator;  // kMeasure, built from `measure`

@@ -1,12 +1,17 @@
-// Calibrates the fitted measure's intervals (bootstrap.h: interval_scale, model_error_scale)
+// Calibrates the fitted measure's intervals (bootstrap.h: IntervalCalibration, per plane)
 // against replicate simulated studies at the paper's scale, on true observers the closed-loop
-// test does not use (held out from it): the old slope family and a Weibull family with its
-// error signs swapped. Per replicate: a design from `percal design` (exp1 11,450 pairs, exp2
+// test does not use (held out from it): the old slope family, a Weibull family with its error
+// signs swapped, and a piecewise-linear family with sharp tolerance zones, ramps and
+// plateaus below 100 %. Per replicate: a design from `percal design` (exp1 11,450 pairs, exp2
 // 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
-// too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scales 1 and 0).
-// Over the nodes with data it then searches (c, k, floor) (bootstrap.h) for the intervals
-// whose worst coverage per family and parameter falls least outside 0.905-0.965, the
-// narrowest among equals, and prints coverage per family and parameter. Usage: calibrate_intervals [replicates] [resamples].
+// too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
+// error). Over the nodes with data it then searches, per plane, (c, k, floor) for the
+// intervals whose worst coverage over the families falls least outside 0.905-0.965, the
+// narrowest among equals, and prints coverage per family and parameter, and its spread over
+// single replicates (what one study's coverage can read). Usage: calibrate_intervals
+// [replicates] [resamples].
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -52,7 +57,7 @@ std::vector<StimulusInfo> PaperDesign(const fs::path& dir) {
 
 // One node of one replicate: truth, estimate, raw percentile distances, model-error distance.
 struct Node {
-  int family, parameter;
+  int family, replicate, parameter;
   double truth, estimate, below, above, rough;
 };
 
@@ -65,24 +70,118 @@ double LoadAverage() {
   return load;
 }
 
+constexpr int kFamilies = 3;
+const char* const kFamilyNames[kFamilies] = {"slopes (min(1, 0.5 + |e|/2w))", "Weibull, signs swapped",
+                                             "piecewise (sharp tolerance, ramp, plateau)"};
+
+std::vector<TruthSurface> HeldOutFamilies() {
+  std::vector<TruthSurface> families(kFamilies);
+  families[0].family = TruthFamily::kSlopes;
+  families[1].family = TruthFamily::kWeibull;
+  for (auto& sides : families[1].weibull) std::swap(sides[0], sides[1]);
+  families[2].family = TruthFamily::kPiecewise;
+  for (auto& f : families) f.lapse = 0.05;
+  return families;
+}
+
+// Nodes with data as in recovery_metrics.h: >= 3 stimuli within half a node spacing.
+void CollectNodes(const AnalysisResult& result, const ResponseTable& table, const TruthSurface& truth, int family,
+                  int replicate, std::vector<Node>& nodes) {
+  for (percal::measure::Parameter p : percal::measure::kAllParameters) {
+    const int pi = ParameterIndex(p);
+    const auto& plane = result.measure.plane(p);
+    const auto& vn = plane.value_axis.nodes;
+    const auto& en = plane.error_axis.nodes;
+    const Eigen::MatrixXd rough = result.rough_fits[pi].SampleGrid(vn, en);
+    const double dv = vn[1] - vn[0], de = en[1] - en[0];
+    Eigen::MatrixXi count = Eigen::MatrixXi::Zero(vn.size(), en.size());
+    for (const StimulusInfo& s : table.stimuli) {
+      if (s.SingleParameter() != pi || !std::isfinite(s.gt_value[pi])) continue;
+      const long i = std::lround((s.gt_value[pi] - vn.front()) / dv), j = std::lround((s.error[pi] - en.front()) / de);
+      if (i < 0 || j < 0 || i >= static_cast<long>(vn.size()) || j >= static_cast<long>(en.size())) continue;
+      if (std::abs(s.gt_value[pi] - vn[i]) <= dv / 2 && std::abs(s.error[pi] - en[j]) <= de / 2) ++count(i, j);
+    }
+    for (size_t i = 0; i < vn.size(); ++i)
+      for (size_t j = 0; j < en.size(); ++j) {
+        const double e = plane.percent(i, j);
+        if (en[j] == 0 || count(i, j) < 3 || !std::isfinite(e) || !std::isfinite(plane.percent_lower(i, j))) continue;
+        nodes.push_back({family, replicate, pi, truth.Percent(p, vn[i], en[j]), e, e - plane.percent_lower(i, j),
+                         plane.percent_upper(i, j) - e, std::abs(rough(i, j) - e)});
+      }
+  }
+}
+
+struct Filter {
+  int family = -1, replicate = -1, parameter = -1;
+  bool Keeps(const Node& n) const {
+    return (family < 0 || n.family == family) && (replicate < 0 || n.replicate == replicate) &&
+           (parameter < 0 || n.parameter == parameter);
+  }
+};
+
+double Coverage(const std::vector<Node>& nodes, const IntervalCalibration& cal, const Filter& filter, double* width = nullptr) {
+  double covered = 0, total = 0, w = 0;
+  for (const Node& n : nodes) {
+    if (!filter.Keeps(n)) continue;
+    const double d = std::hypot(cal.model_error_scale * n.rough, cal.floor);
+    const double lo = std::clamp(n.estimate - std::hypot(cal.scale * n.below, d), 50.0, 100.0);
+    const double hi = std::clamp(n.estimate + std::hypot(cal.scale * n.above, d), 50.0, 100.0);
+    covered += n.truth >= lo - 1e-9 && n.truth <= hi + 1e-9, total += 1, w += hi - lo;
+  }
+  if (width) *width = total > 0 ? w / total : NAN;
+  return total > 0 ? covered / total : NAN;
+}
+
+// How far the worst family's coverage of plane `parameter` falls outside [0.905, 0.965] (the
+// issue's 0.90-0.97 with a margin).
+double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal, int parameter) {
+  double worst = 0;
+  for (int f = 0; f < kFamilies; ++f) {
+    const double cov = Coverage(nodes, cal, {f, -1, parameter});
+    worst = std::max(worst, std::max(0.905 - cov, cov - 0.965));
+  }
+  return worst;
+}
+
+// Per plane: the (c, k, floor) with the least worst miss, the narrowest among equals.
+IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
+  IntervalCalibration best{1, 0, 0};
+  double best_miss = INFINITY, best_width = INFINITY;
+  std::printf("\n%s\n%-6s %-6s %8s %12s %12s %16s\n", percal::measure::ParameterName(percal::measure::kAllParameters[parameter]), "k",
+              "floor", "c", "coverage", "width (pp)", "worst miss");
+  for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
+    for (double floor : {0.0, 1.0, 2.0, 3.0}) {
+      IntervalCalibration row{1, k, floor};
+      double row_miss = INFINITY, row_width = INFINITY;
+      for (double c = 0.3; c <= 2.0 + 1e-9; c += 0.05) {
+        const IntervalCalibration cal{c, k, floor};
+        double width;
+        Coverage(nodes, cal, {-1, -1, parameter}, &width);
+        const double m = WorstMiss(nodes, cal, parameter);
+        if (m < row_miss - 1e-12 || (std::abs(m - row_miss) <= 1e-12 && width < row_width)) row_miss = m, row = cal, row_width = width;
+      }
+      std::printf("%-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
+                  row_width, row_miss);
+      if (row_miss < best_miss - 1e-12 || (std::abs(row_miss - best_miss) <= 1e-12 && row_width < best_width))
+        best_miss = row_miss, best_width = row_width, best = row;
+    }
+  return best;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int replicates = argc > 1 ? std::atoi(argv[1]) : 3, resamples = argc > 2 ? std::atoi(argv[2]) : 100;
   const fs::path dir = fs::temp_directory_path() / "percal_calibrate_intervals";
   const auto design = PaperDesign(dir);
-  std::vector<TruthSurface> families(2);
-  families[0].family = TruthFamily::kSlopes;
-  families[1].family = TruthFamily::kWeibull;
-  for (auto& sides : families[1].weibull) std::swap(sides[0], sides[1]);
-  const char* family_names[] = {"slopes (min(1, 0.5 + |e|/2w))", "Weibull, signs swapped"};
+  const std::vector<TruthSurface> families = HeldOutFamilies();
   std::vector<Node> nodes;
   const double load = LoadAverage();
-  for (size_t f = 0; f < families.size(); ++f)
+  const std::time_t started = std::time(nullptr);
+  for (int f = 0; f < kFamilies; ++f)
     for (int r = 0; r < replicates; ++r) {
       SimulationOptions sim;
       sim.truth = families[f];
-      sim.truth.lapse = 0.05;
       sim.seed = 1000 + 17 * f + r;
       sim.server_flags = false;
       sim.rejected_participant_share = 0.10;
@@ -94,86 +193,37 @@ int main(int argc, char** argv) {
       options.groups = false;
       options.bootstrap.resamples = resamples;
       options.bootstrap.seed = sim.seed;
-      options.bootstrap.interval_scale = 1;
-      options.bootstrap.model_error_scale = 0;
-      options.bootstrap.model_error_floor = 0;
+      options.bootstrap.calibration.fill({1, 0, 0});
       const AnalysisResult result = Analyze(table, options);
-      for (percal::measure::Parameter p : percal::measure::kAllParameters) {
-        const int pi = ParameterIndex(p);
-        const auto& plane = result.measure.plane(p);
-        const auto& vn = plane.value_axis.nodes;
-        const auto& en = plane.error_axis.nodes;
-        const Eigen::MatrixXd rough = result.rough_fits[pi].SampleGrid(vn, en);
-        // nodes with data as in recovery_metrics.h: >= 3 stimuli within half a node spacing
-        const double dv = vn[1] - vn[0], de = en[1] - en[0];
-        Eigen::MatrixXi count = Eigen::MatrixXi::Zero(vn.size(), en.size());
-        for (const StimulusInfo& s : table.stimuli) {
-          if (s.SingleParameter() != pi || !std::isfinite(s.gt_value[pi])) continue;
-          const long i = std::lround((s.gt_value[pi] - vn.front()) / dv), j = std::lround((s.error[pi] - en.front()) / de);
-          if (i < 0 || j < 0 || i >= static_cast<long>(vn.size()) || j >= static_cast<long>(en.size())) continue;
-          if (std::abs(s.gt_value[pi] - vn[i]) <= dv / 2 && std::abs(s.error[pi] - en[j]) <= de / 2) ++count(i, j);
-        }
-        for (size_t i = 0; i < vn.size(); ++i)
-          for (size_t j = 0; j < en.size(); ++j) {
-            const double e = plane.percent(i, j);
-            if (en[j] == 0 || count(i, j) < 3 || !std::isfinite(e) || !std::isfinite(plane.percent_lower(i, j))) continue;
-            nodes.push_back({static_cast<int>(f), pi, sim.truth.Percent(p, vn[i], en[j]), e, e - plane.percent_lower(i, j),
-                             plane.percent_upper(i, j) - e, std::abs(rough(i, j) - e)});
-          }
-      }
-      std::fprintf(stderr, "replicate %zu/%d done (lapse %.3f)\n", f, r, result.lapse);
+      CollectNodes(result, table, sim.truth, f, r, nodes);
+      std::fprintf(stderr, "replicate %d/%d done (lapse %.3f)\n", f, r, result.lapse);
     }
-
-  auto coverage = [&](double c, double k, double floor, int family, int parameter, double* width) {
-    double covered = 0, total = 0, w = 0;
-    for (const Node& n : nodes) {
-      if ((family >= 0 && n.family != family) || (parameter >= 0 && n.parameter != parameter)) continue;
-      const double d = std::hypot(k * n.rough, floor);
-      const double lo = std::clamp(n.estimate - std::hypot(c * n.below, d), 50.0, 100.0);
-      const double hi = std::clamp(n.estimate + std::hypot(c * n.above, d), 50.0, 100.0);
-      covered += n.truth >= lo - 1e-9 && n.truth <= hi + 1e-9, total += 1, w += hi - lo;
-    }
-    if (width) *width = total > 0 ? w / total : NAN;
-    return total > 0 ? covered / total : NAN;
-  };
-  // Per (c, k, floor): how far the worst (family, parameter) coverage falls outside
-  // [0.905, 0.965] (the 0.90-0.97 with a margin), then the mean width.
-  auto miss = [&](double c, double k, double floor) {
-    double worst = 0;
-    for (int f = 0; f < 2; ++f)
-      for (int p = 0; p < 4; ++p) {
-        const double cov = coverage(c, k, floor, f, p, nullptr);
-        worst = std::max(worst, std::max(0.905 - cov, cov - 0.965));
-      }
-    return worst;
-  };
-  std::printf("calibrate_intervals: %d replicates x 2 held-out families, %d resamples, %zu node estimates; load average %.1f\n",
-              replicates, resamples, nodes.size(), load);
-  std::printf("\n%-6s %-6s %8s %12s %12s %16s\n", "k", "floor", "c", "coverage", "width (pp)", "worst miss");
-  double best_c = 1, best_k = 0, best_floor = 0, best_miss = INFINITY, best_width = INFINITY;
-  for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0})
-    for (double floor : {0.0, 1.0, 2.0, 3.0}) {
-      double row_c = 1, row_miss = INFINITY, row_width = INFINITY;
-      for (double c = 0.5; c <= 2.0 + 1e-9; c += 0.05) {
-        double width;
-        coverage(c, k, floor, -1, -1, &width);
-        const double m = miss(c, k, floor);
-        if (m < row_miss - 1e-12 || (std::abs(m - row_miss) <= 1e-12 && width < row_width)) row_miss = m, row_c = c, row_width = width;
-      }
-      std::printf("%-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", k, floor, row_c, coverage(row_c, k, floor, -1, -1, nullptr),
-                  row_width, row_miss);
-      if (row_miss < best_miss - 1e-12 || (std::abs(row_miss - best_miss) <= 1e-12 && row_width < best_width))
-        best_miss = row_miss, best_width = row_width, best_c = row_c, best_k = k, best_floor = floor;
-    }
-  std::printf("\nraw intervals (c = 1, k = 0, floor 0) and the calibration (c = %.2f, k = %.1f, floor %.1f pp):\n", best_c,
-              best_k, best_floor);
-  std::printf("%-32s %-6s %12s %12s %12s\n", "family", "param", "raw cover", "calibrated", "width (pp)");
-  for (int f = 0; f < 2; ++f)
+  char when[32];
+  std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&started));
+  std::printf("calibrate_intervals: %d replicates x %d held-out families, %d resamples, %zu node estimates; started %s, "
+              "load average %.1f at the start, %.1f at the end\n",
+              replicates, kFamilies, resamples, nodes.size(), when, load, LoadAverage());
+  std::array<IntervalCalibration, 4> calibration;
+  for (int p = 0; p < 4; ++p) calibration[p] = Calibrate(nodes, p);
+  std::printf("\ncalibration per plane (c, k, floor pp):");
+  for (int p = 0; p < 4; ++p)
+    std::printf("  %s {%.2f, %.1f, %.1f}", percal::measure::ParameterName(percal::measure::kAllParameters[p]), calibration[p].scale,
+                calibration[p].model_error_scale, calibration[p].floor);
+  std::printf("\n\n%-44s %-6s %6s %10s %11s %11s %18s\n", "family", "param", "nodes", "raw cover", "calibrated", "width (pp)",
+              "one study min-max");
+  for (int f = 0; f < kFamilies; ++f)
     for (int p = 0; p < 4; ++p) {
-      double width;
-      const double raw = coverage(1, 0, 0, f, p, nullptr), cal = coverage(best_c, best_k, best_floor, f, p, &width);
-      std::printf("%-32s %-6s %12.3f %12.3f %12.2f\n", family_names[f],
-                  percal::measure::ParameterName(percal::measure::kAllParameters[p]), raw, cal, width);
+      double width, lo = 1, hi = 0;
+      const double raw = Coverage(nodes, {1, 0, 0}, {f, -1, p}), cal = Coverage(nodes, calibration[p], {f, -1, p}, &width);
+      for (int r = 0; r < replicates; ++r) {
+        const double c = Coverage(nodes, calibration[p], {f, r, p});
+        lo = std::min(lo, c), hi = std::max(hi, c);
+      }
+      int count = 0;
+      for (const Node& n : nodes) count += n.family == f && n.parameter == p;
+      std::printf("%-44s %-6s %6d %10.3f %11.3f %11.2f %11.3f-%.3f\n", kFamilyNames[f],
+                  percal::measure::ParameterName(percal::measure::kAllParameters[p]), count / std::max(1, replicates), raw, cal,
+                  width, lo, hi);
     }
   fs::remove_all(dir);
   return 0;

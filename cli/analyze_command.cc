@@ -44,22 +44,30 @@ int RunAnalyze(int argc, char** argv) {
   app.add_option("--lapse", lapse, "lapse rate: 'sentinels' (a mixture of honest and random answerers fitted to all participants' sentinels) or a fixed value in [0, 0.5]")
       ->capture_default_str();
   app.add_flag("--no-lapse", [&](int64_t) { lapse = "0"; }, "same as --lapse 0");
-  app.add_option("--interval-scale", options.bootstrap.interval_scale,
-                 "multiplies the bootstrap percentile distances (calibrated default: analysis/README.md, Intervals)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--model-error-scale", options.bootstrap.model_error_scale,
-                 "multiplies the model-error term |estimate - less-smoothed fit| added to the intervals in quadrature "
-                 "(calibrated default: analysis/README.md, Intervals)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_option("--model-error-floor", options.bootstrap.model_error_floor,
-                 "percentage points added to every interval's half-width in quadrature (calibrated default)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  double interval_scale = 0, model_error_scale = 0, model_error_floor = 0;
+  auto* scale_opt = app.add_option("--interval-scale", interval_scale,
+                                   "multiplies the bootstrap percentile distances of every plane (default: calibrated per "
+                                   "plane, analysis/README.md, Intervals)")
+                        ->check(CLI::PositiveNumber);
+  auto* model_opt = app.add_option("--model-error-scale", model_error_scale,
+                                   "multiplies the model-error term |estimate - less-smoothed fit| added to the intervals in "
+                                   "quadrature, every plane (default: calibrated per plane)")
+                        ->check(CLI::NonNegativeNumber);
+  auto* floor_opt = app.add_option("--model-error-floor", model_error_floor,
+                                   "percentage points added to every interval's half-width in quadrature, every plane "
+                                   "(default: calibrated per plane)")
+                        ->check(CLI::NonNegativeNumber);
   app.add_flag("--cv-smoothness", options.choose_smoothness,
                "choose the smoothness per plane by 5-fold cross-validation over stimuli (off by default: README)");
   app.add_flag("--simulated-note", report.simulated_note, "state at the top of the report that the data are simulated");
   app.add_flag("--no-figures", no_figures, "skip the matplotlib figures");
   return RunCli(app, argc, argv, [&] {
     if (db.empty() && csv.empty()) throw UsageError("give --db STUDY.sqlite or --responses EXPORT.csv");
+    for (auto& c : options.bootstrap.calibration) {
+      if (*scale_opt) c.scale = interval_scale;
+      if (*model_opt) c.model_error_scale = model_error_scale;
+      if (*floor_opt) c.floor = model_error_floor;
+    }
     options.attention = attention == "always" ? analysis::AttentionMode::kAlways
                         : attention == "never" ? analysis::AttentionMode::kNever
                                                : analysis::AttentionMode::kAuto;

@@ -38,7 +38,7 @@ int RunSimulate(int argc, char** argv) {
                  "summation), offline and with --url");
   std::string truth = "slopes", design;
   app.add_option("--truth", truth, "offline, without --measure: built-in observer family (analysis/simulated_observers.h)")
-      ->capture_default_str()->check(CLI::IsMember({"slopes", "weibull"}));
+      ->capture_default_str()->check(CLI::IsMember({"slopes", "weibull", "piecewise"}));
   app.add_option("--design", design, "offline: simulate the pairs of this design file (percal design) instead of --stimuli");
   bool no_flags = false;
   app.add_flag("--no-server-flags", no_flags,
@@ -63,6 +63,8 @@ int RunSimulate(int argc, char** argv) {
       }
     } else if (truth == "weibull") {
       o.truth.family = analysis::TruthFamily::kWeibull;
+    } else if (truth == "piecewise") {
+      o.truth.family = analysis::TruthFamily::kPiecewise;
     }
     if (app.count("--random-clickers") > 0) o.rejected_participant_share = http.random_clicker_share;
     o.server_flags = !no_flags;

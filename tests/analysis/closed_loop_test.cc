@@ -58,6 +58,12 @@ const std::vector<StimulusInfo>& PaperDesign() {
 struct StudyRun {
   AnalysisResult result;
   ResponseTable table;
+  // Used answers per stimulus (the binomial floor of recovery_metrics.h).
+  std::vector<int> Answers() const {
+    std::vector<int> n(table.stimuli.size(), 0);
+    for (const StimulusShare& s : result.shares) n[s.stimulus] = s.answers;
+    return n;
+  }
 };
 
 StudyRun Simulate(const TruthSurface& truth, int scale, int resamples, uint64_t seed) {
@@ -87,11 +93,11 @@ void Print(const char* label, const StudyRun& run, const std::array<RecoveryMetr
   std::printf("%s: %ld trial answers used, lapse %.3f (%s)\n", label, run.result.summary.trial_answers_used,
               run.result.lapse, run.result.attention_source.c_str());
   for (int p = 0; p < 4; ++p)
-    std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp"
-                "  (worst at value %.3g, error %.3g: %d stimuli, truth %.1f, fit %.1f)\n",
+    std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp  binomial floor %.2f pp"
+                "  (worst at value %.3g, error %.3g: %d stimuli, %d answers, binomial SD %.1f pp, truth %.1f, fit %.1f)\n",
                 measure::ParameterName(measure::kAllParameters[p]), m[p].nodes, m[p].mae, m[p].max_error, m[p].coverage,
-                m[p].mean_width, m[p].worst_value, m[p].worst_error, m[p].worst_stimuli, m[p].worst_truth,
-                m[p].worst_estimate);
+                m[p].mean_width, m[p].mean_binomial_sd, m[p].worst_value, m[p].worst_error, m[p].worst_stimuli,
+                m[p].worst_answers, m[p].worst_binomial_sd, m[p].worst_truth, m[p].worst_estimate);
 }
 
 std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
@@ -111,11 +117,38 @@ std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
   return truths;
 }
 
-// What the fit reaches now (worst parameter and family, with a margin; analysis/README.md,
-// "Closed-loop validation"); the issue's MAE, max and shrink targets are tighter. Coverage
-// is asserted from below and, through the mean width, against intervals made trivially wide.
-constexpr double kReachedMae = 2.8, kReachedMax = 16, kReachedCoverage = 0.88, kReachedWidth = 16,
-                 kReachedShrink = 0.95;
+// The issue's targets at the paper's counts, on the nodes with data: MAE <= 1.5 pp, max <= 5 pp,
+// coverage of the 95 % intervals in [0.90, 0.97] (no slack), MAE at 4x <= 0.6 x MAE at 1x.
+enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
+// Which targets this fit meets, per family (0 the authors' planes, 1 Weibull) and parameter
+// (pitch, roll, hfov, xi), in this seeded run (analysis/README.md, "Closed-loop validation"):
+// those are asserted as the issue states them. The others are printed with the figure reached
+// and asserted at the level this fit reaches, so that a regression fails. The studies are
+// seeded, so the figures are the same on every run of the same code.
+constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, kCoverage, kMax | kShrink},
+                            {kShrink, kCoverage, kCoverage, kCoverage}};
+// Levels reached where a target is not met (worst over families and parameters, with a margin).
+constexpr double kReachedMae = 2.6, kReachedMax = 15, kReachedCoverageLow = 0.88, kReachedWidth = 15, kReachedShrink = 0.85;
+
+void ExpectTargets(int family, int p, const RecoveryMetrics& one, const RecoveryMetrics& four) {
+  const int met = kMet[family][p];
+  const double shrink = four.mae / one.mae;
+  const bool reached[4] = {one.mae <= 1.5, one.max_error <= 5, one.coverage >= 0.90 && one.coverage <= 0.97, shrink <= 0.6};
+  std::printf("  %-5s targets: MAE %.2f %s, max %.2f %s, coverage %.3f %s, 4x/1x %.2f %s\n",
+              measure::ParameterName(measure::kAllParameters[p]), one.mae, reached[0] ? "met" : "NOT met", one.max_error,
+              reached[1] ? "met" : "NOT met", one.coverage, reached[2] ? "met" : "NOT met", shrink, reached[3] ? "met" : "NOT met");
+  EXPECT_GE(one.nodes, 20);
+  EXPECT_LE(one.mean_width, kReachedWidth);  // no trivially wide intervals
+  if (met & kMae) EXPECT_LE(one.mae, 1.5); else EXPECT_LE(one.mae, kReachedMae);
+  if (met & kMax) EXPECT_LE(one.max_error, 5.0); else EXPECT_LE(one.max_error, kReachedMax);
+  if (met & kCoverage) {
+    EXPECT_GE(one.coverage, 0.90);
+    EXPECT_LE(one.coverage, 0.97);
+  } else {
+    EXPECT_GE(one.coverage, kReachedCoverageLow);
+  }
+  if (met & kShrink) EXPECT_LE(shrink, 0.6); else EXPECT_LE(shrink, kReachedShrink);
+}
 
 TEST(ClosedLoop, RecoversObserversOutsideTheFitsFamilyAtThePapersScale) {
   std::vector<std::string> names;
@@ -124,25 +157,13 @@ TEST(ClosedLoop, RecoversObserversOutsideTheFitsFamilyAtThePapersScale) {
   for (size_t f = 0; f < truths.size(); ++f) {
     const StudyRun one = Simulate(truths[f], 1, 200, 21 + f);
     const StudyRun four = Simulate(truths[f], 4, 0, 41 + f);
-    const auto m1 = CompareWithTruth(one.result.measure, truths[f], one.table);
-    const auto m4 = CompareWithTruth(four.result.measure, truths[f], one.table);
+    const auto m1 = CompareWithTruth(one.result.measure, truths[f], one.table, 3, one.Answers());
+    const auto m4 = CompareWithTruth(four.result.measure, truths[f], one.table, 3, four.Answers());
     Print((names[f] + ", paper's counts").c_str(), one, m1);
     Print((names[f] + ", 4x the answers").c_str(), four, m4);
     for (int p = 0; p < 4; ++p) {
-      const char* name = measure::ParameterName(measure::kAllParameters[p]);
-      SCOPED_TRACE(names[f] + ", " + name);
-      // The issue's targets (MAE <= 1.5 pp, max <= 5 pp, coverage 0.90-0.97, MAE at 4x <=
-      // 0.6x) are not all reached yet (analysis/README.md, "Closed-loop validation"); they are
-      // printed, and the levels this fit reaches are asserted so that a regression fails.
-      const bool met = m1[p].mae <= 1.5 && m1[p].max_error <= 5 && m1[p].coverage >= 0.90 && m1[p].coverage <= 0.97 &&
-                       m4[p].mae <= 0.6 * m1[p].mae;
-      std::printf("  %-5s issue targets %s (MAE 4x / 1x = %.2f)\n", name, met ? "met" : "NOT met", m4[p].mae / m1[p].mae);
-      EXPECT_GE(m1[p].nodes, 20);
-      EXPECT_LE(m1[p].mae, kReachedMae);
-      EXPECT_LE(m1[p].max_error, kReachedMax);
-      EXPECT_GE(m1[p].coverage, kReachedCoverage);
-      EXPECT_LE(m1[p].mean_width, kReachedWidth);
-      EXPECT_LE(m4[p].mae, kReachedShrink * m1[p].mae);
+      SCOPED_TRACE(names[f] + ", " + measure::ParameterName(measure::kAllParameters[p]));
+      ExpectTargets(static_cast<int>(f), p, m1[p], m4[p]);
     }
   }
 }
@@ -200,8 +221,8 @@ TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   // The model-error term widens every interval by its node's distance to the rough fit, in
   // quadrature: never narrower than without it, and at least k d from the estimate on each side.
   BootstrapOptions bare{12, 5, 1}, with_model{12, 5, 1};
-  bare.model_error_scale = 0, bare.interval_scale = 1;
-  with_model.model_error_scale = 3, with_model.interval_scale = 1;
+  bare.calibration.fill({1, 0, 0});
+  with_model.calibration.fill({1, 3, 0});
   const BootstrapResult plain = BootstrapMeasure(t, used, layout, r.fits, lapse, bare, &r.rough_fits);
   const BootstrapResult wide = BootstrapMeasure(t, used, layout, r.fits, lapse, with_model, &r.rough_fits);
   int widened = 0;

@@ -1,0 +1,149 @@
+// bench_fit_smoothness: how much of the closed loop's error is the fit's bias and how much the
+// data's noise. Yardstick: the binomial isotonic fit (smoothness 0: monotone in |e| per value
+// node, nothing shared), fitted to the same answers. Also the node-local binomial floor
+// (recovery_metrics.h) and the fit at other smoothness multipliers, to show what any choice of
+// the penalty could reach on these truths (an oracle the data cannot pick: README "Smoothness").
+//
+// Per true observer (the authors' planes from PERCAL_SHARED_DIR/reference when present, the
+// closed loop's Weibull family, and the held-out piecewise family of the interval calibration)
+// and per scale (1x and 4x the paper's answers): the default design at the paper's counts
+// (exp1 11,450 pairs, exp2 222, seed 15), answers as in the closed loop (lapse 0.05, 10 %
+// random clickers, 2 % too fast, HITs of 20, attention rules applied by analyze), one analysis,
+// then every plane refitted with each multiplier of both penalties (same cells, same lapse).
+// Usage: bench_fit_smoothness (no arguments; about 1-2 min of CPU).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "analysis/analyze.h"
+#include "analysis/design_stimuli.h"
+#include "analysis/parameter_axes.h"
+#include "analysis/recovery_metrics.h"
+#include "analysis/simulated_observers.h"
+#include "measure/reference_import.h"
+#include "stimuli/design.h"
+
+namespace fs = std::filesystem;
+using namespace percal;
+using analysis::StimulusInfo;
+
+namespace {
+
+const fs::path kScratch = fs::temp_directory_path() / ("percal_bench_fit_smoothness_" + std::to_string(getpid()));
+
+std::vector<StimulusInfo> PaperDesign() {
+  fs::create_directories(kScratch);
+  std::ofstream list(kScratch / "panoramas.txt");
+  for (const char* name : {"street", "plaza", "forest", "hall"}) {
+    std::ofstream(kScratch / (std::string(name) + ".exr")) << "placeholder: the design never reads the pixels\n";
+    const std::string n = name;
+    list << name << ".exr " << (n == "forest" ? "nature outdoor" : n == "hall" ? "indoor indoor" : "urban outdoor") << "\n";
+  }
+  list.close();
+  std::vector<StimulusInfo> all;
+  for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
+    stimuli::DesignConfig c;
+    c.experiment = experiment, c.pairs = pairs, c.seed = 15;
+    c.panoramas = (kScratch / "panoramas.txt").string();
+    const auto part = analysis::StimuliFromDesign(stimuli::MakeDesign(c).ToJson());
+    all.insert(all.end(), part.begin(), part.end());
+  }
+  return all;
+}
+
+double LoadAverage() {
+  double load = 0;
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = 0;
+    std::fclose(f);
+  }
+  return load;
+}
+
+// MAE and max per plane of the fit with `multiplier` x both penalties, on the study's nodes.
+std::array<analysis::RecoveryMetrics, 4> Refit(const analysis::ResponseTable& table, const analysis::AnalysisResult& result,
+                                               const analysis::TruthSurface& truth, double multiplier,
+                                               const std::vector<int>& answers) {
+  const analysis::FitOptions options = analysis::ScaledSmoothness({}, multiplier);
+  const analysis::FitLayout layout = analysis::MakeFitLayout(table, options);
+  std::vector<double> k(table.stimuli.size(), 0.0), n(table.stimuli.size(), 0.0);
+  for (const auto& s : result.shares) k[s.stimulus] = s.chose_gt, n[s.stimulus] = s.answers;
+  const auto cells = analysis::BuildCells(layout, k, n);
+  std::array<analysis::PlaneFit, 4> fits;
+  for (int p = 0; p < 4; ++p) fits[p] = analysis::FitPlane(cells[p], options, result.lapse);
+  const measure::Measure m = analysis::BuildMeasure(fits, {}, "bench", 0, "bench");
+  return analysis::CompareWithTruth(m, truth, table, 3, answers);
+}
+
+void RunTruth(const std::string& name, const analysis::TruthSurface& truth, const std::vector<StimulusInfo>& design) {
+  const double multipliers[] = {0, 0.125, 0.35, 1, 3, 9};
+  const char* params[4] = {"pitch", "roll", "hfov", "xi"};
+  std::printf("\ntrue observer: %s\n", name.c_str());
+  std::printf("| answers | param | nodes | binomial floor (pp) | isotonic MAE / max | x0.125 | x0.35 | x1 (default) | x3 | x9 |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  for (int scale : {1, 4}) {
+    analysis::SimulationOptions sim;
+    sim.truth = truth;
+    sim.seed = 21 + scale;
+    sim.server_flags = false;
+    sim.rejected_participant_share = 0.10;
+    sim.flagged_answer_share = 0.02;
+    sim.multi_parameter_share = 0;
+    sim.answers_per_hit = 20;
+    sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
+    const analysis::ResponseTable table = analysis::SimulateAnswers(design, sim);
+    analysis::AnalyzeOptions options;
+    options.bootstrap.resamples = 0;
+    options.groups = false;
+    const analysis::AnalysisResult result = analysis::Analyze(table, options);
+    std::vector<int> answers(table.stimuli.size(), 0);
+    for (const auto& s : result.shares) answers[s.stimulus] = s.answers;
+    std::array<std::array<analysis::RecoveryMetrics, 4>, 6> m;
+    for (int i = 0; i < 6; ++i) m[i] = Refit(table, result, truth, multipliers[i], answers);
+    for (int p = 0; p < 4; ++p) {
+      std::printf("| %dx (%.0fk) | %s | %d | %.2f | %.2f / %.1f", scale, result.summary.trial_answers_used / 1000.0, params[p],
+                  m[0][p].nodes, m[0][p].mean_binomial_sd, m[0][p].mae, m[0][p].max_error);
+      for (int i = 1; i < 6; ++i) std::printf(" | %.2f / %.1f", m[i][p].mae, m[i][p].max_error);
+      std::printf(" |\n");
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char**) {
+  if (argc > 1) {
+    std::fprintf(stderr, "usage: bench_fit_smoothness (no arguments)\n");
+    return 2;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
+  const std::time_t now = std::time(nullptr);
+  char when[32];
+  std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  std::printf("bench_fit_smoothness: %s, load average %.1f; MAE / max (pp) on the nodes with data; yardstick: the isotonic fit\n",
+              when, LoadAverage());
+  const auto design = PaperDesign();
+  const fs::path planes = fs::path(PERCAL_SHARED_DIR) / "reference" / "perceptual_planes";
+  if (fs::exists(planes / "pitch_plane.json"))
+    RunTruth("the authors' planes", analysis::TruthFromMeasure(measure::ImportReferencePlanes(planes.string()), 0.05), design);
+  else
+    std::printf("(the authors' planes are not in %s: that observer is left out)\n", planes.string().c_str());
+  analysis::TruthSurface weibull, piecewise;
+  weibull.family = analysis::TruthFamily::kWeibull, weibull.lapse = 0.05;
+  piecewise.family = analysis::TruthFamily::kPiecewise, piecewise.lapse = 0.05;
+  RunTruth("Weibull (the closed loop's)", weibull, design);
+  RunTruth("piecewise (held out: the interval calibration's)", piecewise, design);
+  std::error_code ignored;
+  fs::remove_all(kScratch, ignored);
+  std::printf("\nwall %.0f s, CPU %.0f s, load average %.1f at the end\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+              double(std::clock() - cpu_start) / CLOCKS_PER_SEC, LoadAverage());
+  return 0;
+}
