@@ -53,7 +53,8 @@ class SideProblem {
  public:
   SideProblem(const SideCells& c, const std::vector<double>& nodes, const std::vector<double>& knot_errors, double lapse,
               const FitOptions& o)
-      : lapse_(lapse), smooth_(o.smoothness), error_smooth_(o.error_smoothness), B_(static_cast<int>(nodes.size())),
+      : lapse_(lapse), smooth_(o.smoothness), error_smooth_(o.error_smoothness), curvature_(o.value_curvature),
+        B_(static_cast<int>(nodes.size())),
         K_(static_cast<int>(knot_errors.size())), touching_(nodes.size() * knot_errors.size()) {
     for (size_t f = 0; f < c.n.size(); ++f) {
       if (c.n[f] <= 0) continue;
@@ -99,6 +100,11 @@ class SideProblem {
       const double d2 = at(c - 1) - 2 * at(c) + at(c + 1);
       pen += error_smooth_ * d2 * d2;
     }
+    if (curvature_ > 0)
+      for (int c = std::max(1, b - 1); c <= std::min(B_ - 2, b + 1); ++c) {
+        const double d2 = x[c - 1][k] - 2 * x[c][k] + x[c + 1][k];
+        pen += curvature_ * d2 * d2;
+      }
     return pen;
   }
 
@@ -113,6 +119,11 @@ class SideProblem {
       const double a = c == k ? -2.0 : 1.0;
       d1 += 2 * error_smooth_ * a * (at(c - 1) - 2 * at(c) + at(c + 1)), d2 += 2 * error_smooth_ * a * a;
     }
+    if (curvature_ > 0)
+      for (int c = std::max(1, b - 1); c <= std::min(B_ - 2, b + 1); ++c) {
+        const double a = c == b ? -2.0 : 1.0;
+        d1 += 2 * curvature_ * a * (x[c - 1][k] - 2 * x[c][k] + x[c + 1][k]), d2 += 2 * curvature_ * a * a;
+      }
   }
 
   // Coordinate ascent: per knot, a Newton step on the exact local objective (concave and
@@ -155,7 +166,7 @@ class SideProblem {
 
  private:
   static constexpr double kMinShare = 1e-9;
-  double lapse_, smooth_, error_smooth_;
+  double lapse_, smooth_, error_smooth_, curvature_;
   int B_, K_;
   std::vector<Cell> cells_;
   std::vector<std::vector<Touch>> touching_;

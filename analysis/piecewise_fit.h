@@ -7,9 +7,10 @@
 // the paper's "piece-wise linear functions fitted on the bins" and of the authors' grids,
 // without fixing how many pieces or where they break. Between value nodes the knots are
 // interpolated linearly, so every stimulus is modelled at its own (value, error).
-// Smoothness is shared across value nodes: a penalty on squared differences of neighbouring
-// nodes' knots (FitOptions::smoothness) and on second differences along |e|
-// (error_smoothness); both are fixed in log-likelihood units, so their pull fades as data grow.
+// Smoothness is shared across value nodes: a penalty on squared first and second differences
+// of neighbouring nodes' knots (FitOptions::smoothness, value_curvature) and on second
+// differences along |e| (error_smoothness); all fixed in log-likelihood units, so their pull
+// fades as data grow.
 //
 // Observers lapse (answer at random) with probability `lapse`: the share choosing the
 // ground truth is  p = lapse / 2 + (1 - lapse) m. The lapse is an input of the fit, measured
@@ -36,8 +37,13 @@ struct FitOptions {
   int error_knots = 7;       // per side: the grid's error nodes
   int fine_value_bins = 2;   // pooled cells per value interval
   int fine_error_bins = 4;   // pooled cells per error interval; 0: one cell per stimulus (exact, slow)
-  double smoothness = 120;       // weight on squared first differences across value nodes (share units)
-  double error_smoothness = 60;  // weight on squared second differences along |e|
+  // Penalty weights (share units, fixed in log-likelihood units). Across value nodes mostly on
+  // curvature (second differences), little on first differences: a first-difference penalty
+  // pulls the edge rows towards the interior where the truth keeps a trend (bias at the value
+  // range's ends); curvature does not penalise a linear trend (README "Smoothness").
+  double smoothness = 30;        // squared first differences across value nodes
+  double value_curvature = 100;  // squared second differences across value nodes
+  double error_smoothness = 60;  // squared second differences along |e|
   int sweeps = 14;           // coordinate-ascent sweeps from the default start
   int warm_sweeps = 2;       // sweeps when started from a previous fit (bootstrap)
   double min_side_answers = 10;  // fewer answers on a whole side of a plane: side undefined

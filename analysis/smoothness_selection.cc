@@ -10,6 +10,7 @@ FitOptions ScaledSmoothness(const FitOptions& base, double multiplier) {
   FitOptions o = base;
   o.smoothness *= multiplier;
   o.error_smoothness *= multiplier;
+  o.value_curvature *= multiplier;
   return o;
 }
 

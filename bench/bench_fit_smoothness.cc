@@ -2,7 +2,8 @@
 // data's noise. Yardstick: the binomial isotonic fit (smoothness 0: monotone in |e| per value
 // node, nothing shared), fitted to the same answers. Also the node-local binomial floor
 // (recovery_metrics.h) and the fit at other smoothness multipliers, to show what any choice of
-// the penalty could reach on these truths (an oracle the data cannot pick: README "Smoothness").
+// the penalty could reach on these truths (an oracle the data cannot pick: README "Smoothness"),
+// and with the penalty along |e| (second differences) off or 4x, the across-value one kept.
 //
 // Per true observer (the authors' planes from PERCAL_SHARED_DIR/reference when present, the
 // closed loop's Weibull family, and the held-out piecewise family of the interval calibration)
@@ -18,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <tuple>
 #include <unistd.h>
 #include <vector>
 
@@ -66,11 +68,10 @@ double LoadAverage() {
   return load;
 }
 
-// MAE and max per plane of the fit with `multiplier` x both penalties, on the study's nodes.
+// MAE and max per plane of the fit with `options`, on the study's nodes.
 std::array<analysis::RecoveryMetrics, 4> Refit(const analysis::ResponseTable& table, const analysis::AnalysisResult& result,
-                                               const analysis::TruthSurface& truth, double multiplier,
+                                               const analysis::TruthSurface& truth, const analysis::FitOptions& options,
                                                const std::vector<int>& answers) {
-  const analysis::FitOptions options = analysis::ScaledSmoothness({}, multiplier);
   const analysis::FitLayout layout = analysis::MakeFitLayout(table, options);
   std::vector<double> k(table.stimuli.size(), 0.0), n(table.stimuli.size(), 0.0);
   for (const auto& s : result.shares) k[s.stimulus] = s.chose_gt, n[s.stimulus] = s.answers;
@@ -81,12 +82,42 @@ std::array<analysis::RecoveryMetrics, 4> Refit(const analysis::ResponseTable& ta
   return analysis::CompareWithTruth(m, truth, table, 3, answers);
 }
 
+struct Variant {
+  const char* label;
+  analysis::FitOptions options;
+};
+
+std::vector<Variant> Variants() {
+  const analysis::FitOptions base;
+  std::vector<Variant> v;
+  v.push_back({"isotonic", analysis::ScaledSmoothness(base, 0)});
+  for (auto [label, m] : {std::pair<const char*, double>{"x0.35", 0.35}, {"x1 (default)", 1}, {"x3", 3}})
+    v.push_back({label, analysis::ScaledSmoothness(base, m)});
+  analysis::FitOptions o = base;
+  o.smoothness = 120, o.value_curvature = 0;
+  v.push_back({"first diff. 120, no curv. (before 12-22)", o});
+  // Curvature across values beside or instead of first differences: no pull of an edge row
+  // towards the interior where the truth keeps a linear trend.
+  for (auto [label, first, curvature] : {std::tuple<const char*, double, double>{"curv. 100 only", 0, 100}, {"curv. 300 only", 0, 300},
+                                         {"60 + curv. 300", 60, 300}}) {
+    o = base, o.smoothness = first, o.value_curvature = curvature;
+    v.push_back({label, o});
+  }
+  o = base, o.error_smoothness = 0;
+  v.push_back({"along e x0", o});
+  o = base, o.error_smoothness *= 4;
+  v.push_back({"along e x4", o});
+  return v;
+}
+
 void RunTruth(const std::string& name, const analysis::TruthSurface& truth, const std::vector<StimulusInfo>& design) {
-  const double multipliers[] = {0, 0.125, 0.35, 1, 3, 9};
   const char* params[4] = {"pitch", "roll", "hfov", "xi"};
-  std::printf("\ntrue observer: %s\n", name.c_str());
-  std::printf("| answers | param | nodes | binomial floor (pp) | isotonic MAE / max | x0.125 | x0.35 | x1 (default) | x3 | x9 |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  const std::vector<Variant> variants = Variants();
+  std::printf("\ntrue observer: %s\n| answers | param | nodes | binomial floor (pp)", name.c_str());
+  for (const auto& v : variants) std::printf(" | %s", v.label);
+  std::printf(" |\n|---|---|---|---");
+  for (size_t i = 0; i < variants.size(); ++i) std::printf("|---");
+  std::printf("|\n");
   for (int scale : {1, 4}) {
     analysis::SimulationOptions sim;
     sim.truth = truth;
@@ -104,12 +135,12 @@ void RunTruth(const std::string& name, const analysis::TruthSurface& truth, cons
     const analysis::AnalysisResult result = analysis::Analyze(table, options);
     std::vector<int> answers(table.stimuli.size(), 0);
     for (const auto& s : result.shares) answers[s.stimulus] = s.answers;
-    std::array<std::array<analysis::RecoveryMetrics, 4>, 6> m;
-    for (int i = 0; i < 6; ++i) m[i] = Refit(table, result, truth, multipliers[i], answers);
+    std::vector<std::array<analysis::RecoveryMetrics, 4>> m;
+    for (const auto& v : variants) m.push_back(Refit(table, result, truth, v.options, answers));
     for (int p = 0; p < 4; ++p) {
-      std::printf("| %dx (%.0fk) | %s | %d | %.2f | %.2f / %.1f", scale, result.summary.trial_answers_used / 1000.0, params[p],
-                  m[0][p].nodes, m[0][p].mean_binomial_sd, m[0][p].mae, m[0][p].max_error);
-      for (int i = 1; i < 6; ++i) std::printf(" | %.2f / %.1f", m[i][p].mae, m[i][p].max_error);
+      std::printf("| %dx (%.0fk) | %s | %d | %.2f", scale, result.summary.trial_answers_used / 1000.0, params[p], m[0][p].nodes,
+                  m[0][p].mean_binomial_sd);
+      for (const auto& r : m) std::printf(" | %.2f / %.1f", r[p].mae, r[p].max_error);
       std::printf(" |\n");
     }
   }

@@ -6,7 +6,7 @@
 // 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
 // too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
 // error). Over the nodes with data it then searches, per plane, (c, k, floor) for the
-// intervals whose worst coverage over the families falls least outside 0.905-0.965, the
+// intervals whose worst coverage over the families falls least outside 0.92-0.965, the
 // narrowest among equals, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
 // [replicates] [resamples].
@@ -132,13 +132,16 @@ double Coverage(const std::vector<Node>& nodes, const IntervalCalibration& cal, 
   return total > 0 ? covered / total : NAN;
 }
 
-// How far the worst family's coverage of plane `parameter` falls outside [0.905, 0.965] (the
-// issue's 0.90-0.97 with a margin).
+// How far the worst family's coverage of plane `parameter` falls outside [kLow, kHigh]: the
+// issue's 0.90-0.97 with a margin. The lower margin is wider: one study's coverage spreads by
+// +-0.05 around the pooled figure, and a rule calibrated to 0.905 on these families fell to
+// 0.83-0.89 on the closed loop's truths (analysis/README.md, "Intervals").
+constexpr double kLow = 0.92, kHigh = 0.965;
 double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal, int parameter) {
   double worst = 0;
   for (int f = 0; f < kFamilies; ++f) {
     const double cov = Coverage(nodes, cal, {f, -1, parameter});
-    worst = std::max(worst, std::max(0.905 - cov, cov - 0.965));
+    worst = std::max(worst, std::max(kLow - cov, cov - kHigh));
   }
   return worst;
 }
@@ -150,7 +153,7 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
   std::printf("\n%s\n%-6s %-6s %8s %12s %12s %16s\n", percal::measure::ParameterName(percal::measure::kAllParameters[parameter]), "k",
               "floor", "c", "coverage", "width (pp)", "worst miss");
   for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
-    for (double floor : {0.0, 1.0, 2.0, 3.0}) {
+    for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
       IntervalCalibration row{1, k, floor};
       double row_miss = INFINITY, row_width = INFINITY;
       for (double c = 0.3; c <= 2.0 + 1e-9; c += 0.05) {

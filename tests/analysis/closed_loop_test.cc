@@ -125,10 +125,11 @@ enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
 // those are asserted as the issue states them. The others are printed with the figure reached
 // and asserted at the level this fit reaches, so that a regression fails. The studies are
 // seeded, so the figures are the same on every run of the same code.
-constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, kCoverage, kMax | kShrink},
-                            {kShrink, kCoverage, kCoverage, kCoverage}};
-// Levels reached where a target is not met (worst over families and parameters, with a margin).
-constexpr double kReachedMae = 2.6, kReachedMax = 15, kReachedCoverageLow = 0.88, kReachedWidth = 15, kReachedShrink = 0.85;
+constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, 0, kCoverage | kShrink},
+                            {kCoverage | kShrink, kCoverage, kMae | kCoverage, kCoverage}};
+// Levels reached where a target is not met (worst over families and parameters, with a margin;
+// the coverage floor is the authors' hfov plane's 0.849).
+constexpr double kReachedMae = 2.6, kReachedMax = 14, kReachedCoverageLow = 0.84, kReachedWidth = 14, kReachedShrink = 0.8;
 
 void ExpectTargets(int family, int p, const RecoveryMetrics& one, const RecoveryMetrics& four) {
   const int met = kMet[family][p];

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "analysis/parameter_axes.h"
 
@@ -49,6 +50,35 @@ TEST(PiecewiseFit, RecoversToleranceRampAndPlateauFromExpectedCounts) {
     }
   EXPECT_DOUBLE_EQ(fit.Percent(0, 0), 50.0);
   EXPECT_NEAR(fit.ObservedShare(3, 18), 0.02 + 0.96 * 0.85, 5e-3);
+}
+
+TEST(PiecewiseFit, CurvatureAcrossValuesKeepsALinearTrendAtTheSparseEdge) {
+  // Plateau rising linearly with the value, 60 % at value_min to 95 % at value_max; the rows of
+  // the last value interval hold 1 answer per stimulus, the others 50. A first-difference penalty
+  // pulls the sparse edge row towards its neighbour (below the truth); the curvature penalty
+  // (the default) does not penalise a linear trend and keeps it.
+  const ParameterAxes& ax = AxesOf(Parameter::kRoll);
+  PlaneCells cells;
+  cells.parameter = Parameter::kRoll;
+  auto plateau = [&](double value) { return 0.60 + 0.35 * (value - ax.value_min) / (ax.value_max - ax.value_min); };
+  for (int side = 0; side < 2; ++side) {
+    SideCells& c = cells.sides[side];
+    for (int v = 0; v <= 28; ++v)
+      for (int i = 1; i <= 40; ++i) {
+        const double value = ax.value_min + (ax.value_max - ax.value_min) * v / 28.0, e = 20.0 * i / 40.0;
+        const double n = v >= 27 ? 1 : 50, share = Ramp{2.0, 6.0, plateau(value)}.At(e);
+        c.k.push_back(share * n), c.n.push_back(n), c.value_sum.push_back(n * value), c.abs_error_sum.push_back(n * e);
+      }
+    c.UpdateTotals();
+  }
+  FitOptions first_only;
+  first_only.smoothness = 120, first_only.value_curvature = 0;
+  const PlaneFit curvature = FitPlane(cells, {}, 0), first = FitPlane(cells, first_only, 0);
+  const double truth = 100 * plateau(ax.value_max);
+  const double edge_curvature = curvature.Percent(ax.value_max, 15), edge_first = first.Percent(ax.value_max, 15);
+  std::printf("edge plateau: truth %.1f, curvature penalty %.1f, first differences %.1f\n", truth, edge_curvature, edge_first);
+  EXPECT_NEAR(edge_curvature, truth, 1.0);
+  EXPECT_LT(edge_first, truth - 1.0);
 }
 
 TEST(PiecewiseFit, TheLapseNeverLiftsAPlateauTheDataPutBelowTheCeiling) {
