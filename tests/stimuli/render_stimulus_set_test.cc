@@ -42,7 +42,9 @@ RenderSetOptions TinyOptions(const fs::path& out) {
 
 TEST(StimulusSet, WholeChainOnATinyDesign) {
   const auto dir = testing::TempDir("chain");
-  Design d = TinyDesign(dir, "exp1", 3, 0.34);
+  // Seed 5 with a 0.5 sentinel share draws trial, trial, sentinel. (0.34 drew a sentinel only
+  // while the design redrew the kind on every failed attempt, before 2026-12-21.)
+  Design d = TinyDesign(dir, "exp1", 3, 0.5);
   const Design d2 = TinyDesign(dir, "exp2", 1, 0);  // xi > 0: the equirectangular path and the warp
   d.pairs.push_back(d2.pairs[0]);
   bool has_sentinel = false;
