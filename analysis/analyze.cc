@@ -48,7 +48,9 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
          "share = lapse/2 + (1-lapse) m; penalised binomial maximum likelihood on per-stimulus counts (smoothness shared "
          "across value nodes); percent is m"},
         {"lapse", fit.lapse},
-        {"smoothness", {{"across_values", fit.options.smoothness}, {"along_error", fit.options.error_smoothness}}},
+        {"smoothness", {{"across_values", fit.options.smoothness},
+                        {"across_values_curvature", fit.options.value_curvature},
+                        {"along_error", fit.options.error_smoothness}}},
         {"lapse_source", lapse_source},
         {"nodes", nodes},
         {"bootstrap", bootstrap.resamples > 0
@@ -56,9 +58,9 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
                                            {"scheme", "participants and stimuli (stratified by parameter) with replacement, "
                                                       "answer weight a_p * b_s; half-width = hypot(interval_scale x percentile distance, "
                                                       "model_error_scale x |estimate - less-smoothed fit|, model_error_floor)"},
-                                           {"interval_scale", bootstrap.interval_scale},
-                                           {"model_error_scale", bootstrap.model_error_scale},
-                                           {"model_error_floor_pp", bootstrap.model_error_floor},
+                                           {"interval_scale", bootstrap.calibration[i].scale},
+                                           {"model_error_scale", bootstrap.calibration[i].model_error_scale},
+                                           {"model_error_floor_pp", bootstrap.calibration[i].floor},
                                            {"lapse_95", {bootstrap.planes[i].lapse_lower, bootstrap.planes[i].lapse_upper}}}
                           : nlohmann::json()},
         {"source", source},
