@@ -21,6 +21,8 @@ add_library(percal_stimuli
   align.cc
   composite.cc
   image_statistics.cc
+  tone_curve.cc
+  auto_exposure.cc
   display_transform.cc
   stimulus_quality.cc
   set_quality.cc

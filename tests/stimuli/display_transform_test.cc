@@ -123,7 +123,7 @@ TEST(DisplayTransform, SoftLightKeepsItsShadingWhenExposedForTheObject) {
   EXPECT_LE(after.object_clipped, 0.01);
   EXPECT_LE(after.background_clipped, 0.01);
   EXPECT_LT(now.exposure, metered.exposure) << "exposed down for the bright object";
-  EXPECT_GE(now.exposure, metered.exposure / 4 * 0.99) << "within kKeyReachEv of the metering";
+  EXPECT_GE(now.exposure, metered.exposure / 4 * 0.99) << "within the floor (auto_exposure.h)";
 }
 
 TEST(DisplayTransform, FixedExposureIsTwoToTheEv) {
