@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 
 #include "stimuli/image_writer.h"
 #include "stimuli/builtin_objects.h"
@@ -172,7 +173,18 @@ int main(int argc, char** argv) {
   PrintRow("noise on object + shadow, 95th percentile", old_q, new_q, "", [](const SetQuality& q) { return q.noise_rms_p95; }, "");
   PrintRow("speckle (> 16 levels), worst image", old_q, new_q, "< 0.1 %", [](const SetQuality& q) { return 100 * q.speckle_max; }, " %");
   std::printf("| images failing a threshold | %zu | %zu | |\n\n", old_q.problems.size(), new_q.problems.size());
-  std::printf("percal's failing images:\n%s", FormatSetQuality(new_q, 60).c_str());
+  // What set each pair's exposure (auto_exposure.h), and the images that look flat.
+  std::map<std::string, int> limits;
+  for (const auto& r : new_manifest) ++limits[r.at("display_transform").value("limited_by", std::string("-"))];
+  std::printf("exposure set by (pairs):");
+  for (const auto& [why, n] : limits) std::printf(" %s %d;", why.c_str(), n);
+  std::printf("\nshading range < %.2f:", QualityThresholds{}.min_shading_range);
+  for (const auto& r : new_manifest)
+    for (const char* image : {"gt", "perturbed"})
+      if (const double range = r.at("quality").at(image).at("shading_range").get<double>(); range < QualityThresholds{}.min_shading_range)
+        std::printf(" %s %s %.3f (%s, %+.2f EV from metering);", r.at("id").get<std::string>().c_str(), image, range,
+                    r.at("display_transform").value("limited_by", std::string("-")).c_str(), r.at("display_transform").value("from_metering_ev", 0.0));
+  std::printf("\n\npercal's failing images:\n%s", FormatSetQuality(new_q, 60).c_str());
   if (!(keep && *keep)) fs::remove_all(dir);
   return 0;
 }

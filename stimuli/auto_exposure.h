@@ -34,7 +34,7 @@ namespace percal::stimuli {
 constexpr double kObjectKey = 0.5;
 constexpr double kObjectHighlight = 0.88;
 constexpr double kBackgroundHighlight = 0.95;
-constexpr double kBackgroundFloor = 0.25;
+constexpr double kBackgroundFloor = 0.2;
 // How far (stops) the key may brighten the scene past its metering.
 constexpr double kMaxOverMeteringEv = 2.0;
 

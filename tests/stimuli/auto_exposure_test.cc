@@ -86,11 +86,17 @@ TEST(AutoExposure, ABrightObjectAtNightDoesNotPushTheSceneBelowTheFloor) {
   const DisplayTransform t = ChooseDisplayTransform(ToneCurve::kFilmic, {}, s.composite, s.composite, s.background, &s.layers, &s.layers);
   EXPECT_DOUBLE_EQ(t.exposure, a.exposure);
   const OIIO::ImageBuf shown = ApplyDisplayTransform(s.composite, t);
-  std::vector<float> street;
-  for (int y = 0; y < kH; ++y)
-    for (int x = 0; x < kW; ++x)
-      if (s.layers.getchannel(x, y, 0, kAlpha) < 0.5f) street.push_back(shown.getchannel(x, y, 0, 1));
-  EXPECT_GT(Percentile(street, 0.5), 0.2);
+  DisplayTransform capped = t;
+  capped.exposure = cap;
+  auto street_median = [&](const OIIO::ImageBuf& image) {
+    std::vector<float> street;
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x)
+        if (s.layers.getchannel(x, y, 0, kAlpha) < 0.5f) street.push_back(image.getchannel(x, y, 0, 1));
+    return Percentile(street, 0.5);
+  };
+  EXPECT_GT(street_median(shown), 0.15);
+  EXPECT_LT(street_median(ApplyDisplayTransform(s.composite, capped)), 0.06) << "the cap alone leaves the street near black";
   EXPECT_LE(MeasureQuality(shown, s.layers).object_clipped, 0.05);
 }
 
