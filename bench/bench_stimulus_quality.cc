@@ -9,7 +9,8 @@
 //   bench_stimulus_quality [width=512] [height=384] [samples: 0 = RenderSettings' default]
 //                          [objects_per_panorama=7: fewer for a quick look, objects rotating over panoramas]
 // PERCAL_BENCH_DIR=DIR keeps the set (DIR/new: manifest, images, contact_sheet.jpg, renders in
-// .work) and writes the baseline's images and contact sheet to DIR/old. With PERCAL_BENCH_REENCODE=1
+// .work) and writes the baseline's images and contact sheet to DIR/old; overview.jpg in both is
+// the small sheet of docs/rendering.md. With PERCAL_BENCH_REENCODE=1
 // as well, nothing is rendered: the kept renders are encoded again (WritePairRecord, as
 // `percal render` does), for tuning the display transform.
 #include <unistd.h>
@@ -157,6 +158,17 @@ int main(int argc, char** argv) {
                             {"quality", {{"gt", MeasureQuality(g, c.gt_layers, &gp).ToJson()}, {"perturbed", MeasureQuality(p, c.perturbed_layers, &pp).ToJson()}}}});
   }
   WriteContactSheet(old_dir.string(), old_manifest, (old_dir / "contact_sheet.jpg").string());
+  // The small sheets of docs/rendering.md ("Pictures"): one pair per panorama, the objects
+  // rotating (the i-th panorama's pair with the (i mod 7)-th object), both maps.
+  auto write_overview = [&](const fs::path& set, const std::vector<nlohmann::json>& manifest) {
+    std::vector<nlohmann::json> picked;
+    for (int i = 0; i < 8; ++i)
+      for (const auto& r : manifest)
+        if (r.at("id") == std::string("q-") + kPanoramas[i] + "-" + BenchObjects()[i % BenchObjects().size()]) picked.push_back(r);
+    if (!picked.empty()) WriteContactSheet(set.string(), picked, (set / "overview.jpg").string(), {192, 2, 8});
+  };
+  write_overview(o.out_dir, new_manifest);
+  write_overview(old_dir, old_manifest);
   const SetQuality old_q = SummarizeSetQuality(old_manifest), new_q = SummarizeSetQuality(new_manifest);
 
   std::printf("bench_stimulus_quality: %zu pairs (8 CC0 panoramas x %d objects, shipped ground picks), %dx%d, %d samples, "
