@@ -151,7 +151,7 @@ TEST(Design, StratifiedExp1FillsEveryPossibleCellEvenly) {
   }
   // Multi-parameter pairs stay on every perturbed parameter's grid too.
   for (const auto& p : d.pairs) {
-    if (p.kind != "trial" || p.perturbed_params.size() < 2) continue;
+    if (p.kind != common::StimulusKind::kTrial || p.perturbed_params.size() < 2) continue;
     for (const auto& name : p.perturbed_params) {
       const StrataGrid g = DefaultStrataGrid(name);
       const auto [value, error] = StrataCoordinates(p, name);
@@ -300,9 +300,9 @@ TEST(Design, DefaultModeRealisesTheSentinelAndMultiParameterShares) {
   const Design d = MakeDesign(c);
   int sentinels = 0, multi = 0, three = 0;
   for (const auto& p : d.pairs) {
-    sentinels += p.kind == "sentinel";
-    multi += p.kind == "trial" && p.perturbed_params.size() > 1;
-    three += p.kind == "trial" && p.perturbed_params.size() == 3;
+    sentinels += p.kind == common::StimulusKind::kSentinel;
+    multi += p.kind == common::StimulusKind::kTrial && p.perturbed_params.size() > 1;
+    three += p.kind == common::StimulusKind::kTrial && p.perturbed_params.size() == 3;
   }
   const double trials = 2000.0 - sentinels;
   std::printf("sentinels %.4f, multi-parameter %.4f of trials, 3 of multi %.3f\n", sentinels / 2000.0, multi / trials,
