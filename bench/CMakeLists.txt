@@ -44,3 +44,16 @@ target_compile_definitions(bench_design_recovery PRIVATE PERCAL_SHARED_DIR="${PE
 add_executable(calibrate_intervals calibrate_intervals.cc)
 target_link_libraries(calibrate_intervals PRIVATE percal_analysis)
 target_compile_definitions(calibrate_intervals PRIVATE PERCAL_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
+# Display-space noise of render settings against a 2048-sample reference of the same jobs (issue 13, section 3).
+add_executable(bench_noise_levers bench_noise_levers.cc)
+target_link_libraries(bench_noise_levers PRIVATE percal_stimuli)
+# The denoiser lever (nlm=H): OpenCV's photo module (Debian: libopencv-photo-dev), optional.
+find_path(PERCAL_OPENCV_INCLUDE opencv2/photo.hpp PATH_SUFFIXES opencv4)
+find_library(PERCAL_OPENCV_PHOTO opencv_photo)
+find_library(PERCAL_OPENCV_CORE opencv_core)
+if(PERCAL_OPENCV_INCLUDE AND PERCAL_OPENCV_PHOTO AND PERCAL_OPENCV_CORE)
+  target_include_directories(bench_noise_levers PRIVATE ${PERCAL_OPENCV_INCLUDE})
+  target_link_libraries(bench_noise_levers PRIVATE ${PERCAL_OPENCV_PHOTO} ${PERCAL_OPENCV_CORE})
+  target_compile_definitions(bench_noise_levers PRIVATE PERCAL_HAVE_OPENCV_PHOTO)
+endif()

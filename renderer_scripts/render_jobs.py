@@ -85,6 +85,12 @@ class SceneCache:
         world.cycles.sampling_method = "MANUAL"
         world.cycles.sample_map_resolution = 512
 
+    def set_map_resolution(self, resolution):
+        # Changing it rebuilds the importance map: only when it changes.
+        world = bpy.context.scene.world
+        if world.cycles.sample_map_resolution != resolution:
+            world.cycles.sample_map_resolution = resolution
+
     def object(self, spec):
         key = spec.get("mesh") or spec["name"]
         if key not in self.objects:
@@ -247,9 +253,13 @@ def render_job(cache, job, timer):
     scene.cycles.seed = int(job.get("seed", 0))
     scene.cycles.use_animated_seed = False
     scene.cycles.max_bounces = int(job.get("max_bounces", 8))
-    # Radiance clamps per sample (0: off); percal sends them relative to the panorama's mean.
+    # Radiance clamps per sample (0: off), in the panorama's linear units.
     scene.cycles.sample_clamp_direct = float(job.get("clamp_direct", 0.0))
     scene.cycles.sample_clamp_indirect = float(job.get("clamp_indirect", 10.0))
+    scene.cycles.blur_glossy = float(job.get("filter_glossy", 1.0))
+    scene.cycles.filter_width = float(job.get("filter_width", 1.5))
+    scene.cycles.light_sampling_threshold = float(job.get("light_threshold", 0.01))
+    cache.set_map_resolution(int(job.get("world_map_resolution", 512)))
     scene.cycles.caustics_reflective = False
     scene.cycles.caustics_refractive = False
     threads = int(job.get("threads", 0))

@@ -14,6 +14,7 @@ debian_packages=(
   python3 python3-numpy python3-matplotlib python3-dev pybind11-dev python3-pybind11
   libqhull-dev python3-scipy
   libfast-float-dev
+  libopencv-photo-dev
   wrk
   slurm-wlm munge
 )

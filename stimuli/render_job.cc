@@ -277,6 +277,10 @@ nlohmann::json RenderJob::ToJson() const {
   j["max_bounces"] = settings.max_bounces;
   j["clamp_direct"] = settings.clamp_direct;
   j["clamp_indirect"] = settings.clamp_indirect;
+  j["filter_glossy"] = settings.filter_glossy;
+  j["filter_width"] = settings.filter_width;
+  j["world_map_resolution"] = settings.world_map_resolution;
+  j["light_threshold"] = settings.light_threshold;
   j["threads"] = settings.threads;
   j["seed"] = seed;
   return j;

@@ -102,6 +102,15 @@ struct RenderSettings {
   // paths that hit the sun after a bounce are cut at clamp_indirect (Blender's default 10).
   double clamp_direct = 0;
   double clamp_indirect = 10;
+  // Cycles' "Filter Glossy" (blur_glossy, Blender's default 1): blurs glossy reflections seen
+  // after a diffuse or rough bounce, which cuts caustic-like fireflies at a small bias.
+  double filter_glossy = 1.0;
+  // Pixel filter width in pixels (Blackman-Harris, Blender's default 1.5).
+  double filter_width = 1.5;
+  // Resolution (longest side) of the environment's importance map; the CC0 panoramas are 1024 wide.
+  int world_map_resolution = 512;
+  // Lights whose contribution is below this are not sampled (Blender's default 0.01).
+  double light_threshold = 0.01;
 };
 
 constexpr bool IsBaseScale(int scale) { return scale == 1 || scale == 2 || scale == 4; }

@@ -152,6 +152,15 @@ async function main() {
     const sizes = await page.evaluate(() => [...document.querySelectorAll('.choice img')].map((i) => [i.clientWidth, i.naturalWidth]));
     assert.ok(sizes.length === 2 && sizes.every(([shown, native]) => native > 0 && shown === native),
               'images not shown at native size: ' + JSON.stringify(sizes));
+    // A window too narrow for both at native size: both shrink, keep their aspect and fit side by side.
+    await page.setViewportSize({width: 900, height: 800});
+    const narrow = await page.evaluate(() => [...document.querySelectorAll('.choice img')].map((i) => {
+      const r = i.getBoundingClientRect();
+      return [r.width, r.height, i.naturalWidth, i.naturalHeight, r.right, document.documentElement.clientWidth];
+    }));
+    assert.ok(narrow.length === 2 && narrow.every(([w, h, nw, nh, right, win]) => w > 0 && w < nw && Math.abs(w / h - nw / nh) < 0.02 && right <= win),
+              'images not shrunk to fit a narrow window: ' + JSON.stringify(narrow));
+    await page.setViewportSize({width: 1280, height: 800});
     await answer(page, db, 'mouse-1', 0, PAIRS, 'mouse');
     await page.waitForSelector('#end:not([hidden])');
     const code = (await page.textContent('#completion-code')).trim();

@@ -113,5 +113,44 @@ TEST(StimulusQuality, CompareDisplayCountsPixelsOffByMoreThanSixteenLevels) {
   EXPECT_NEAR(e.rms_levels, std::sqrt((3 * 400.0 + 97) / 100), 1e-9);
 }
 
+// The display-space noise of a render against its reference (bench_noise_levers): grain in
+// linear light shows, after the tone curve and 8 bits, as the curve's slope times its sigma,
+// and isolated fireflies count as pixels off by > 16 levels, only inside the mask.
+TEST(StimulusQuality, DisplayNoiseOfAGrainyRenderAgainstItsReference) {
+  const int w = 200, h = 100;
+  const double grey = 0.18, sigma = 0.004;
+  std::mt19937 rng(5);
+  std::normal_distribution<float> grain(0.0f, float(sigma));
+  int fireflies_in_mask = 0;
+  const OIIO::ImageBuf reference = testing::MakeImage(w, h, 3, [&](int, int, int) { return float(grey); });
+  const OIIO::ImageBuf noisy = testing::MakeImage(w, h, 3, [&](int i, int j, int c) {
+    const bool firefly = i % 20 == 7 && j % 20 == 7;  // 50 pixels, 25 of them in the left half
+    if (firefly && c == 0 && i < w / 2) ++fireflies_in_mask;
+    return firefly ? float(8 * grey) : float(grey) + grain(rng);
+  });
+  const OIIO::ImageBuf mask = testing::MakeImage(w, h, 1, [&](int i, int, int) { return i < w / 2 ? 1.0f : 0.0f; });
+  DisplayTransform t;  // Filmic, exposure 1
+  const OIIO::ImageBuf a = ApplyDisplayTransform(noisy, t), b = ApplyDisplayTransform(reference, t);
+  const DisplayError e = CompareDisplay(a, b, &mask);
+  ASSERT_EQ(e.pixels, w / 2 * h);
+  EXPECT_NEAR(e.speckle, double(fireflies_in_mask) / e.pixels, 1e-12);
+  // The grain's RMS in levels: the curve's slope at grey times sigma (and the fireflies' share).
+  const double slope = (CurveOutputFor(t.curve, grey + 1e-3) - CurveOutputFor(t.curve, grey - 1e-3)) / 2e-3;
+  const double grain_levels = 255 * slope * sigma;
+  ASSERT_GT(grain_levels, 1.0);  // the grain must be above the 8-bit step for the test to mean something
+  const OIIO::ImageBuf clean_mask = testing::MakeImage(w, h, 1, [&](int i, int j, int) {
+    return i < w / 2 && !(i % 20 == 7 && j % 20 == 7) ? 1.0f : 0.0f;
+  });
+  const DisplayError g = CompareDisplay(a, b, &clean_mask);
+  EXPECT_EQ(g.speckle, 0);
+  // Rounding to 8 bits adds up to 1/12 level^2 of variance.
+  EXPECT_NEAR(g.rms_levels, std::sqrt(grain_levels * grain_levels + 1.0 / 12), 0.15 * grain_levels) << "slope " << slope;
+  EXPECT_GT(e.rms_levels, g.rms_levels);
+  // The same image against itself: no noise.
+  const DisplayError self = CompareDisplay(a, a, &mask);
+  EXPECT_EQ(self.rms_levels, 0);
+  EXPECT_EQ(self.speckle, 0);
+}
+
 }  // namespace
 }  // namespace percal::stimuli
