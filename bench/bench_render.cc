@@ -10,10 +10,13 @@
 // counts as "no object, no shadow", so a region that misses shadow shows up as error. The naive
 // path renders `naive_samples` everywhere (Blender's adaptive sampling at its default threshold,
 // 0.01); percal renders `percal_samples` on the object's rectangle and `percal_base_samples` on
-// the rest of its region (render_job.h), and must reach the same RMSE. A second table compares
-// in display space, what participants see (DisplayRmse). Not run in CI.
+// the rest of its region (render_job.h). Noise is compared in display space, what participants
+// see (DisplayRmse), and `naive_samples` may list several counts (e.g. 64,128,256): the
+// speed-up is then taken against the count with the fewest samples whose display RMS is at or
+// below percal's (equal display-space noise). Wall and CPU time (getrusage of the Blender
+// processes) are both reported. Not run in CI.
 //
-//   bench_render [pairs=2] [naive_samples=64] [reference_samples=512] [percal_samples]
+//   bench_render [pairs=2] [naive_samples=64[,N,...]] [reference_samples=512] [percal_samples]
 //                [percal_base_samples] [region_only=0: print the regions and stop]
 //                [percal_threshold] [percal_min_samples] [workers=1] [percal_base_scale] [runs=1]
 // (percal's settings default to RenderSettings' defaults, render_job.h).
@@ -23,6 +26,7 @@
 // PERCAL_BENCH_DIR=DIR keeps the renders in DIR and reuses its reference renders on the next
 // run, and with runs = 1 also its naive renders and time: for tuning percal's settings, not for
 // the recorded table.
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -30,6 +34,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -255,11 +260,48 @@ std::string LoadAverage() {
   return b;
 }
 
+std::string UtcNow() {
+  char b[32];
+  const std::time_t t = std::time(nullptr);
+  std::strftime(b, sizeof b, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&t));
+  return b;
+}
+
+// Seconds of CPU used by finished child processes (Blender) so far.
+double ChildCpuSeconds() {
+  struct rusage u {};
+  getrusage(RUSAGE_CHILDREN, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+std::vector<int> ParseCounts(const char* text) {
+  std::vector<int> out;
+  std::istringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(std::atoi(item.c_str()));
+  return out;
+}
+
+// One naive sample count: its renders, times (per run) and errors.
+struct NaivePath {
+  int samples = 0;
+  fs::path dir;
+  std::vector<RenderJob> jobs;
+  std::vector<double> wall, cpu;
+  DisplayError display;
+  Error error;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   auto arg = [&](int i, double fallback) { return argc > i ? std::atof(argv[i]) : fallback; };
-  const int pairs = int(arg(1, 2)), samples = int(arg(2, 64)), ref_samples = int(arg(3, 512));
+  const int pairs = int(arg(1, 2)), ref_samples = int(arg(3, 512));
+  const std::vector<int> counts = ParseCounts(argc > 2 ? argv[2] : "64");
+  if (counts.empty() || *std::min_element(counts.begin(), counts.end()) < 1) {
+    std::cerr << "bench_render: naive_samples must be a comma-separated list of counts >= 1\n";
+    return 2;
+  }
   const RenderSettings defaults;  // percal's path as `percal render` runs it, unless overridden
   const int percal_samples = int(arg(4, defaults.samples)), percal_base_samples = int(arg(5, defaults.base_samples));
   const double threshold = 0.01;
@@ -277,14 +319,24 @@ int main(int argc, char** argv) {
     auto [g, q] = JobsForPair(p, RenderSettings{});
     base.push_back(g), base.push_back(q);
   }
-  for (const char* sub : {"ref", "naive", "percal"}) fs::create_directories(dir / sub);
-  RenderSettings ref_s, naive_s, percal_s;
+  for (const char* sub : {"ref", "percal"}) fs::create_directories(dir / sub);
+  RenderSettings ref_s, percal_s;
   // Reference and naive: one pass with Blender's own adaptive-sampling defaults (threshold 0 is
   // Cycles' automatic one, 1 / samples; min samples 0 is Cycles' automatic count).
   ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_threshold = 0, ref_s.adaptive_min_samples = 0;
   ref_s.shadow_threshold = 0, ref_s.shadow_extent = 3;
-  naive_s.samples = samples, naive_s.base_samples = 0, naive_s.adaptive_threshold = threshold, naive_s.adaptive_min_samples = 0;
-  naive_s.border = false;
+  std::vector<NaivePath> naive;
+  for (int n : counts) {
+    RenderSettings s;
+    s.samples = n, s.base_samples = 0, s.adaptive_threshold = threshold, s.adaptive_min_samples = 0, s.border = false;
+    NaivePath p;
+    p.samples = n;
+    // The first count keeps the old folder name, so cached naive renders stay valid.
+    p.dir = dir / (n == counts.front() && naive.empty() ? std::string("naive") : "naive_" + std::to_string(n));
+    fs::create_directories(p.dir);
+    p.jobs = WithSettings(base, p.dir, s);
+    naive.push_back(std::move(p));
+  }
   const int workers = int(arg(9, 1));
   percal_s.threads = std::max(1u, std::thread::hardware_concurrency() / workers);
   percal_s.samples = percal_samples, percal_s.base_samples = percal_base_samples;
@@ -292,7 +344,6 @@ int main(int argc, char** argv) {
   percal_s.adaptive_min_samples = int(arg(8, percal_s.adaptive_min_samples));
   percal_s.base_scale = int(arg(10, percal_s.base_scale));
   const auto ref = WithSettings(base, dir / "ref", ref_s);
-  const auto naive = WithSettings(base, dir / "naive", naive_s);
   auto t0 = std::chrono::steady_clock::now();
   const auto fast = WithSettings(base, dir / "percal", percal_s);  // percal's region analysis is part of its time
   const double t_prepare = Seconds(t0);
@@ -301,7 +352,7 @@ int main(int argc, char** argv) {
               << 100 * RegionFraction({fast[i]}) << " %, detail " << 100 * DetailFraction({fast[i]}) << " %, reference region "
               << 100 * RegionFraction({ref[i]}) << " %\n";
   if (arg(6, 0) != 0) return 0;
-  const std::string load_before = LoadAverage();
+  const std::string load_before = LoadAverage(), utc_before = UtcNow();
   auto all_exist = [](const std::vector<RenderJob>& jobs) {
     for (const auto& j : jobs)
       if (!fs::exists(j.output)) return false;
@@ -318,64 +369,89 @@ int main(int argc, char** argv) {
   // This machine's speed drifts by 10-20 % over minutes: with runs > 1 both paths are timed
   // alternately (naive, percal, naive, ...) and each run's speed-up compares neighbours.
   const int runs = std::max(1, int(arg(11, 1)));
-  std::vector<double> naive_runs, fast_runs, speedups;
+  std::vector<double> fast_runs, fast_cpu;
   auto clear = [](const fs::path& d) {
     for (const auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
   };
   for (int run = 0; run < runs; ++run) {
-    if (runs == 1 && reuse && all_exist(naive) && fs::exists(dir / "naive_seconds.txt")) {
-      naive_runs.push_back(0);
-      std::ifstream(dir / "naive_seconds.txt") >> naive_runs.back();
-    } else {
-      clear(dir / "naive");
-      std::cerr << "bench_render: run " << run + 1 << " of " << runs << ": naive, one Blender process per render, full frame...\n";
+    for (NaivePath& p : naive) {
+      const fs::path cached = p.dir / "naive_seconds.txt";
+      if (runs == 1 && reuse && all_exist(p.jobs) && fs::exists(cached)) {
+        p.wall.push_back(0), p.cpu.push_back(0);
+        std::ifstream(cached) >> p.wall.back() >> p.cpu.back();
+        continue;
+      }
+      clear(p.dir);
+      std::cerr << "bench_render: run " << run + 1 << " of " << runs << ": naive " << p.samples
+                << " samples, one Blender process per render, full frame...\n";
+      const double cpu0 = ChildCpuSeconds();
       t0 = std::chrono::steady_clock::now();
-      for (const auto& j : naive) RunOrDie({j}, dir / "naive");
-      naive_runs.push_back(Seconds(t0));
-      std::ofstream(dir / "naive_seconds.txt") << naive_runs.back();
+      for (const auto& j : p.jobs) RunOrDie({j}, p.dir);
+      p.wall.push_back(Seconds(t0)), p.cpu.push_back(ChildCpuSeconds() - cpu0);
+      std::ofstream(cached) << p.wall.back() << " " << p.cpu.back();
     }
     clear(dir / "percal");
     std::cerr << "bench_render: run " << run + 1 << " of " << runs << ": percal, one process, region renders...\n";
+    const double cpu0 = ChildCpuSeconds();
     t0 = std::chrono::steady_clock::now();
     RunWorkersOrDie(fast, dir / "percal", workers);
-    fast_runs.push_back(Seconds(t0) + t_prepare);
-    speedups.push_back(naive_runs.back() / fast_runs.back());
+    fast_runs.push_back(Seconds(t0) + t_prepare), fast_cpu.push_back(ChildCpuSeconds() - cpu0);
   }
-  const double t_naive = Median(naive_runs), t_fast = Median(fast_runs), speedup = Median(speedups);
-  const std::string load_after = LoadAverage();
+  const std::string load_after = LoadAverage(), utc_after = UtcNow();
+  const double t_fast = Median(fast_runs), cpu_fast = Median(fast_cpu);
 
-  std::printf("\nbench_render: %d pairs (%zu renders) at %dx%d; naive %d samples everywhere, adaptive threshold %.3g; percal %d samples "
-              "on the object's rectangle, %d on the rest of its region at 1/%d resolution, threshold %.3g, min samples %d, shadow "
-              "threshold %.3g; reference %d samples, Cycles' automatic adaptive threshold (1 / samples); max bounces 8 in all three\n",
-              pairs, base.size(), kWidth, kHeight, samples, threshold, percal_samples, percal_base_samples, percal_s.base_scale,
+  std::printf("\nbench_render: %d pairs (%zu renders) at %dx%d; naive: every count of samples given, adaptive threshold %.3g; percal %d "
+              "samples on the object's rectangle, %d on the rest of its region at 1/%d resolution, threshold %.3g, min samples %d, shadow "
+              "threshold %.3g; reference %d samples, Cycles' automatic adaptive threshold (1 / samples); max bounces 8 in all\n",
+              pairs, base.size(), kWidth, kHeight, threshold, percal_samples, percal_base_samples, percal_s.base_scale,
               percal_s.adaptive_threshold, percal_s.adaptive_min_samples, percal_s.shadow_threshold, ref_samples);
-  std::printf("load average (1, 5, 15 min): before %s, after %s (2 cores)\n\n", load_before.c_str(), load_after.c_str());
-  std::printf("| path | s / pair | speed-up | RMSE vs reference (object region) | rendered region (of frame) | object rectangle |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|\n");
-  const Error e_naive = Rmse(naive, ref, fast), e_fast = Rmse(fast, ref, fast);
-  std::printf("| naive: process per render, full frame | %.2f | 1.00x | %.4f | %.1f %% | - |\n", t_naive / pairs, e_naive.rmse,
-              100 * RegionFraction(naive));
-  std::printf("| percal: one process, light-bounded region, object rectangle pass | %.2f | %.2fx | %.4f | %.1f %% | %.1f %% |\n",
-              t_fast / pairs, speedup, e_fast.rmse, 100 * RegionFraction(fast, true), 100 * DetailFraction(fast));
-  if (runs > 1) {
-    std::printf("\n%d alternating runs (the table: medians; speed-up: the median of each run's naive / percal):\n\n", runs);
-    std::printf("| run | naive s / pair | percal s / pair | speed-up |\n|---|---:|---:|---:|\n");
+  std::printf("%s to %s; load average (1, 5, 15 min): before %s, after %s (2 cores)\n\n", utc_before.c_str(), utc_after.c_str(),
+              load_before.c_str(), load_after.c_str());
+  const DisplayError d_fast = DisplayRmse(design, fast, ref);
+  const Error e_fast = Rmse(fast, ref, fast);
+  for (NaivePath& p : naive) p.display = DisplayRmse(design, p.jobs, ref), p.error = Rmse(p.jobs, ref, fast);
+  // Equal display-space noise: the naive count with the fewest samples whose RMS in levels is at
+  // or below percal's.
+  const NaivePath* matched = nullptr;
+  for (const NaivePath& p : naive)
+    if (p.display.rms_levels <= d_fast.rms_levels && (!matched || p.samples < matched->samples)) matched = &p;
+  std::printf("| path | s / pair (wall) | CPU s / pair | display RMS, levels | > 16 levels | linear RMSE (object region) | rendered region | "
+              "object rectangle |\n|---|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (const NaivePath& p : naive)
+    std::printf("| naive %d samples: process per render, full frame%s | %.2f | %.2f | %.2f | %.3f %% | %.4f | %.1f %% | - |\n", p.samples,
+                &p == matched ? " (equal display noise)" : "", Median(p.wall) / pairs, Median(p.cpu) / pairs, p.display.rms_levels,
+                100 * p.display.speckle, p.error.rmse, 100 * RegionFraction(p.jobs));
+  std::printf("| percal: one process, light-bounded region, object rectangle pass | %.2f | %.2f | %.2f | %.3f %% | %.4f | %.1f %% | %.1f %% |\n",
+              t_fast / pairs, cpu_fast / pairs, d_fast.rms_levels, 100 * d_fast.speckle, e_fast.rmse, 100 * RegionFraction(fast, true),
+              100 * DetailFraction(fast));
+  if (matched) {
+    std::vector<double> speedups, cpu_speedups;
     for (int run = 0; run < runs; ++run)
-      std::printf("| %d | %.2f | %.2f | %.2fx |\n", run + 1, naive_runs[run] / pairs, fast_runs[run] / pairs, speedups[run]);
+      speedups.push_back(matched->wall[run] / fast_runs[run]), cpu_speedups.push_back(matched->cpu[run] / fast_cpu[run]);
+    std::printf("\nspeed-up at equal display-space noise (naive %d samples, RMS %.2f <= percal's %.2f levels): %.2fx wall, %.2fx CPU "
+                "(medians of %d run(s))\n",
+                matched->samples, matched->display.rms_levels, d_fast.rms_levels, Median(speedups), Median(cpu_speedups), runs);
+    if (runs > 1) {
+      std::printf("\n| run | naive s / pair | percal s / pair | speed-up (wall) | speed-up (CPU) |\n|---|---:|---:|---:|---:|\n");
+      for (int run = 0; run < runs; ++run)
+        std::printf("| %d | %.2f | %.2f | %.2fx | %.2fx |\n", run + 1, matched->wall[run] / pairs, fast_runs[run] / pairs, speedups[run],
+                    cpu_speedups[run]);
+    }
+  } else {
+    const NaivePath& most = *std::max_element(naive.begin(), naive.end(), [](const NaivePath& a, const NaivePath& b) { return a.samples < b.samples; });
+    std::printf("\nno naive count reached percal's display RMS (%.2f levels); at %d samples (RMS %.2f) naive is %.2fx percal's wall time, "
+                "%.2fx its CPU time: the speed-up at equal display noise is above that\n",
+                d_fast.rms_levels, most.samples, most.display.rms_levels, Median(most.wall) / t_fast, Median(most.cpu) / cpu_fast);
   }
-  const DisplayError d_naive = DisplayRmse(design, naive, ref), d_fast = DisplayRmse(design, fast, ref);
-  std::printf("\ndisplay space (Filmic, auto exposure, 8 bits) on the reference's object and shadow pixels, against the reference:\n\n"
-              "| path | RMS, levels (target <= 2) | pixels off by > 16 levels (target < 0.1 %%) |\n|---|---:|---:|\n"
-              "| naive | %.2f | %.3f %% |\n| percal | %.2f | %.3f %% |\n",
-              d_naive.rms_levels, 100 * d_naive.speckle, d_fast.rms_levels, 100 * d_fast.speckle);
-  std::printf("\nshare of the squared error inside percal's object rectangles: naive %.0f %%, percal %.0f %%\n", 100 * e_naive.ShareInRects(),
-              100 * e_fast.ShareInRects());
-  PrintErrorSplit(e_naive, e_fast);
+  const NaivePath& shown = matched ? *matched : naive.front();
+  std::printf("\nshare of the squared error inside percal's object rectangles: naive %d %.0f %%, percal %.0f %%\n", shown.samples,
+              100 * shown.error.ShareInRects(), 100 * e_fast.ShareInRects());
+  PrintErrorSplit(shown.error, e_fast);
   std::printf("\nwhere the time goes in the last run, s / pair (Blender start-up from /proc, phases from the render script's timers, the render's "
               "split from Cycles' EXR header):\n\n");
-  std::printf("| phase | naive | percal |\n|---|---:|---:|\n");
-  auto tn = PhaseTimes(dir / "naive"), tf = PhaseTimes(dir / "percal");
-  AddCyclesTimes(naive, tn), AddCyclesTimes(fast, tf);
+  std::printf("| phase | naive %d | percal |\n|---|---:|---:|\n", shown.samples);
+  auto tn = PhaseTimes(shown.dir), tf = PhaseTimes(dir / "percal");
+  AddCyclesTimes(shown.jobs, tn), AddCyclesTimes(fast, tf);
   double accounted_n = 0, accounted_f = 0;
   for (const char* phase :
        {"blender_start", "scene_setup", "render_detail", "render", "  sync (BVH, images, importance map)", "  path tracing", "write_exr"}) {
@@ -384,7 +460,7 @@ int main(int argc, char** argv) {
     std::printf("| %s | %.2f | %.2f |\n", phase, a / pairs, b / pairs);
   }
   std::printf("| region analysis (percal, C++) | - | %.2f |\n", t_prepare / pairs);
-  std::printf("| rest (process exit, job files, driver) | %.2f | %.2f |\n", (naive_runs.back() - accounted_n) / pairs,
+  std::printf("| rest (process exit, job files, driver) | %.2f | %.2f |\n", (shown.wall.back() - accounted_n) / pairs,
               (fast_runs.back() - t_prepare - accounted_f) / pairs);
   if (!reuse) fs::remove_all(dir);
   return 0;
