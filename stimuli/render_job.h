@@ -81,13 +81,15 @@ Eigen::Matrix3d EquirectSourceFromCam();
 // or 4): it holds only the ground's shadow, which under a panorama's broad light is smooth at
 // that scale, and percal interpolates it back up (bilinear). 2 costs a quarter of the
 // full-resolution pass.
+// The defaults come from bench_noise_levers (docs/rendering.md, "Noise in display space"): in
+// display space the noise is set by the adaptive threshold, not by the sample cap (at 0.06,
+// 480 object samples were no better than 160), so the threshold is low and the caps are what
+// a 2048-sample reference's display-space RMS of ~2 levels needs.
 struct RenderSettings {
-  int samples = 160;
-  int base_samples = 32;         // 0 or >= samples: one pass, `samples` everywhere
+  int samples = 640;
+  int base_samples = 96;         // 0 or >= samples: one pass, `samples` everywhere
   int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only): IsBaseScale
-  // 0.06: the largest threshold at which percal's path is no noisier than the naive one in
-  // bench_render (README, docs/rendering.md).
-  double adaptive_threshold = 0.06;
+  double adaptive_threshold = 0.002;
   int threads = 0;               // 0: Blender decides
   // The region's shadow allowance (shadow_region.h): ground points whose blocked irradiance
   // exceeds shadow_threshold, searched out to shadow_extent object heights from the object.
