@@ -74,6 +74,7 @@ std::vector<RenderJob> WithSettings(std::vector<RenderJob> jobs, const fs::path&
 void RunOrDie(const std::vector<RenderJob>& jobs, const fs::path& dir) {
   BlenderOptions o;
   o.work_dir = dir.string();
+  o.job_timeout_s = 7200;  // a high-sample reference on a loaded machine takes far longer than a stimulus
   for (const auto& [id, r] : RunBlenderJobs(jobs, o))
     if (!r.ok) {
       std::cerr << "bench_render: " << id << " failed: " << r.reason << "\n";
