@@ -444,6 +444,24 @@ int main(int argc, char** argv) {
                 "%.2fx its CPU time: the speed-up at equal display noise is above that\n",
                 d_fast.rms_levels, most.samples, most.display.rms_levels, Median(most.wall) / t_fast, Median(most.cpu) / cpu_fast);
   }
+  // The counts on either side of percal's noise, and between them the naive count of equal
+  // display RMS (RMS ~ samples^-k, k fitted on the two) and its time (linear in samples between
+  // them): a figure between the two measured ones, stated as such.
+  const NaivePath* below = nullptr;  // most samples still noisier than percal
+  for (const NaivePath& p : naive)
+    if (p.display.rms_levels > d_fast.rms_levels && (!below || p.samples > below->samples)) below = &p;
+  if (below && matched && matched->samples > below->samples) {
+    const double k = std::log(below->display.rms_levels / matched->display.rms_levels) / std::log(double(matched->samples) / below->samples);
+    const double n_eq = below->samples * std::pow(below->display.rms_levels / d_fast.rms_levels, 1 / k);
+    const double f = (n_eq - below->samples) / (matched->samples - below->samples);
+    const double wall_eq = Median(below->wall) + f * (Median(matched->wall) - Median(below->wall));
+    const double cpu_eq = Median(below->cpu) + f * (Median(matched->cpu) - Median(below->cpu));
+    std::printf("between the measured counts: naive %d samples (RMS %.2f, noisier than percal) is %.2fx percal's wall time, %.2fx its CPU; "
+                "naive %d (RMS %.2f) %.2fx, %.2fx; interpolated, equal display RMS at ~%.0f naive samples: %.2fx wall, %.2fx CPU\n",
+                below->samples, below->display.rms_levels, Median(below->wall) / t_fast, Median(below->cpu) / cpu_fast, matched->samples,
+                matched->display.rms_levels, Median(matched->wall) / t_fast, Median(matched->cpu) / cpu_fast, n_eq, wall_eq / t_fast,
+                cpu_eq / cpu_fast);
+  }
   const NaivePath& shown = matched ? *matched : naive.front();
   std::printf("\nshare of the squared error inside percal's object rectangles: naive %d %.0f %%, percal %.0f %%\n", shown.samples,
               100 * shown.error.ShareInRects(), 100 * e_fast.ShareInRects());
