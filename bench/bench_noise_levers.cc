@@ -136,10 +136,17 @@ std::vector<DesignPair> ScenePairs(int width, int height, const fs::path& dir) {
   return out;
 }
 
-std::vector<RenderJob> Jobs(const std::vector<DesignPair>& pairs, const RenderSettings& s, const fs::path& dir) {
+// Cycles draws sample k of a pixel from the seed and k alone, so a render with the reference's
+// seed holds the reference's first samples and its error against it is understated (by 1 - n / N
+// in variance). The candidates get another seed: their error is measured against an independent
+// reference (then slightly overstated, by 1 + n / N).
+constexpr int kCandidateSeedOffset = 7919;
+
+std::vector<RenderJob> Jobs(const std::vector<DesignPair>& pairs, const RenderSettings& s, const fs::path& dir, int seed_offset) {
   std::vector<RenderJob> jobs;
   for (const auto& p : pairs) {
     RenderJob j = JobsForPair(p, s).first;
+    j.seed += seed_offset;
     j.output = (dir / (j.id + ".exr")).string();
     PrepareJobGeometry(j);
     jobs.push_back(j);
@@ -334,7 +341,7 @@ int main(int argc, char** argv) {
   ref_s.shadow_threshold = 0.005, ref_s.threads = 2;
   const fs::path ref_dir = dir / ("ref_" + std::to_string(width) + "x" + std::to_string(height) + "_" + std::to_string(ref_samples));
   fs::create_directories(ref_dir);
-  const auto ref = Jobs(pairs, ref_s, ref_dir);
+  const auto ref = Jobs(pairs, ref_s, ref_dir, 0);
   std::vector<RenderJob> missing;
   for (const auto& j : ref)
     if (!fs::exists(j.output)) missing.push_back(j);
@@ -375,7 +382,7 @@ int main(int argc, char** argv) {
     const fs::path cdir = dir / cand.name;
     fs::remove_all(cdir);
     fs::create_directories(cdir);
-    const auto jobs = Jobs(pairs, s, cdir);
+    const auto jobs = Jobs(pairs, s, cdir, kCandidateSeedOffset);
     const Cost cost = RenderOrDie(jobs, cdir);
     if (k == 0) yard_cpu = cost.cpu;
     std::vector<DisplayError> all, zone[kZones];

@@ -346,7 +346,13 @@ int main(int argc, char** argv) {
   percal_s.base_scale = int(arg(10, percal_s.base_scale));
   const auto ref = WithSettings(base, dir / "ref", ref_s);
   auto t0 = std::chrono::steady_clock::now();
-  const auto fast = WithSettings(base, dir / "percal", percal_s);  // percal's region analysis is part of its time
+  auto fast = WithSettings(base, dir / "percal", percal_s);  // percal's region analysis is part of its time
+  // Cycles draws sample k of a pixel from the seed and k alone: with the reference's seed a
+  // render holds the reference's first samples, and its error against it is understated (by
+  // 1 - n / N in variance). percal gets another seed, so its error is measured against an
+  // independent reference; the naive renders keep the reference's seed (their error is
+  // understated), so the speed-up at equal noise errs against percal.
+  for (auto& j : fast) j.seed += 7919;
   const double t_prepare = Seconds(t0);
   for (size_t i = 0; i < fast.size(); ++i)
     std::cerr << fast[i].id << " " << fast[i].object->name << " " << fs::path(fast[i].panorama).filename().string() << ": region "
