@@ -103,7 +103,7 @@ async function waitAcked(db, externalId, n) {
 
 async function main() {
   const set = path.join(work, 'set');
-  execFileSync(makeTestSet, [set, '30', '6']);
+  execFileSync(makeTestSet, [set, '30', '6', '512', '384']);  // the stimuli's size: a 900 px window cannot hold two
   const platform = await startPlatform();
   const config = path.join(work, 'study.json');
   fs.writeFileSync(config, JSON.stringify({
