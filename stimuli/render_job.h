@@ -81,13 +81,15 @@ Eigen::Matrix3d EquirectSourceFromCam();
 // or 4): it holds only the ground's shadow, which under a panorama's broad light is smooth at
 // that scale, and percal interpolates it back up (bilinear). 2 costs a quarter of the
 // full-resolution pass.
+// The defaults come from bench_noise_levers (docs/rendering.md, "Noise in display space"): in
+// display space the noise is set by the adaptive threshold, not by the sample cap (at 0.06,
+// 480 object samples were no better than 160), so the threshold is low and the caps are what
+// a 2048-sample reference's display-space RMS of ~2 levels needs.
 struct RenderSettings {
-  int samples = 160;
-  int base_samples = 32;         // 0 or >= samples: one pass, `samples` everywhere
+  int samples = 640;
+  int base_samples = 96;         // 0 or >= samples: one pass, `samples` everywhere
   int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only): IsBaseScale
-  // 0.06: the largest threshold at which percal's path is no noisier than the naive one in
-  // bench_render (README, docs/rendering.md).
-  double adaptive_threshold = 0.06;
+  double adaptive_threshold = 0.002;
   int threads = 0;               // 0: Blender decides
   // The region's shadow allowance (shadow_region.h): ground points whose blocked irradiance
   // exceeds shadow_threshold, searched out to shadow_extent object heights from the object.
@@ -102,6 +104,15 @@ struct RenderSettings {
   // paths that hit the sun after a bounce are cut at clamp_indirect (Blender's default 10).
   double clamp_direct = 0;
   double clamp_indirect = 10;
+  // Cycles' "Filter Glossy" (blur_glossy, Blender's default 1): blurs glossy reflections seen
+  // after a diffuse or rough bounce, which cuts caustic-like fireflies at a small bias.
+  double filter_glossy = 1.0;
+  // Pixel filter width in pixels (Blackman-Harris, Blender's default 1.5).
+  double filter_width = 1.5;
+  // Resolution (longest side) of the environment's importance map; the CC0 panoramas are 1024 wide.
+  int world_map_resolution = 512;
+  // Lights whose contribution is below this are not sampled (Blender's default 0.01).
+  double light_threshold = 0.01;
 };
 
 constexpr bool IsBaseScale(int scale) { return scale == 1 || scale == 2 || scale == 4; }
