@@ -58,12 +58,13 @@ add_subdirectory(stimuli)
 add_subdirectory(slurm)
 add_subdirectory(study_server)
 add_subdirectory(cli)
-percal_tune_unity_build()
 
 # Install: `cmake --install build --prefix P` gives P/bin/percal and its resources in
 # P/share/percal, laid out like the source tree (found at run time: common/resource_dir.h),
 # and the Python module where Python looks for P's packages.
-install(TARGETS percal percal-image RUNTIME DESTINATION bin)
+if(NOT PERCAL_EXECUTABLES_FROM)
+  install(TARGETS percal percal-image RUNTIME DESTINATION bin)
+endif()
 set(PERCAL_SHARE share/percal)
 install(DIRECTORY renderer_scripts/ DESTINATION ${PERCAL_SHARE}/renderer_scripts FILES_MATCHING PATTERN "*.py"
   PATTERN "__pycache__" EXCLUDE)
@@ -77,8 +78,7 @@ if(TARGET percal_python)
   install(TARGETS percal_python LIBRARY DESTINATION ${PERCAL_PYTHON_INSTALL_DIR})
 endif()
 
-# Tests and benchmarks: one translation unit per file (their batches are not checked yet).
-set(CMAKE_UNITY_BUILD OFF)
+# Tests compile in unity batches like the libraries; benchmarks keep one file per unit.
 if(PERCAL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -86,5 +86,6 @@ if(PERCAL_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(PERCAL_BUILD_BENCH)
+  set(CMAKE_UNITY_BUILD OFF)
   add_subdirectory(bench)
 endif()

@@ -25,3 +25,6 @@ add_library(percal_study_server
   point_picker.cc)
 target_include_directories(percal_study_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(percal_study_server PUBLIC percal_common percal_storage SQLite::SQLite3 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
+# The SQLite VFS shims define the same file-method names (Close, Write, ...) in anonymous
+# namespaces: one unity batch cannot hold both, so the smaller one compiles alone.
+set_source_files_properties(wal_write_coalescing_vfs.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -1,6 +1,6 @@
 percal_add_test(cli
   SOURCES study_pipeline_test.cc
-  LIBS percal_cli_commands
+  LIBS percal_cli_image_commands
   SLOW)  # tiny studies rendered with Blender
 add_dependencies(test_cli percal)
 

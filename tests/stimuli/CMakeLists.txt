@@ -11,3 +11,7 @@ percal_add_test(stimuli_insertion
   SLOW)
 add_dependencies(test_stimuli_insertion percal)  # the resume test kills a real `percal render`
 add_dependencies(test_stimuli percal)  # cli_test runs the percal binary
+# Two test helpers share a name in percal::stimuli::testing: the TempDir class (temp_dir.h) and
+# the TempDir(name) function (insertion_test_util.h). In one unity batch the function hides the
+# class for the files after it, so the function's users in test_stimuli compile alone.
+set_source_files_properties(ground_picks_test.cc render_layers_test.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
