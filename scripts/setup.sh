@@ -5,7 +5,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 debian_packages=(
-  build-essential cmake pkg-config git
+  build-essential cmake ninja-build pkg-config git
   libopenimageio-dev openimageio-tools libopenexr-dev libeigen3-dev
   libsqlite3-dev sqlite3 libcpp-httplib-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev libssl-dev zlib1g-dev
