@@ -20,5 +20,14 @@ set_tests_properties(study_server_e2e PROPERTIES LABELS "study_server;e2e;slow" 
 
 # The standing bad-input suite (issue 14), fast tier: every route x every kind of bad input
 # against a live server, plus the hardening tests; seconds, no Blender.
-add_test(NAME study_server_bad_input COMMAND test_study_server --gtest_filter=BadInput.*:Hardening.*:SubmitUrl.*:ClientAddress.*:StimulusSetCheck.*:Utf8Text.*)
+# Under ASan the process's RSS also counts the sanitizer's shadow and allocator memory (+39-52 MB
+# in this test, with ASan's quarantine off too), so the test that bounds RSS growth to 20 MiB
+# while a 1 MiB body is refused runs in the Release fast tier only (docs/build.md).
+set(_sanitizer_skip "")
+if(PERCAL_SANITIZE)
+  set(_sanitizer_skip "-Hardening.BodyLimitHoldsForChunkedAndUnframedBodies")
+  set_tests_properties(study_server PROPERTIES ENVIRONMENT "GTEST_FILTER=*${_sanitizer_skip}")
+endif()
+add_test(NAME study_server_bad_input COMMAND test_study_server
+  --gtest_filter=BadInput.*:Hardening.*:SubmitUrl.*:ClientAddress.*:StimulusSetCheck.*:Utf8Text.*${_sanitizer_skip})
 set_tests_properties(study_server_bad_input PROPERTIES LABELS "study_server;fast" TIMEOUT 120)
