@@ -12,6 +12,7 @@ add_library(percal_stimuli
   horizon_overlay.cc
   # object insertion, designs, stimulus sets
   builtin_objects.cc
+  object_orientation.cc
   render_job.cc
   mesh_footprint.cc
   shadow_region.cc

@@ -3,8 +3,10 @@
 namespace percal::stimuli {
 
 const std::vector<BuiltinObject>& BuiltinObjectCatalogue() {
+  // Only the prism has flat vertical faces: the rocket's fins are thin blades on a round body,
+  // the lattice tower's sides are open braces that lean from vertical (24 degrees at the base).
   static const std::vector<BuiltinObject> catalogue = {
-      {"sphere", 0.5},         {"cone", 0.35},          {"square_prism", 0.25},
+      {"sphere", 0.5},         {"cone", 0.35},          {"square_prism", 0.25, 4},
       {"toy_rocket", 0.31},    {"metal_barrel", 0.36},  {"lattice_tower", 0.43}};
   return catalogue;
 }
@@ -22,6 +24,12 @@ std::optional<double> BuiltinFootprintRadius(const std::string& name) {
   for (const auto& o : BuiltinObjectCatalogue())
     if (o.name == name) return o.footprint_radius;
   return std::nullopt;
+}
+
+int BuiltinFlatFaces(const std::string& name) {
+  for (const auto& o : BuiltinObjectCatalogue())
+    if (o.name == name) return o.flat_faces;
+  return 0;
 }
 
 std::string BuiltinObjectNames() {

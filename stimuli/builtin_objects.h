@@ -15,6 +15,9 @@ struct BuiltinObject {
   // Radius of the object's footprint on the ground, in object heights (its base's bounding
   // circle about the z axis, the object normalized to height 1).
   double footprint_radius;
+  // Flat vertical faces, evenly spaced about z, the first one's normal along +x at rotation 0
+  // (0: none). The design turns such objects away from face-on (object_orientation.h).
+  int flat_faces = 0;
 };
 
 const std::vector<BuiltinObject>& BuiltinObjectCatalogue();
@@ -22,6 +25,9 @@ const std::vector<BuiltinObject>& BuiltinObjectCatalogue();
 const std::vector<std::string>& BuiltinObjects();
 // The footprint radius of the built-in `name`; nullopt when there is no such built-in.
 std::optional<double> BuiltinFootprintRadius(const std::string& name);
+// The flat vertical faces of the built-in `name`; 0 for round objects and for names that are
+// not built-ins (imported meshes).
+int BuiltinFlatFaces(const std::string& name);
 // "sphere, cone, ..." for help texts and messages.
 std::string BuiltinObjectNames();
 

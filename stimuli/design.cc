@@ -14,8 +14,10 @@
 #include "camera/reference_convention.h"
 #include "common/atomic_file.h"
 #include "stimuli/camera_json.h"
+#include "stimuli/builtin_objects.h"
 #include "stimuli/design_strata.h"
 #include "stimuli/ground_picks.h"
+#include "stimuli/object_orientation.h"
 #include "stimuli/render_job.h"
 
 namespace percal::stimuli {
@@ -628,6 +630,12 @@ class Drawer {
         continue;
       }
       if (!InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c_.margin)) continue;
+      // Flat faces turned away from face-on to both cameras (object_orientation.h); the uniform
+      // draw above is mapped, so the random stream and the round objects stay as they were.
+      if (p.object.mesh.empty())
+        p.rotation_deg = RotationAwayFromFaceOn(BuiltinFlatFaces(p.object.name),
+                                                {GroundPointThroughPixel(p.gt, p.insertion_pixel), GroundPointThroughPixel(p.perturbed, p.insertion_pixel)},
+                                                p.rotation_deg);
       if (plan_) ++fill_[plan_->parameter][plan_->cell];
       return p;
     }

@@ -11,6 +11,7 @@
 #include "camera/reference_convention.h"
 #include "insertion_test_util.h"
 #include "stimuli/design_strata.h"
+#include "stimuli/object_orientation.h"
 #include "stimuli/render_job.h"
 
 namespace percal::stimuli {
@@ -80,13 +81,17 @@ TEST(Design, DefaultModeDrawsWhatItDrewBeforeStratification) {
   // perturbed parameters are now drawn once per pair instead of on every failed attempt, so
   // the realised shares match the settings (exp1 at the paper's 11,450 pairs, seed 15:
   // sentinels 12.79 % -> 9.63 % for 10 %, multi-parameter 24.8 % -> 30.1 % for 30 %).
+  // Re-pinned on purpose on 2026-12-22 (issue 13 follow-up): the square prism's uniform turn
+  // is mapped away from face-on to both cameras (object_orientation.h), so the prisms'
+  // rotation_deg changed; with the mapping switched off the pins above were still met, so
+  // nothing else moved (the mapping draws no random numbers).
   const auto dir = testing::TempDir("design_golden");
   DesignConfig c = Config("exp1", 40, dir);
   const std::uint64_t exp1 = PairsHash(MakeDesign(c));
   c = Config("exp2", 20, dir);
   const std::uint64_t exp2 = PairsHash(MakeDesign(c));
-  EXPECT_EQ(exp1, 8136813887832731145ull);
-  EXPECT_EQ(exp2, 17018677980266918060ull);
+  EXPECT_EQ(exp1, 9255994369247934964ull);
+  EXPECT_EQ(exp2, 1264914942147827316ull);
   // Off, the config has no stratification keys (old design files stay byte for byte), and an
   // explicit "stratify": false draws the same design.
   const Design d = MakeDesign(c);
@@ -151,7 +156,7 @@ TEST(Design, StratifiedExp1FillsEveryPossibleCellEvenly) {
   }
   // Multi-parameter pairs stay on every perturbed parameter's grid too.
   for (const auto& p : d.pairs) {
-    if (p.kind != "trial" || p.perturbed_params.size() < 2) continue;
+    if (p.kind != common::StimulusKind::kTrial || p.perturbed_params.size() < 2) continue;
     for (const auto& name : p.perturbed_params) {
       const StrataGrid g = DefaultStrataGrid(name);
       const auto [value, error] = StrataCoordinates(p, name);
@@ -300,9 +305,9 @@ TEST(Design, DefaultModeRealisesTheSentinelAndMultiParameterShares) {
   const Design d = MakeDesign(c);
   int sentinels = 0, multi = 0, three = 0;
   for (const auto& p : d.pairs) {
-    sentinels += p.kind == "sentinel";
-    multi += p.kind == "trial" && p.perturbed_params.size() > 1;
-    three += p.kind == "trial" && p.perturbed_params.size() == 3;
+    sentinels += p.kind == common::StimulusKind::kSentinel;
+    multi += p.kind == common::StimulusKind::kTrial && p.perturbed_params.size() > 1;
+    three += p.kind == common::StimulusKind::kTrial && p.perturbed_params.size() == 3;
   }
   const double trials = 2000.0 - sentinels;
   std::printf("sentinels %.4f, multi-parameter %.4f of trials, 3 of multi %.3f\n", sentinels / 2000.0, multi / trials,
@@ -325,6 +330,32 @@ TEST(Design, Exp2IsUrbanPrismOffCentreWithValidXi) {
     EXPECT_NEAR(Hfov(p.perturbed), Hfov(p.gt), 1e-6);  // the rest fixed
     EXPECT_EQ(p.perturbed_params, std::vector<std::string>{"xi"});
   }
+}
+
+// A drawn prism never shows one face straight to a camera that sees it (the rule of
+// stimuli/object_orientation.h): at each image's ground point (the ground-truth and the
+// perturbed camera place the object through the same pixel), seen from above the origin,
+// every face normal is more than the band from the line of sight. Drawn uniformly, about a
+// third of the prisms would be within it. Over exp1, exp2 (always the prism, off-centre) and
+// exp2a (the object moves along the sweep, its rotation drawn per pair).
+TEST(Design, DrawnPrismIsNeverFaceOnToItsCameras) {
+  const auto dir = testing::TempDir("design_face_on");
+  int prisms = 0;
+  for (const char* experiment : {"exp1", "exp2", "exp2a"}) {
+    // exp2a: three sweeps (the test panoramas run out of valid sweeps at its 17th pair).
+    DesignConfig c = Config(experiment, std::string(experiment) == "exp2a" ? 15 : 150, dir);
+    c.objects = {{"square_prism", "", 1.0}};
+    for (const auto& p : MakeDesign(c).pairs) {
+      ASSERT_EQ(p.object.name, "square_prism");
+      for (const camera::Camera* cam : {&p.gt, &p.perturbed})
+        EXPECT_GE(FaceOnAngleDeg(4, GroundPointThroughPixel(*cam, p.insertion_pixel), p.rotation_deg), kFaceOnBandDeg - 1e-9)
+            << p.id << (cam == &p.gt ? " gt" : " perturbed") << ", rotation " << p.rotation_deg;
+      EXPECT_GE(p.rotation_deg, 0);
+      EXPECT_LT(p.rotation_deg, 360);
+      ++prisms;
+    }
+  }
+  EXPECT_EQ(prisms, 315);
 }
 
 TEST(Design, Exp2aSweepsTheObjectWithFullDistortionChanges) {
