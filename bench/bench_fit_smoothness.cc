@@ -51,7 +51,7 @@ std::vector<StimulusInfo> PaperDesign() {
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
     stimuli::DesignConfig c;
-    c.experiment = experiment, c.pairs = pairs, c.seed = 15;
+    c.experiment = common::ParseExperiment(experiment), c.pairs = pairs, c.seed = 15;
     c.panoramas = (kScratch / "panoramas.txt").string();
     const auto part = analysis::StimuliFromDesign(stimuli::MakeDesign(c).ToJson());
     all.insert(all.end(), part.begin(), part.end());

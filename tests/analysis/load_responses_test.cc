@@ -52,7 +52,7 @@ TEST(LoadResponses, CsvAcrossBuffersAndBeyondTheReserve) {
   ResponseTable t = SmallStudy(2000, 5, 20, 3);
   t.stimuli[t.answers[0].stimulus].object = std::string(3000, 'o');
   const fs::path path = TempDir("csv_large") / "export.csv";
-  WriteAnswersCsv(t, path);
+  simulation::WriteAnswersCsv(t, path.string());
   ASSERT_GT(fs::file_size(path), 12u * 256 * 1024);
   const ResponseTable back = LoadResponsesFromCsv(path);
   ExpectSameAnswers(t, back);
