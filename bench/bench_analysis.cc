@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/bench_environment.h"
 #include "analysis/analyze.h"
 #include "analysis/load_responses.h"
 #include "analysis/simulated_observers.h"
@@ -38,20 +39,6 @@ static double CpuSeconds() {
   timespec ts;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-static std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-  return text;
-}
-static double LoadAverage() {
-  double load = 0;
-  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf", &load) != 1) load = 0;
-    std::fclose(f);
-  }
-  return load;
 }
 
 // The yardstick: a textbook parse of the same file, measured in the same run: std::getline,
@@ -139,7 +126,7 @@ static void PrintBestLoadTable(const std::string& csv, int runs) {
     }));
     KeepBest(load, Time([&] { rows = LoadResponsesFromCsv(csv).answers.size(); }));
   }
-  std::printf("\n%s, load average %.1f on %u hardware threads; best of %d runs\n", UtcNow().c_str(), LoadAverage(),
+  std::printf("\n%s, load average %.1f on %u hardware threads; best of %d runs\n", percal::bench::UtcNow().c_str(), percal::bench::LoadAverage1(),
               std::thread::hardware_concurrency(), runs);
   PrintLoadTable(read, yard, yard_rows, load, rows);
   std::printf("(reference checksum %.6g, read checksum %ld)\n", checksum, sum);
@@ -170,7 +157,7 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  const double load_before = LoadAverage();
+  const double load_before = percal::bench::LoadAverage1();
   // The yardsticks first, so that every read finds the file in the page cache alike.
   long read_sum = 0;
   const Timed read = Time([&] { read_sum = ReadFileOnly(csv); });
@@ -205,7 +192,7 @@ int main(int argc, char** argv) {
   const int baseline_resamples = 4;
   const double baseline = time_bootstrap(exact, baseline_resamples, 1) * 200.0 / baseline_resamples;
 
-  std::printf("\n%s, load average %.1f on %u hardware threads\n", UtcNow().c_str(), load_before,
+  std::printf("\n%s, load average %.1f on %u hardware threads\n", percal::bench::UtcNow().c_str(), load_before,
               std::thread::hardware_concurrency());
   PrintLoadTable(read, yard, reference.rows, load, table.answers.size());
   std::printf("\n%-52s %10s %10s\n", "stage (1,000,000 answers)", "wall s", "CPU s");

@@ -23,6 +23,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "bench/bench_environment.h"
 #include "analysis/analyze.h"
 #include "analysis/design_stimuli.h"
 #include "analysis/parameter_axes.h"
@@ -59,14 +60,6 @@ std::vector<StimulusInfo> PaperDesign() {
   return all;
 }
 
-double LoadAverage() {
-  double load = 0;
-  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf", &load) != 1) load = 0;
-    std::fclose(f);
-  }
-  return load;
-}
 
 // MAE and max per plane of the fit with `options`, on the study's nodes.
 std::array<analysis::RecoveryMetrics, 4> Refit(const analysis::ResponseTable& table, const analysis::AnalysisResult& result,
@@ -159,7 +152,7 @@ int main(int argc, char**) {
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
   std::printf("bench_fit_smoothness: %s, load average %.1f; MAE / max (pp) on the nodes with data; yardstick: the isotonic fit\n",
-              when, LoadAverage());
+              when, percal::bench::LoadAverage1());
   const auto design = PaperDesign();
   const fs::path planes = fs::path(PERCAL_SHARED_DIR) / "reference" / "perceptual_planes";
   if (fs::exists(planes / "pitch_plane.json"))
@@ -175,6 +168,6 @@ int main(int argc, char**) {
   fs::remove_all(kScratch, ignored);
   std::printf("\nwall %.0f s, CPU %.0f s, load average %.1f at the end\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
-              double(std::clock() - cpu_start) / CLOCKS_PER_SEC, LoadAverage());
+              double(std::clock() - cpu_start) / CLOCKS_PER_SEC, percal::bench::LoadAverage1());
   return 0;
 }

@@ -47,6 +47,7 @@
 #include <opencv2/photo.hpp>
 #endif
 
+#include "bench/bench_environment.h"
 #include "common/resource_dir.h"
 #include "stimuli/blender_driver.h"
 #include "stimuli/design.h"
@@ -285,19 +286,6 @@ OIIO::ImageBuf Enlarged(const OIIO::ImageBuf& img, OIIO::ROI roi) {
   return OIIO::ImageBufAlgo::resample(cut, false, big);
 }
 
-std::string LoadAverage() {
-  double l[3] = {0, 0, 0};
-  if (getloadavg(l, 3) != 3) return "unknown";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.2f %.2f %.2f", l[0], l[1], l[2]);
-  return b;
-}
-std::string UtcNow() {
-  char b[32];
-  const std::time_t t = std::time(nullptr);
-  std::strftime(b, sizeof b, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&t));
-  return b;
-}
 
 std::string Describe(const RenderSettings& s) {
   char b[256];
@@ -348,8 +336,8 @@ int main(int argc, char** argv) {
   if (!missing.empty()) {
     std::cerr << "bench_noise_levers: " << missing.size() << " reference renders, " << ref_samples << " samples...\n";
     const Cost c = RenderOrDie(missing, ref_dir);
-    std::ofstream(ref_dir / "cost.txt", std::ios::app) << UtcNow() << " " << missing.size() << " jobs: cpu " << c.cpu << " s, wall " << c.wall
-                                                         << " s, load " << LoadAverage() << "\n";
+    std::ofstream(ref_dir / "cost.txt", std::ios::app) << percal::bench::UtcNow() << " " << missing.size() << " jobs: cpu " << c.cpu << " s, wall " << c.wall
+                                                         << " s, load " << percal::bench::LoadAverages() << "\n";
   }
   std::vector<EquirectSampler> panos;
   std::vector<Shown> ref_shown;
@@ -369,7 +357,7 @@ int main(int argc, char** argv) {
   std::printf("bench_noise_levers: %zu jobs at %dx%d against a %d-sample reference; display space (Filmic High Contrast, auto exposure "
               "chosen on the reference, 8 bits); object (alpha >= 0.5) and shadow (SC luminance <= 0.9) pixels of the reference\n",
               pairs.size(), width, height, ref_samples);
-  std::printf("start %s, load average %s (2 cores)\n\n", UtcNow().c_str(), LoadAverage().c_str());
+  std::printf("start %s, load average %s (2 cores)\n\n", percal::bench::UtcNow().c_str(), percal::bench::LoadAverages().c_str());
   std::printf("| candidate | settings | CPU s / job | wall s / job | CPU vs %s | RMS levels | > 16 levels | object RMS | shadow RMS | "
               "outline RMS | object bias, levels | worst job > 16 |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
               candidates[0].name.c_str());
@@ -417,7 +405,7 @@ int main(int argc, char** argv) {
   }
   std::printf("\nend %s, load average %s\n\nper job:\n\n| candidate | job | RMS levels | > 16 levels | object RMS | shadow RMS | outline RMS | "
               "object bias |\n|---|---|---:|---:|---:|---:|---:|---:|\n%s",
-              UtcNow().c_str(), LoadAverage().c_str(), per_job.str().c_str());
+              percal::bench::UtcNow().c_str(), percal::bench::LoadAverages().c_str(), per_job.str().c_str());
   // sheet.png: rows = jobs, columns = reference then candidates.
   int sheet_w = 0, sheet_h = 0;
   for (const auto& row : sheet_rows) {

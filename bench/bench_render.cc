@@ -42,6 +42,7 @@
 #include <sstream>
 #include <thread>
 
+#include "bench/bench_environment.h"
 #include "stimuli/blender_driver.h"
 #include "stimuli/composite.h"
 #include "stimuli/design.h"
@@ -253,20 +254,7 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
 }
 
-std::string LoadAverage() {
-  double l[3] = {0, 0, 0};
-  if (getloadavg(l, 3) != 3) return "unknown";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.2f %.2f %.2f", l[0], l[1], l[2]);
-  return b;
-}
 
-std::string UtcNow() {
-  char b[32];
-  const std::time_t t = std::time(nullptr);
-  std::strftime(b, sizeof b, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&t));
-  return b;
-}
 
 // Seconds of CPU used by finished child processes (Blender) so far.
 double ChildCpuSeconds() {
@@ -359,7 +347,7 @@ int main(int argc, char** argv) {
               << 100 * RegionFraction({fast[i]}) << " %, detail " << 100 * DetailFraction({fast[i]}) << " %, reference region "
               << 100 * RegionFraction({ref[i]}) << " %\n";
   if (arg(6, 0) != 0) return 0;
-  const std::string load_before = LoadAverage(), utc_before = UtcNow();
+  const std::string load_before = percal::bench::LoadAverages(), utc_before = percal::bench::UtcNow();
   auto all_exist = [](const std::vector<RenderJob>& jobs) {
     for (const auto& j : jobs)
       if (!fs::exists(j.output)) return false;
@@ -404,7 +392,7 @@ int main(int argc, char** argv) {
     RunWorkersOrDie(fast, dir / "percal", workers);
     fast_runs.push_back(Seconds(t0) + t_prepare), fast_cpu.push_back(ChildCpuSeconds() - cpu0);
   }
-  const std::string load_after = LoadAverage(), utc_after = UtcNow();
+  const std::string load_after = percal::bench::LoadAverages(), utc_after = percal::bench::UtcNow();
   const double t_fast = Median(fast_runs), cpu_fast = Median(fast_cpu);
 
   std::printf("\nbench_render: %d pairs (%zu renders) at %dx%d; naive: every count of samples given, adaptive threshold %.3g; percal %d "

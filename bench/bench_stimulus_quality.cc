@@ -24,6 +24,7 @@
 #include <iostream>
 #include <map>
 
+#include "bench/bench_environment.h"
 #include "stimuli/image_writer.h"
 #include "stimuli/builtin_objects.h"
 #include "stimuli/contact_sheet.h"
@@ -45,12 +46,6 @@ std::vector<std::string> BenchObjects() {
   return out;
 }
 
-std::string LoadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
 
 void PrintRow(const char* name, const SetQuality& old_q, const SetQuality& new_q, const char* target, double (*get)(const SetQuality&),
               const char* unit) {
@@ -102,7 +97,7 @@ int main(int argc, char** argv) {
   o.resume = true;
   o.keep_renders = true;
   const auto t0 = std::chrono::steady_clock::now();
-  const std::string load_before = LoadAverage();
+  const std::string load_before = percal::bench::LoadAverages();
   const char* reencode = std::getenv("PERCAL_BENCH_REENCODE");
   RenderSetReport report;
   if (reencode && *reencode == '1' && keep && *keep) {
@@ -174,7 +169,7 @@ int main(int argc, char** argv) {
   std::printf("bench_stimulus_quality: %zu pairs (8 CC0 panoramas x %d objects, shipped ground picks), %dx%d, %d samples, "
               "%zu failed; rendered in %.0f s (%.1f s per pair) at load average %s (before) / %s (after)\n\n",
               design.pairs.size(), objects_per_panorama, width, height, settings.samples, report.failures.size(), seconds,
-              seconds / std::max<size_t>(1, design.pairs.size() - report.skipped), load_before.c_str(), LoadAverage().c_str());
+              seconds / std::max<size_t>(1, design.pairs.size() - report.skipped), load_before.c_str(), percal::bench::LoadAverages().c_str());
   std::printf("| figure over %d images | baseline: clip, background exposure | percal: Filmic, auto exposure | target |\n|---|---:|---:|---|\n",
               new_q.images);
   PrintRow("object pixels clipped, median", old_q, new_q, "<= 1 %", [](const SetQuality& q) { return 100 * q.object_clipped_median; }, " %");

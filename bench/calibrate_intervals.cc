@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_environment.h"
 #include "analysis/analyze.h"
 #include "analysis/design_stimuli.h"
 #include "analysis/parameter_axes.h"
@@ -64,14 +65,6 @@ struct Node {
   double truth, estimate, below, above, rough;
 };
 
-double LoadAverage() {
-  double load = 0;
-  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf", &load) != 1) load = 0;
-    std::fclose(f);
-  }
-  return load;
-}
 
 constexpr int kFamilies = 3;
 const char* const kFamilyNames[kFamilies] = {"slopes (min(1, 0.5 + |e|/2w))", "Weibull, signs swapped",
@@ -182,7 +175,7 @@ int main(int argc, char** argv) {
   const auto design = PaperDesign(dir);
   const std::vector<TruthSurface> families = HeldOutFamilies();
   std::vector<Node> nodes;
-  const double load = LoadAverage();
+  const double load = percal::bench::LoadAverage1();
   const std::time_t started = std::time(nullptr);
   for (int f = 0; f < kFamilies; ++f)
     for (int r = 0; r < replicates; ++r) {
@@ -208,7 +201,7 @@ int main(int argc, char** argv) {
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&started));
   std::printf("calibrate_intervals: %d replicates x %d held-out families, %d resamples, %zu node estimates; started %s, "
               "load average %.1f at the start, %.1f at the end\n",
-              replicates, kFamilies, resamples, nodes.size(), when, load, LoadAverage());
+              replicates, kFamilies, resamples, nodes.size(), when, load, percal::bench::LoadAverage1());
   std::array<IntervalCalibration, 4> calibration;
   for (int p = 0; p < 4; ++p) calibration[p] = Calibrate(nodes, p);
   std::printf("\ncalibration per plane (c, k, floor pp):");

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_environment.h"
 #include "camera/camera_distribution_sampler.h"
 #include "camera/field_of_view.h"
 #include "common/child_process.h"
@@ -111,16 +112,6 @@ void PlainRemap(const float* src, int sw, int sh, const std::vector<float>& mu, 
                         [&](int begin, int end) { RemapRows(src, sw, sh, mu.data(), mv.data(), out, width, begin, end); });
 }
 
-std::string LoadAverage() {
-  std::FILE* f = std::fopen("/proc/loadavg", "r");
-  if (!f) return "?";
-  char buf[128] = {0};
-  if (!std::fgets(buf, sizeof buf, f)) buf[0] = 0;
-  std::fclose(f);
-  std::string s(buf);
-  while (!s.empty() && s.back() == '\n') s.pop_back();
-  return s;
-}
 
 double NumpyMpixPerSecond(double xi, int repeats) {
   const auto run = common::RunCapturingOutput({"/usr/bin/python3", PERCAL_BENCH_DIR "/reference_crop_numpy.py", std::to_string(kPanoW),
@@ -460,7 +451,7 @@ int main(int argc, char** argv) {
   std::printf("\ntargets: one-thread sampler bilinear >= 100 Mpix/s and >= 0.5 x plain remap (within 2x);\n"
               "antialiased (the default) >= 0.5 x bilinear (vs bilinear: wall / CPU-time ratio)\n"
               "Mpix/CPU-s: pixels per second of CPU time the process used (all threads), a load-independent view\n"
-              "load average after the timings: %s\n", LoadAverage().c_str());
+              "load average after the timings: %s\n", percal::bench::LoadAverages().c_str());
   if (!quick) PrintQuality();
   return 0;
 }
