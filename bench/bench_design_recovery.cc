@@ -24,6 +24,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "bench/placeholder_panoramas.h"
 #include "analysis/analyze.h"
 #include "analysis/design_stimuli.h"
 #include "analysis/load_responses.h"
@@ -42,16 +43,7 @@ namespace {
 
 const fs::path kScratch = fs::temp_directory_path() / ("percal_bench_design_recovery_" + std::to_string(getpid()));
 
-std::string PanoramaList() {
-  fs::create_directories(kScratch);
-  std::ofstream list(kScratch / "panoramas.txt");
-  for (const char* name : {"street", "plaza", "forest", "hall"}) {
-    std::ofstream(kScratch / (std::string(name) + ".exr")) << "placeholder: the design never reads the pixels\n";
-    const std::string n = name;
-    list << name << ".exr " << (n == "forest" ? "nature outdoor" : n == "hall" ? "indoor indoor" : "urban outdoor") << "\n";
-  }
-  return (kScratch / "panoramas.txt").string();
-}
+std::string PanoramaList() { return percal::bench::WritePlaceholderPanoramas(kScratch); }
 
 int Count(const std::vector<StimulusInfo>& stimuli, const std::string& experiment, bool trials) {
   int n = 0;

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "bench/bench_environment.h"
+#include "bench/placeholder_panoramas.h"
 #include "analysis/analyze.h"
 #include "analysis/design_stimuli.h"
 #include "analysis/parameter_axes.h"
@@ -41,19 +42,12 @@ namespace {
 const fs::path kScratch = fs::temp_directory_path() / ("percal_bench_fit_smoothness_" + std::to_string(getpid()));
 
 std::vector<StimulusInfo> PaperDesign() {
-  fs::create_directories(kScratch);
-  std::ofstream list(kScratch / "panoramas.txt");
-  for (const char* name : {"street", "plaza", "forest", "hall"}) {
-    std::ofstream(kScratch / (std::string(name) + ".exr")) << "placeholder: the design never reads the pixels\n";
-    const std::string n = name;
-    list << name << ".exr " << (n == "forest" ? "nature outdoor" : n == "hall" ? "indoor indoor" : "urban outdoor") << "\n";
-  }
-  list.close();
+  const std::string panoramas = percal::bench::WritePlaceholderPanoramas(kScratch);
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
     stimuli::DesignConfig c;
     c.experiment = common::ParseExperiment(experiment), c.pairs = pairs, c.seed = 15;
-    c.panoramas = (kScratch / "panoramas.txt").string();
+    c.panoramas = panoramas;
     const auto part = analysis::StimuliFromDesign(stimuli::MakeDesign(c).ToJson());
     all.insert(all.end(), part.begin(), part.end());
   }

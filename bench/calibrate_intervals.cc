@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "bench/bench_environment.h"
+#include "bench/placeholder_panoramas.h"
 #include "analysis/analyze.h"
 #include "analysis/design_stimuli.h"
 #include "analysis/parameter_axes.h"
@@ -34,19 +35,13 @@ namespace fs = std::filesystem;
 namespace {
 
 std::vector<StimulusInfo> PaperDesign(const fs::path& dir) {
-  fs::create_directories(dir);
-  std::ofstream list(dir / "panoramas.txt");
-  for (const char* name : {"street", "plaza", "forest", "hall"}) {
-    std::ofstream(dir / (std::string(name) + ".exr")) << "placeholder: the design never reads the pixels\n";
-    list << name << ".exr " << (std::string(name) == "forest" ? "nature outdoor" : std::string(name) == "hall" ? "indoor indoor" : "urban outdoor") << "\n";
-  }
-  list.close();
+  const std::string panoramas = percal::bench::WritePlaceholderPanoramas(dir);
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
     const fs::path out = dir / (std::string(experiment) + ".json");
     const std::vector<std::string> argv = {std::string(PERCAL_BINARY_DIR) + "/bin/percal", "design", "--experiment", experiment,
                                            "--pairs", std::to_string(pairs), "--seed", "77", "--panoramas",
-                                           (dir / "panoramas.txt").string(), "--out", out.string()};
+                                           panoramas, "--out", out.string()};
     percal::common::ChildOptions quiet;
     quiet.output_file = "/dev/null";
     if (percal::common::RunToEnd(argv, quiet) != 0) {
