@@ -1,6 +1,8 @@
 // StudyStore, admin and read-only queries: image paths for the participant page and the
 // gallery, the admin summary.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "study_server/schema.h"
@@ -27,6 +29,58 @@ nlohmann::json Rows(Statement& s) {
     nlohmann::json row;
     for (int c = 0; c < s.ColumnCount(); ++c) row[s.ColumnName(c)] = ColumnJson(s, c);
     rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+
+// Live accuracy over valid trial answers. Errors are continuous, so one row per distinct error
+// would be one row per stimulus; instead each single-parameter error is binned into
+// kAccuracyBins equal bins over [-M, M], M the largest |error| of that parameter among the
+// set's trial stimuli (fixed while answers arrive; the middle bin holds error 0).
+// Multi-parameter stimuli get one row per combination.
+constexpr int kAccuracyBins = 7;
+
+nlohmann::json AccuracyByErrorBin(const Database& db) {
+  const std::map<std::string, std::pair<int, const char*>> delta_column = {
+      {"pitch", {1, " deg"}}, {"roll", {2, " deg"}}, {"hfov", {3, " deg"}}, {"xi", {4, ""}}};
+  std::map<std::string, double> max_abs;
+  {
+    Statement q(db, "SELECT perturbed, max(abs(d_pitch_deg)), max(abs(d_roll_deg)), max(abs(d_hfov_deg)), max(abs(d_xi)) "
+                    "FROM stimuli WHERE kind = 'trial' GROUP BY perturbed");
+    while (q.Step()) {
+      const auto it = delta_column.find(q.Text(0));
+      if (it != delta_column.end() && !q.IsNull(it->second.first)) max_abs[it->first] = q.Double(it->second.first);
+    }
+  }
+  struct Cell { int64_t stimuli = 0, answers = 0, chose_gt = 0; };
+  std::map<std::pair<std::string, int>, Cell> cells;  // (parameter, bin; -1 = all)
+  Statement q(db,
+              "SELECT s.perturbed, s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi, count(*), sum(a.chose_gt) "
+              "FROM answers a JOIN stimuli s ON s.id = a.stimulus_id WHERE a.valid = 1 AND s.kind = 'trial' GROUP BY s.id");
+  while (q.Step()) {
+    const std::string param = q.Text(0).empty() ? "none" : q.Text(0);
+    const auto it = delta_column.find(param);
+    int bin = -1;
+    if (it != delta_column.end() && !q.IsNull(it->second.first) && max_abs[param] > 0) {
+      const double m = max_abs[param], x = q.Double(it->second.first);
+      bin = std::clamp(static_cast<int>(std::floor((x + m) / (2 * m) * kAccuracyBins)), 0, kAccuracyBins - 1);
+    }
+    Cell& c = cells[{param, bin}];
+    c.stimuli += 1, c.answers += q.Int(5), c.chose_gt += q.Int(6);
+  }
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& [key, c] : cells) {
+    const auto& [param, bin] = key;
+    std::string label = "all";
+    if (bin >= 0) {
+      const double m = max_abs[param], w = 2 * m / kAccuracyBins;
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%.3g to %.3g%s", -m + bin * w, -m + (bin + 1) * w, delta_column.at(param).second);
+      label = buf;
+    }
+    rows.push_back({{"parameter", param}, {"error", label}, {"stimuli", c.stimuli}, {"answers", c.answers},
+                    {"chose_gt", c.chose_gt}, {"accuracy", static_cast<double>(c.chose_gt) / static_cast<double>(c.answers)}});
   }
   return rows;
 }
@@ -110,26 +164,7 @@ nlohmann::json StudyStore::AdminSummary() {
                 "FROM answers_export WHERE flagged = 1 OR participant_rejected = 1 ORDER BY answer_id DESC LIMIT 500");
     out["flagged_answers"] = Rows(q);
   }
-  {
-    // Live accuracy over valid trial answers, per perturbed parameter and delta.
-    Statement q(db_,
-                "SELECT s.perturbed, s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi, count(*), sum(a.chose_gt) "
-                "FROM answers a JOIN stimuli s ON s.id = a.stimulus_id WHERE a.valid = 1 AND s.kind = 'trial' "
-                "GROUP BY s.perturbed, s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi");
-    std::map<std::pair<std::string, double>, std::pair<int64_t, int64_t>> acc;
-    const std::map<std::string, int> delta_col = {{"pitch", 1}, {"roll", 2}, {"hfov", 3}, {"xi", 4}};
-    while (q.Step()) {
-      const std::string param = q.Text(0).empty() ? "none" : q.Text(0);
-      const auto it = delta_col.find(param);
-      const double delta = it != delta_col.end() && !q.IsNull(it->second) ? std::round(q.Double(it->second) * 1000) / 1000 : 0.0;
-      auto& [n, k] = acc[{param, delta}];
-      n += q.Int(5), k += q.Int(6);
-    }
-    out["accuracy"] = nlohmann::json::array();
-    for (const auto& [key, nk] : acc)
-      out["accuracy"].push_back({{"parameter", key.first}, {"delta", key.second}, {"answers", nk.first},
-                                 {"chose_gt", nk.second}, {"accuracy", static_cast<double>(nk.second) / static_cast<double>(nk.first)}});
-  }
+  out["accuracy"] = AccuracyByErrorBin(db_);
   return out;
 }
 

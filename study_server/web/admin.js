@@ -12,7 +12,7 @@
         ' valid answers; ' + s.participants.length + ' participants, ' + hits + ' completed HITs' + (s.targets_met ? ' (targets met)' : '');
       percalAdmin.table($('stimuli-table'), s.stimuli, ['id', 'kind', 'experiment', 'perturbed', 'valid_answers', 'answers', 'in_flight']);
       percalAdmin.table($('accuracy-table'), s.accuracy.map((a) => Object.assign({}, a, {accuracy: (100 * a.accuracy).toFixed(1) + ' %'})),
-        ['parameter', 'delta', 'answers', 'chose_gt', 'accuracy']);
+        ['parameter', 'error', 'stimuli', 'answers', 'chose_gt', 'accuracy']);
       // HITs that hold their items without any answer yet; each lapses hit.reservation_minutes after it was made.
       const idle = s.idle_reservations || [];
       $('idle-overview').textContent = idle.length + ' active HITs without an answer hold ' +

@@ -255,6 +255,12 @@ async function main() {
       const img = document.querySelector('.gallery-item img');
       return img && img.complete && img.naturalWidth > 0;
     }, null, {timeout: 5000});  // the token-protected image route served it
+    // A narrow window: every image and caption stays inside the window (they wrap and shrink).
+    await page.setViewportSize({width: 700, height: 800});
+    const overflow = await page.evaluate(() => [...document.querySelectorAll('.gallery-item img, .gallery-item figcaption')]
+      .map((e) => e.getBoundingClientRect().right).filter((r) => r > document.documentElement.clientWidth + 0.5));
+    assert.deepStrictEqual(overflow, [], 'gallery runs past a 700 px window');
+    await page.setViewportSize({width: 1280, height: 800});
     await page.goto(base + '/admin?token=wrong-token');
     await page.waitForSelector('#admin-error:not([hidden])');
     assert.ok((await page.textContent('#admin-error')).includes('wrong admin token'));

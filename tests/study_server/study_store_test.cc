@@ -1,3 +1,4 @@
+#include <map>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -362,11 +363,18 @@ TEST(StudyStore, AdminSummaryReportsProgressAndAccuracy) {
   EXPECT_EQ(s["participants"][0]["hits_completed"], 1);
   EXPECT_EQ(s["participants"][0]["sentinels_correct"], 2);
   int answers = 0;
+  std::map<std::string, int> rows_per_parameter;
   for (const auto& a : s["accuracy"]) {
     answers += a["answers"].get<int>();
     EXPECT_DOUBLE_EQ(a["accuracy"].get<double>(), 1.0);
+    const std::string param = a["parameter"], error = a["error"];
+    ++rows_per_parameter[param];
+    // Single-parameter errors are binned ("-10 to -7.14 deg"); combinations get one row.
+    EXPECT_EQ(param.find(';') == std::string::npos, error != "all") << param << " " << error;
+    EXPECT_GE(a["stimuli"].get<int>(), 1);
   }
   EXPECT_EQ(answers, 4);
+  for (const auto& [param, rows] : rows_per_parameter) EXPECT_LE(rows, 7) << param;
 }
 
 TEST(StudyStore, AdminInFlightCountsFollowActiveUnexpiredHits) {
