@@ -67,6 +67,8 @@ struct Result {
   double cpu_s = 0;        // process CPU (server and load generator) during the mode
   std::vector<double> wal_sync_ms;  // every WAL sync of the mode's commits, as timed in the VFS
   std::vector<double> checkpoint_sync_ms;  // the WAL syncs of the checkpointer's thread (off the commit path)
+  CheckpointerStats checkpointer;
+  int64_t wal_bytes = 0, db_bytes = 0;  // file sizes after the mode: the WAL must stay bounded
 };
 
 // q-quantile of sorted values (0 when empty).
@@ -226,6 +228,7 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   const auto commits = server.committer_stats();
   server.Stop();
   server_thread.join();
+  const auto checkpointer = store.checkpointer_stats();
 
   Result r;
   r.mode = mode;
@@ -233,7 +236,10 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   r.wal_sync_ms = std::move(syncs.commits), r.checkpoint_sync_ms = std::move(syncs.checkpoints);
   std::sort(r.wal_sync_ms.begin(), r.wal_sync_ms.end());
   std::sort(r.checkpoint_sync_ms.begin(), r.checkpoint_sync_ms.end());
-  r.cpu_s = cpu_s, r.commits = commits;
+  r.cpu_s = cpu_s, r.commits = commits, r.checkpointer = checkpointer;
+  std::error_code ec;
+  r.wal_bytes = static_cast<int64_t>(std::filesystem::file_size(db_path.string() + "-wal", ec));
+  r.db_bytes = static_cast<int64_t>(std::filesystem::file_size(db_path, ec));
   r.acked = static_cast<int64_t>(latencies.size());  // inside the window
   r.answers_per_s = static_cast<double>(r.acked) / elapsed;
   std::sort(latencies.begin(), latencies.end());
@@ -291,6 +297,18 @@ int main(int argc, char** argv) {
               "arrivals %s\n",
               participants, rate, seconds, threads, std::thread::hardware_concurrency(), warm_sessions ? 1 : 0,
               staggered ? "staggered" : "lockstep");
+  // With sched_autogroup (Linux' default for desktop kernels) CPU is shared between sessions
+  // first, and nice only orders the threads inside one: other sessions' jobs at nice 19 still
+  // take their session's share. The line says how this run was scheduled.
+  {
+    std::string autogroup = "none";
+    if (FILE* f = std::fopen("/proc/self/autogroup", "r")) {
+      char line[128] = {0};
+      if (std::fgets(line, sizeof line, f)) autogroup = std::string(line, strcspn(line, "\n"));
+      std::fclose(f);
+    }
+    std::printf("scheduling: autogroup %s (/proc/self/autogroup; raise it with setsid and echo -20 > /proc/self/autogroup)\n", autogroup.c_str());
+  }
   const auto probe = FsyncProbe(dir, 200);
   std::printf("yardstick: fsync probe (4 KiB write + fdatasync on the benchmark's folder, 200 times): median %.2f ms, p90 %.2f ms, "
               "p99 %.2f ms; emulated minimum sync time (--fsync-ms) %.1f ms\n",
@@ -328,6 +346,12 @@ int main(int argc, char** argv) {
                 "included); %zu more by the checkpointer's thread, p50 %.2f ms\n",
                 r.mode.c_str(), r.wal_sync_ms.size(), Quantile(r.wal_sync_ms, 0.5), Quantile(r.wal_sync_ms, 0.9), Quantile(r.wal_sync_ms, 0.99),
                 r.wal_sync_ms.empty() ? 0.0 : r.wal_sync_ms.back(), r.checkpoint_sync_ms.size(), Quantile(r.checkpoint_sync_ms, 0.5));
+    const auto& k = r.checkpointer;
+    std::printf("%s: WAL file %.1f MiB, database %.1f MiB after the mode; longest log %.1f MiB; %lld checkpoints, %lld of them "
+                "holding the writer (log restarts), %.1f ms mean, %.1f ms max\n",
+                r.mode.c_str(), static_cast<double>(r.wal_bytes) / 1048576.0, static_cast<double>(r.db_bytes) / 1048576.0,
+                static_cast<double>(k.max_log_frames) * 4096.0 / 1048576.0, static_cast<long long>(k.checkpoints),
+                static_cast<long long>(k.exclusive), k.exclusive ? k.exclusive_ms / static_cast<double>(k.exclusive) : 0.0, k.max_exclusive_ms);
     const auto& c = r.commits;
     if (!c.transactions) continue;
     if (c.syncs)

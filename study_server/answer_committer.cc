@@ -19,6 +19,15 @@
 
 namespace percal::study_server {
 
+namespace {
+
+// A group commit costs the writer about 60-100 us of CPU whatever its size (BEGIN, COMMIT,
+// the WAL write and its locks, waking the sync thread). 2 ms between transactions gives groups
+// of about 5 answers at 2,500 answers/s; an answer waits at most that long for its transaction
+// to begin, and one that arrives after a quiet moment does not wait.
+constexpr auto kMinCommitInterval = std::chrono::milliseconds(2);
+
+}  // namespace
 
 AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_starts)
     : store_(store), mode_(mode), max_starts_(max_starts) {
@@ -113,7 +122,11 @@ AnswerOutcome AnswerCommitter::StorageFailure(const std::exception& e) {
 }
 
 AnswerOutcome AnswerCommitter::Submit(const AnswerRequest& answer) {
-  if (mode_ == CommitMode::kGroup) return Enqueue(answer, answers_);
+  if (mode_ == CommitMode::kGroup) {
+    AnswerOutcome outcome = Enqueue(answer, answers_);
+    if (outcome.ack) outcome.body = AckBody(answer, *outcome.ack), outcome.ack.reset();  // in this request's thread, not the writer's
+    return outcome;
+  }
   try {
     return store_.CommitAnswers({answer}).at(0);
   } catch (const std::exception& e) {
@@ -177,6 +190,9 @@ void AnswerCommitter::WriterLoop() {
           gathered_during_ = sync_started_, last_gathered_ = std::chrono::steady_clock::now();
       }
     }
+    // At most one transaction per kMinCommitInterval: with a fast disk the sync ends before the
+    // next answer arrives, and each answer would pay a transaction's fixed cost alone.
+    std::this_thread::sleep_until(last_commit_ + kMinCommitInterval);
     std::vector<Pending*> batch;
     {
       std::unique_lock lock(mu_);
@@ -190,11 +206,12 @@ void AnswerCommitter::WriterLoop() {
     writes.reserve(batch.size());
     for (auto* p : batch) writes.push_back(std::move(p->write));
     const auto t0 = std::chrono::steady_clock::now();
+    last_commit_ = t0;
     const double cpu0 = ThreadCpuMs();
     CommitCosts costs;
     Committed committed;
     try {
-      committed.outcomes = store_.CommitWrites(writes, &costs, CommitSync::kByCaller);
+      committed.outcomes = store_.CommitWrites(writes, &costs, CommitSync::kByCaller, AckBodies::kDeferred);
       // The frames go to the kernel before the sync thread can see this group, so its
       // fdatasync covers them.
       if (const int rc = FlushWalWritesOfThisThread(); rc != SQLITE_OK)

@@ -101,6 +101,7 @@ class AnswerCommitter {
   std::chrono::steady_clock::time_point gathered_during_;  // the sync the writer committed a gathered group during
   std::chrono::steady_clock::time_point last_gathered_;    // when it last did
   double sync_ms_estimate_ = 0, commit_ms_estimate_ = 0;
+  std::chrono::steady_clock::time_point last_commit_;  // when the writer's last transaction began (writer thread only)
   std::mutex committed_mu_;
   std::condition_variable committed_cv_;
   std::deque<Committed> committed_;  // synced, to be handed over; guarded by committed_mu_

@@ -60,6 +60,10 @@ void BindManifestValue(Statement& s, const ManifestColumn& c, const nlohmann::js
   else if (v && c.type == ManifestType::kBool && v->is_boolean()) s.Bind(c.parameter, v->get<bool>() ? 1 : 0);
   else s.BindNull(c.parameter);
 }
+// The WAL's length (4 KiB frames) at which the checkpointer makes it restart: 32 MiB, a few
+// seconds of the benchmark's 2,500 answers/s.
+constexpr int kWalRestartFrames = 8192;
+
 // The path, once the VFS that writes a commit's WAL frames in one call is the default.
 const std::string& WithWalWriteCoalescing(const std::string& db_path) {
   InstallWalWriteCoalescing();
@@ -76,7 +80,12 @@ StudyStore::StudyStore(const std::string& db_path, StudyConfig config, std::func
     db_.Exec("PRAGMA wal_autocheckpoint=0");
     pipelined_db_ = std::make_unique<Database>(db_path);
     pipelined_db_->Exec("PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=OFF; PRAGMA cache_size=-65536; PRAGMA wal_autocheckpoint=0");
-    checkpointer_ = std::make_unique<WalCheckpointer>(db_path, std::chrono::milliseconds(200));
+    // The log restarts about every kWalRestartFrames frames (see wal_checkpointer.h): the
+    // writer waits for one short checkpoint then, instead of the log growing without end.
+    checkpointer_ = std::make_unique<WalCheckpointer>(db_path, std::chrono::milliseconds(200), kWalRestartFrames, [this](const std::function<void()>& fn) {
+      std::lock_guard lock(mu_);
+      fn();
+    });
   }
 }
 
@@ -98,10 +107,22 @@ void StudyStore::LoadMemoryIfStale() {
 
 void StudyStore::InTransaction(const std::function<void()>& fn) {
   LoadMemoryIfStale();
+  // BEGIN and COMMIT as cached statements: storage::Transaction runs them as SQL text, i.e.
+  // parses both for every transaction (with the parser's allocations, about 10 % of the
+  // writer's CPU in small group commits).
+  struct Txn {
+    StudyStore& store;
+    bool done = false;
+    explicit Txn(StudyStore& s) : store(s) { store.Stmt("BEGIN IMMEDIATE").Run(); }
+    ~Txn() {
+      if (!done) sqlite3_exec(store.writing_->handle(), "ROLLBACK", nullptr, nullptr, nullptr);
+    }
+  };
   try {
-    Transaction txn(*writing_);
+    Txn txn(*this);
     fn();
-    txn.Commit();
+    Stmt("COMMIT").Run();
+    txn.done = true;
   } catch (const ApiError&) {
     throw;  // a refusal comes before any write (the convention of every ApiError here): nothing to reload
   } catch (...) {
@@ -119,6 +140,8 @@ std::map<std::string, int64_t> StudyStore::AssignmentCounts() {
 std::string StudyStore::RandomToken(int hex_chars) {
   return common::HexToken(hex_chars, [this] { return static_cast<unsigned>(secure_()); });
 }
+
+CheckpointerStats StudyStore::checkpointer_stats() { return checkpointer_ ? checkpointer_->stats() : CheckpointerStats{}; }
 
 const char* StudyStore::WalFileName() {
   const char* db_name = sqlite3_db_filename(db_.handle(), "main");

@@ -91,11 +91,25 @@ struct AnswerRequest {
   double server_response_ms = std::numeric_limits<double>::quiet_NaN();  // measured by the server (ResponseClock); NaN: unknown
 };
 
-// The outcome of one write: an HTTP status and the JSON body to send.
+// A stored answer's acknowledgement, as the writer knows it; its JSON (AckBody) is built by
+// the request's own thread, off the writer.
+struct AnswerAck {
+  int64_t answer_id = 0;
+  bool duplicate = false;
+  int64_t answered = 0, total = 0;
+  nlohmann::json completion;  // set when the answer finished the HIT (rare: read in the writer)
+};
+
+// The outcome of one write: an HTTP status and the JSON body to send. A group commit's
+// accepted answer may carry `ack` instead of a body (CommitWrites with AckBodies::kDeferred).
 struct AnswerOutcome {
   int status = 200;
   nlohmann::json body;
+  std::optional<AnswerAck> ack = std::nullopt;
 };
+
+// The reply to `a` acknowledged as `ack`.
+nlohmann::json AckBody(const AnswerRequest& a, const AnswerAck& ack);
 
 // One write of a group commit: an answer, or a participant starting or resuming a HIT.
 using StoreWrite = std::variant<AnswerRequest, ParticipantInfo>;
@@ -109,6 +123,7 @@ struct CommitCosts {
 };
 
 enum class CommitSync { kAtCommit, kByCaller };
+enum class AckBodies { kBuilt, kDeferred };  // kDeferred: accepted answers carry AnswerOutcome::ack, no body
 
 int64_t SystemNowMs();
 double ThreadCpuMs();  // CPU time of the calling thread
@@ -132,9 +147,11 @@ class StudyStore {
   // kByCaller: the COMMIT writes the WAL frames without an fsync (synchronous=NORMAL for this
   // transaction only); the caller syncs the WAL (WalSyncer) before it acknowledges anything.
   std::vector<AnswerOutcome> CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs = nullptr,
-                                          CommitSync sync = CommitSync::kAtCommit);
+                                          CommitSync sync = CommitSync::kAtCommit, AckBodies bodies = AckBodies::kBuilt);
   // The WAL file's name as SQLite's VFS takes it (for WalSyncer); nullptr for an in-memory database.
   const char* WalFileName();
+  // What the WAL checkpointer has done (file databases; zeros otherwise).
+  CheckpointerStats checkpointer_stats();
   void SaveFeedback(const std::string& hit_id, const std::string& secret, const std::string& text);
 
   // Relative image path of the pair at (hit, position) for side left|right; throws ApiError.
@@ -183,7 +200,7 @@ class StudyStore {
   int OwnFlags(const AnswerRequest& a, const AnswerWriterState::Hit& hit, int64_t now, const char* (&flags)[3]);
   // Inserts the answer row and marks its item answered; returns the answer's id.
   int64_t InsertAnswer(const AnswerRequest& a, int64_t participant_id, bool chose_gt, bool valid, int64_t now);
-  AnswerOutcome AnswerAck(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit);
+  AnswerOutcome Acknowledge(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit);
   struct AnswerToFlag {
     int64_t id;
     std::string stimulus_id;

@@ -71,12 +71,18 @@ AnswerWriterState::Hit& StudyStore::HitWithSecret(const std::string& hit_id, con
   return *hit;
 }
 
-AnswerOutcome StudyStore::AnswerAck(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit) {
-  const bool done = hit.answered == hit.n_items;
-  nlohmann::json body = {{"ok", true}, {"duplicate", duplicate}, {"answer_id", answer_id}, {"client_answer_id", a.client_answer_id},
-                         {"hit_id", a.hit_id}, {"position", a.position}, {"answered", hit.answered}, {"total", hit.n_items}, {"done", done}};
-  if (done) body["completion"] = CompletionJson(a.hit_id);
-  return AnswerOutcome{200, std::move(body)};
+nlohmann::json AckBody(const AnswerRequest& a, const AnswerAck& ack) {
+  const bool done = ack.answered == ack.total;
+  nlohmann::json body = {{"ok", true}, {"duplicate", ack.duplicate}, {"answer_id", ack.answer_id}, {"client_answer_id", a.client_answer_id},
+                         {"hit_id", a.hit_id}, {"position", a.position}, {"answered", ack.answered}, {"total", ack.total}, {"done", done}};
+  if (done) body["completion"] = ack.completion;
+  return body;
+}
+
+AnswerOutcome StudyStore::Acknowledge(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit) {
+  AnswerAck ack{answer_id, duplicate, hit.answered, hit.n_items, nullptr};
+  if (hit.answered == hit.n_items) ack.completion = CompletionJson(a.hit_id);
+  return AnswerOutcome{200, nullptr, std::move(ack)};
 }
 
 std::optional<AnswerOutcome> StudyStore::RetryAck(const AnswerRequest& a, const AnswerWriterState::Hit& hit) {
@@ -86,7 +92,7 @@ std::optional<AnswerOutcome> StudyStore::RetryAck(const AnswerRequest& a, const 
   if (!q.Step()) return std::nullopt;  // a hash collision: a new answer
   if (q.Text(1) != a.hit_id || q.Int(2) != a.position || q.Text(3) != a.chosen_side)
     throw ApiError(409, "client_answer_id '" + a.client_answer_id + "' was already used for a different answer");
-  return AnswerAck(a, q.Int(0), true, hit);  // the original acknowledgement again, with the HIT's progress now
+  return Acknowledge(a, q.Int(0), true, hit);  // the original acknowledgement again, with the HIT's progress now
 }
 
 void StudyStore::CheckAnswerFits(const AnswerRequest& a, const AnswerWriterState::Hit& hit, int64_t now) {
@@ -157,14 +163,15 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   if (sentinel) UpdateRejection(pid, participant, now);
   if (hit_done)
     Stmt("UPDATE hits SET status = 'completed', completed_at = ? WHERE id = ?").Bind(1, AnsweredAt(now)).Bind(2, a.hit_id).Run();
-  return AnswerAck(a, answer_id, false, hit);
+  return Acknowledge(a, answer_id, false, hit);
 }
 
 std::vector<AnswerOutcome> StudyStore::CommitAnswers(const std::vector<AnswerRequest>& batch) {
   return CommitWrites(std::vector<StoreWrite>(batch.begin(), batch.end()));
 }
 
-std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs, CommitSync sync) {
+std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs, CommitSync sync,
+                                                    AckBodies bodies) {
   std::lock_guard lock(mu_);
   // kByCaller: a file database's group goes through the pipelined connection (synchronous=NORMAL,
   // no foreign-key checks: every key a group writes, an answer's HIT, participant and stimulus
@@ -223,6 +230,9 @@ std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite
     costs->commit_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - commit_start).count();
     costs->commit_cpu_ms += ThreadCpuMs() - commit_cpu0;
   }
+  if (bodies == AckBodies::kBuilt)
+    for (size_t i = 0; i < out.size(); ++i)
+      if (out[i].ack) out[i].body = AckBody(std::get<AnswerRequest>(batch[i]), *out[i].ack), out[i].ack.reset();
   return out;
 }
 

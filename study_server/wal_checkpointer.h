@@ -4,10 +4,21 @@
 // in that group). PASSIVE checkpoints take no lock that blocks the writer; durability is
 // untouched: a commit is durable once its WAL frames are synced, checkpoint or not.
 // While it runs, the writer's connection must have wal_autocheckpoint=0 (StudyStore does so).
+//
+// BOUNDED WAL  SQLite starts the log again from its beginning only when a write transaction
+//              begins with every frame copied. Under a steady load the writer appends while
+//              each PASSIVE checkpoint runs, so that never happens and the log grows without
+//              end (about 25 MB/s at 2,500 answers/s). So once the log holds `restart_frames`
+//              frames, a PASSIVE checkpoint copies the bulk without blocking anyone and a
+//              second one, inside `exclusive` (the store runs it under its lock, between two
+//              transactions), copies the few frames appended meanwhile: then the next
+//              transaction restarts the log. The writer waits for that second checkpoint
+//              (a WAL sync, the copy, a database sync) once per restart_frames frames.
 #pragma once
 
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -19,22 +30,39 @@ namespace percal::study_server {
 // The checkpointer thread's name (at most 15 characters).
 inline constexpr const char* kWalCheckpointerThreadName = "percal-checkpt";
 
+struct CheckpointerStats {
+  int64_t checkpoints = 0;   // PASSIVE checkpoints run
+  int64_t exclusive = 0;     // of them, inside `exclusive` (each lets the log restart)
+  double exclusive_ms = 0;   // time inside `exclusive` (the writer waited that long)
+  double max_exclusive_ms = 0;
+  int64_t max_log_frames = 0;  // the longest log seen
+};
+
 class WalCheckpointer {
  public:
-  // Checkpoints `db_path` every `period`, or again at once while the log is not yet copied.
-  WalCheckpointer(const std::string& db_path, std::chrono::milliseconds period);
+  // Runs its argument while no transaction of the database runs.
+  using Exclusive = std::function<void(const std::function<void()>&)>;
+  // Checkpoints `db_path` every `period`, or again at once while the log is not yet copied;
+  // bounds the log at about `restart_frames` frames through `exclusive` (none: unbounded).
+  WalCheckpointer(const std::string& db_path, std::chrono::milliseconds period, int restart_frames = 0, Exclusive exclusive = nullptr);
   ~WalCheckpointer();
   WalCheckpointer(const WalCheckpointer&) = delete;
   WalCheckpointer& operator=(const WalCheckpointer&) = delete;
+  CheckpointerStats stats();
 
  private:
   void Loop();
+  // One PASSIVE checkpoint; false if it failed (reported). Sets the log's and the copied frames.
+  bool Checkpoint(int& log_frames, int& copied_frames);
 
   Database db_;
   std::chrono::milliseconds period_;
+  int restart_frames_;
+  Exclusive exclusive_;
   std::mutex mu_;
   std::condition_variable cv_;
   bool stop_ = false;
+  CheckpointerStats stats_;  // guarded by mu_
   std::thread thread_;
 };
 
