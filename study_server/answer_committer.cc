@@ -21,11 +21,12 @@ namespace percal::study_server {
 
 namespace {
 
-// A group commit costs the writer about 60-100 us of CPU whatever its size (BEGIN, COMMIT,
-// the WAL write and its locks, waking the sync thread). 2 ms between transactions gives groups
-// of about 5 answers at 2,500 answers/s; an answer waits at most that long for its transaction
-// to begin, and one that arrives after a quiet moment does not wait.
-constexpr auto kMinCommitInterval = std::chrono::milliseconds(2);
+// A group commit costs the writer about 70 us of CPU whatever its size (BEGIN, COMMIT, the
+// WAL write and its locks, waking the sync thread; an answer itself about 20 us). 4 ms between
+// transactions gives groups of about 10 answers at 2,500 answers/s (2 ms: 5, 35 us per answer);
+// an answer waits at most that long for its transaction to begin, and one that arrives after a
+// quiet moment does not wait.
+constexpr auto kMinCommitInterval = std::chrono::milliseconds(4);
 
 }  // namespace
 
@@ -85,6 +86,15 @@ void AnswerCommitter::SyncerLoop() {
       std::unique_lock lock(unsynced_mu_);
       sync_cv_.wait(lock, [&] { return writer_done_ || !unsynced_.empty(); });
       if (unsynced_.empty()) return;
+      // The writer is gathering for this sync or committing a group: the answers it holds would
+      // otherwise wait for the sync after this one. Ask for its group and wait for it, briefly.
+      if (writer_gathering_ || writer_committing_) {
+        sync_wants_group_ = true;
+        unsynced_cv_.notify_all();
+        const auto grace = std::chrono::duration<double, std::milli>(std::min(1.0 + 3 * commit_ms_estimate_, 5.0));
+        sync_cv_.wait_for(lock, grace, [&] { return writer_done_ || (!writer_gathering_ && !writer_committing_); });
+        sync_wants_group_ = false;
+      }
       groups.swap(unsynced_);  // all committed (and written) before this sync begins
       sync_started_ = std::chrono::steady_clock::now();
     }
@@ -186,8 +196,15 @@ void AnswerCommitter::WriterLoop() {
         const auto lead = 0.5 + 2 * commit_ms_estimate_;
         const auto due = sync_started_ == gathered_during_ ? last_gathered_ + ms(std::max(sync_ms_estimate_, 1.0))
                                                            : sync_started_ + ms(sync_ms_estimate_ - lead);
-        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty(); }))
+        writer_gathering_ = true;
+        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty() || sync_wants_group_; }))
           gathered_during_ = sync_started_, last_gathered_ = std::chrono::steady_clock::now();
+        // Gathering ends as committing begins (if there is anything to commit), with no moment
+        // between them in which the sync thread could start without this group.
+        std::lock_guard queue(mu_);
+        writer_committing_ = !answers_.empty() || !starts_.empty();
+        writer_gathering_ = false;
+        if (!writer_committing_) sync_cv_.notify_one();  // nothing to add: the sync need not wait
       }
     }
     // At most one transaction per kMinCommitInterval: with a fast disk the sync ends before the
@@ -197,7 +214,7 @@ void AnswerCommitter::WriterLoop() {
     {
       std::unique_lock lock(mu_);
       cv_.wait(lock, [&] { return stop_ || !answers_.empty() || !starts_.empty(); });
-      if (answers_.empty() && starts_.empty()) return;  // stopping, nothing left
+      if (answers_.empty() && starts_.empty()) return;  // stopping, nothing left (writer_committing_ is false then)
       batch.assign(answers_.begin(), answers_.end());  // everything pending
       answers_.clear();
       for (size_t n = 0; n < max_starts_ && !starts_.empty(); ++n) batch.push_back(starts_.front()), starts_.pop_front();
@@ -225,6 +242,7 @@ void AnswerCommitter::WriterLoop() {
     {
       std::lock_guard lock(unsynced_mu_);
       unsynced_.push_back(std::move(committed));
+      writer_committing_ = false;
       commit_ms_estimate_ += 0.2 * (commit_ms - commit_ms_estimate_);
     }
     sync_cv_.notify_one();

@@ -101,6 +101,9 @@ class AnswerCommitter {
   std::chrono::steady_clock::time_point gathered_during_;  // the sync the writer committed a gathered group during
   std::chrono::steady_clock::time_point last_gathered_;    // when it last did
   double sync_ms_estimate_ = 0, commit_ms_estimate_ = 0;
+  // The writer is waiting to commit a gathered group / committing one; the sync thread asks
+  // for that group before it starts (all guarded by unsynced_mu_).
+  bool writer_gathering_ = false, writer_committing_ = false, sync_wants_group_ = false;
   std::chrono::steady_clock::time_point last_commit_;  // when the writer's last transaction began (writer thread only)
   std::mutex committed_mu_;
   std::condition_variable committed_cv_;
