@@ -21,11 +21,13 @@ namespace percal::study_server {
 
 namespace {
 
-// A group commit costs the writer about 70 us of CPU whatever its size (BEGIN, COMMIT, the
-// WAL write and its locks, waking the sync thread; an answer itself about 20 us). 4 ms between
-// transactions gives groups of about 10 answers at 2,500 answers/s (2 ms: 5, 35 us per answer);
-// an answer waits at most that long for its transaction to begin, and one that arrives after a
-// quiet moment does not wait.
+// A group commit has a fixed cost in the writer (BEGIN, COMMIT, the WAL write's locks, waking
+// the sync thread). With a fast disk the sync ends before the next answer arrives, so without
+// a pause every answer got a transaction of its own: 1.5 answers per transaction and 68-73 us
+// of writer CPU per answer at 2,500 answers/s. 4 ms between transactions gives groups of about
+// 9 answers there and 29-34 us (2 ms: 5 answers, 34-39 us; 5 ms: 11.5 answers, 32 us, the rest
+// is per answer). An answer waits at most that long for its transaction to begin, and one that
+// arrives after a quiet moment does not wait.
 constexpr auto kMinCommitInterval = std::chrono::milliseconds(4);
 
 }  // namespace
@@ -179,6 +181,7 @@ void AnswerCommitter::WriterLoop() {
   // without it the writer runs at the normal priority.
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), -10) != 0)
     std::fprintf(stderr, "percal: the answer writer runs at normal priority (setpriority: %s)\n", std::strerror(errno));
+  std::vector<StoreWrite> writes;
   for (;;) {
     {
       // A committed group waiting means a sync is running: what arrives meanwhile gathers and
@@ -219,8 +222,7 @@ void AnswerCommitter::WriterLoop() {
       answers_.clear();
       for (size_t n = 0; n < max_starts_ && !starts_.empty(); ++n) batch.push_back(starts_.front()), starts_.pop_front();
     }
-    std::vector<StoreWrite> writes;
-    writes.reserve(batch.size());
+    writes.clear();  // kept across groups: its buffer (several KiB) is not allocated for each
     for (auto* p : batch) writes.push_back(std::move(p->write));
     const auto t0 = std::chrono::steady_clock::now();
     last_commit_ = t0;
