@@ -25,6 +25,11 @@
 // syncs its commits made and those of the checkpointer's thread (timed in the VFS), the
 // writer's CPU per answer and per HIT start,
 // and the distribution of group sizes.
+// Each mode also prints the WAL's size after it and the checkpointer's log restarts (the
+// times it held the writer). On a machine shared between sessions, run it in a session of its
+// own with a raised autogroup, e.g. setsid sh -c 'echo -20 > /proc/self/autogroup; exec
+// bench_server ...': with sched_autogroup, other sessions' jobs at nice 19 still take their
+// session's share of the CPU (the "scheduling:" line says how a run was scheduled).
 // --warm-sessions 1 creates every participant's first HIT before the timed window (the
 // answer path alone); 0 (default) lets HIT creation compete with answers inside it.
 #include <fcntl.h>
