@@ -19,6 +19,18 @@
 
 namespace percal::study_server {
 
+namespace {
+
+// A group commit has a fixed cost in the writer (BEGIN, COMMIT, the WAL write's locks, waking
+// the sync thread). With a fast disk the sync ends before the next answer arrives, so without
+// a pause every answer got a transaction of its own: 1.5 answers per transaction and 68-73 us
+// of writer CPU per answer at 2,500 answers/s. 4 ms between transactions gives groups of about
+// 9 answers there and 29-34 us (2 ms: 5 answers, 34-39 us; 5 ms: 11.5 answers, 32 us, the rest
+// is per answer). An answer waits at most that long for its transaction to begin, and one that
+// arrives after a quiet moment does not wait.
+constexpr auto kMinCommitInterval = std::chrono::milliseconds(4);
+
+}  // namespace
 
 AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_starts)
     : store_(store), mode_(mode), max_starts_(max_starts) {
@@ -76,6 +88,15 @@ void AnswerCommitter::SyncerLoop() {
       std::unique_lock lock(unsynced_mu_);
       sync_cv_.wait(lock, [&] { return writer_done_ || !unsynced_.empty(); });
       if (unsynced_.empty()) return;
+      // The writer is gathering for this sync or committing a group: the answers it holds would
+      // otherwise wait for the sync after this one. Ask for its group and wait for it, briefly.
+      if (writer_gathering_ || writer_committing_) {
+        sync_wants_group_ = true;
+        unsynced_cv_.notify_all();
+        const auto grace = std::chrono::duration<double, std::milli>(std::min(1.0 + 3 * commit_ms_estimate_, 5.0));
+        sync_cv_.wait_for(lock, grace, [&] { return writer_done_ || (!writer_gathering_ && !writer_committing_); });
+        sync_wants_group_ = false;
+      }
       groups.swap(unsynced_);  // all committed (and written) before this sync begins
       sync_started_ = std::chrono::steady_clock::now();
     }
@@ -113,7 +134,11 @@ AnswerOutcome AnswerCommitter::StorageFailure(const std::exception& e) {
 }
 
 AnswerOutcome AnswerCommitter::Submit(const AnswerRequest& answer) {
-  if (mode_ == CommitMode::kGroup) return Enqueue(answer, answers_);
+  if (mode_ == CommitMode::kGroup) {
+    AnswerOutcome outcome = Enqueue(answer, answers_);
+    if (outcome.ack) outcome.body = AckBody(answer, *outcome.ack), outcome.ack.reset();  // in this request's thread, not the writer's
+    return outcome;
+  }
   try {
     return store_.CommitAnswers({answer}).at(0);
   } catch (const std::exception& e) {
@@ -156,6 +181,7 @@ void AnswerCommitter::WriterLoop() {
   // without it the writer runs at the normal priority.
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), -10) != 0)
     std::fprintf(stderr, "percal: the answer writer runs at normal priority (setpriority: %s)\n", std::strerror(errno));
+  std::vector<StoreWrite> writes;
   for (;;) {
     {
       // A committed group waiting means a sync is running: what arrives meanwhile gathers and
@@ -173,28 +199,38 @@ void AnswerCommitter::WriterLoop() {
         const auto lead = 0.5 + 2 * commit_ms_estimate_;
         const auto due = sync_started_ == gathered_during_ ? last_gathered_ + ms(std::max(sync_ms_estimate_, 1.0))
                                                            : sync_started_ + ms(sync_ms_estimate_ - lead);
-        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty(); }))
+        writer_gathering_ = true;
+        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty() || sync_wants_group_; }))
           gathered_during_ = sync_started_, last_gathered_ = std::chrono::steady_clock::now();
+        // Gathering ends as committing begins (if there is anything to commit), with no moment
+        // between them in which the sync thread could start without this group.
+        std::lock_guard queue(mu_);
+        writer_committing_ = !answers_.empty() || !starts_.empty();
+        writer_gathering_ = false;
+        if (!writer_committing_) sync_cv_.notify_one();  // nothing to add: the sync need not wait
       }
     }
+    // At most one transaction per kMinCommitInterval: with a fast disk the sync ends before the
+    // next answer arrives, and each answer would pay a transaction's fixed cost alone.
+    std::this_thread::sleep_until(last_commit_ + kMinCommitInterval);
     std::vector<Pending*> batch;
     {
       std::unique_lock lock(mu_);
       cv_.wait(lock, [&] { return stop_ || !answers_.empty() || !starts_.empty(); });
-      if (answers_.empty() && starts_.empty()) return;  // stopping, nothing left
+      if (answers_.empty() && starts_.empty()) return;  // stopping, nothing left (writer_committing_ is false then)
       batch.assign(answers_.begin(), answers_.end());  // everything pending
       answers_.clear();
       for (size_t n = 0; n < max_starts_ && !starts_.empty(); ++n) batch.push_back(starts_.front()), starts_.pop_front();
     }
-    std::vector<StoreWrite> writes;
-    writes.reserve(batch.size());
+    writes.clear();  // kept across groups: its buffer (several KiB) is not allocated for each
     for (auto* p : batch) writes.push_back(std::move(p->write));
     const auto t0 = std::chrono::steady_clock::now();
+    last_commit_ = t0;
     const double cpu0 = ThreadCpuMs();
     CommitCosts costs;
     Committed committed;
     try {
-      committed.outcomes = store_.CommitWrites(writes, &costs, CommitSync::kByCaller);
+      committed.outcomes = store_.CommitWrites(writes, &costs, CommitSync::kByCaller, AckBodies::kDeferred);
       // The frames go to the kernel before the sync thread can see this group, so its
       // fdatasync covers them.
       if (const int rc = FlushWalWritesOfThisThread(); rc != SQLITE_OK)
@@ -208,6 +244,7 @@ void AnswerCommitter::WriterLoop() {
     {
       std::lock_guard lock(unsynced_mu_);
       unsynced_.push_back(std::move(committed));
+      writer_committing_ = false;
       commit_ms_estimate_ += 0.2 * (commit_ms - commit_ms_estimate_);
     }
     sync_cv_.notify_one();

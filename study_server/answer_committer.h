@@ -9,7 +9,10 @@
 // is committed just before the sync is expected to end, so a sync mostly acknowledges one
 // large transaction rather than many small ones (the writer's CPU per transaction is shared);
 // a sync that takes longer (a disk stall) gets another gathered group every expected sync
-// time, so the writer never stops for it. A group is acknowledged only after a sync
+// time, so the writer never stops for it. When a sync ends while the writer is gathering or
+// committing, the sync thread waits briefly for that group instead of starting without it.
+// The writer begins at most one transaction per 4 ms (a fast disk would otherwise give each
+// answer a transaction, and its fixed cost, of its own). A group is acknowledged only after a sync
 // that began after its COMMIT returned (and after its frames were handed to the kernel), so
 // "committed and on disk before acknowledged" holds as with synchronous=FULL; a failed sync
 // turns the group's replies into 503 (a retry finds its answer stored and is acknowledged
@@ -101,6 +104,10 @@ class AnswerCommitter {
   std::chrono::steady_clock::time_point gathered_during_;  // the sync the writer committed a gathered group during
   std::chrono::steady_clock::time_point last_gathered_;    // when it last did
   double sync_ms_estimate_ = 0, commit_ms_estimate_ = 0;
+  // The writer is waiting to commit a gathered group / committing one; the sync thread asks
+  // for that group before it starts (all guarded by unsynced_mu_).
+  bool writer_gathering_ = false, writer_committing_ = false, sync_wants_group_ = false;
+  std::chrono::steady_clock::time_point last_commit_;  // when the writer's last transaction began (writer thread only)
   std::mutex committed_mu_;
   std::condition_variable committed_cv_;
   std::deque<Committed> committed_;  // synced, to be handed over; guarded by committed_mu_
