@@ -1,15 +1,10 @@
 #include "analysis/simulated_observers.h"
-#include "common/atomic_file.h"
-
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <filesystem>
-#include <nlohmann/json.hpp>
-#include <fstream>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -137,6 +132,20 @@ std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& o) {
   return stimuli;
 }
 
+SimulationOptions PaperScaleSimulation(const TruthSurface& truth, int scale, uint64_t seed) {
+  SimulationOptions sim;
+  sim.truth = truth;
+  sim.seed = seed;
+  sim.server_flags = false;               // an export from another platform: no verdict columns
+  sim.rejected_participant_share = 0.10;  // random clickers, caught by the sentinel rules
+  sim.flagged_answer_share = 0.02;        // too fast
+  sim.multi_parameter_share = 0;          // unused with a given design: the design decides
+  sim.answers_per_hit = 20;               // the server's HITs: 20 pairs, about 2 of them sentinels
+  // Raw answers per image so that about 124.7k exp1 and 24 x 200 exp2 answers survive filtering.
+  sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
+  return sim;
+}
+
 ResponseTable SimulateStudy(const SimulationOptions& o) { return SimulateAnswers(SimulateStimuli(o), o); }
 
 ResponseTable SimulateAnswers(std::vector<StimulusInfo> stimuli, const SimulationOptions& o) {
@@ -181,32 +190,6 @@ ResponseTable SimulateAnswers(std::vector<StimulusInfo> stimuli, const Simulatio
     }
   }
   return t;
-}
-
-void WriteSimulatedStimulusSet(const std::vector<StimulusInfo>& stimuli, const std::string& dir) {
-  namespace fs = std::filesystem;
-  fs::create_directories(fs::path(dir) / "images");
-  std::string manifest;
-  for (const StimulusInfo& s : stimuli) {
-    nlohmann::json perturbed = nlohmann::json::array();
-    for (Parameter p : measure::kAllParameters)
-      if (s.Perturbs(p)) perturbed.push_back(measure::ParameterName(p));
-    const std::string gt = "images/" + s.id + "_gt.png", other = "images/" + s.id + "_perturbed.png";
-    std::ofstream(fs::path(dir) / gt) << "ground truth of " << s.id << "\n";
-    std::ofstream(fs::path(dir) / other) << "perturbed version of " << s.id << "\n";
-    const nlohmann::json j = {
-        {"id", s.id}, {"kind", common::ToString(s.kind)}, {"experiment", s.experiment}, {"panorama", s.panorama},
-        {"scene", {{"type", s.scene_type}, {"indoor", s.indoor == 1}}},
-        {"gt_camera", {{"width", 512}, {"height", 384}, {"horizon_midpoint", s.gt_value[0]}, {"roll_deg", s.gt_value[1]},
-                       {"hfov_deg", s.gt_value[2]}, {"xi", s.gt_value[3]}}},
-        {"deltas", {{"horizon_midpoint", s.error[0]}, {"roll_deg", s.error[1]}, {"hfov_deg", s.error[2]}, {"xi", s.error[3]}}},
-        {"perturbed", perturbed}, {"object", {{"name", s.object}}}, {"object_height_fraction", s.object_height_fraction},
-        {"mean_brightness", s.mean_brightness}, {"insertion_pixel", {s.insertion_x, 200.0}},
-        {"sentinel", s.IsTrial() ? nlohmann::json() : nlohmann::json("tilted")},
-        {"images", {{"gt", gt}, {"perturbed", other}}}};
-    manifest += j.dump() + "\n";
-  }
-  common::WriteFileAtomically((fs::path(dir) / "manifest.jsonl").string(), manifest);
 }
 
 }  // namespace percal::analysis

@@ -87,6 +87,13 @@ struct SimulationOptions {
   TruthSurface truth;
 };
 
+// The closed loop's answers at the paper's counts, `scale` times the answers (analysis/README.md
+// "Closed-loop validation"): HITs of 20 pairs, 10 % random clickers, 2 % too-fast answers, no
+// server verdicts (analyze applies the attention rules), per image 15 x scale raw exp1 and
+// 28 x scale raw exp2 answers, so that about 124.7k exp1 and 24 x 200 exp2 answers survive
+// filtering at scale 1. For SimulateAnswers on a design drawn by `percal design`.
+SimulationOptions PaperScaleSimulation(const TruthSurface& truth, int scale, uint64_t seed);
+
 // The stimulus design only (trials and sentinels with their metadata).
 std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& options);
 
@@ -94,10 +101,5 @@ std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& options);
 ResponseTable SimulateStudy(const SimulationOptions& options);
 // The same for a given design (options.stimuli is ignored).
 ResponseTable SimulateAnswers(std::vector<StimulusInfo> stimuli, const SimulationOptions& options);
-
-// Writes `stimuli` as a stimulus set a study server can serve: manifest.jsonl (gt_camera,
-// deltas, perturbed, scene, object, ...) and images/. The images are small distinct files
-// (the server serves them as opaque bytes; simulated observers tell them apart by content).
-void WriteSimulatedStimulusSet(const std::vector<StimulusInfo>& stimuli, const std::string& dir);
 
 }  // namespace percal::analysis

@@ -143,7 +143,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: bench_analysis [ANSWERS > 0] [--load-only]\n");
     return 2;
   }
-  const std::string csv = (std::filesystem::temp_directory_path() / "percal_bench_analysis.csv").string();
+  // A folder of this run's own, so that concurrent runs never remove each other's CSV.
+  std::string scratch = (std::filesystem::temp_directory_path() / "percal_bench_analysis_XXXXXX").string();
+  if (!mkdtemp(scratch.data())) {
+    std::perror("bench_analysis: cannot create a temporary folder");
+    return 1;
+  }
+  const std::string csv = (std::filesystem::path(scratch) / "answers.csv").string();
   SimulationOptions sim;
   sim.answers_per_stimulus = 11;
   sim.stimuli = static_cast<int>(answers / sim.answers_per_stimulus);
@@ -153,7 +159,7 @@ int main(int argc, char** argv) {
               std::filesystem::file_size(csv) / 1e6, sim.stimuli, sim.answers_per_stimulus);
   if (load_only) {
     PrintBestLoadTable(csv, 3);
-    std::filesystem::remove(csv);
+    std::filesystem::remove_all(scratch);
     return 0;
   }
 
@@ -207,6 +213,6 @@ int main(int argc, char** argv) {
   std::printf("\nreference parse checksum %.6g, read checksum %ld (keep them from being optimized away)\n", reference.checksum,
               read_sum);
   std::printf("\nused trial answers %ld, lapse (from sentinels) %.3f\n", result.summary.trial_answers_used, result.lapse);
-  std::filesystem::remove(csv);
+  std::filesystem::remove_all(scratch);
   return 0;
 }

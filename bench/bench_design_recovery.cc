@@ -119,16 +119,7 @@ std::array<analysis::RecoveryMetrics, 4> OnNodes(const measure::Measure& fitted,
 
 analysis::AnalysisResult Study(const std::vector<StimulusInfo>& design, const analysis::TruthSurface& truth, int scale, int resamples,
                                uint64_t seed, long& answers) {
-  analysis::SimulationOptions sim;
-  sim.truth = truth;
-  sim.seed = seed;
-  sim.server_flags = false;
-  sim.rejected_participant_share = 0.10;
-  sim.flagged_answer_share = 0.02;
-  sim.multi_parameter_share = 0;
-  sim.answers_per_hit = 20;
-  // Raw answers per image so that about 124.7k exp1 and 24 x 200 exp2 answers survive filtering.
-  sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
+  const analysis::SimulationOptions sim = analysis::PaperScaleSimulation(truth, scale, seed);
   const std::string csv = (kScratch / "answers.csv").string();
   simulation::WriteAnswersCsv(analysis::SimulateAnswers(design, sim), csv);
   const analysis::ResponseTable table = analysis::LoadResponsesFromCsv(csv);

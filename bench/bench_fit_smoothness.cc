@@ -106,15 +106,7 @@ void RunTruth(const std::string& name, const analysis::TruthSurface& truth, cons
   for (size_t i = 0; i < variants.size(); ++i) std::printf("|---");
   std::printf("|\n");
   for (int scale : {1, 4}) {
-    analysis::SimulationOptions sim;
-    sim.truth = truth;
-    sim.seed = 21 + scale;
-    sim.server_flags = false;
-    sim.rejected_participant_share = 0.10;
-    sim.flagged_answer_share = 0.02;
-    sim.multi_parameter_share = 0;
-    sim.answers_per_hit = 20;
-    sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
+    const analysis::SimulationOptions sim = analysis::PaperScaleSimulation(truth, scale, 21 + scale);
     const analysis::ResponseTable table = analysis::SimulateAnswers(design, sim);
     analysis::AnalyzeOptions options;
     options.bootstrap.resamples = 0;

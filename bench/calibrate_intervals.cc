@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <unistd.h>
 #include <vector>
 
 #include "bench/bench_environment.h"
@@ -166,7 +167,7 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
 
 int main(int argc, char** argv) {
   const int replicates = argc > 1 ? std::atoi(argv[1]) : 3, resamples = argc > 2 ? std::atoi(argv[2]) : 100;
-  const fs::path dir = fs::temp_directory_path() / "percal_calibrate_intervals";
+  const fs::path dir = fs::temp_directory_path() / ("percal_calibrate_intervals_" + std::to_string(getpid()));
   const auto design = PaperDesign(dir);
   const std::vector<TruthSurface> families = HeldOutFamilies();
   std::vector<Node> nodes;
@@ -174,14 +175,7 @@ int main(int argc, char** argv) {
   const std::time_t started = std::time(nullptr);
   for (int f = 0; f < kFamilies; ++f)
     for (int r = 0; r < replicates; ++r) {
-      SimulationOptions sim;
-      sim.truth = families[f];
-      sim.seed = 1000 + 17 * f + r;
-      sim.server_flags = false;
-      sim.rejected_participant_share = 0.10;
-      sim.flagged_answer_share = 0.02;
-      sim.answers_per_hit = 20;
-      sim.answers_per_experiment = {{"exp1", 15}, {"exp2", 28}};
+      const SimulationOptions sim = PaperScaleSimulation(families[f], 1, 1000 + 17 * f + r);
       const ResponseTable table = SimulateAnswers(design, sim);
       AnalyzeOptions options;
       options.groups = false;

@@ -68,16 +68,7 @@ struct StudyRun {
 };
 
 StudyRun Simulate(const TruthSurface& truth, int scale, int resamples, uint64_t seed) {
-  SimulationOptions sim;
-  sim.truth = truth;
-  sim.seed = seed;
-  sim.server_flags = false;                 // an export from another platform: no verdict columns
-  sim.rejected_participant_share = 0.10;    // random clickers, caught by the sentinel rules
-  sim.flagged_answer_share = 0.02;          // too fast
-  sim.multi_parameter_share = 0;            // unused: the design decides
-  sim.answers_per_hit = 20;               // the server's HITs: 20 pairs, about 2 of them sentinels
-  // Raw answers per image so that about 124.7k exp1 and 24 x 200 exp2 answers survive filtering.
-  sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
+  const SimulationOptions sim = PaperScaleSimulation(truth, scale, seed);
   const fs::path csv = FreshTestDir("closed_loop_csv") / "answers.csv";
   simulation::WriteAnswersCsv(SimulateAnswers(PaperDesign(), sim), csv.string());
   StudyRun run;

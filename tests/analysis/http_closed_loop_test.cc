@@ -18,6 +18,7 @@
 #include "analysis/load_responses.h"
 #include "analysis/parameter_axes.h"
 #include "analysis/simulated_observers.h"
+#include "simulation/simulated_stimulus_set.h"
 
 namespace percal::analysis {
 namespace {
@@ -69,7 +70,7 @@ TEST(HttpClosedLoop, AnswersThroughTheServerArriveIntactAndRecoverTheSurface) {
   sim.sentinel_share = 0.05;
   sim.seed = 77;
   const auto stimuli = SimulateStimuli(sim);
-  WriteSimulatedStimulusSet(stimuli, (dir / "set").string());
+  simulation::WriteSimulatedStimulusSet(stimuli, (dir / "set").string());
   std::ofstream(dir / "config.json")
       << R"({"hit": {"pairs_per_hit": 24, "sentinels_per_hit": 1, "target_answers_per_stimulus": 11, "max_hits_per_participant": 1},
             "server": {"rate_ip_per_second": 0, "rate_participant_per_second": 0}})";
