@@ -110,9 +110,9 @@ AnalysisResult Analyze(const ResponseTable& input, const AnalyzeOptions& options
   std::vector<double> k, n;
   CountPerStimulus(table, used, k, n);
   const auto cells = BuildCells(layout, k, n);
-  if (options.choose_smoothness) r.smoothness = ChooseSmoothness(layout, k, n, r.lapse, options.smoothness);
+  r.smoothness = ChooseSmoothness(layout, k, n, r.lapse, options.smoothness);
   for (int p = 0; p < 4; ++p) {
-    const FitOptions chosen = ScaledSmoothness(options.fit, r.smoothness[p].multiplier);
+    const FitOptions chosen = ScaledSmoothness(options.fit, r.smoothness[p]);
     r.fits[p] = FitPlane(cells[p], chosen, r.lapse);
     r.rough_fits[p] = FitPlane(cells[p], ScaledSmoothness(chosen, options.rough_multiplier), r.lapse);
   }

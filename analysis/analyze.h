@@ -35,9 +35,7 @@ struct AnalyzeOptions {
   double fixed_lapse = -1;
   FilterOptions filter;
   FitOptions fit;
-  // Smoothness per plane by cross-validation (false: fit's weights as given). Off by default:
-  // in the closed loop it chose less smoothing for pitch and roll and did worse (README).
-  bool choose_smoothness = false;
+  // Smoothness per plane from the data (smoothness_selection.h), or the fit's weights as given.
   SmoothnessSelection smoothness;
   // The model-error term's less-smoothed fit: the chosen smoothness times this.
   double rough_multiplier = 0.125;

@@ -1,8 +1,12 @@
 #include "analysis/piecewise_fit.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
+#include <utility>
 
 #include "analysis/parameter_axes.h"
 
@@ -164,6 +168,60 @@ class SideProblem {
         }
   }
 
+  // The Laplace approximation to the log marginal likelihood of the penalty weights at the
+  // optimum x (a REML-type criterion): the penalty exp(-pen) read as a Gaussian prior on the
+  // knots, log L(x) - pen(x) + 1/2 log|P|_+ - 1/2 log|H + P|, P the penalty's Hessian
+  // (pseudo-determinant: the prior is flat along P's null space, a constant in the weights),
+  // H the negative log-likelihood's (observed information). The knots' bounds are ignored.
+  double LogEvidence(const std::vector<std::vector<double>>& x) const {
+    const int D = B_ * K_;
+    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(D, D), H = Eigen::MatrixXd::Zero(D, D);
+    double pen = 0;
+    // Adds weight (d . x + c)^2 over the listed knots (c: the 0.5 origin's part).
+    auto term = [&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
+      if (weight <= 0) return;
+      double r = c;
+      for (auto [i, a] : d) r += a * x[i / K_][i % K_];
+      pen += weight * r * r;
+      for (auto [i, a] : d)
+        for (auto [j, b] : d) P(i, j) += 2 * weight * a * b;
+    };
+    for (int b = 0; b < B_; ++b)
+      for (int k = 0; k < K_; ++k) {
+        const int i = b * K_ + k;
+        if (b + 1 < B_) term(smooth_, {{i, 1.0}, {i + K_, -1.0}}, 0);
+        if (b + 2 < B_) term(curvature_, {{i, 1.0}, {i + K_, -2.0}, {i + 2 * K_, 1.0}}, 0);
+        if (k + 1 < K_) {  // second difference centred on knot k (knot -1 is the origin at 0.5)
+          if (k == 0) term(error_smooth_, {{i, -2.0}, {i + 1, 1.0}}, 0.5);
+          else term(error_smooth_, {{i - 1, 1.0}, {i, -2.0}, {i + 1, 1.0}}, 0);
+        }
+      }
+    for (const Cell& c : cells_) {  // a cell touches at most four knots
+      const double p = CellShare(x, c), q = 1 - p, w = c.k / (p * p) + (c.n - c.k) / (q * q);
+      int index[4];
+      double slope[4];
+      int m = 0;
+      for (int dj = 0; dj < 2; ++dj) {
+        if ((dj == 0 && c.w >= 1) || (dj == 1 && c.w <= 0)) continue;
+        const int b = c.j + dj;
+        const double dp = (1 - lapse_) * (dj == 0 ? 1 - c.w : c.w);
+        if (c.kk >= 1 && c.u < 1) index[m] = b * K_ + c.kk - 1, slope[m++] = dp * (1 - c.u);
+        if (c.kk < K_ && c.u > 0) index[m] = b * K_ + c.kk, slope[m++] = dp * c.u;
+      }
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b) H(index[a], index[b]) += w * slope[a] * slope[b];
+    }
+    const Eigen::VectorXd eigen = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P, Eigen::EigenvaluesOnly).eigenvalues();
+    double log_det_p = 0;
+    for (int i = 0; i < D; ++i)
+      if (eigen(i) > 1e-9 * eigen(D - 1)) log_det_p += std::log(eigen(i));
+    const Eigen::LLT<Eigen::MatrixXd> llt(H + P);
+    if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
+    double log_det_hp = 0;
+    for (int i = 0; i < D; ++i) log_det_hp += 2 * std::log(llt.matrixL()(i, i));
+    return CellsLogLikelihood(x) - pen + 0.5 * log_det_p - 0.5 * log_det_hp;
+  }
+
  private:
   static constexpr double kMinShare = 1e-9;
   double lapse_, smooth_, error_smooth_, curvature_;
@@ -305,6 +363,7 @@ PlaneFit FitPlane(const PlaneCells& cells, const FitOptions& options, double lap
     // A warm start is close: fewer sweeps and a coarser search per knot (the bootstrap's cost).
     problem.Optimise(fit.knots[side], warm ? options.warm_sweeps : options.sweeps);
     fit.log_likelihood += problem.CellsLogLikelihood(fit.knots[side]);
+    if (options.evidence) fit.log_evidence += problem.LogEvidence(fit.knots[side]);
   }
   return fit;
 }

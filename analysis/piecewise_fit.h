@@ -47,6 +47,7 @@ struct FitOptions {
   int sweeps = 14;           // coordinate-ascent sweeps from the default start
   int warm_sweeps = 2;       // sweeps when started from a previous fit (bootstrap)
   double min_side_answers = 10;  // fewer answers on a whole side of a plane: side undefined
+  bool evidence = false;     // compute PlaneFit::log_evidence (smoothness_selection.h)
 };
 
 // Pooled binomial counts of one plane and error sign.
@@ -71,6 +72,9 @@ struct PlaneFit {
   std::vector<std::array<double, 2>> answers;                  // per value node (nearest) and side
   std::array<bool, 2> defined = {false, false};                // the side had enough answers
   double log_likelihood = 0;
+  // With FitOptions::evidence: the Laplace approximation to the log marginal likelihood of the
+  // penalty weights (the penalty read as a Gaussian prior on the knots; both sides summed).
+  double log_evidence = 0;
 
   // The lapse-free share at |e| on one side, interpolated (NaN when the side is undefined).
   double Share(double value, double abs_error, int side) const;

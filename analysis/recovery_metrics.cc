@@ -7,7 +7,8 @@
 namespace percal::analysis {
 
 std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, const TruthSurface& truth,
-                                                const ResponseTable& design, int min_stimuli, const std::vector<int>& answers) {
+                                                const ResponseTable& design, int min_stimuli, const std::vector<int>& answers,
+                                                double max_target) {
   std::array<RecoveryMetrics, 4> out;
   std::vector<int> per_stimulus = answers;
   if (per_stimulus.empty()) {
@@ -32,7 +33,8 @@ std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, 
     }
     RecoveryMetrics& m = out[pi];
     const bool intervals = plane.percent_lower.size() > 0;
-    double covered = 0, width = 0, sum = 0, sd_sum = 0;
+    double covered = 0, width = 0, sum = 0, sd_sum = 0, log_within = 0;
+    m.max_binomial_sd = 0;
     for (size_t i = 0; i < vn.size(); ++i)
       for (size_t j = 0; j < en.size(); ++j) {
         if (en[j] == 0 || count(i, j) < min_stimuli || !std::isfinite(plane.percent(i, j))) continue;
@@ -42,6 +44,9 @@ std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, 
         const double sd = 100 * std::sqrt(share * (1 - share) / std::max(1, answered(i, j))) / (1 - truth.lapse);
         ++m.nodes;
         sum += err, sd_sum += sd;
+        m.sparse_nodes += count(i, j) < 6;
+        m.max_binomial_sd = std::max(m.max_binomial_sd, sd);
+        log_within += std::log(std::erf(max_target / (sd * std::sqrt(2.0))));
         if (err >= m.max_error)
           m.max_error = err, m.worst_value = vn[i], m.worst_error = en[j], m.worst_truth = t,
           m.worst_estimate = plane.percent(i, j), m.worst_stimuli = count(i, j), m.worst_answers = answered(i, j),
@@ -52,7 +57,7 @@ std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, 
         }
       }
     if (m.nodes > 0) {
-      m.mae = sum / m.nodes, m.mean_binomial_sd = sd_sum / m.nodes;
+      m.mae = sum / m.nodes, m.mean_binomial_sd = sd_sum / m.nodes, m.local_max_within = std::exp(log_within);
       if (intervals) m.coverage = covered / m.nodes, m.mean_width = width / m.nodes;
     }
   }

@@ -7,6 +7,8 @@
 // answers alone (the answers to its stimuli within half a node spacing, at the truth's share):
 // 100 sqrt(p (1 - p) / n) / (1 - lapse). An estimate from the node's data alone is off by
 // about 0.8 of it on average; smoothing can do better only by borrowing from neighbours.
+// `local_max_within` is the chance that such a node-local estimate (normal, unbiased, with that
+// SD) is within `max_target` pp of the truth at every node at once: the max target's yardstick.
 #pragma once
 
 #include <array>
@@ -30,11 +32,14 @@ struct RecoveryMetrics {
   int worst_answers = 0;
   double worst_binomial_sd = std::nan("");  // pp, at the worst node
   double mean_binomial_sd = std::nan("");   // pp, over the nodes
+  int sparse_nodes = 0;                      // nodes with 3-5 stimuli
+  double max_binomial_sd = std::nan("");    // pp, the largest over the nodes
+  double local_max_within = std::nan("");   // chance a node-local estimate is within max_target everywhere
 };
 
 // `answers`: used answers per stimulus of `design` (empty: every answer in design.answers).
 std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, const TruthSurface& truth,
                                                 const ResponseTable& design, int min_stimuli = 3,
-                                                const std::vector<int>& answers = {});
+                                                const std::vector<int>& answers = {}, double max_target = 5);
 
 }  // namespace percal::analysis

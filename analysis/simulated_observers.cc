@@ -27,6 +27,65 @@ double DrawError(std::mt19937_64& rng, const ParameterAxes& ax, double value) {
   return Uniform(rng, lo, hi);
 }
 
+// The seeded N(0, 1) jitter of grid node (i, j) of plane p.
+double NodeJitter(uint64_t seed, int p, int i, int j) {
+  auto mix = [](uint64_t x) {
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  };
+  const uint64_t h = mix(seed * 1000003ULL + static_cast<uint64_t>((p * kGridNodes + i) * kGridNodes + j));
+  const double u1 = (static_cast<double>(h >> 11) + 0.5) / 9007199254740992.0, u2 = (static_cast<double>(mix(h) >> 11) + 0.5) / 9007199254740992.0;
+  return std::sqrt(-2 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+}
+
+// The jitter at (value, error), bilinear between grid nodes.
+double Jitter(uint64_t seed, Parameter p, double value, double error) {
+  const ParameterAxes& ax = AxesOf(p);
+  const double x = std::clamp((value - ax.value_min) / (ax.value_max - ax.value_min), 0.0, 1.0) * (kGridNodes - 1);
+  const double y = std::clamp((error - ax.error_min) / (ax.error_max - ax.error_min), 0.0, 1.0) * (kGridNodes - 1);
+  const int i = std::min(kGridNodes - 2, static_cast<int>(x)), j = std::min(kGridNodes - 2, static_cast<int>(y));
+  const double u = x - i, w = y - j;
+  const int pi = ParameterIndex(p);
+  return (1 - u) * ((1 - w) * NodeJitter(seed, pi, i, j) + w * NodeJitter(seed, pi, i, j + 1)) +
+         u * ((1 - w) * NodeJitter(seed, pi, i + 1, j) + w * NodeJitter(seed, pi, i + 1, j + 1));
+}
+
+// The family's m in percent, without roughness.
+double FamilyPercent(const TruthSurface& t, Parameter p, double value, double error) {
+  const ParameterAxes& ax = AxesOf(p);
+  if (t.family == TruthFamily::kMeasure) {
+    const measure::Plane& plane = t.measure->plane(p);
+    const auto& vn = plane.value_axis.nodes;
+    const auto& en = plane.error_axis.nodes;
+    const double v = std::clamp(value, vn.front(), vn.back()), e = std::clamp(error, en.front(), en.back());
+    const double x = (*t.evaluator)(p, v, e);
+    return std::isfinite(x) ? std::clamp(x, 50.0, 100.0) : 50.0;
+  }
+  const double tv = std::clamp(2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1, -1.0, 1.0);
+  // Through (-1, at_m1), (0, at_0), (1, at_1).
+  auto quad = [tv](double at_m1, double at_0, double at_1) {
+    return at_0 + 0.5 * (at_1 - at_m1) * tv + 0.5 * (at_1 + at_m1 - 2 * at_0) * tv * tv;
+  };
+  const double range = std::max(std::abs(ax.error_min), std::abs(ax.error_max));
+  if (t.family == TruthFamily::kWeibull) {
+    const auto& w = t.weibull[ParameterIndex(p)][error > 0 ? 1 : 0];
+    const double plateau = quad(w[0], w[1], w[2]), a = range * quad(w[3], w[4], w[5]);
+    return 100.0 * (0.5 + (plateau - 0.5) * (1 - std::exp(-std::pow(std::abs(error) / a, 3.0))));
+  }
+  if (t.family == TruthFamily::kPiecewise) {
+    const auto& w = t.piecewise[ParameterIndex(p)][error > 0 ? 1 : 0];
+    const double plateau = quad(w[0], w[1], w[2]), tolerance = std::max(0.0, range * quad(w[3], w[4], w[5])),
+                 ramp = std::max(1e-6 * range, range * quad(w[6], w[7], w[8]));
+    return 100.0 * (0.5 + (plateau - 0.5) * std::clamp((std::abs(error) - tolerance) / ramp, 0.0, 1.0));
+  }
+  const auto& [w0, b, c] = t.width[ParameterIndex(p)][error > 0 ? 1 : 0];
+  const double u = 2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1;  // not clamped: the edge widths continue
+  const double w = w0 * range * std::exp(b * u + c * u * u);
+  return 100.0 * std::min(1.0, 0.5 + std::abs(error) / (2 * w));
+}
+
 }  // namespace
 
 TruthSurface TruthFromMeasure(const measure::Measure& m, double lapse) {
@@ -40,36 +99,9 @@ TruthSurface TruthFromMeasure(const measure::Measure& m, double lapse) {
 
 double TruthSurface::Percent(Parameter p, double value, double error) const {
   if (error == 0) return 50.0;
-  const ParameterAxes& ax = AxesOf(p);
-  if (family == TruthFamily::kMeasure) {
-    const measure::Plane& plane = measure->plane(p);
-    const auto& vn = plane.value_axis.nodes;
-    const auto& en = plane.error_axis.nodes;
-    const double v = std::clamp(value, vn.front(), vn.back()), e = std::clamp(error, en.front(), en.back());
-    const double x = (*evaluator)(p, v, e);
-    return std::isfinite(x) ? std::clamp(x, 50.0, 100.0) : 50.0;
-  }
-  const double t = std::clamp(2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1, -1.0, 1.0);
-  // Through (-1, at_m1), (0, at_0), (1, at_1).
-  auto quad = [t](double at_m1, double at_0, double at_1) {
-    return at_0 + 0.5 * (at_1 - at_m1) * t + 0.5 * (at_1 + at_m1 - 2 * at_0) * t * t;
-  };
-  const double range = std::max(std::abs(ax.error_min), std::abs(ax.error_max));
-  if (family == TruthFamily::kWeibull) {
-    const auto& w = weibull[ParameterIndex(p)][error > 0 ? 1 : 0];
-    const double plateau = quad(w[0], w[1], w[2]), a = range * quad(w[3], w[4], w[5]);
-    return 100.0 * (0.5 + (plateau - 0.5) * (1 - std::exp(-std::pow(std::abs(error) / a, 3.0))));
-  }
-  if (family == TruthFamily::kPiecewise) {
-    const auto& w = piecewise[ParameterIndex(p)][error > 0 ? 1 : 0];
-    const double plateau = quad(w[0], w[1], w[2]), tolerance = std::max(0.0, range * quad(w[3], w[4], w[5])),
-                 ramp = std::max(1e-6 * range, range * quad(w[6], w[7], w[8]));
-    return 100.0 * (0.5 + (plateau - 0.5) * std::clamp((std::abs(error) - tolerance) / ramp, 0.0, 1.0));
-  }
-  const auto& [w0, b, c] = width[ParameterIndex(p)][error > 0 ? 1 : 0];
-  const double u = 2 * (value - ax.value_min) / (ax.value_max - ax.value_min) - 1;  // not clamped: the edge widths continue
-  const double w = w0 * range * std::exp(b * u + c * u * u);
-  return 100.0 * std::min(1.0, 0.5 + std::abs(error) / (2 * w));
+  const double m = FamilyPercent(*this, p, value, error);
+  if (roughness <= 0 || family == TruthFamily::kMeasure) return m;
+  return std::clamp(m + roughness * Jitter(roughness_seed, p, value, error), 50.0, 100.0);
 }
 
 double TruthSurface::ChoiceProbability(const StimulusInfo& s, double sensitivity) const {

@@ -12,6 +12,10 @@
 //              family, bench/calibrate_intervals);
 //   kMeasure   a measure file (e.g. the authors' planes), evaluated as measure/ does, with
 //              value and error clamped into the grid's range (the edge rows continue).
+// Any family but kMeasure can be made rough (`roughness` > 0): a seeded N(0, roughness) pp
+// jitter drawn per node of the 15 x 15 measure grid, bilinear between nodes, added to m and
+// clamped to [50, 100] %: truths whose rows differ from node to node as an estimated grid's do
+// (the interval calibration's rough held-out family).
 // Sentinels are answered right with probability 1 - lapse / 2 (they are obvious), random
 // clickers answer everything at random. Several perturbed parameters combine by probability
 // summation over the per-parameter detection rates d = 2 m - 1.
@@ -59,6 +63,8 @@ struct TruthSurface {
   std::shared_ptr<const measure::Measure> measure;            // kMeasure
   std::shared_ptr<const measure::MeasureEvaluator> evaluator;  // kMeasure, built from `measure`
   double lapse = 0.04;
+  double roughness = 0;        // pp, the SD of the per-node jitter (0: none)
+  uint64_t roughness_seed = 1;
 
   // The lapse-free measure in percent.
   double Percent(Parameter p, double value, double error) const;

@@ -14,10 +14,38 @@ FitOptions ScaledSmoothness(const FitOptions& base, double multiplier) {
   return o;
 }
 
-std::array<SmoothnessChoice, 4> ChooseSmoothness(const FitLayout& layout, const std::vector<double>& k,
-                                                 const std::vector<double>& n, double lapse,
-                                                 const SmoothnessSelection& selection) {
-  const int F = std::max(2, selection.folds), M = static_cast<int>(selection.multipliers.size());
+FitOptions ScaledSmoothness(const FitOptions& base, const SmoothnessChoice& choice) {
+  FitOptions o = ScaledSmoothness(base, choice.multiplier);
+  o.error_smoothness = base.error_smoothness * choice.error_multiplier;
+  return o;
+}
+
+namespace {
+
+// The candidates: (across-value, along-|e|) multiplier pairs.
+std::vector<SmoothnessChoice> Candidates(const SmoothnessSelection& selection) {
+  std::vector<SmoothnessChoice> out;
+  for (double m : selection.multipliers) {
+    if (selection.error_multipliers.empty()) out.push_back({m, m, {}});
+    for (double e : selection.error_multipliers) out.push_back({m, e, {}});
+  }
+  return out;
+}
+
+void ScoreByEvidence(const FitLayout& layout, const std::vector<double>& k, const std::vector<double>& n, double lapse,
+                     const std::vector<SmoothnessChoice>& candidates, std::array<SmoothnessChoice, 4>& out) {
+  const auto cells = BuildCells(layout, k, n);
+  for (int p = 0; p < 4; ++p)
+    for (size_t m = 0; m < candidates.size(); ++m) {
+      FitOptions o = ScaledSmoothness(layout.options, candidates[m]);
+      o.evidence = true;
+      out[p].score[m] = FitPlane(cells[p], o, lapse).log_evidence;
+    }
+}
+
+void ScoreByCrossValidation(const FitLayout& layout, const std::vector<double>& k, const std::vector<double>& n, double lapse,
+                            const std::vector<SmoothnessChoice>& candidates, int folds, std::array<SmoothnessChoice, 4>& out) {
+  const int F = std::max(2, folds);
   const size_t S = k.size();
   std::vector<int8_t> fold(S);
   for (size_t s = 0; s < S; ++s) {
@@ -25,8 +53,6 @@ std::array<SmoothnessChoice, 4> ChooseSmoothness(const FitLayout& layout, const 
     x = (x ^ (x >> 31)) * 0xbf58476d1ce4e5b9ULL;
     fold[s] = static_cast<int8_t>((x >> 33) % F);
   }
-  std::array<SmoothnessChoice, 4> out;
-  for (auto& c : out) c.held_out_log_likelihood.assign(M, 0.0);
   std::vector<double> k_train(S), n_train(S);
   for (int f = 0; f < F; ++f) {
     for (size_t s = 0; s < S; ++s) {
@@ -35,8 +61,8 @@ std::array<SmoothnessChoice, 4> ChooseSmoothness(const FitLayout& layout, const 
     }
     const auto cells = BuildCells(layout, k_train, n_train);
     for (int p = 0; p < 4; ++p)
-      for (int m = 0; m < M; ++m) {
-        const PlaneFit fit = FitPlane(cells[p], ScaledSmoothness(layout.options, selection.multipliers[m]), lapse);
+      for (size_t m = 0; m < candidates.size(); ++m) {
+        const PlaneFit fit = FitPlane(cells[p], ScaledSmoothness(layout.options, candidates[m]), lapse);
         double ll = 0;
         for (int s : layout.stimuli_of_plane[p]) {
           if (fold[s] != f || n[s] <= 0) continue;
@@ -46,13 +72,27 @@ std::array<SmoothnessChoice, 4> ChooseSmoothness(const FitLayout& layout, const 
           const double q = std::clamp(share, 1e-6, 1 - 1e-6);
           ll += k[s] * std::log(q) + (n[s] - k[s]) * std::log(1 - q);
         }
-        out[p].held_out_log_likelihood[m] += ll;
+        out[p].score[m] += ll;
       }
   }
+}
+
+}  // namespace
+
+std::array<SmoothnessChoice, 4> ChooseSmoothness(const FitLayout& layout, const std::vector<double>& k,
+                                                 const std::vector<double>& n, double lapse,
+                                                 const SmoothnessSelection& selection) {
+  std::array<SmoothnessChoice, 4> out;
+  if (selection.criterion == SmoothnessCriterion::kFixed || selection.multipliers.empty()) return out;
+  const std::vector<SmoothnessChoice> candidates = Candidates(selection);
+  for (auto& c : out) c.score.assign(candidates.size(), 0.0);
+  if (selection.criterion == SmoothnessCriterion::kEvidence)
+    ScoreByEvidence(layout, k, n, lapse, candidates, out);
+  else
+    ScoreByCrossValidation(layout, k, n, lapse, candidates, selection.folds, out);
   for (auto& c : out) {
-    const int best = static_cast<int>(std::max_element(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end()) -
-                                      c.held_out_log_likelihood.begin());
-    c.multiplier = selection.multipliers[best];
+    const auto& best = candidates[std::max_element(c.score.begin(), c.score.end()) - c.score.begin()];
+    c.multiplier = best.multiplier, c.error_multiplier = best.error_multiplier;
   }
   return out;
 }

@@ -1,11 +1,15 @@
-// The fit's smoothness chosen from the data, per plane, by K-fold cross-validation over
-// stimuli: each candidate multiplier scales both penalties (FitOptions::smoothness and
-// error_smoothness); the fit on K - 1 folds predicts the held-out stimuli's counts
-// (binomial log-likelihood, lapse included); the multiplier with the best held-out
-// log-likelihood summed over the folds wins. Stimuli go to folds by a hash of their index,
-// so the choice is reproducible. A fixed weight would be right for one amount of data and
-// one truth only: sparse planes (xi, about 200 exp2 images at the paper's scale) want more
-// sharing, dense planes with sharp kinks (the authors' roll rows) less.
+// The fit's smoothness chosen from the data, per plane: each candidate multiplier scales all
+// three penalties (FitOptions::smoothness, value_curvature, error_smoothness) and the best
+// candidate by one of two criteria wins:
+//   kEvidence         the Laplace approximation to the marginal likelihood of the weights
+//                     (PlaneFit::log_evidence: the penalty read as a Gaussian prior on the
+//                     knots, a REML-type criterion); one fit per candidate on all the data.
+//   kCrossValidation  K-fold cross-validation over stimuli: the fit on K - 1 folds predicts
+//                     the held-out stimuli's counts (binomial log-likelihood, lapse included);
+//                     stimuli go to folds by a hash of their index (reproducible); K fits per
+//                     candidate.
+// The choice is made once on the full data; the bootstrap refits each resample with the
+// chosen weights (its cost stays that of a fixed weight).
 #pragma once
 
 #include <array>
@@ -15,19 +19,28 @@
 
 namespace percal::analysis {
 
+enum class SmoothnessCriterion { kFixed, kEvidence, kCrossValidation };
+
+// The default (analysis/README.md "Smoothness", chosen on answer seeds of its own): the evidence
+// over 5 x 5 pairs of multipliers, across values and along |e| separately.
 struct SmoothnessSelection {
-  std::vector<double> multipliers = {0.125, 0.35, 1, 3, 9};
-  int folds = 5;
+  SmoothnessCriterion criterion = SmoothnessCriterion::kEvidence;
+  std::vector<double> multipliers = {0.25, 0.5, 1, 2, 4};
+  // Non-empty: the along-|e| penalty gets its own multiplier from this list (candidates: every
+  // pair), the across-value penalties the one from `multipliers`; empty: one for all three.
+  std::vector<double> error_multipliers = {0.25, 0.5, 1, 2, 4};
+  int folds = 5;  // kCrossValidation
 };
 
 struct SmoothnessChoice {
-  double multiplier = 1;
-  std::vector<double> held_out_log_likelihood;  // per candidate
+  double multiplier = 1, error_multiplier = 1;
+  std::vector<double> score;  // per candidate (pairs: error multiplier fastest): log evidence or held-out log-likelihood
 };
 
 FitOptions ScaledSmoothness(const FitOptions& base, double multiplier);
+FitOptions ScaledSmoothness(const FitOptions& base, const SmoothnessChoice& choice);
 
-// Per plane; `k`, `n` per stimulus as for BuildCells.
+// Per plane; `k`, `n` per stimulus as for BuildCells. kFixed returns multiplier 1 everywhere.
 std::array<SmoothnessChoice, 4> ChooseSmoothness(const FitLayout& layout, const std::vector<double>& k,
                                                  const std::vector<double>& n, double lapse,
                                                  const SmoothnessSelection& selection);

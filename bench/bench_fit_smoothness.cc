@@ -11,10 +11,12 @@
 // (exp1 11,450 pairs, exp2 222, seed 15), answers as in the closed loop (lapse 0.05, 10 %
 // random clickers, 2 % too fast, HITs of 20, attention rules applied by analyze), one analysis,
 // then every plane refitted with each multiplier of both penalties (same cells, same lapse).
-// Usage: bench_fit_smoothness (no arguments; about 1-2 min of CPU).
+// Usage: bench_fit_smoothness [--seed S] [--cv] (about 1-2 min of CPU; --cv adds 5-fold cross-validation,
+// 5 fits per candidate).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -55,31 +57,49 @@ std::vector<StimulusInfo> PaperDesign() {
 }
 
 
-// MAE and max per plane of the fit with `options`, on the study's nodes.
-std::array<analysis::RecoveryMetrics, 4> Refit(const analysis::ResponseTable& table, const analysis::AnalysisResult& result,
-                                               const analysis::TruthSurface& truth, const analysis::FitOptions& options,
-                                               const std::vector<int>& answers) {
-  const analysis::FitLayout layout = analysis::MakeFitLayout(table, options);
-  std::vector<double> k(table.stimuli.size(), 0.0), n(table.stimuli.size(), 0.0);
-  for (const auto& s : result.shares) k[s.stimulus] = s.chose_gt, n[s.stimulus] = s.answers;
-  const auto cells = analysis::BuildCells(layout, k, n);
-  std::array<analysis::PlaneFit, 4> fits;
-  for (int p = 0; p < 4; ++p) fits[p] = analysis::FitPlane(cells[p], options, result.lapse);
-  const measure::Measure m = analysis::BuildMeasure(fits, {}, "bench", 0, "bench");
-  return analysis::CompareWithTruth(m, truth, table, 3, answers);
-}
-
 struct Variant {
   const char* label;
   analysis::FitOptions options;
+  analysis::SmoothnessCriterion criterion = analysis::SmoothnessCriterion::kFixed;  // else: multipliers of `options` chosen per plane
+  bool separate = false;  // the along-|e| multiplier chosen on its own
+  std::vector<double> grid = {0.25, 0.5, 1, 2, 4};  // candidates of each multiplier
 };
 
-std::vector<Variant> Variants() {
+struct Refitted {
+  std::array<analysis::RecoveryMetrics, 4> metrics;
+  std::array<double, 4> multiplier = {1, 1, 1, 1}, error_multiplier = {1, 1, 1, 1};
+};
+
+// MAE and max per plane of the fit with the variant's options, on the study's nodes.
+Refitted Refit(const analysis::ResponseTable& table, const analysis::AnalysisResult& result, const analysis::TruthSurface& truth,
+               const Variant& variant, const std::vector<int>& answers) {
+  const analysis::FitLayout layout = analysis::MakeFitLayout(table, variant.options);
+  std::vector<double> k(table.stimuli.size(), 0.0), n(table.stimuli.size(), 0.0);
+  for (const auto& s : result.shares) k[s.stimulus] = s.chose_gt, n[s.stimulus] = s.answers;
+  analysis::SmoothnessSelection selection;
+  selection.criterion = variant.criterion;
+  selection.multipliers = variant.grid;
+  selection.error_multipliers.clear();
+  if (variant.separate) selection.error_multipliers = variant.grid;
+  const auto choice = analysis::ChooseSmoothness(layout, k, n, result.lapse, selection);
+  const auto cells = analysis::BuildCells(layout, k, n);
+  Refitted out;
+  std::array<analysis::PlaneFit, 4> fits;
+  for (int p = 0; p < 4; ++p) {
+    out.multiplier[p] = choice[p].multiplier, out.error_multiplier[p] = choice[p].error_multiplier;
+    fits[p] = analysis::FitPlane(cells[p], analysis::ScaledSmoothness(variant.options, choice[p]), result.lapse);
+  }
+  const measure::Measure m = analysis::BuildMeasure(fits, {}, "bench", 0, "bench");
+  out.metrics = analysis::CompareWithTruth(m, truth, table, 3, answers);
+  return out;
+}
+
+std::vector<Variant> Variants(bool with_cv) {
   const analysis::FitOptions base;
   std::vector<Variant> v;
   v.push_back({"isotonic", analysis::ScaledSmoothness(base, 0)});
   for (auto [label, m] : {std::pair<const char*, double>{"x0.35", 0.35}, {"x1 (default)", 1}, {"x3", 3}})
-    v.push_back({label, analysis::ScaledSmoothness(base, m)});
+    v.push_back({label, analysis::ScaledSmoothness(base, m)});  // fixed weights
   analysis::FitOptions o = base;
   o.smoothness = 120, o.value_curvature = 0;
   v.push_back({"first diff. 120, no curv. (before 12-22)", o});
@@ -94,32 +114,44 @@ std::vector<Variant> Variants() {
   v.push_back({"along e x0", o});
   o = base, o.error_smoothness *= 4;
   v.push_back({"along e x4", o});
+  v.push_back({"evidence, one multiplier", base, analysis::SmoothnessCriterion::kEvidence, false, {0.125, 0.25, 0.5, 1, 2, 4, 8}});
+  v.push_back({"evidence, along e on its own (default)", base, analysis::SmoothnessCriterion::kEvidence, true});
+  v.push_back({"evidence, along e on its own, 1/8-8", base, analysis::SmoothnessCriterion::kEvidence, true,
+               {0.125, 0.25, 0.5, 1, 2, 4, 8}});
+  if (with_cv)
+    v.push_back({"5-fold CV, one multiplier", base, analysis::SmoothnessCriterion::kCrossValidation, false, {0.125, 0.25, 0.5, 1, 2, 4, 8}});
   return v;
 }
 
-void RunTruth(const std::string& name, const analysis::TruthSurface& truth, const std::vector<StimulusInfo>& design) {
+void RunTruth(const std::string& name, const analysis::TruthSurface& truth, const std::vector<StimulusInfo>& design,
+              uint64_t seed, bool with_cv) {
   const char* params[4] = {"pitch", "roll", "hfov", "xi"};
-  const std::vector<Variant> variants = Variants();
+  const std::vector<Variant> variants = Variants(with_cv);
   std::printf("\ntrue observer: %s\n| answers | param | nodes | binomial floor (pp)", name.c_str());
   for (const auto& v : variants) std::printf(" | %s", v.label);
   std::printf(" |\n|---|---|---|---");
   for (size_t i = 0; i < variants.size(); ++i) std::printf("|---");
   std::printf("|\n");
   for (int scale : {1, 4}) {
-    const analysis::SimulationOptions sim = analysis::PaperScaleSimulation(truth, scale, 21 + scale);
+    const analysis::SimulationOptions sim = analysis::PaperScaleSimulation(truth, scale, seed + scale);
     const analysis::ResponseTable table = analysis::SimulateAnswers(design, sim);
     analysis::AnalyzeOptions options;
     options.bootstrap.resamples = 0;
+    options.smoothness.criterion = analysis::SmoothnessCriterion::kFixed;  // every variant refits below
     options.groups = false;
     const analysis::AnalysisResult result = analysis::Analyze(table, options);
     std::vector<int> answers(table.stimuli.size(), 0);
     for (const auto& s : result.shares) answers[s.stimulus] = s.answers;
-    std::vector<std::array<analysis::RecoveryMetrics, 4>> m;
-    for (const auto& v : variants) m.push_back(Refit(table, result, truth, v.options, answers));
+    std::vector<Refitted> m;
+    for (const auto& v : variants) m.push_back(Refit(table, result, truth, v, answers));
     for (int p = 0; p < 4; ++p) {
-      std::printf("| %dx (%.0fk) | %s | %d | %.2f", scale, result.summary.trial_answers_used / 1000.0, params[p], m[0][p].nodes,
-                  m[0][p].mean_binomial_sd);
-      for (const auto& r : m) std::printf(" | %.2f / %.1f", r[p].mae, r[p].max_error);
+      std::printf("| %dx (%.0fk) | %s | %d | %.2f", scale, result.summary.trial_answers_used / 1000.0, params[p],
+                  m[0].metrics[p].nodes, m[0].metrics[p].mean_binomial_sd);
+      for (size_t i = 0; i < m.size(); ++i) {
+        std::printf(" | %.2f / %.1f", m[i].metrics[p].mae, m[i].metrics[p].max_error);
+        if (variants[i].criterion != analysis::SmoothnessCriterion::kFixed)
+          std::printf(variants[i].separate ? " (x%.3g, e x%.3g)" : " (x%.3g)", m[i].multiplier[p], m[i].error_multiplier[p]);
+      }
       std::printf(" |\n");
     }
   }
@@ -127,29 +159,37 @@ void RunTruth(const std::string& name, const analysis::TruthSurface& truth, cons
 
 }  // namespace
 
-int main(int argc, char**) {
-  if (argc > 1) {
-    std::fprintf(stderr, "usage: bench_fit_smoothness (no arguments)\n");
-    return 2;
+int main(int argc, char** argv) {
+  uint64_t seed = 21;
+  bool with_cv = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--cv") with_cv = true;
+    else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
+    else {
+      std::fprintf(stderr, "usage: bench_fit_smoothness [--seed S (answers of 1x: S + 1, 4x: S + 4; default 21)] [--cv]\n");
+      return 2;
+    }
   }
   const auto start = std::chrono::steady_clock::now();
   const std::clock_t cpu_start = std::clock();
   const std::time_t now = std::time(nullptr);
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-  std::printf("bench_fit_smoothness: %s, load average %.1f; MAE / max (pp) on the nodes with data; yardstick: the isotonic fit\n",
-              when, percal::bench::LoadAverage1());
+  std::printf("bench_fit_smoothness: %s, load average %.1f, answer seeds %llu + scale; MAE / max (pp) on the nodes with data; "
+              "yardstick: the isotonic fit\n", when, percal::bench::LoadAverage1(), static_cast<unsigned long long>(seed));
   const auto design = PaperDesign();
   const fs::path planes = fs::path(PERCAL_SHARED_DIR) / "reference" / "perceptual_planes";
   if (fs::exists(planes / "pitch_plane.json"))
-    RunTruth("the authors' planes", analysis::TruthFromMeasure(measure::ImportReferencePlanes(planes.string()), 0.05), design);
+    RunTruth("the authors' planes", analysis::TruthFromMeasure(measure::ImportReferencePlanes(planes.string()), 0.05), design, seed,
+             with_cv);
   else
     std::printf("(the authors' planes are not in %s: that observer is left out)\n", planes.string().c_str());
   analysis::TruthSurface weibull, piecewise;
   weibull.family = analysis::TruthFamily::kWeibull, weibull.lapse = 0.05;
   piecewise.family = analysis::TruthFamily::kPiecewise, piecewise.lapse = 0.05;
-  RunTruth("Weibull (the closed loop's)", weibull, design);
-  RunTruth("piecewise (held out: the interval calibration's)", piecewise, design);
+  RunTruth("Weibull (the closed loop's)", weibull, design, seed, with_cv);
+  RunTruth("piecewise (held out: the interval calibration's)", piecewise, design, seed, with_cv);
   std::error_code ignored;
   fs::remove_all(kScratch, ignored);
   std::printf("\nwall %.0f s, CPU %.0f s, load average %.1f at the end\n",

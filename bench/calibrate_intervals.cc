@@ -1,8 +1,8 @@
 // Calibrates the fitted measure's intervals (bootstrap.h: IntervalCalibration, per plane)
 // against replicate simulated studies at the paper's scale, on true observers the closed-loop
 // test does not use (held out from it): the old slope family, a Weibull family with its error
-// signs swapped, and a piecewise-linear family with sharp tolerance zones, ramps and
-// plateaus below 100 %. Per replicate: a design from `percal design` (exp1 11,450 pairs, exp2
+// signs swapped, a piecewise-linear family with sharp tolerance zones, ramps and plateaus
+// below 100 %, and the same made rough (a 2 pp jitter per grid node). Per replicate: a design from `percal design` (exp1 11,450 pairs, exp2
 // 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
 // too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
 // error). Over the nodes with data it then searches, per plane, (c, k, floor) for the
@@ -62,9 +62,10 @@ struct Node {
 };
 
 
-constexpr int kFamilies = 3;
+constexpr int kFamilies = 4;
 const char* const kFamilyNames[kFamilies] = {"slopes (min(1, 0.5 + |e|/2w))", "Weibull, signs swapped",
-                                             "piecewise (sharp tolerance, ramp, plateau)"};
+                                             "piecewise (sharp tolerance, ramp, plateau)",
+                                             "piecewise, rough (2 pp jitter per grid node)"};
 
 std::vector<TruthSurface> HeldOutFamilies() {
   std::vector<TruthSurface> families(kFamilies);
@@ -72,6 +73,11 @@ std::vector<TruthSurface> HeldOutFamilies() {
   families[1].family = TruthFamily::kWeibull;
   for (auto& sides : families[1].weibull) std::swap(sides[0], sides[1]);
   families[2].family = TruthFamily::kPiecewise;
+  // Rows that differ from node to node as an estimated grid's do: 2 pp, within the authors'
+  // grids' node-to-node roughness (at most 1.3-2.7 pp per plane, analysis/README.md "Intervals").
+  families[3].family = TruthFamily::kPiecewise;
+  families[3].roughness = 2.0;
+  families[3].roughness_seed = 7;
   for (auto& f : families) f.lapse = 0.05;
   return families;
 }

@@ -57,8 +57,11 @@ int RunAnalyze(int argc, char** argv) {
                                    "percentage points added to every interval's half-width in quadrature, every plane "
                                    "(default: calibrated per plane)")
                         ->check(CLI::NonNegativeNumber);
-  app.add_flag("--cv-smoothness", options.choose_smoothness,
-               "choose the smoothness per plane by 5-fold cross-validation over stimuli (off by default: README)");
+  std::string smoothness = "fixed";
+  app.add_option("--smoothness", smoothness,
+                 "penalty weights per plane: fixed (FitOptions), evidence (the candidate multiplier with the largest Laplace "
+                 "marginal likelihood) or cv (5-fold cross-validation over stimuli); analysis/README.md, Smoothness")
+      ->capture_default_str()->check(CLI::IsMember({"fixed", "evidence", "cv"}));
   app.add_flag("--simulated-note", report.simulated_note, "state at the top of the report that the data are simulated");
   app.add_flag("--no-figures", no_figures, "skip the matplotlib figures");
   return RunCli(app, argc, argv, [&] {
@@ -68,6 +71,9 @@ int RunAnalyze(int argc, char** argv) {
       if (*model_opt) c.model_error_scale = model_error_scale;
       if (*floor_opt) c.floor = model_error_floor;
     }
+    options.smoothness.criterion = smoothness == "evidence" ? analysis::SmoothnessCriterion::kEvidence
+                                   : smoothness == "cv"     ? analysis::SmoothnessCriterion::kCrossValidation
+                                                            : analysis::SmoothnessCriterion::kFixed;
     options.attention = attention == "always" ? analysis::AttentionMode::kAlways
                         : attention == "never" ? analysis::AttentionMode::kNever
                                                : analysis::AttentionMode::kAuto;

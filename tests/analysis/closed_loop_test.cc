@@ -86,10 +86,14 @@ void Print(const char* label, const StudyRun& run, const std::array<RecoveryMetr
               run.result.lapse, run.result.attention_source.c_str());
   for (int p = 0; p < 4; ++p)
     std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp  binomial floor %.2f pp"
-                "  (worst at value %.3g, error %.3g: %d stimuli, %d answers, binomial SD %.1f pp, truth %.1f, fit %.1f)\n",
+                "  smoothness x%.3g, along e x%.3g  (worst at value %.3g, error %.3g: %d stimuli, %d answers, binomial SD"
+                " %.1f pp, truth %.1f, fit %.1f; %d of the nodes hold 3-5 stimuli, largest node SD %.1f pp, chance that"
+                " node-local estimates are all within 5 pp %.2g)\n",
                 measure::ParameterName(measure::kAllParameters[p]), m[p].nodes, m[p].mae, m[p].max_error, m[p].coverage,
-                m[p].mean_width, m[p].mean_binomial_sd, m[p].worst_value, m[p].worst_error, m[p].worst_stimuli,
-                m[p].worst_answers, m[p].worst_binomial_sd, m[p].worst_truth, m[p].worst_estimate);
+                m[p].mean_width, m[p].mean_binomial_sd, run.result.smoothness[p].multiplier,
+                run.result.smoothness[p].error_multiplier, m[p].worst_value, m[p].worst_error, m[p].worst_stimuli,
+                m[p].worst_answers, m[p].worst_binomial_sd, m[p].worst_truth, m[p].worst_estimate, m[p].sparse_nodes,
+                m[p].max_binomial_sd, m[p].local_max_within);
 }
 
 std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
@@ -240,27 +244,35 @@ TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   EXPECT_GT(widened, 0);
 }
 
-TEST(ClosedLoop, CrossValidatedSmoothnessPicksTheBestHeldOutCandidate) {
+TEST(ClosedLoop, DataDrivenSmoothnessPicksTheBestScoredCandidate) {
   SimulationOptions sim;
   sim.stimuli = 3000;
   const ResponseTable t = SimulateStudy(sim);
   const FitLayout layout = MakeFitLayout(t, {});
   std::vector<double> k, n;
   CountPerStimulus(t, FilterAnswers(t, {}), k, n);
-  const auto choice = ChooseSmoothness(layout, k, n, 0.04, {});
-  for (const auto& c : choice) {
-    ASSERT_EQ(c.held_out_log_likelihood.size(), 5u);
-    for (double ll : c.held_out_log_likelihood) EXPECT_TRUE(std::isfinite(ll) && ll < 0);
-    const double best = *std::max_element(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end());
-    const auto at = std::find(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end(), best);
-    EXPECT_DOUBLE_EQ(c.multiplier, SmoothnessSelection{}.multipliers[at - c.held_out_log_likelihood.begin()]);
+  for (SmoothnessCriterion criterion : {SmoothnessCriterion::kEvidence, SmoothnessCriterion::kCrossValidation}) {
+    SmoothnessSelection selection;
+    selection.criterion = criterion;
+    const auto choice = ChooseSmoothness(layout, k, n, 0.04, selection);
+    for (const auto& c : choice) {
+      ASSERT_EQ(c.score.size(), selection.multipliers.size());
+      for (double score : c.score) EXPECT_TRUE(std::isfinite(score));
+      const auto best = std::max_element(c.score.begin(), c.score.end());
+      EXPECT_DOUBLE_EQ(c.multiplier, selection.multipliers[best - c.score.begin()]);
+      // Neither the roughest nor the smoothest candidate wins on a smooth truth with 30k answers.
+      if (criterion == SmoothnessCriterion::kEvidence) {
+        EXPECT_GT(c.multiplier, selection.multipliers.front());
+        EXPECT_LT(c.multiplier, selection.multipliers.back());
+      }
+    }
+    // Analyze fits each plane with its choice.
+    AnalyzeOptions options;
+    options.groups = false;
+    options.smoothness = selection;
+    const AnalysisResult r = Analyze(t, options);
+    for (int p = 0; p < 4; ++p) EXPECT_DOUBLE_EQ(r.fits[p].options.smoothness, FitOptions{}.smoothness * r.smoothness[p].multiplier);
   }
-  // Analyze with --cv-smoothness fits each plane with its choice.
-  AnalyzeOptions options;
-  options.groups = false;
-  options.choose_smoothness = true;
-  const AnalysisResult r = Analyze(t, options);
-  for (int p = 0; p < 4; ++p) EXPECT_DOUBLE_EQ(r.fits[p].options.smoothness, FitOptions{}.smoothness * r.smoothness[p].multiplier);
 }
 
 }  // namespace
