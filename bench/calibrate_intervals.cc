@@ -9,7 +9,7 @@
 // intervals whose worst coverage over the families falls least outside 0.92-0.965, the
 // narrowest among equals, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
-// [replicates] [resamples].
+// [replicates] [resamples] [band low] [band high] (default 0.92 0.965).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -134,7 +134,7 @@ double Coverage(const std::vector<Node>& nodes, const IntervalCalibration& cal, 
 // issue's 0.90-0.97 with a margin. The lower margin is wider: one study's coverage spreads by
 // +-0.05 around the pooled figure, and a rule calibrated to 0.905 on these families fell to
 // 0.83-0.89 on the closed loop's truths (analysis/README.md, "Intervals").
-constexpr double kLow = 0.92, kHigh = 0.965;
+double kLow = 0.92, kHigh = 0.965;  // argv[3], argv[4]
 double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal, int parameter) {
   double worst = 0;
   for (int f = 0; f < kFamilies; ++f) {
@@ -173,6 +173,7 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
 
 int main(int argc, char** argv) {
   const int replicates = argc > 1 ? std::atoi(argv[1]) : 3, resamples = argc > 2 ? std::atoi(argv[2]) : 100;
+  if (argc > 4) kLow = std::atof(argv[3]), kHigh = std::atof(argv[4]);
   const fs::path dir = fs::temp_directory_path() / ("percal_calibrate_intervals_" + std::to_string(getpid()));
   const auto design = PaperDesign(dir);
   const std::vector<TruthSurface> families = HeldOutFamilies();

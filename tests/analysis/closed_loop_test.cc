@@ -121,11 +121,15 @@ enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
 // those are asserted as the issue states them. The others are printed with the figure reached
 // and asserted at the level this fit reaches, so that a regression fails. The studies are
 // seeded, so the figures are the same on every run of the same code.
-constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, 0, kCoverage | kShrink},
-                            {kCoverage | kShrink, kCoverage, kMae | kCoverage, kCoverage}};
+constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, kCoverage, kShrink},
+                            {kCoverage | kShrink, kCoverage, kMae, kCoverage}};
 // Levels reached where a target is not met (worst over families and parameters, with a margin;
-// the coverage floor is the authors' hfov plane's 0.849).
-constexpr double kReachedMae = 2.6, kReachedMax = 14, kReachedCoverageLow = 0.84, kReachedWidth = 14, kReachedShrink = 0.8;
+// analysis/README.md "Closed-loop validation" lists each figure). Since 2026-12-22 03:00 (the
+// smoothness chosen by the evidence, intervals calibrated on four held-out families): the
+// authors' pitch max 14.9 pp (12.3 before), its mean width 14.6 pp (12.0), the Weibull xi 4x / 1x
+// 0.81 (0.61); the coverage floor rose from 0.84 to 0.88 (worst unmet: the authors' xi, 0.893).
+constexpr double kReachedMae = 2.6, kReachedMax = 15.5, kReachedCoverageLow = 0.88, kReachedWidth = 15,
+                 kReachedShrink = 0.85;
 
 void ExpectTargets(int family, int p, const RecoveryMetrics& one, const RecoveryMetrics& four) {
   const int met = kMet[family][p];
