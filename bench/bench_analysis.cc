@@ -193,6 +193,12 @@ int main(int argc, char** argv) {
     BootstrapMeasure(table, used, layout, result.fits, lapse, {resamples, 1, threads});
     return CpuSeconds() - a;
   };
+  // The data-driven smoothness alone (part of analyze above: once on the full data).
+  std::vector<double> k, n;
+  CountPerStimulus(table, used, k, n);
+  const double s0 = CpuSeconds();
+  const auto choice = ChooseSmoothness(fast, k, n, result.lapse, options.smoothness);
+  const double selection_cpu = CpuSeconds() - s0;
   const double fast_all = time_bootstrap(fast, 200, 0);
   const double fast_one = time_bootstrap(fast, 200, 1);
   const int baseline_resamples = 4;
@@ -204,6 +210,10 @@ int main(int argc, char** argv) {
   std::printf("\n%-52s %10s %10s\n", "stage (1,000,000 answers)", "wall s", "CPU s");
   std::printf("%-52s %10.3f %10.3f\n", "load export CSV", load.wall, load.cpu);
   std::printf("%-52s %10.3f %10.3f\n", "analyze (fit + 200 bootstrap + groups + checks)", Seconds(t1, t2), c2 - c1);
+  std::printf("%-52s %10s %10.3f   (%zu candidates x 4 planes; chosen x%.3g/%.3g x%.3g/%.3g x%.3g/%.3g x%.3g/%.3g)\n",
+              "  of which: smoothness by evidence", "", selection_cpu, choice[0].score.size(), choice[0].multiplier,
+              choice[0].error_multiplier, choice[1].multiplier, choice[1].error_multiplier, choice[2].multiplier,
+              choice[2].error_multiplier, choice[3].multiplier, choice[3].error_multiplier);
   std::printf("%-52s %10.3f %10.3f   %s (CPU time, target < 5 s)\n", "total", load.wall + Seconds(t1, t2), load.cpu + c2 - c1,
               load.cpu + c2 - c1 < 5 ? "PASS" : "FAIL");
   std::printf("\n%-52s %10s %10s\n", "bootstrap, 200 resamples", "CPU s", "speed-up");
