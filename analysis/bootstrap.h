@@ -37,7 +37,7 @@ struct IntervalCalibration {
 // simulated studies of three observer families the closed-loop test does not use
 // (analysis/README.md, "Intervals").
 inline constexpr std::array<IntervalCalibration, 4> kCalibratedIntervals = {{
-    {1.55, 0.0, 3.0}, {0.70, 0.5, 4.0}, {0.85, 4.0, 0.0}, {0.45, 0.5, 5.0}}};
+    {0.60, 0.5, 4.0}, {0.30, 1.0, 4.0}, {1.05, 1.0, 2.0}, {0.45, 0.5, 5.0}}};
 
 struct BootstrapOptions {
   int resamples = 200;

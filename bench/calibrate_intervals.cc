@@ -6,8 +6,8 @@
 // 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
 // too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
 // error). Over the nodes with data it then searches, per plane, (c, k, floor) for the
-// intervals whose worst coverage over the families falls least outside 0.92-0.965, the
-// narrowest among equals, and prints coverage per family and parameter, and its spread over
+// intervals whose worst coverage over the families falls least outside a band (0.92-0.965 by
+// default), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
 // [replicates] [resamples] [band low] [band high] (default 0.92 0.965).
 #include <algorithm>
@@ -144,10 +144,17 @@ double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal,
   return worst;
 }
 
-// Per plane: the (c, k, floor) with the least worst miss, the narrowest among equals.
+// The optimum is flat: rules whose worst miss is within this much of the least are equals.
+constexpr double kMissTolerance = 0.005;
+
+// Per plane: per (k, floor) the c with the least worst miss; then, among the rows whose worst
+// miss is within kMissTolerance of the least, the narrowest.
 IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
-  IntervalCalibration best{1, 0, 0};
-  double best_miss = INFINITY, best_width = INFINITY;
+  struct Row {
+    IntervalCalibration cal;
+    double miss, width;
+  };
+  std::vector<Row> rows;
   std::printf("\n%s\n%-6s %-6s %8s %12s %12s %16s\n", percal::measure::ParameterName(percal::measure::kAllParameters[parameter]), "k",
               "floor", "c", "coverage", "width (pp)", "worst miss");
   for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
@@ -163,10 +170,16 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
       }
       std::printf("%-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
                   row_width, row_miss);
-      if (row_miss < best_miss - 1e-12 || (std::abs(row_miss - best_miss) <= 1e-12 && row_width < best_width))
-        best_miss = row_miss, best_width = row_width, best = row;
+      rows.push_back({row, row_miss, row_width});
     }
-  return best;
+  double least = INFINITY;
+  for (const Row& r : rows) least = std::min(least, r.miss);
+  const Row* best = nullptr;
+  for (const Row& r : rows)
+    if (r.miss <= least + kMissTolerance + 1e-12 && (!best || r.width < best->width)) best = &r;
+  std::printf("chosen: k %.1f, floor %.1f, c %.2f (worst miss %.3f, least %.3f, width %.2f pp)\n", best->cal.model_error_scale,
+              best->cal.floor, best->cal.scale, best->miss, least, best->width);
+  return best->cal;
 }
 
 }  // namespace
@@ -196,8 +209,9 @@ int main(int argc, char** argv) {
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&started));
   std::printf("calibrate_intervals: %d replicates x %d held-out families, %d resamples, %zu node estimates; started %s, "
-              "load average %.1f at the start, %.1f at the end\n",
-              replicates, kFamilies, resamples, nodes.size(), when, load, percal::bench::LoadAverage1());
+              "load average %.1f at the start, %.1f at the end; band %.3f-%.3f, miss tolerance %.3f\n",
+              replicates, kFamilies, resamples, nodes.size(), when, load, percal::bench::LoadAverage1(), kLow, kHigh,
+              kMissTolerance);
   std::array<IntervalCalibration, 4> calibration;
   for (int p = 0; p < 4; ++p) calibration[p] = Calibrate(nodes, p);
   std::printf("\ncalibration per plane (c, k, floor pp):");

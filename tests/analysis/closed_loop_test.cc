@@ -256,18 +256,23 @@ TEST(ClosedLoop, DataDrivenSmoothnessPicksTheBestScoredCandidate) {
   std::vector<double> k, n;
   CountPerStimulus(t, FilterAnswers(t, {}), k, n);
   for (SmoothnessCriterion criterion : {SmoothnessCriterion::kEvidence, SmoothnessCriterion::kCrossValidation}) {
-    SmoothnessSelection selection;
+    SmoothnessSelection selection;  // the default: evidence over 5 x 5 pairs
     selection.criterion = criterion;
+    if (criterion == SmoothnessCriterion::kCrossValidation) selection.error_multipliers.clear();  // one multiplier
+    const size_t E = std::max<size_t>(1, selection.error_multipliers.size());
     const auto choice = ChooseSmoothness(layout, k, n, 0.04, selection);
     for (const auto& c : choice) {
-      ASSERT_EQ(c.score.size(), selection.multipliers.size());
+      ASSERT_EQ(c.score.size(), selection.multipliers.size() * E);
       for (double score : c.score) EXPECT_TRUE(std::isfinite(score));
-      const auto best = std::max_element(c.score.begin(), c.score.end());
-      EXPECT_DOUBLE_EQ(c.multiplier, selection.multipliers[best - c.score.begin()]);
-      // Neither the roughest nor the smoothest candidate wins on a smooth truth with 30k answers.
-      if (criterion == SmoothnessCriterion::kEvidence) {
+      const size_t best = std::max_element(c.score.begin(), c.score.end()) - c.score.begin();
+      EXPECT_DOUBLE_EQ(c.multiplier, selection.multipliers[best / E]);
+      EXPECT_DOUBLE_EQ(c.error_multiplier, E > 1 ? selection.error_multipliers[best % E] : c.multiplier);
+      std::printf("criterion %d: x%.3g, along e x%.3g\n", static_cast<int>(criterion), c.multiplier, c.error_multiplier);
+      if (criterion == SmoothnessCriterion::kEvidence) {  // a smooth truth, 30k answers: no extreme wins
         EXPECT_GT(c.multiplier, selection.multipliers.front());
         EXPECT_LT(c.multiplier, selection.multipliers.back());
+        EXPECT_GT(c.error_multiplier, selection.error_multipliers.front());
+        EXPECT_LT(c.error_multiplier, selection.error_multipliers.back());
       }
     }
     // Analyze fits each plane with its choice.
@@ -275,7 +280,10 @@ TEST(ClosedLoop, DataDrivenSmoothnessPicksTheBestScoredCandidate) {
     options.groups = false;
     options.smoothness = selection;
     const AnalysisResult r = Analyze(t, options);
-    for (int p = 0; p < 4; ++p) EXPECT_DOUBLE_EQ(r.fits[p].options.smoothness, FitOptions{}.smoothness * r.smoothness[p].multiplier);
+    for (int p = 0; p < 4; ++p) {
+      EXPECT_DOUBLE_EQ(r.fits[p].options.smoothness, FitOptions{}.smoothness * r.smoothness[p].multiplier);
+      EXPECT_DOUBLE_EQ(r.fits[p].options.error_smoothness, FitOptions{}.error_smoothness * r.smoothness[p].error_multiplier);
+    }
   }
 }
 
