@@ -124,11 +124,12 @@ enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
 constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, kCoverage, kShrink},
                             {kCoverage | kShrink, kCoverage, kMae, kCoverage}};
 // Levels reached where a target is not met (worst over families and parameters, with a margin;
-// analysis/README.md "Closed-loop validation" lists each figure). Since 2026-12-22 03:00 (the
+// analysis/README.md "Closed-loop validation" lists each figure). Since 2026-12-22 03:05 (the
 // smoothness chosen by the evidence, intervals calibrated on four held-out families): the
-// authors' pitch max 14.9 pp (12.3 before), its mean width 14.6 pp (12.0), the Weibull xi 4x / 1x
-// 0.81 (0.61); the coverage floor rose from 0.84 to 0.88 (worst unmet: the authors' xi, 0.893).
-constexpr double kReachedMae = 2.6, kReachedMax = 15.5, kReachedCoverageLow = 0.88, kReachedWidth = 15,
+// authors' pitch max 14.9 pp (12.3 before) and the Weibull xi 4x / 1x 0.81 (0.61) are worse;
+// the coverage floor rose from 0.84 to 0.88 (worst unmet: the authors' xi, 0.893) and the width
+// bound fell from 14 to 12 pp (widest: 10.5 pp).
+constexpr double kReachedMae = 2.6, kReachedMax = 15.5, kReachedCoverageLow = 0.88, kReachedWidth = 12,
                  kReachedShrink = 0.85;
 
 void ExpectTargets(int family, int p, const RecoveryMetrics& one, const RecoveryMetrics& four) {
