@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "analysis/parameter_axes.h"
+#include "analysis/smoothness_selection.h"
 
 namespace percal::analysis {
 namespace {
@@ -50,6 +51,40 @@ TEST(PiecewiseFit, RecoversToleranceRampAndPlateauFromExpectedCounts) {
     }
   EXPECT_DOUBLE_EQ(fit.Percent(0, 0), 50.0);
   EXPECT_NEAR(fit.ObservedShare(3, 18), 0.02 + 0.96 * 0.85, 5e-3);
+}
+
+// The across-value multiplier (of {1/4, ..., 4}) with the largest evidence for `cells`.
+double EvidenceChoice(const PlaneCells& cells) {
+  double best = 0, best_evidence = -INFINITY;
+  for (double m : {0.25, 0.5, 1.0, 2.0, 4.0}) {
+    FitOptions o = ScaledSmoothness(FitOptions{}, m);
+    o.error_smoothness = FitOptions{}.error_smoothness;
+    o.evidence = true;
+    const double e = FitPlane(cells, o, 0.04).log_evidence;
+    EXPECT_TRUE(std::isfinite(e));
+    if (e > best_evidence) best_evidence = e, best = m;
+  }
+  return best;
+}
+
+TEST(PiecewiseFit, TheEvidenceSmoothsRowsThatAgreeMoreThanRowsThatDiffer) {
+  // The same curve at every value: smoothing across values costs nothing, the evidence wants
+  // the most of it. Plateaus that zigzag from value to value (95 % / 70 %): it wants less.
+  const PlaneCells same = ExpectedCells(Parameter::kRoll, {2.5, 8.0, 0.85}, 0.04, 50);
+  PlaneCells zigzag = same;
+  const ParameterAxes& ax = AxesOf(Parameter::kRoll);
+  for (int side = 0; side < 2; ++side) {
+    SideCells& c = zigzag.sides[side];
+    for (size_t f = 0; f < c.n.size(); ++f) {
+      const int v = static_cast<int>(std::lround((c.value_sum[f] / c.n[f] - ax.value_min) / (ax.value_max - ax.value_min) * 20));
+      const Ramp truth{2.5, 8.0, v % 2 ? 0.70 : 0.95};
+      c.k[f] = c.n[f] * (0.02 + 0.96 * truth.At(c.abs_error_sum[f] / c.n[f]));
+    }
+  }
+  const double smooth = EvidenceChoice(same), rough = EvidenceChoice(zigzag);
+  std::printf("evidence's across-value multiplier: rows that agree x%.3g, zigzag rows x%.3g\n", smooth, rough);
+  EXPECT_EQ(smooth, 4.0);
+  EXPECT_LT(rough, smooth);
 }
 
 TEST(PiecewiseFit, CurvatureAcrossValuesKeepsALinearTrendAtTheSparseEdge) {
