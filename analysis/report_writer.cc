@@ -81,6 +81,9 @@ nlohmann::json FitJson(const AnalysisResult& r, const ResponseTable& t) {
                       {"lapse_95", r.bootstrap.resamples > 0 ? nlohmann::json{r.bootstrap.planes[pi].lapse_lower,
                                                                               r.bootstrap.planes[pi].lapse_upper}
                                                              : nlohmann::json()},
+                      {"smoothness", {{"across_values_multiplier", r.smoothness[pi].multiplier},
+                                      {"along_error_multiplier", r.smoothness[pi].error_multiplier},
+                                      {"candidate_scores", r.smoothness[pi].score}}},
                       {"bins", jb}});
   }
   return planes;

@@ -57,10 +57,11 @@ int RunAnalyze(int argc, char** argv) {
                                    "percentage points added to every interval's half-width in quadrature, every plane "
                                    "(default: calibrated per plane)")
                         ->check(CLI::NonNegativeNumber);
-  std::string smoothness = "fixed";
+  std::string smoothness = "evidence";
   app.add_option("--smoothness", smoothness,
-                 "penalty weights per plane: fixed (FitOptions), evidence (the candidate multiplier with the largest Laplace "
-                 "marginal likelihood) or cv (5-fold cross-validation over stimuli); analysis/README.md, Smoothness")
+                 "penalty weights per plane: evidence (the 5 x 5 candidate multipliers across values and along the error with the "
+                 "largest Laplace marginal likelihood), fixed (FitOptions) or cv (one multiplier by 5-fold cross-validation over "
+                 "stimuli); analysis/README.md, Smoothness")
       ->capture_default_str()->check(CLI::IsMember({"fixed", "evidence", "cv"}));
   app.add_flag("--simulated-note", report.simulated_note, "state at the top of the report that the data are simulated");
   app.add_flag("--no-figures", no_figures, "skip the matplotlib figures");
@@ -74,6 +75,7 @@ int RunAnalyze(int argc, char** argv) {
     options.smoothness.criterion = smoothness == "evidence" ? analysis::SmoothnessCriterion::kEvidence
                                    : smoothness == "cv"     ? analysis::SmoothnessCriterion::kCrossValidation
                                                             : analysis::SmoothnessCriterion::kFixed;
+    if (smoothness == "cv") options.smoothness.error_multipliers.clear();  // one multiplier of all three penalties
     options.attention = attention == "always" ? analysis::AttentionMode::kAlways
                         : attention == "never" ? analysis::AttentionMode::kNever
                                                : analysis::AttentionMode::kAuto;
