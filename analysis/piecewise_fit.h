@@ -9,8 +9,9 @@
 // interpolated linearly, so every stimulus is modelled at its own (value, error).
 // Smoothness is shared across value nodes: a penalty on squared first and second differences
 // of neighbouring nodes' knots (FitOptions::smoothness, value_curvature) and on second
-// differences along |e| (error_smoothness); all fixed in log-likelihood units, so their pull
-// fades as data grow.
+// differences along |e| (error_smoothness); all in log-likelihood units, so their pull fades
+// as data grow; `percal analyze` chooses their multipliers per plane from the data
+// (smoothness_selection.h).
 //
 // Observers lapse (answer at random) with probability `lapse`: the share choosing the
 // ground truth is  p = lapse / 2 + (1 - lapse) m. The lapse is an input of the fit, measured
@@ -37,10 +38,11 @@ struct FitOptions {
   int error_knots = 7;       // per side: the grid's error nodes
   int fine_value_bins = 2;   // pooled cells per value interval
   int fine_error_bins = 4;   // pooled cells per error interval; 0: one cell per stimulus (exact, slow)
-  // Penalty weights (share units, fixed in log-likelihood units). Across value nodes mostly on
-  // curvature (second differences), little on first differences: a first-difference penalty
-  // pulls the edge rows towards the interior where the truth keeps a trend (bias at the value
-  // range's ends); curvature does not penalise a linear trend (README "Smoothness").
+  // Penalty weights (share units, in log-likelihood units; the base that smoothness_selection.h
+  // scales). Across value nodes mostly on curvature (second differences), little on first
+  // differences: a first-difference penalty pulls the edge rows towards the interior where the
+  // truth keeps a trend (bias at the value range's ends); curvature does not penalise a linear
+  // trend (README "Smoothness").
   double smoothness = 30;        // squared first differences across value nodes
   double value_curvature = 100;  // squared second differences across value nodes
   double error_smoothness = 60;  // squared second differences along |e|
