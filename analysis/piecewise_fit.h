@@ -9,8 +9,9 @@
 // interpolated linearly, so every stimulus is modelled at its own (value, error).
 // Smoothness is shared across value nodes: a penalty on squared first and second differences
 // of neighbouring nodes' knots (FitOptions::smoothness, value_curvature) and on second
-// differences along |e| (error_smoothness); all fixed in log-likelihood units, so their pull
-// fades as data grow.
+// differences along |e| (error_smoothness); all in log-likelihood units, so their pull fades
+// as data grow; `percal analyze` chooses their multipliers per plane from the data
+// (smoothness_selection.h).
 //
 // Observers lapse (answer at random) with probability `lapse`: the share choosing the
 // ground truth is  p = lapse / 2 + (1 - lapse) m. The lapse is an input of the fit, measured
@@ -37,16 +38,18 @@ struct FitOptions {
   int error_knots = 7;       // per side: the grid's error nodes
   int fine_value_bins = 2;   // pooled cells per value interval
   int fine_error_bins = 4;   // pooled cells per error interval; 0: one cell per stimulus (exact, slow)
-  // Penalty weights (share units, fixed in log-likelihood units). Across value nodes mostly on
-  // curvature (second differences), little on first differences: a first-difference penalty
-  // pulls the edge rows towards the interior where the truth keeps a trend (bias at the value
-  // range's ends); curvature does not penalise a linear trend (README "Smoothness").
+  // Penalty weights (share units, in log-likelihood units; the base that smoothness_selection.h
+  // scales). Across value nodes mostly on curvature (second differences), little on first
+  // differences: a first-difference penalty pulls the edge rows towards the interior where the
+  // truth keeps a trend (bias at the value range's ends); curvature does not penalise a linear
+  // trend (README "Smoothness").
   double smoothness = 30;        // squared first differences across value nodes
   double value_curvature = 100;  // squared second differences across value nodes
   double error_smoothness = 60;  // squared second differences along |e|
   int sweeps = 14;           // coordinate-ascent sweeps from the default start
   int warm_sweeps = 2;       // sweeps when started from a previous fit (bootstrap)
   double min_side_answers = 10;  // fewer answers on a whole side of a plane: side undefined
+  bool evidence = false;     // compute PlaneFit::log_evidence (smoothness_selection.h)
 };
 
 // Pooled binomial counts of one plane and error sign.
@@ -71,6 +74,9 @@ struct PlaneFit {
   std::vector<std::array<double, 2>> answers;                  // per value node (nearest) and side
   std::array<bool, 2> defined = {false, false};                // the side had enough answers
   double log_likelihood = 0;
+  // With FitOptions::evidence: the Laplace approximation to the log marginal likelihood of the
+  // penalty weights (the penalty read as a Gaussian prior on the knots; both sides summed).
+  double log_evidence = 0;
 
   // The lapse-free share at |e| on one side, interpolated (NaN when the side is undefined).
   double Share(double value, double abs_error, int side) const;

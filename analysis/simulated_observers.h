@@ -12,6 +12,10 @@
 //              family, bench/calibrate_intervals);
 //   kMeasure   a measure file (e.g. the authors' planes), evaluated as measure/ does, with
 //              value and error clamped into the grid's range (the edge rows continue).
+// Any family but kMeasure can be made rough (`roughness` > 0): a seeded N(0, roughness) pp
+// jitter drawn per node of the 15 x 15 measure grid, bilinear between nodes, added to m and
+// clamped to [50, 100] %: truths whose rows differ from node to node as an estimated grid's do
+// (the interval calibration's rough held-out family).
 // Sentinels are answered right with probability 1 - lapse / 2 (they are obvious), random
 // clickers answer everything at random. Several perturbed parameters combine by probability
 // summation over the per-parameter detection rates d = 2 m - 1.
@@ -59,6 +63,8 @@ struct TruthSurface {
   std::shared_ptr<const measure::Measure> measure;            // kMeasure
   std::shared_ptr<const measure::MeasureEvaluator> evaluator;  // kMeasure, built from `measure`
   double lapse = 0.04;
+  double roughness = 0;        // pp, the SD of the per-node jitter (0: none)
+  uint64_t roughness_seed = 1;
 
   // The lapse-free measure in percent.
   double Percent(Parameter p, double value, double error) const;
@@ -87,6 +93,13 @@ struct SimulationOptions {
   TruthSurface truth;
 };
 
+// The closed loop's answers at the paper's counts, `scale` times the answers (analysis/README.md
+// "Closed-loop validation"): HITs of 20 pairs, 10 % random clickers, 2 % too-fast answers, no
+// server verdicts (analyze applies the attention rules), per image 15 x scale raw exp1 and
+// 28 x scale raw exp2 answers, so that about 124.7k exp1 and 24 x 200 exp2 answers survive
+// filtering at scale 1. For SimulateAnswers on a design drawn by `percal design`.
+SimulationOptions PaperScaleSimulation(const TruthSurface& truth, int scale, uint64_t seed);
+
 // The stimulus design only (trials and sentinels with their metadata).
 std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& options);
 
@@ -94,10 +107,5 @@ std::vector<StimulusInfo> SimulateStimuli(const SimulationOptions& options);
 ResponseTable SimulateStudy(const SimulationOptions& options);
 // The same for a given design (options.stimuli is ignored).
 ResponseTable SimulateAnswers(std::vector<StimulusInfo> stimuli, const SimulationOptions& options);
-
-// Writes `stimuli` as a stimulus set a study server can serve: manifest.jsonl (gt_camera,
-// deltas, perturbed, scene, object, ...) and images/. The images are small distinct files
-// (the server serves them as opaque bytes; simulated observers tell them apart by content).
-void WriteSimulatedStimulusSet(const std::vector<StimulusInfo>& stimuli, const std::string& dir);
 
 }  // namespace percal::analysis

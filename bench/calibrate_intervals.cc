@@ -1,15 +1,15 @@
 // Calibrates the fitted measure's intervals (bootstrap.h: IntervalCalibration, per plane)
 // against replicate simulated studies at the paper's scale, on true observers the closed-loop
 // test does not use (held out from it): the old slope family, a Weibull family with its error
-// signs swapped, and a piecewise-linear family with sharp tolerance zones, ramps and
-// plateaus below 100 %. Per replicate: a design from `percal design` (exp1 11,450 pairs, exp2
+// signs swapped, a piecewise-linear family with sharp tolerance zones, ramps and plateaus
+// below 100 %, and the same made rough (a 2 pp jitter per grid node). Per replicate: a design from `percal design` (exp1 11,450 pairs, exp2
 // 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
 // too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
 // error). Over the nodes with data it then searches, per plane, (c, k, floor) for the
-// intervals whose worst coverage over the families falls least outside 0.92-0.965, the
-// narrowest among equals, and prints coverage per family and parameter, and its spread over
+// intervals whose worst coverage over the families falls least outside a band (0.92-0.965 by
+// default), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
-// [replicates] [resamples].
+// [replicates] [resamples] [band low] [band high] (default 0.92 0.965).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <unistd.h>
 #include <vector>
 
 #include "bench/bench_environment.h"
@@ -61,9 +62,10 @@ struct Node {
 };
 
 
-constexpr int kFamilies = 3;
+constexpr int kFamilies = 4;
 const char* const kFamilyNames[kFamilies] = {"slopes (min(1, 0.5 + |e|/2w))", "Weibull, signs swapped",
-                                             "piecewise (sharp tolerance, ramp, plateau)"};
+                                             "piecewise (sharp tolerance, ramp, plateau)",
+                                             "piecewise, rough (2 pp jitter per grid node)"};
 
 std::vector<TruthSurface> HeldOutFamilies() {
   std::vector<TruthSurface> families(kFamilies);
@@ -71,6 +73,11 @@ std::vector<TruthSurface> HeldOutFamilies() {
   families[1].family = TruthFamily::kWeibull;
   for (auto& sides : families[1].weibull) std::swap(sides[0], sides[1]);
   families[2].family = TruthFamily::kPiecewise;
+  // Rows that differ from node to node as an estimated grid's do: 2 pp, within the authors'
+  // grids' node-to-node roughness (at most 1.3-2.7 pp per plane, analysis/README.md "Intervals").
+  families[3].family = TruthFamily::kPiecewise;
+  families[3].roughness = 2.0;
+  families[3].roughness_seed = 7;
   for (auto& f : families) f.lapse = 0.05;
   return families;
 }
@@ -127,7 +134,7 @@ double Coverage(const std::vector<Node>& nodes, const IntervalCalibration& cal, 
 // issue's 0.90-0.97 with a margin. The lower margin is wider: one study's coverage spreads by
 // +-0.05 around the pooled figure, and a rule calibrated to 0.905 on these families fell to
 // 0.83-0.89 on the closed loop's truths (analysis/README.md, "Intervals").
-constexpr double kLow = 0.92, kHigh = 0.965;
+double kLow = 0.92, kHigh = 0.965;  // argv[3], argv[4]
 double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal, int parameter) {
   double worst = 0;
   for (int f = 0; f < kFamilies; ++f) {
@@ -137,10 +144,17 @@ double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal,
   return worst;
 }
 
-// Per plane: the (c, k, floor) with the least worst miss, the narrowest among equals.
+// The optimum is flat: rules whose worst miss is within this much of the least are equals.
+constexpr double kMissTolerance = 0.005;
+
+// Per plane: per (k, floor) the c with the least worst miss; then, among the rows whose worst
+// miss is within kMissTolerance of the least, the narrowest.
 IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
-  IntervalCalibration best{1, 0, 0};
-  double best_miss = INFINITY, best_width = INFINITY;
+  struct Row {
+    IntervalCalibration cal;
+    double miss, width;
+  };
+  std::vector<Row> rows;
   std::printf("\n%s\n%-6s %-6s %8s %12s %12s %16s\n", percal::measure::ParameterName(percal::measure::kAllParameters[parameter]), "k",
               "floor", "c", "coverage", "width (pp)", "worst miss");
   for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
@@ -156,17 +170,24 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
       }
       std::printf("%-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
                   row_width, row_miss);
-      if (row_miss < best_miss - 1e-12 || (std::abs(row_miss - best_miss) <= 1e-12 && row_width < best_width))
-        best_miss = row_miss, best_width = row_width, best = row;
+      rows.push_back({row, row_miss, row_width});
     }
-  return best;
+  double least = INFINITY;
+  for (const Row& r : rows) least = std::min(least, r.miss);
+  const Row* best = nullptr;
+  for (const Row& r : rows)
+    if (r.miss <= least + kMissTolerance + 1e-12 && (!best || r.width < best->width)) best = &r;
+  std::printf("chosen: k %.1f, floor %.1f, c %.2f (worst miss %.3f, least %.3f, width %.2f pp)\n", best->cal.model_error_scale,
+              best->cal.floor, best->cal.scale, best->miss, least, best->width);
+  return best->cal;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   const int replicates = argc > 1 ? std::atoi(argv[1]) : 3, resamples = argc > 2 ? std::atoi(argv[2]) : 100;
-  const fs::path dir = fs::temp_directory_path() / "percal_calibrate_intervals";
+  if (argc > 4) kLow = std::atof(argv[3]), kHigh = std::atof(argv[4]);
+  const fs::path dir = fs::temp_directory_path() / ("percal_calibrate_intervals_" + std::to_string(getpid()));
   const auto design = PaperDesign(dir);
   const std::vector<TruthSurface> families = HeldOutFamilies();
   std::vector<Node> nodes;
@@ -174,14 +195,7 @@ int main(int argc, char** argv) {
   const std::time_t started = std::time(nullptr);
   for (int f = 0; f < kFamilies; ++f)
     for (int r = 0; r < replicates; ++r) {
-      SimulationOptions sim;
-      sim.truth = families[f];
-      sim.seed = 1000 + 17 * f + r;
-      sim.server_flags = false;
-      sim.rejected_participant_share = 0.10;
-      sim.flagged_answer_share = 0.02;
-      sim.answers_per_hit = 20;
-      sim.answers_per_experiment = {{"exp1", 15}, {"exp2", 28}};
+      const SimulationOptions sim = PaperScaleSimulation(families[f], 1, 1000 + 17 * f + r);
       const ResponseTable table = SimulateAnswers(design, sim);
       AnalyzeOptions options;
       options.groups = false;
@@ -195,8 +209,9 @@ int main(int argc, char** argv) {
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&started));
   std::printf("calibrate_intervals: %d replicates x %d held-out families, %d resamples, %zu node estimates; started %s, "
-              "load average %.1f at the start, %.1f at the end\n",
-              replicates, kFamilies, resamples, nodes.size(), when, load, percal::bench::LoadAverage1());
+              "load average %.1f at the start, %.1f at the end; band %.3f-%.3f, miss tolerance %.3f\n",
+              replicates, kFamilies, resamples, nodes.size(), when, load, percal::bench::LoadAverage1(), kLow, kHigh,
+              kMissTolerance);
   std::array<IntervalCalibration, 4> calibration;
   for (int p = 0; p < 4; ++p) calibration[p] = Calibrate(nodes, p);
   std::printf("\ncalibration per plane (c, k, floor pp):");

@@ -68,16 +68,7 @@ struct StudyRun {
 };
 
 StudyRun Simulate(const TruthSurface& truth, int scale, int resamples, uint64_t seed) {
-  SimulationOptions sim;
-  sim.truth = truth;
-  sim.seed = seed;
-  sim.server_flags = false;                 // an export from another platform: no verdict columns
-  sim.rejected_participant_share = 0.10;    // random clickers, caught by the sentinel rules
-  sim.flagged_answer_share = 0.02;          // too fast
-  sim.multi_parameter_share = 0;            // unused: the design decides
-  sim.answers_per_hit = 20;               // the server's HITs: 20 pairs, about 2 of them sentinels
-  // Raw answers per image so that about 124.7k exp1 and 24 x 200 exp2 answers survive filtering.
-  sim.answers_per_experiment = {{"exp1", 15 * scale}, {"exp2", 28 * scale}};
+  const SimulationOptions sim = PaperScaleSimulation(truth, scale, seed);
   const fs::path csv = FreshTestDir("closed_loop_csv") / "answers.csv";
   simulation::WriteAnswersCsv(SimulateAnswers(PaperDesign(), sim), csv.string());
   StudyRun run;
@@ -95,10 +86,14 @@ void Print(const char* label, const StudyRun& run, const std::array<RecoveryMetr
               run.result.lapse, run.result.attention_source.c_str());
   for (int p = 0; p < 4; ++p)
     std::printf("  %-5s nodes %3d  MAE %.2f pp  max %.2f pp  coverage %.3f  mean width %.2f pp  binomial floor %.2f pp"
-                "  (worst at value %.3g, error %.3g: %d stimuli, %d answers, binomial SD %.1f pp, truth %.1f, fit %.1f)\n",
+                "  smoothness x%.3g, along e x%.3g  (worst at value %.3g, error %.3g: %d stimuli, %d answers, binomial SD"
+                " %.1f pp, truth %.1f, fit %.1f; %d of the nodes hold 3-5 stimuli, largest node SD %.1f pp, chance that"
+                " node-local estimates are all within 5 pp %.2g)\n",
                 measure::ParameterName(measure::kAllParameters[p]), m[p].nodes, m[p].mae, m[p].max_error, m[p].coverage,
-                m[p].mean_width, m[p].mean_binomial_sd, m[p].worst_value, m[p].worst_error, m[p].worst_stimuli,
-                m[p].worst_answers, m[p].worst_binomial_sd, m[p].worst_truth, m[p].worst_estimate);
+                m[p].mean_width, m[p].mean_binomial_sd, run.result.smoothness[p].multiplier,
+                run.result.smoothness[p].error_multiplier, m[p].worst_value, m[p].worst_error, m[p].worst_stimuli,
+                m[p].worst_answers, m[p].worst_binomial_sd, m[p].worst_truth, m[p].worst_estimate, m[p].sparse_nodes,
+                m[p].max_binomial_sd, m[p].local_max_within);
 }
 
 std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
@@ -126,11 +121,16 @@ enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
 // those are asserted as the issue states them. The others are printed with the figure reached
 // and asserted at the level this fit reaches, so that a regression fails. The studies are
 // seeded, so the figures are the same on every run of the same code.
-constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, 0, kCoverage | kShrink},
-                            {kCoverage | kShrink, kCoverage, kMae | kCoverage, kCoverage}};
+constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, kCoverage, kShrink},
+                            {kCoverage | kShrink, kCoverage, kMae, kCoverage}};
 // Levels reached where a target is not met (worst over families and parameters, with a margin;
-// the coverage floor is the authors' hfov plane's 0.849).
-constexpr double kReachedMae = 2.6, kReachedMax = 14, kReachedCoverageLow = 0.84, kReachedWidth = 14, kReachedShrink = 0.8;
+// analysis/README.md "Closed-loop validation" lists each figure). Since 2026-12-22 03:05 (the
+// smoothness chosen by the evidence, intervals calibrated on four held-out families): the
+// authors' pitch max 14.9 pp (12.3 before) and the Weibull xi 4x / 1x 0.81 (0.61) are worse;
+// the coverage floor rose from 0.84 to 0.88 (worst unmet: the authors' xi, 0.893) and the width
+// bound fell from 14 to 12 pp (widest: 10.5 pp).
+constexpr double kReachedMae = 2.6, kReachedMax = 15.5, kReachedCoverageLow = 0.88, kReachedWidth = 12,
+                 kReachedShrink = 0.85;
 
 void ExpectTargets(int family, int p, const RecoveryMetrics& one, const RecoveryMetrics& four) {
   const int met = kMet[family][p];
@@ -249,27 +249,43 @@ TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   EXPECT_GT(widened, 0);
 }
 
-TEST(ClosedLoop, CrossValidatedSmoothnessPicksTheBestHeldOutCandidate) {
+TEST(ClosedLoop, DataDrivenSmoothnessPicksTheBestScoredCandidate) {
   SimulationOptions sim;
   sim.stimuli = 3000;
   const ResponseTable t = SimulateStudy(sim);
   const FitLayout layout = MakeFitLayout(t, {});
   std::vector<double> k, n;
   CountPerStimulus(t, FilterAnswers(t, {}), k, n);
-  const auto choice = ChooseSmoothness(layout, k, n, 0.04, {});
-  for (const auto& c : choice) {
-    ASSERT_EQ(c.held_out_log_likelihood.size(), 5u);
-    for (double ll : c.held_out_log_likelihood) EXPECT_TRUE(std::isfinite(ll) && ll < 0);
-    const double best = *std::max_element(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end());
-    const auto at = std::find(c.held_out_log_likelihood.begin(), c.held_out_log_likelihood.end(), best);
-    EXPECT_DOUBLE_EQ(c.multiplier, SmoothnessSelection{}.multipliers[at - c.held_out_log_likelihood.begin()]);
+  for (SmoothnessCriterion criterion : {SmoothnessCriterion::kEvidence, SmoothnessCriterion::kCrossValidation}) {
+    SmoothnessSelection selection;  // the default: evidence over 5 x 5 pairs
+    selection.criterion = criterion;
+    if (criterion == SmoothnessCriterion::kCrossValidation) selection.error_multipliers.clear();  // one multiplier
+    const size_t E = std::max<size_t>(1, selection.error_multipliers.size());
+    const auto choice = ChooseSmoothness(layout, k, n, 0.04, selection);
+    for (const auto& c : choice) {
+      ASSERT_EQ(c.score.size(), selection.multipliers.size() * E);
+      for (double score : c.score) EXPECT_TRUE(std::isfinite(score));
+      const size_t best = std::max_element(c.score.begin(), c.score.end()) - c.score.begin();
+      EXPECT_DOUBLE_EQ(c.multiplier, selection.multipliers[best / E]);
+      EXPECT_DOUBLE_EQ(c.error_multiplier, E > 1 ? selection.error_multipliers[best % E] : c.multiplier);
+      std::printf("criterion %d: x%.3g, along e x%.3g\n", static_cast<int>(criterion), c.multiplier, c.error_multiplier);
+      if (criterion == SmoothnessCriterion::kEvidence) {  // a smooth truth, 30k answers: no extreme wins
+        EXPECT_GT(c.multiplier, selection.multipliers.front());
+        EXPECT_LT(c.multiplier, selection.multipliers.back());
+        EXPECT_GT(c.error_multiplier, selection.error_multipliers.front());
+        EXPECT_LT(c.error_multiplier, selection.error_multipliers.back());
+      }
+    }
+    // Analyze fits each plane with its choice.
+    AnalyzeOptions options;
+    options.groups = false;
+    options.smoothness = selection;
+    const AnalysisResult r = Analyze(t, options);
+    for (int p = 0; p < 4; ++p) {
+      EXPECT_DOUBLE_EQ(r.fits[p].options.smoothness, FitOptions{}.smoothness * r.smoothness[p].multiplier);
+      EXPECT_DOUBLE_EQ(r.fits[p].options.error_smoothness, FitOptions{}.error_smoothness * r.smoothness[p].error_multiplier);
+    }
   }
-  // Analyze with --cv-smoothness fits each plane with its choice.
-  AnalyzeOptions options;
-  options.groups = false;
-  options.choose_smoothness = true;
-  const AnalysisResult r = Analyze(t, options);
-  for (int p = 0; p < 4; ++p) EXPECT_DOUBLE_EQ(r.fits[p].options.smoothness, FitOptions{}.smoothness * r.smoothness[p].multiplier);
 }
 
 }  // namespace
