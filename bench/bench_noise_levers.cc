@@ -5,9 +5,10 @@
 // light and the materials: city.exr (sun, hard shadow) x sphere, interior.exr (window light)
 // x cone, night.exr (street lamps) x metal barrel (mirror-like), studio.exr (soft boxes) x toy
 // rocket. Cameras and insertion points come from percal's design with the CC0 ground picks.
-// The reference renders each job in one pass with `reference_samples` (Cycles' automatic
-// adaptive threshold, 1 / samples) over a generous region (shadow threshold 0.5 %), and is
-// cached on disk: reruns only render the candidates.
+// The reference renders each job in one pass with `reference_samples` in every pixel (adaptive
+// sampling off: with it on, Cycles' automatic threshold stops pixels about as early as the
+// candidates' do) over a generous region (shadow threshold 0.5 %), and is cached on disk
+// (ref_WxH_N_fixed): reruns only render the candidates.
 //
 // Each candidate renders the same jobs in one Blender process (2 threads), as `percal render`
 // does. Both are composited and encoded the way a stimulus is (stimulus_pair_record.h,
@@ -21,13 +22,17 @@
 //
 //   bench_noise_levers [width=256] [height=192] [reference_samples=2048] [jobs=all|i,j,...] CANDIDATE...
 //   CANDIDATE = name[:key=value,...]; keys (render_job.h, RenderSettings): samples, base (base
-//   samples), scale (base scale), thr (adaptive threshold), min (adaptive min samples), cd, ci
+//   samples), scale (base scale), thr (adaptive threshold), min (adaptive min samples), adaptive
+//   (0: off, every pixel all its samples), cd, ci
 //   (clamp direct / indirect), fg (filter glossy), fw (filter width), map (world importance map
 //   resolution), lt (light threshold), bounces, nlm (OpenCV non-local means of strength h on the
 //   display image's object and shadow, Denoised below). Unnamed keys keep percal's defaults.
 // PERCAL_BENCH_DIR (default ./bench_noise_levers) holds the references and each candidate's
-// images (CAND/JOB.png) and sheet.png: the object's neighbourhood, enlarged 3x (nearest), one row
-// per job, reference first, then the candidates in order.
+// images (CAND/JOB.png, CAND/JOB_error.png) and sheet.png: the object's neighbourhood, enlarged 3x
+// (nearest), one row per job, reference first, then the candidates in order; errors.png: the same
+// crops of the candidates' errors (grey: the largest channel's |difference| x 8; red: > 16 levels).
+// The speckle is located too: how many of the > 16 pixels are on the outline, inside the object,
+// on the shadow.
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -95,6 +100,7 @@ Candidate ParseCandidate(const std::string& text) {
     else if (key == "scale") s.base_scale = int(v);
     else if (key == "thr") s.adaptive_threshold = v;
     else if (key == "min") s.adaptive_min_samples = int(v);
+    else if (key == "adaptive") s.adaptive_sampling = v != 0;
     else if (key == "cd") s.clamp_direct = v;
     else if (key == "ci") s.clamp_indirect = v;
     else if (key == "fg") s.filter_glossy = v;
@@ -260,6 +266,32 @@ double MeanBias(const OIIO::ImageBuf& a, const OIIO::ImageBuf& b, const OIIO::Im
   return n ? sum / n : 0;
 }
 
+// Where the speckle is: of the object and shadow pixels off by more than kSpeckleLevels, the
+// shares on the outline, inside the object and on the shadow (outside the outline). And a map of
+// the error for looking at: grey = the largest channel's |difference| x 8, red = speckle.
+struct SpeckleSites {
+  long outline = 0, object = 0, shadow = 0;
+};
+SpeckleSites LocateSpeckle(const OIIO::ImageBuf& a, const OIIO::ImageBuf& b, const std::array<OIIO::ImageBuf, 3>& m, OIIO::ImageBuf* map) {
+  SpeckleSites s;
+  const auto& spec = a.spec();
+  *map = OIIO::ImageBuf(OIIO::ImageSpec(spec.width, spec.height, 3, OIIO::TypeDesc::UINT8));
+  for (int y = 0; y < spec.height; ++y)
+    for (int x = 0; x < spec.width; ++x) {
+      float pa[3], pb[3];
+      a.getpixel(x, y, pa, 3), b.getpixel(x, y, pb, 3);
+      int worst = 0;
+      for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(int(std::lround(255 * pa[c])) - int(std::lround(255 * pb[c]))));
+      const bool edge = m[2].getchannel(x, y, 0, 0) > 0, obj = m[0].getchannel(x, y, 0, 0) > 0, shadow = m[1].getchannel(x, y, 0, 0) > 0;
+      const bool speckle = worst > kSpeckleLevels && (obj || shadow);
+      if (speckle) ++(edge ? s.outline : obj ? s.object : s.shadow);
+      const float g = std::min(1.0f, 8.0f * worst / 255.0f);
+      const float v[3] = {speckle ? 1.0f : g, speckle ? 0.0f : g, speckle ? 0.0f : g};
+      map->setpixel(x, y, v, 3);
+    }
+  return s;
+}
+
 struct Score {
   DisplayError all, zone[kZones];
   double bias = 0;
@@ -287,11 +319,33 @@ OIIO::ImageBuf Enlarged(const OIIO::ImageBuf& img, OIIO::ROI roi) {
 }
 
 
+// Rows of equally tall tiles side by side, 4 px apart.
+void WriteSheet(const std::vector<std::vector<OIIO::ImageBuf>>& rows, const fs::path& path) {
+  int sheet_w = 0, sheet_h = 0;
+  for (const auto& row : rows) {
+    if (row.empty()) continue;
+    int w = 0;
+    for (const auto& c : row) w += c.spec().width + 4;
+    sheet_w = std::max(sheet_w, w), sheet_h += row.front().spec().height + 4;
+  }
+  OIIO::ImageBuf sheet(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::UINT8));
+  OIIO::ImageBufAlgo::zero(sheet);
+  int y = 0;
+  for (const auto& row : rows) {
+    if (row.empty()) continue;
+    int x = 0;
+    for (const auto& c : row) OIIO::ImageBufAlgo::paste(sheet, x, y, 0, 0, c), x += c.spec().width + 4;
+    y += row.front().spec().height + 4;
+  }
+  sheet.write(path.string());
+}
+
 std::string Describe(const RenderSettings& s) {
   char b[256];
-  std::snprintf(b, sizeof b, "object %d / ground %d at 1/%d, thr %.3g, min %d, clamp %.3g/%.3g, filter glossy %.2g, fw %.2g, map %d", s.samples,
-                s.base_samples, s.base_scale, s.adaptive_threshold, s.adaptive_min_samples, s.clamp_direct, s.clamp_indirect, s.filter_glossy,
-                s.filter_width, s.world_map_resolution);
+  std::snprintf(b, sizeof b, "object %d / ground %d at 1/%d, thr %.3g%s, min %d, clamp %.3g/%.3g, filter glossy %.2g, fw %.2g, map %d, lt %.3g",
+                s.samples, s.base_samples, s.base_scale, s.adaptive_threshold, s.adaptive_sampling ? "" : " (adaptive off)",
+                s.adaptive_min_samples, s.clamp_direct, s.clamp_indirect, s.filter_glossy, s.filter_width, s.world_map_resolution,
+                s.light_threshold);
   return b;
 }
 
@@ -325,9 +379,9 @@ int main(int argc, char** argv) {
 
   // The reference, cached per size and sample count.
   RenderSettings ref_s;
-  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_threshold = 0, ref_s.adaptive_min_samples = 0;
+  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_sampling = false;
   ref_s.shadow_threshold = 0.005, ref_s.threads = 2;
-  const fs::path ref_dir = dir / ("ref_" + std::to_string(width) + "x" + std::to_string(height) + "_" + std::to_string(ref_samples));
+  const fs::path ref_dir = dir / ("ref_" + std::to_string(width) + "x" + std::to_string(height) + "_" + std::to_string(ref_samples) + "_fixed");
   fs::create_directories(ref_dir);
   const auto ref = Jobs(pairs, ref_s, ref_dir, 0);
   std::vector<RenderJob> missing;
@@ -344,7 +398,7 @@ int main(int argc, char** argv) {
   std::vector<DisplayTransform> transforms(pairs.size());
   std::vector<std::array<OIIO::ImageBuf, kZones>> masks;
   std::vector<OIIO::ROI> crops;
-  std::vector<std::vector<OIIO::ImageBuf>> sheet_rows(pairs.size());
+  std::vector<std::vector<OIIO::ImageBuf>> sheet_rows(pairs.size()), error_rows(pairs.size());
   for (size_t i = 0; i < pairs.size(); ++i) {
     panos.emplace_back(LoadPanorama(pairs[i].panorama.path));
     ref_shown.push_back(Show(pairs[i], ref[i], panos[i], nullptr, &transforms[i]));
@@ -359,7 +413,8 @@ int main(int argc, char** argv) {
               pairs.size(), width, height, ref_samples);
   std::printf("start %s, load average %s (2 cores)\n\n", percal::bench::UtcNow().c_str(), percal::bench::LoadAverages().c_str());
   std::printf("| candidate | settings | CPU s / job | wall s / job | CPU vs %s | RMS levels | > 16 levels | object RMS | shadow RMS | "
-              "outline RMS | object bias, levels | worst job > 16 |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+              "outline RMS | object bias, levels | > 16 px: outline / object / shadow | worst job > 16 |\n"
+              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
               candidates[0].name.c_str());
   double yard_cpu = 0;
   std::ostringstream per_job;
@@ -375,7 +430,7 @@ int main(int argc, char** argv) {
     if (k == 0) yard_cpu = cost.cpu;
     std::vector<DisplayError> all, zone[kZones];
     double bias = 0;
-    long bias_n = 0;
+    long bias_n = 0, speckle_at[kZones] = {0, 0, 0};
     std::string worst;
     double worst_speckle = -1;
     for (size_t i = 0; i < pairs.size(); ++i) {
@@ -387,41 +442,34 @@ int main(int argc, char** argv) {
       all.push_back(CompareDisplay(shown.encoded, ref_shown[i].encoded, &both));
       for (int z = 0; z < kZones; ++z) zone[z].push_back(CompareDisplay(shown.encoded, ref_shown[i].encoded, &masks[i][z]));
       const double b = MeanBias(shown.encoded, ref_shown[i].encoded, masks[i][kObject]);
+      OIIO::ImageBuf error_map;
+      const SpeckleSites sites = LocateSpeckle(shown.encoded, ref_shown[i].encoded, masks[i], &error_map);
+      error_map.write((cdir / (pairs[i].id + "_error.png")).string());
+      error_rows[i].push_back(Enlarged(error_map, crops[i]));
+      for (int z = 0; z < kZones; ++z) speckle_at[z] += (z == 0 ? sites.object : z == 1 ? sites.shadow : sites.outline);
       bias += b * zone[kObject].back().pixels, bias_n += zone[kObject].back().pixels;
       if (all.back().speckle > worst_speckle) worst_speckle = all.back().speckle, worst = pairs[i].id;
-      char line[256];
-      std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.3f %% | %.2f | %.2f | %.2f | %+.2f |\n", cand.name.c_str(), pairs[i].id.c_str(),
-                    all.back().rms_levels, 100 * all.back().speckle, zone[kObject].back().rms_levels, zone[kShadowZone].back().rms_levels,
-                    zone[kEdge].back().rms_levels, b);
+      char line[320];
+      std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.3f %% | %.2f | %.2f | %.2f | %+.2f | %ld / %ld / %ld |\n", cand.name.c_str(),
+                    pairs[i].id.c_str(), all.back().rms_levels, 100 * all.back().speckle, zone[kObject].back().rms_levels,
+                    zone[kShadowZone].back().rms_levels, zone[kEdge].back().rms_levels, b, sites.outline, sites.object, sites.shadow);
       per_job << line;
     }
     const DisplayError a = Pool(all), o = Pool(zone[kObject]), sh = Pool(zone[kShadowZone]), e = Pool(zone[kEdge]);
     std::string settings = Describe(s);
     if (cand.nlm > 0) settings += ", NLM h " + std::to_string(cand.nlm).substr(0, 4);
-    std::printf("| %s | %s | %.1f | %.1f | %.2fx | %.2f | %.3f %% | %.2f | %.2f | %.2f | %+.2f | %s %.3f %% |\n", cand.name.c_str(),
-                settings.c_str(), cost.cpu / pairs.size(), cost.wall / pairs.size(), cost.cpu / yard_cpu, a.rms_levels, 100 * a.speckle,
-                o.rms_levels, sh.rms_levels, e.rms_levels, bias_n ? bias / bias_n : 0.0, worst.c_str(), 100 * worst_speckle);
+    std::printf("| %s | %s | %.1f | %.1f | %.2fx | %.2f | %.3f %% | %.2f | %.2f | %.2f | %+.2f | %ld / %ld / %ld | %s %.3f %% |\n",
+                cand.name.c_str(), settings.c_str(), cost.cpu / pairs.size(), cost.wall / pairs.size(), cost.cpu / yard_cpu, a.rms_levels,
+                100 * a.speckle, o.rms_levels, sh.rms_levels, e.rms_levels, bias_n ? bias / bias_n : 0.0, speckle_at[kEdge],
+                speckle_at[kObject], speckle_at[kShadowZone], worst.c_str(), 100 * worst_speckle);
     std::fflush(stdout);
   }
   std::printf("\nend %s, load average %s\n\nper job:\n\n| candidate | job | RMS levels | > 16 levels | object RMS | shadow RMS | outline RMS | "
-              "object bias |\n|---|---|---:|---:|---:|---:|---:|---:|\n%s",
+              "object bias | > 16 px: outline / object / shadow |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n%s",
               percal::bench::UtcNow().c_str(), percal::bench::LoadAverages().c_str(), per_job.str().c_str());
-  // sheet.png: rows = jobs, columns = reference then candidates.
-  int sheet_w = 0, sheet_h = 0;
-  for (const auto& row : sheet_rows) {
-    int w = 0;
-    for (const auto& c : row) w += c.spec().width + 4;
-    sheet_w = std::max(sheet_w, w), sheet_h += row.front().spec().height + 4;
-  }
-  OIIO::ImageBuf sheet(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::UINT8));
-  OIIO::ImageBufAlgo::zero(sheet);
-  int y = 0;
-  for (const auto& row : sheet_rows) {
-    int x = 0;
-    for (const auto& c : row) OIIO::ImageBufAlgo::paste(sheet, x, y, 0, 0, c), x += c.spec().width + 4;
-    y += row.front().spec().height + 4;
-  }
-  sheet.write((dir / "sheet.png").string());
-  std::printf("\nimages: %s/<candidate>/<job>.png, crops: %s/sheet.png (reference, then the candidates)\n", dir.c_str(), dir.c_str());
+  WriteSheet(sheet_rows, dir / "sheet.png");
+  WriteSheet(error_rows, dir / "errors.png");
+  std::printf("\nimages: %s/<candidate>/<job>.png, crops: %s/sheet.png (reference, then the candidates), "
+              "errors.png (the same crops of each candidate's error: grey |difference| x 8, red > 16 levels)\n", dir.c_str(), dir.c_str());
   return 0;
 }

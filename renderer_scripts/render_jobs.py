@@ -248,6 +248,7 @@ class PhaseTimer:
 def render_job(cache, job, timer):
     scene = bpy.context.scene
     scene.cycles.samples = int(job.get("samples", 64))
+    scene.cycles.use_adaptive_sampling = bool(job.get("adaptive_sampling", True))
     scene.cycles.adaptive_threshold = float(job.get("adaptive_threshold", 0.01))
     scene.cycles.adaptive_min_samples = int(job.get("adaptive_min_samples", 0))
     scene.cycles.seed = int(job.get("seed", 0))

@@ -272,6 +272,7 @@ nlohmann::json RenderJob::ToJson() const {
     j["base_samples"] = settings.base_samples;
     j["base_scale"] = region_scale;
   }
+  j["adaptive_sampling"] = settings.adaptive_sampling;
   j["adaptive_threshold"] = settings.adaptive_threshold;
   j["adaptive_min_samples"] = settings.adaptive_min_samples;
   j["max_bounces"] = settings.max_bounces;

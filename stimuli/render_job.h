@@ -89,7 +89,10 @@ struct RenderSettings {
   int samples = 640;
   int base_samples = 96;         // 0 or >= samples: one pass, `samples` everywhere
   int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only): IsBaseScale
-  double adaptive_threshold = 0.002;
+  double adaptive_threshold = 0.002;  // 0: Cycles sets it from the sample count
+  // false: every pixel gets all its samples. For references: with adaptive sampling on, a
+  // reference's pixels stop at its threshold, about as early as the settings under test.
+  bool adaptive_sampling = true;
   int threads = 0;               // 0: Blender decides
   // The region's shadow allowance (shadow_region.h): ground points whose blocked irradiance
   // exceeds shadow_threshold, searched out to shadow_extent object heights from the object.

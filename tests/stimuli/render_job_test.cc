@@ -13,8 +13,9 @@ TEST(RenderJob, CarriesTheSamplingSettings) {
   RenderSettings& s = job.settings;
   s.samples = 333, s.adaptive_threshold = 0.021, s.adaptive_min_samples = 17, s.max_bounces = 5;
   s.clamp_direct = 3.5, s.clamp_indirect = 0.75, s.filter_glossy = 0.4, s.filter_width = 1.2, s.world_map_resolution = 1024;
-  s.light_threshold = 0.002;
+  s.light_threshold = 0.002, s.adaptive_sampling = false;
   const nlohmann::json j = job.ToJson();
+  EXPECT_EQ(j.at("adaptive_sampling"), false);
   EXPECT_EQ(j.at("samples"), 333);
   EXPECT_DOUBLE_EQ(j.at("adaptive_threshold").get<double>(), 0.021);
   EXPECT_EQ(j.at("adaptive_min_samples"), 17);
@@ -25,6 +26,7 @@ TEST(RenderJob, CarriesTheSamplingSettings) {
   EXPECT_DOUBLE_EQ(j.at("filter_width").get<double>(), 1.2);
   EXPECT_EQ(j.at("world_map_resolution"), 1024);
   EXPECT_DOUBLE_EQ(j.at("light_threshold").get<double>(), 0.002);
+  EXPECT_EQ(RenderJob{}.ToJson().at("adaptive_sampling"), true);
 }
 
 }  // namespace
