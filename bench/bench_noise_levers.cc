@@ -20,7 +20,10 @@
 // filter that smears edges shows there). Cost: the Blender processes' CPU time (getrusage of
 // the children) and wall time; the first candidate is the yardstick of the cost ratios.
 //
-//   bench_noise_levers [width=256] [height=192] [reference_samples=2048] [jobs=all|i,j,...] CANDIDATE...
+//   bench_noise_levers WIDTH HEIGHT REFERENCE_SAMPLES all|i,j,... CANDIDATE...
+//   REFERENCE_SAMPLES = N: one pass, N samples everywhere; N/M: percal's two passes (N on the
+//   object's rectangle, M on the ground at the default scale), so that the reference composes
+//   the object's outline and shadow the way the candidates do and only the noise differs.
 //   CANDIDATE = name[:key=value,...]; keys (render_job.h, RenderSettings): samples, base (base
 //   samples), scale (base scale), thr (adaptive threshold), min (adaptive min samples), adaptive
 //   (0: off, every pixel all its samples), cd, ci
@@ -43,6 +46,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -357,6 +361,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   const int width = std::atoi(argv[1]), height = std::atoi(argv[2]), ref_samples = std::atoi(argv[3]);
+  const char* slash = std::strchr(argv[3], '/');
+  const int ref_base_samples = slash ? std::atoi(slash + 1) : 0;
+  if (ref_samples < 1 || (slash && (ref_base_samples < 1 || ref_base_samples >= ref_samples))) {
+    std::cerr << "bench_noise_levers: REFERENCE_SAMPLES is N (one pass) or N/M (percal's two passes, M < N on the ground)\n";
+    return 2;
+  }
   std::vector<int> pick;
   if (std::string(argv[4]) != "all") {
     std::istringstream in(argv[4]);
@@ -379,9 +389,10 @@ int main(int argc, char** argv) {
 
   // The reference, cached per size and sample count.
   RenderSettings ref_s;
-  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_sampling = false;
+  ref_s.samples = ref_samples, ref_s.base_samples = ref_base_samples, ref_s.adaptive_sampling = false;
   ref_s.shadow_threshold = 0.005, ref_s.threads = 2;
-  const fs::path ref_dir = dir / ("ref_" + std::to_string(width) + "x" + std::to_string(height) + "_" + std::to_string(ref_samples) + "_fixed");
+  const fs::path ref_dir = dir / ("ref_" + std::to_string(width) + "x" + std::to_string(height) + "_" + std::to_string(ref_samples) +
+                             (slash ? "_" + std::to_string(ref_base_samples) : std::string()) + "_fixed");
   fs::create_directories(ref_dir);
   const auto ref = Jobs(pairs, ref_s, ref_dir, 0);
   std::vector<RenderJob> missing;
@@ -408,9 +419,9 @@ int main(int argc, char** argv) {
     sheet_rows[i].push_back(Enlarged(ref_shown[i].encoded, crops[i]));
   }
 
-  std::printf("bench_noise_levers: %zu jobs at %dx%d against a %d-sample reference; display space (Filmic High Contrast, auto exposure "
+  std::printf("bench_noise_levers: %zu jobs at %dx%d against a %s-sample reference (%s); display space (Filmic High Contrast, auto exposure "
               "chosen on the reference, 8 bits); object (alpha >= 0.5) and shadow (SC luminance <= 0.9) pixels of the reference\n",
-              pairs.size(), width, height, ref_samples);
+              pairs.size(), width, height, argv[3], slash ? "object / ground passes as percal renders them" : "one pass");
   std::printf("start %s, load average %s (2 cores)\n\n", percal::bench::UtcNow().c_str(), percal::bench::LoadAverages().c_str());
   std::printf("| candidate | settings | CPU s / job | wall s / job | CPU vs %s | RMS levels | > 16 levels | object RMS | shadow RMS | "
               "outline RMS | object bias, levels | > 16 px: outline / object / shadow | worst job > 16 |\n"

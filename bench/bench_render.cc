@@ -4,8 +4,8 @@
 // rendered, the shadow's reach computed from the panorama's light: shadow_region.h).
 //
 // Equal noise is measured, not assumed: the table prints each path's RMSE (Combined RGBA and
-// (1 - A) x Shadow Catcher, what the composite uses) against a high-sample reference (Cycles'
-// automatic adaptive threshold, 1 / samples) inside the reference's region, a generous one (the
+// (1 - A) x Shadow Catcher, what the composite uses) against a high-sample reference (adaptive
+// sampling off: every pixel gets all its samples) inside the reference's region, a generous one (the
 // object's bounds plus a ground disc of 3 object heights). Outside its own region a path
 // counts as "no object, no shadow", so a region that misses shadow shows up as error. The naive
 // path renders `naive_samples` everywhere (Blender's adaptive sampling at its default threshold,
@@ -58,6 +58,7 @@ using namespace percal::stimuli;
 namespace {
 
 constexpr int kWidth = 512, kHeight = 384;
+constexpr int kIndependentSeed = 7919;  // added to the naive and percal renders' seeds (main)
 
 double Seconds(const std::chrono::steady_clock::time_point& t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -308,11 +309,11 @@ int main(int argc, char** argv) {
     auto [g, q] = JobsForPair(p, RenderSettings{});
     base.push_back(g), base.push_back(q);
   }
-  for (const char* sub : {"ref", "percal"}) fs::create_directories(dir / sub);
+  for (const char* sub : {"ref_fixed", "percal"}) fs::create_directories(dir / sub);
   RenderSettings ref_s, percal_s;
-  // Reference and naive: one pass with Blender's own adaptive-sampling defaults (threshold 0 is
-  // Cycles' automatic one, 1 / samples; min samples 0 is Cycles' automatic count).
-  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_threshold = 0, ref_s.adaptive_min_samples = 0;
+  // Reference: one pass, every pixel all its samples (with adaptive sampling on, Cycles'
+  // automatic threshold would stop its pixels about as early as percal's threshold does).
+  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_sampling = false;
   ref_s.shadow_threshold = 0, ref_s.shadow_extent = 3;
   std::vector<NaivePath> naive;
   for (int n : counts) {
@@ -320,10 +321,10 @@ int main(int argc, char** argv) {
     s.samples = n, s.base_samples = 0, s.adaptive_threshold = threshold, s.adaptive_min_samples = 0, s.border = false;
     NaivePath p;
     p.samples = n;
-    // The first count keeps the old folder name, so cached naive renders stay valid.
-    p.dir = dir / (n == counts.front() && naive.empty() ? std::string("naive") : "naive_" + std::to_string(n));
+    p.dir = dir / ("naive_" + std::to_string(n));
     fs::create_directories(p.dir);
     p.jobs = WithSettings(base, p.dir, s);
+    for (auto& j : p.jobs) j.seed += kIndependentSeed;
     naive.push_back(std::move(p));
   }
   const int workers = int(arg(9, 1));
@@ -332,15 +333,15 @@ int main(int argc, char** argv) {
   percal_s.adaptive_threshold = arg(7, percal_s.adaptive_threshold);
   percal_s.adaptive_min_samples = int(arg(8, percal_s.adaptive_min_samples));
   percal_s.base_scale = int(arg(10, percal_s.base_scale));
-  const auto ref = WithSettings(base, dir / "ref", ref_s);
+  const auto ref = WithSettings(base, dir / "ref_fixed", ref_s);
   auto t0 = std::chrono::steady_clock::now();
   auto fast = WithSettings(base, dir / "percal", percal_s);  // percal's region analysis is part of its time
   // Cycles draws sample k of a pixel from the seed and k alone: with the reference's seed a
   // render holds the reference's first samples, and its error against it is understated (by
-  // 1 - n / N in variance). percal gets another seed, so its error is measured against an
-  // independent reference; the naive renders keep the reference's seed (their error is
-  // understated), so the speed-up at equal noise errs against percal.
-  for (auto& j : fast) j.seed += 7919;
+  // 1 - n / N in variance). Both paths get another seed, so both are measured against an
+  // independent reference: its own noise then adds the same to both paths' squared error, and
+  // equal display RMS is equal noise.
+  for (auto& j : fast) j.seed += kIndependentSeed;
   const double t_prepare = Seconds(t0);
   for (size_t i = 0; i < fast.size(); ++i)
     std::cerr << fast[i].id << " " << fast[i].object->name << " " << fs::path(fast[i].panorama).filename().string() << ": region "
@@ -359,7 +360,7 @@ int main(int argc, char** argv) {
     if (!(reuse && fs::exists(j.output))) missing_refs.push_back(j);
   if (!missing_refs.empty()) {
     std::cerr << "bench_render: " << missing_refs.size() << " reference renders (" << ref_samples << " samples, not timed)...\n";
-    RunOrDie(missing_refs, dir / "ref");
+    RunOrDie(missing_refs, dir / "ref_fixed");
   }
   // This machine's speed drifts by 10-20 % over minutes: with runs > 1 both paths are timed
   // alternately (naive, percal, naive, ...) and each run's speed-up compares neighbours.
@@ -397,7 +398,7 @@ int main(int argc, char** argv) {
 
   std::printf("\nbench_render: %d pairs (%zu renders) at %dx%d; naive: every count of samples given, adaptive threshold %.3g; percal %d "
               "samples on the object's rectangle, %d on the rest of its region at 1/%d resolution, threshold %.3g, min samples %d, shadow "
-              "threshold %.3g; reference %d samples, Cycles' automatic adaptive threshold (1 / samples); max bounces 8 in all\n",
+              "threshold %.3g; reference %d samples in every pixel (adaptive sampling off); naive and percal with a seed of their own; max bounces 8 in all\n",
               pairs, base.size(), kWidth, kHeight, threshold, percal_samples, percal_base_samples, percal_s.base_scale,
               percal_s.adaptive_threshold, percal_s.adaptive_min_samples, percal_s.shadow_threshold, ref_samples);
   std::printf("%s to %s; load average (1, 5, 15 min): before %s, after %s (2 cores)\n\n", utc_before.c_str(), utc_after.c_str(),

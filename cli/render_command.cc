@@ -18,7 +18,7 @@ int RunRender(int argc, char** argv) {
   app.add_option("--out,-o", o.out_dir, "stimulus set folder")->required();
   app.add_option("--workers,-j", o.workers, "Blender processes in parallel")->capture_default_str();
   app.add_option("--shard", shard, "render shard K of N (1-based), e.g. 2/8")->capture_default_str();
-  app.add_option("--samples", samples, "Cycles samples per pixel on the object and its contact shadow (default 640)");
+  app.add_option("--samples", samples, "Cycles samples per pixel on the object and its contact shadow (default 1024)");
   app.add_option("--base-samples", o.settings.base_samples,
                  "samples per pixel on the rest of the object's region, where only fainter shadow falls (0: --samples everywhere)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();

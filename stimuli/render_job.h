@@ -81,15 +81,16 @@ Eigen::Matrix3d EquirectSourceFromCam();
 // or 4): it holds only the ground's shadow, which under a panorama's broad light is smooth at
 // that scale, and percal interpolates it back up (bilinear). 2 costs a quarter of the
 // full-resolution pass.
-// The defaults come from bench_noise_levers (docs/rendering.md, "Noise in display space"): in
-// display space the noise is set by the adaptive threshold, not by the sample cap (at 0.06,
-// 480 object samples were no better than 160), so the threshold is low and the caps are what
-// a 2048-sample reference's display-space RMS of ~2 levels needs.
+// The defaults come from bench_noise_levers (docs/rendering.md, "Noise in display space"),
+// against a 2048-sample reference with adaptive sampling off: at threshold 0.002 or below every
+// object pixel reaches the cap (adaptive off changed nothing at 640), so the noise falls with the
+// caps; 1024 / 128 / threshold 0.001 with a direct clamp of 30 met RMS <= 2 levels and speckle
+// < 0.1 % on the four lever jobs (1.90 levels, 0.095 %) at 1.46x the CPU of 640 / 96.
 struct RenderSettings {
-  int samples = 640;
-  int base_samples = 96;         // 0 or >= samples: one pass, `samples` everywhere
+  int samples = 1024;
+  int base_samples = 128;        // 0 or >= samples: one pass, `samples` everywhere
   int base_scale = 2;            // the region pass' resolution divisor (with a detail pass only): IsBaseScale
-  double adaptive_threshold = 0.002;  // 0: Cycles sets it from the sample count
+  double adaptive_threshold = 0.001;  // 0: Cycles sets it from the sample count
   // false: every pixel gets all its samples. For references: with adaptive sampling on, a
   // reference's pixels stop at its threshold, about as early as the settings under test.
   bool adaptive_sampling = true;
@@ -103,9 +104,12 @@ struct RenderSettings {
   // Cycles checks convergence every 16 samples from here (0: Cycles decides, 64 at threshold 0.01).
   int adaptive_min_samples = 8;
   int max_bounces = 8;
-  // Cycles' per-sample radiance clamps (0: off), in the panorama's linear units: fireflies from
-  // paths that hit the sun after a bounce are cut at clamp_indirect (Blender's default 10).
-  double clamp_direct = 0;
+  // Cycles' per-sample radiance clamps (0: off), in the panorama's linear units (the CC0
+  // panoramas average 0.13-1.1, their suns reach 3.4e4): clamp_indirect is Blender's default 10;
+  // clamp_direct 30 cuts the fireflies of paths that find the sun through a window by chance
+  // (interior.exr: 13 speckled object pixels to 0) at a bias of -0.3 levels on that object and
+  // under 0.1 elsewhere. Panoramas on another scale need clamps scaled with them.
+  double clamp_direct = 30;
   double clamp_indirect = 10;
   // Cycles' "Filter Glossy" (blur_glossy, Blender's default 1): blurs glossy reflections seen
   // after a diffuse or rough bounce, which cuts caustic-like fireflies at a small bias.
