@@ -390,6 +390,7 @@ int main(int argc, char** argv) {
   // The reference, cached per size and sample count.
   RenderSettings ref_s;
   ref_s.samples = ref_samples, ref_s.base_samples = ref_base_samples, ref_s.adaptive_sampling = false;
+  ref_s.clamp_direct = 0;  // unclamped: a candidate's clamp shows as its bias
   ref_s.shadow_threshold = 0.005, ref_s.threads = 2;
   const fs::path ref_dir = dir / ("ref_" + std::to_string(width) + "x" + std::to_string(height) + "_" + std::to_string(ref_samples) +
                              (slash ? "_" + std::to_string(ref_base_samples) : std::string()) + "_fixed");

@@ -313,12 +313,13 @@ int main(int argc, char** argv) {
   RenderSettings ref_s, percal_s;
   // Reference: one pass, every pixel all its samples (with adaptive sampling on, Cycles'
   // automatic threshold would stop its pixels about as early as percal's threshold does).
-  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_sampling = false;
+  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_sampling = false, ref_s.clamp_direct = 0;
   ref_s.shadow_threshold = 0, ref_s.shadow_extent = 3;
   std::vector<NaivePath> naive;
   for (int n : counts) {
     RenderSettings s;
-    s.samples = n, s.base_samples = 0, s.adaptive_threshold = threshold, s.adaptive_min_samples = 0, s.border = false;
+    // Blender's own defaults otherwise: no direct clamp, indirect clamp 10.
+    s.samples = n, s.base_samples = 0, s.adaptive_threshold = threshold, s.adaptive_min_samples = 0, s.border = false, s.clamp_direct = 0;
     NaivePath p;
     p.samples = n;
     p.dir = dir / ("naive_" + std::to_string(n));
