@@ -72,13 +72,18 @@ int RunStudy(int argc, char** argv) {
       std::cout << "percal run: report " << (study.work_dir / "report" / "report.html").string() << "\n";
       return;
     }
+    if (no_serve && !simulate) {  // nothing needs the server
+      std::cout << "percal run: built; `percal run " << study_path << "` serves the study\n";
+      return;
+    }
     if (port < 0) port = study.server.value("port", 8080);
     const std::string token = AdminToken(study);
     g_server = SpawnPercal(SelfBinary(), ServeArgs(study, port, token));
     signal(SIGINT, ForwardSignal);
     signal(SIGTERM, ForwardSignal);
     WaitUntilReady(g_server, port);
-    std::cout << "\npercal run: the study is being served\n"
+    std::cout << (no_serve ? "\npercal run: the study is being served to the simulated participants, then stopped (--no-serve)\n"
+                           : "\npercal run: the study is being served\n")
               << "  participant link: " << ParticipantLink(study, port) << "\n"
               << "  admin dashboard:  http://localhost:" << port << "/admin?token=" << token << "\n"
               << "  stimulus gallery: http://localhost:" << port << "/admin/gallery?token=" << token << "\n\n"

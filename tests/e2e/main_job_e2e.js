@@ -117,6 +117,10 @@ async function main() {
   const measurePath = path.join(w, 'report', 'measure.json');
   const measure = JSON.parse(fs.readFileSync(measurePath, 'utf8'));
   assert.deepStrictEqual(Object.keys(measure.planes).sort(), ['hfov', 'pitch', 'roll', 'xi']);
+  // --no-serve alone: nothing needs the server, so it is not started and not announced.
+  const third = await runPercal(['run', studyPath, '--no-serve']);
+  assert.strictEqual(third.code, 0, third.out);
+  assert.ok(third.out.includes('percal run: built;') && !third.out.includes('being served'), third.out);
 
   // 5. score uses that measure.
   const preds = path.join(work, 'predictions.csv');
