@@ -46,7 +46,7 @@ TEST(BlenderDriver, RetriesOnlyTheJobsACrashedProcessDidNotFinish) {
   // First process: finishes job a, then crashes. Second: finishes whatever it is given.
   const std::string body =
       "jobs=\"$(eval echo \\${$#})\"\n"
-      "if [ ! -f " + (dir / "crashed").string() + " ]; then touch " + (dir / "crashed").string() +
+      "if [ ! -f " + dir / "crashed" + " ]; then touch " + dir / "crashed" +
       "; echo PERCAL_DONE a; kill -SEGV $$; fi\n"
       "grep -o '\"id\":\"[a-z]\"' \"$jobs\" | cut -d'\"' -f4 | while read id; do echo PERCAL_DONE $id; done";
   BlenderOptions o;

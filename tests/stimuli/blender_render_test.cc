@@ -70,7 +70,7 @@ TEST(BlenderRender, EnvironmentMatchesTheCropOfThePanorama) {
   const camera::Camera cam = testing::SmallCamera(96, 72, 60, 0.0, 12, 4, 35);
   RenderJob job;
   job.id = "environment";
-  job.output = (dir / "environment.exr").string();
+  job.output = dir / "environment.exr";
   job.cam = cam;
   job.panorama = testing::StudioLight("city.exr");
   job.ground = false;
@@ -118,7 +118,7 @@ TEST(BlenderRender, AlignmentMatchesContactPointAndHeight) {
   RenderSettings s;
   s.samples = 8;
   auto [gt, pert] = JobsForPair(pair, s);
-  gt.output = (dir / "gt.exr").string(), pert.output = (dir / "pert.exr").string();
+  gt.output = dir / "gt.exr", pert.output = dir / "pert.exr";
   testing::RenderOrFail({gt, pert}, dir);
   const OIIO::ImageBuf g = LoadRenderLayers(gt.output, gt.border), p = LoadRenderLayers(pert.output, pert.border);
   const Vector2d c_gt = *camera::ProjectWorld(pair.gt, gt.placement.ground_point);
@@ -169,7 +169,7 @@ TEST(BlenderRender, ADetailPassRendersTheObjectAsOnePassWouldAndTheRegionPassIts
   ASSERT_FALSE(one.detail);
   ASSERT_TRUE(two.detail) << "the sphere's rectangle should be a small part of its region";
   one.id = "one_pass", two.id = "two_passes";
-  one.output = (dir / "one.exr").string(), two.output = (dir / "two.exr").string();
+  one.output = dir / "one.exr", two.output = dir / "two.exr";
   testing::RenderOrFail({one, two}, dir);
   ASSERT_TRUE(std::filesystem::exists(DetailPassPath(two.output)));
   const OIIO::ImageBuf a = LoadRenderLayers(one.output, one.border), b = LoadRenderLayers(two.output, two.border);
@@ -212,7 +212,7 @@ TEST(BlenderRender, EveryPixelOfTheRecordedRegionIsRendered) {
   const auto dir = testing::TempDir("border_edges");
   RenderJob job;
   job.id = "edges";
-  job.output = (dir / "edges.exr").string();
+  job.output = dir / "edges.exr";
   job.cam = testing::SmallCamera(100, 100, 60, 0.0, -60, 0, 0);  // all ground
   job.environment_color = Vector3d(1, 1, 1);
   job.settings.samples = 1;

@@ -20,7 +20,7 @@ namespace {
 using camera::Rad2Deg;
 
 std::string PanoramaList(const std::filesystem::path& dir) {
-  const std::string path = (dir / "panoramas.txt").string();
+  const std::string path = dir / "panoramas.txt";
   std::ofstream(path) << "# test panoramas\n"
                       << testing::StudioLight("city.exr") << " urban outdoor street\n"
                       << testing::StudioLight("forest.exr") << " nature\n"
@@ -47,8 +47,8 @@ TEST(Design, SameSeedSameDesignByteForByte) {
   // Save / load round trip keeps every pair.
   c.seed = 11;
   const Design d = MakeDesign(c);
-  SaveDesign(d, (dir / "d.json").string());
-  EXPECT_TRUE(LoadDesign((dir / "d.json").string()).ToJson().dump() == d.ToJson().dump());
+  SaveDesign(d, dir / "d.json");
+  EXPECT_TRUE(LoadDesign(dir / "d.json").ToJson().dump() == d.ToJson().dump());
 }
 
 // FNV-1a over the pairs (the config names the test's panorama list, whose path varies).
@@ -201,10 +201,10 @@ TEST(Design, StratifiedModeWithGroundPicksKeepsThePicks) {
   // direction): each pair must stand on it.
   const nlohmann::json picks = {{"format", "percal-ground-picks"}, {"version", 1},
                                 {"panoramas", {{"city.exr", {{{"lon_deg", 0}, {"lat_deg", -25}, {"radius_deg", 15}}}}}}};
-  std::ofstream((dir / "picks.json").string()) << picks.dump();
+  std::ofstream(dir / "picks.json") << picks.dump();
   DesignConfig c = Config("exp1", 600, dir);
   c.stratify = true;
-  c.ground_picks = (dir / "picks.json").string();
+  c.ground_picks = dir / "picks.json";
   c.strata = {{"pitch", {{"bins", {3, 3}}}}, {"roll", {{"bins", {3, 3}}}}, {"hfov", {{"bins", {3, 3}}}}};
   const Design d = MakeDesign(c);
   int on_picks = 0;
@@ -387,16 +387,16 @@ TEST(Design, RejectsBadConfigsWithClearMessages) {
   c = Config("exp1", 5, dir);
   c.objects = {{"teapot", "", 1}};
   EXPECT_THROW(MakeDesign(c), std::invalid_argument);
-  c.objects = {{"horse", (dir / "missing.obj").string(), 1}};
+  c.objects = {{"horse", dir / "missing.obj", 1}};
   EXPECT_THROW(MakeDesign(c), std::invalid_argument);
   EXPECT_THROW(DesignConfig::FromJson({{"experimnet", "exp1"}}), std::invalid_argument);
   // exp2 needs urban scenes.
-  std::ofstream((dir / "nature.txt").string()) << testing::StudioLight("forest.exr") << " nature\n";
+  std::ofstream(dir / "nature.txt") << testing::StudioLight("forest.exr") << " nature\n";
   c = Config("exp2", 5, dir);
-  c.panoramas = (dir / "nature.txt").string();
+  c.panoramas = dir / "nature.txt";
   EXPECT_THROW(MakeDesign(c), std::invalid_argument);
-  std::ofstream((dir / "missing.txt").string()) << "/no/such/panorama.exr urban\n";
-  c.panoramas = (dir / "missing.txt").string();
+  std::ofstream(dir / "missing.txt") << "/no/such/panorama.exr urban\n";
+  c.panoramas = dir / "missing.txt";
   EXPECT_THROW(MakeDesign(c), std::invalid_argument);
 }
 
@@ -405,9 +405,9 @@ TEST(Design, UsesPickedPointsAndRejectsOnesAboveTheHorizon) {
   const camera::Camera cam = testing::SmallCamera(96, 72, 60, 0, 10, 0, 30);
   nlohmann::json points = {{"format", "percal-points"}, {"version", 1},
                            {"points", {{{"panorama", "city.exr"}, {"x", 0.3}, {"y", 0.8}, {"camera", nlohmann::json::parse(R"({"width":96,"height":72,"f_px":83.1384387633061,"xi":0,"pitch_deg":10,"roll_deg":0,"yaw_deg":30})")}}}}};
-  std::ofstream((dir / "points.json").string()) << points.dump();
+  std::ofstream(dir / "points.json") << points.dump();
   DesignConfig c = Config("exp1", 4, dir);
-  c.points = (dir / "points.json").string();
+  c.points = dir / "points.json";
   c.size_min = c.size_max = 0.3;
   for (const auto& p : MakeDesign(c).pairs) {
     EXPECT_NEAR(p.insertion_pixel.x(), 0.3 * 96, 1e-9);
@@ -416,7 +416,7 @@ TEST(Design, UsesPickedPointsAndRejectsOnesAboveTheHorizon) {
     EXPECT_EQ(std::filesystem::path(p.panorama.path).filename(), "city.exr");
   }
   points["points"][0]["y"] = 0.05;  // above the horizon of a camera pitched 10 deg down
-  std::ofstream((dir / "points.json").string()) << points.dump();
+  std::ofstream(dir / "points.json") << points.dump();
   EXPECT_THROW(MakeDesign(c), std::invalid_argument);
   EXPECT_THROW(GroundPointThroughPixel(cam, Eigen::Vector2d(48, 5)), std::invalid_argument);
 }
@@ -426,11 +426,11 @@ TEST(Design, ReadsThePointsPercalPickWritesWithEachCropsMetadata) {
   const camera::Camera cam = testing::SmallCamera(96, 72, 60, 0, 10, 0, 30);
   // A crop of `percal dataset` has its reference metadata record next to it.
   std::filesystem::create_directories(dir / "crops");
-  std::ofstream((dir / "crops" / "city-0.json").string()) << camera::ToReferenceJson({"city.exr", "city-0.jpg", cam}).dump();
-  const nlohmann::json points = {{"format", "percal-points"}, {"version", 1}, {"crops_dir", (dir / "crops").string()},
+  std::ofstream((dir.path() / "crops" / "city-0.json").string()) << camera::ToReferenceJson({"city.exr", "city-0.jpg", cam}).dump();
+  const nlohmann::json points = {{"format", "percal-points"}, {"version", 1}, {"crops_dir", dir / "crops"},
                                  {"points", {{"city-0.jpg", {{"x", 28.8}, {"y", 57.6}}}}}};
-  std::ofstream((dir / "points.json").string()) << points.dump();
-  const auto loaded = LoadPointsFile((dir / "points.json").string());
+  std::ofstream(dir / "points.json") << points.dump();
+  const auto loaded = LoadPointsFile(dir / "points.json");
   ASSERT_EQ(loaded.size(), 1u);
   EXPECT_EQ(loaded[0].panorama, "city.exr");
   EXPECT_NEAR(loaded[0].x, 0.3, 1e-12);
@@ -439,13 +439,13 @@ TEST(Design, ReadsThePointsPercalPickWritesWithEachCropsMetadata) {
   EXPECT_NEAR(loaded[0].camera->pitch, cam.pitch, 1e-12);
   EXPECT_NEAR(loaded[0].camera->f_px, cam.f_px, 1e-12);
   DesignConfig c = Config("exp1", 2, dir);
-  c.points = (dir / "points.json").string();
+  c.points = dir / "points.json";
   c.size_min = c.size_max = 0.3;
   for (const auto& p : MakeDesign(c).pairs) EXPECT_NEAR(p.insertion_pixel.y(), 57.6, 1e-9);
   // A crop without metadata is named.
-  std::filesystem::remove(dir / "crops" / "city-0.json");
+  std::filesystem::remove(dir.path() / "crops" / "city-0.json");
   try {
-    LoadPointsFile((dir / "points.json").string());
+    LoadPointsFile(dir / "points.json");
     ADD_FAILURE() << "accepted a crop without metadata";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("city-0"), std::string::npos) << e.what();

@@ -22,8 +22,8 @@ TEST(GroundPicks, DesignCamerasSeeThePickedSpotWithRoomForTheObject) {
   std::ofstream(dir / "picks.json") << GroundPicksToJsonText(picks);
   DesignConfig c;
   c.pairs = 40, c.width = 128, c.height = 96, c.seed = 5;
-  c.panoramas = (dir / "panoramas.txt").string();
-  c.ground_picks = (dir / "picks.json").string();
+  c.panoramas = dir / "panoramas.txt";
+  c.ground_picks = dir / "picks.json";
   const Design d = MakeDesign(c);
   int on_city = 0;
   for (const auto& p : d.pairs) {
@@ -51,15 +51,15 @@ TEST(GroundPicks, BadFilesAreRejectedByName) {
   const auto dir = testing::TempDir("bad_picks");
   std::ofstream(dir / "above.json") << R"({"format": "percal-ground-picks", "panoramas": {"a.exr": [{"lon_deg": 0, "lat_deg": 5, "radius_deg": 3}]}})";
   try {
-    LoadGroundPicks((dir / "above.json").string());
+    LoadGroundPicks(dir / "above.json");
     FAIL() << "a spot above the horizon was accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("below the horizon"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("a.exr"), std::string::npos) << e.what();
   }
   std::ofstream(dir / "wrong.json") << R"({"format": "percal-points", "points": []})";
-  EXPECT_THROW(LoadGroundPicks((dir / "wrong.json").string()), std::invalid_argument);
-  EXPECT_THROW(LoadGroundPicks((dir / "missing.json").string()), std::invalid_argument);
+  EXPECT_THROW(LoadGroundPicks(dir / "wrong.json"), std::invalid_argument);
+  EXPECT_THROW(LoadGroundPicks(dir / "missing.json"), std::invalid_argument);
 }
 
 // The picks shipped for the eight CC0 panoramas load, and each panorama has at least four.

@@ -11,6 +11,7 @@
 #include "camera/field_of_view.h"
 #include "stimuli/blender_driver.h"
 #include "stimuli/render_job.h"
+#include "tests/stimuli/temp_dir.h"
 
 namespace percal::stimuli::testing {
 
@@ -23,13 +24,6 @@ inline camera::Camera SmallCamera(int w, int h, double hfov_deg, double xi, doub
   c.f_px = camera::FocalFromFov(camera::Deg2Rad(hfov_deg), w, xi);
   c.pitch = camera::Deg2Rad(pitch_deg), c.roll = camera::Deg2Rad(roll_deg), c.yaw = camera::Deg2Rad(yaw_deg);
   return c;
-}
-
-inline std::filesystem::path TempDir(const std::string& name) {
-  const auto dir = std::filesystem::path(PERCAL_BINARY_DIR) / "test_tmp" / name;
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
 }
 
 // Renders the jobs in one Blender process and fails the test for any job that failed.

@@ -148,7 +148,7 @@ TEST(MeshImport, ObjPlyStlGltfGlbAndTheBunnyStandUprightAtTheRequestedHeight) {
   WriteGltf(dir / "column.gltf");
   WriteGlb(dir / "column.glb");
   std::vector<RenderJob> jobs;
-  for (const std::string ext : {"obj", "ply", "stl", "gltf", "glb"}) jobs.push_back(MeshJob(ext, (dir / ("column." + ext)).string(), dir));
+  for (const std::string ext : {"obj", "ply", "stl", "gltf", "glb"}) jobs.push_back(MeshJob(ext, dir / ("column." + ext), dir));
   const bool bunny = fs::is_regular_file(StanfordBunnyMesh());
   if (bunny) jobs.push_back(MeshJob("bunny", StanfordBunnyMesh(), dir));
   testing::RenderOrFail(jobs, dir);
@@ -168,8 +168,8 @@ TEST(MeshImport, ObjPlyStlGltfGlbAndTheBunnyStandUprightAtTheRequestedHeight) {
 
 TEST(MeshImport, MissingOrUnsupportedMeshIsReported) {
   const auto dir = testing::TempDir("meshes_bad");
-  std::ofstream((dir / "x.fbx").string()) << "not a mesh";
-  RenderJob missing = MeshJob("missing", (dir / "nope.obj").string(), dir), unsupported = MeshJob("fbx", (dir / "x.fbx").string(), dir);
+  std::ofstream(dir / "x.fbx") << "not a mesh";
+  RenderJob missing = MeshJob("missing", dir / "nope.obj", dir), unsupported = MeshJob("fbx", dir / "x.fbx", dir);
   BlenderOptions o;
   o.work_dir = dir.string();
   o.retries = 0;

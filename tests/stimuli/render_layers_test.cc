@@ -28,7 +28,7 @@ void WriteRender(const std::string& path, const std::string& note, const float p
 
 TEST(RenderLayers, PixelsOutsideTheRecordedRegionAndTheBorderAreEmpty) {
   const auto dir = testing::TempDir("render_layers");
-  const std::string path = (dir / "render.exr").string();
+  const std::string path = dir / "render.exr";
   const float px[7] = {0.2f, 0.3f, 0.4f, 1.0f, 0.5f, 0.5f, 0.5f};
   WriteRender(path, "percal_region 2 1 6 5", px);
   ASSERT_TRUE(RenderedRegion(path));
@@ -44,7 +44,7 @@ TEST(RenderLayers, PixelsOutsideTheRecordedRegionAndTheBorderAreEmpty) {
 
 TEST(RenderLayers, ADetailPassSuppliesTheObjectAndTheRegionPassTheGroundInsideItsRectangle) {
   const auto dir = testing::TempDir("render_layers_detail");
-  const std::string path = (dir / "render.exr").string();
+  const std::string path = dir / "render.exr";
   const float region[7] = {0.2f, 0.2f, 0.2f, 0.4f, 0.6f, 0.6f, 0.6f}, detail[7] = {0.6f, 0.6f, 0.6f, 0.8f, 1.0f, 1.0f, 1.0f};
   WriteRender(path, "percal_region 1 1 7 6 detail 3 2 5 4", region);
   // A missing or mismatched detail pass is an error, not a silently noisier render.
@@ -69,7 +69,7 @@ TEST(RenderLayers, ADetailPassSuppliesTheObjectAndTheRegionPassTheGroundInsideIt
 
 TEST(RenderLayers, AHalfResolutionRegionPassIsInterpolatedBetweenItsPixelCentres) {
   const auto dir = testing::TempDir("render_layers_scaled");
-  const std::string path = (dir / "render.exr").string();
+  const std::string path = dir / "render.exr";
   // A 4 x 3 region pass of an 8 x 6 frame whose region is columns 2-7: its Shadow Catcher is a
   // ramp along x (0.1 per half-resolution pixel), and column 0 holds what Cycles leaves outside.
   const float ground[7] = {0, 0, 0, 0, 0, 0, 0};

@@ -23,12 +23,12 @@ namespace {
 namespace fs = std::filesystem;
 
 Design TinyDesign(const fs::path& dir, const std::string& experiment, int pairs, double sentinels) {
-  std::ofstream((dir / "panoramas.txt").string()) << testing::StudioLight("city.exr") << " urban\n"
+  std::ofstream(dir / "panoramas.txt") << testing::StudioLight("city.exr") << " urban\n"
                                                   << testing::StudioLight("courtyard.exr") << " urban\n";
   DesignConfig c;
   c.experiment = common::ParseExperiment(experiment), c.pairs = pairs, c.width = 96, c.height = 72, c.seed = 5, c.sentinel_fraction = sentinels;
   c.size_min = 0.25, c.size_max = 0.5;
-  c.panoramas = (dir / "panoramas.txt").string();
+  c.panoramas = dir / "panoramas.txt";
   return MakeDesign(c);
 }
 
@@ -63,11 +63,11 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
   const RenderSetReport r = RenderStimulusSet(d, o);
   for (const auto& [id, why] : r.failures) ADD_FAILURE() << id << ": " << why;
   EXPECT_EQ(r.rendered, 4);
-  if (fs::exists(dir / "set" / ".work")) {
-    for (const auto& e : fs::directory_iterator(dir / "set" / ".work"))
+  if (fs::exists(dir.path() / "set" / ".work")) {
+    for (const auto& e : fs::directory_iterator(dir.path() / "set" / ".work"))
       EXPECT_NE(e.path().extension(), ".exr") << "render left behind: " << e.path();
   }
-  const auto manifest = ReadManifest((dir / "set").string());
+  const auto manifest = ReadManifest(dir / "set");
   ASSERT_EQ(manifest.size(), 4u);
   for (size_t i = 0; i < manifest.size(); ++i) {
     const auto& m = manifest[i];
@@ -75,8 +75,8 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
     for (const char* key : {"kind", "experiment", "panorama", "scene", "gt_camera", "perturbed_camera", "deltas", "perturbed", "object",
                             "insertion_pixel", "object_height_fraction", "mean_brightness", "sentinel", "images"})
       EXPECT_TRUE(m.contains(key)) << key;
-    OIIO::ImageBuf gt((dir / "set" / m["images"]["gt"].get<std::string>()).string());
-    OIIO::ImageBuf pert((dir / "set" / m["images"]["perturbed"].get<std::string>()).string());
+    OIIO::ImageBuf gt((dir.path() / "set" / m["images"]["gt"].get<std::string>()).string());
+    OIIO::ImageBuf pert((dir.path() / "set" / m["images"]["perturbed"].get<std::string>()).string());
     ASSERT_TRUE(gt.read() && pert.read()) << m["id"];
     EXPECT_EQ(gt.spec().width, 96);
     EXPECT_EQ(gt.spec().height, 72);
@@ -99,7 +99,7 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
     }
   }
   EXPECT_TRUE(has_sentinel);
-  EXPECT_TRUE(fs::is_regular_file(dir / "set" / "contact_sheet.jpg"));
+  EXPECT_TRUE(fs::is_regular_file(dir.path() / "set" / "contact_sheet.jpg"));
   EXPECT_EQ(SummarizeSetQuality(manifest).images, 8);
   // Shards are self-contained and merge back into the whole.
   RenderSetOptions s1 = TinyOptions(dir / "shard1"), s2 = TinyOptions(dir / "shard2");
@@ -108,8 +108,8 @@ TEST(StimulusSet, WholeChainOnATinyDesign) {
   small.pairs.resize(2);
   EXPECT_EQ(RenderStimulusSet(small, s1).rendered, 1);
   EXPECT_EQ(RenderStimulusSet(small, s2).rendered, 1);
-  EXPECT_EQ(MergeStimulusSets({(dir / "shard1").string(), (dir / "shard2").string()}, (dir / "merged").string()), 2);
-  EXPECT_EQ(ReadManifest((dir / "merged").string()).size(), 2u);
+  EXPECT_EQ(MergeStimulusSets({dir / "shard1", dir / "shard2"}, dir / "merged"), 2);
+  EXPECT_EQ(ReadManifest(dir / "merged").size(), 2u);
 }
 
 // A synthetic panorama with a strong sun (40x the sky's irradiance at 45 deg elevation) over a
@@ -128,12 +128,12 @@ TEST(StimulusSet, StrongSunClipsTheObjectOnlyUnderTheOldMap) {
     if (d.dot(sun_dir) >= cos_radius) return sun_radiance;
     return d.z() > 0 ? sky : ground;
   });
-  ASSERT_TRUE(pano.write((dir / "sun.exr").string()));
-  std::ofstream((dir / "panoramas.txt").string()) << (dir / "sun.exr").string() << " nature outdoor\n";
+  ASSERT_TRUE(pano.write(dir / "sun.exr"));
+  std::ofstream(dir / "panoramas.txt") << dir / "sun.exr" << " nature outdoor\n";
   DesignConfig c;
   c.pairs = 1, c.width = 96, c.height = 72, c.seed = 3, c.sentinel_fraction = 0, c.size_min = c.size_max = 0.45;
   c.objects = {{"sphere", "", 1.0}};
-  c.panoramas = (dir / "panoramas.txt").string();
+  c.panoramas = dir / "panoramas.txt";
   const Design d = MakeDesign(c);
   RenderSetOptions o = TinyOptions(dir / "set");
   o.samples = 16;
@@ -141,15 +141,15 @@ TEST(StimulusSet, StrongSunClipsTheObjectOnlyUnderTheOldMap) {
   const RenderSetReport r = RenderStimulusSet(d, o);
   ASSERT_EQ(r.rendered, 1) << (r.failures.empty() ? "" : r.failures[0].second);
   auto [gt, pert] = JobsForPair(d.pairs[0], o.settings);
-  gt.output = (dir / "set" / ".work" / (gt.id + ".exr")).string();
-  pert.output = (dir / "set" / ".work" / (pert.id + ".exr")).string();
-  const ComposedPair pair = ComposePair(d.pairs[0], gt, pert, EquirectSampler(LoadPanorama((dir / "sun.exr").string())));
+  gt.output = (dir.path() / "set" / ".work" / (gt.id + ".exr")).string();
+  pert.output = (dir.path() / "set" / ".work" / (pert.id + ".exr")).string();
+  const ComposedPair pair = ComposePair(d.pairs[0], gt, pert, EquirectSampler(LoadPanorama(dir / "sun.exr")));
   const auto old_map = ChooseDisplayTransform(ToneCurve::kClip, {ExposureRule::Kind::kBackground, 0}, pair.gt_linear,
                                               pair.perturbed_linear, pair.background, &pair.gt_layers, &pair.perturbed_layers);
   const ShadowProbe probe = MakeShadowProbe(old_map, pair.gt_layers, pair.background);
   const QualityFigures before = MeasureQuality(ApplyDisplayTransform(pair.gt_linear, old_map), pair.gt_layers, &probe);
   EXPECT_GT(before.object_clipped, 0.2) << "the old map should blow the sunlit side out";
-  const QualityFigures after = QualityFigures::FromJson(ReadManifest((dir / "set").string())[0]["quality"]["gt"]);
+  const QualityFigures after = QualityFigures::FromJson(ReadManifest(dir / "set")[0]["quality"]["gt"]);
   EXPECT_LE(after.object_clipped, 0.01);
   // Visibly shaded; issue 13's 0.15 is not reached here (0.14 at 16 samples), as in
   // docs/rendering.md's quality table under soft light.
@@ -160,7 +160,7 @@ TEST(StimulusSet, StrongSunClipsTheObjectOnlyUnderTheOldMap) {
 TEST(StimulusSet, ResumesAfterAKilledRun) {
   const auto dir = testing::TempDir("resume");
   const Design d = TinyDesign(dir, "exp1", 4, 0);
-  SaveDesign(d, (dir / "design.json").string());
+  SaveDesign(d, dir / "design.json");
   const fs::path set = dir / "set";
   const std::string percal = std::string(PERCAL_BINARY_DIR) + "/bin/percal";
   const pid_t pid = fork();
@@ -196,17 +196,17 @@ TEST(StimulusSet, BadInputFailsBeforeWritingAnything) {
   Design d = TinyDesign(dir, "exp1", 1, 0);
   RenderSetOptions o = TinyOptions(dir / "set");
   Design missing = d;
-  missing.pairs[0].panorama.path = (dir / "nope.exr").string();
+  missing.pairs[0].panorama.path = dir / "nope.exr";
   EXPECT_THROW(RenderStimulusSet(missing, o), std::invalid_argument);
   Design mesh = d;
-  mesh.pairs[0].object = {"horse", (dir / "horse.obj").string(), 1};
+  mesh.pairs[0].object = {"horse", dir / "horse.obj", 1};
   EXPECT_THROW(RenderStimulusSet(mesh, o), std::invalid_argument);
   Design sky = d;
   sky.pairs[0].insertion_pixel = Eigen::Vector2d(48, 0.5);  // looks at the sky
   sky.pairs[0].gt.pitch = sky.pairs[0].perturbed.pitch = 0;
   EXPECT_THROW(RenderStimulusSet(sky, o), std::invalid_argument);
   RenderSetOptions no_blender = o;
-  no_blender.blender.blender = (dir / "no-blender").string();
+  no_blender.blender.blender = dir / "no-blender";
   EXPECT_THROW(RenderStimulusSet(d, no_blender), std::runtime_error);
   // A fake "Blender 2.79" is refused as too old.
   const fs::path old = dir / "old-blender";
