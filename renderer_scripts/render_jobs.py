@@ -64,6 +64,15 @@ class SceneCache:
         ground_mesh.from_pydata([(-s, -s, 0), (s, -s, 0), (s, s, 0), (-s, s, 0)], [], [(0, 1, 2, 3)])
         self.ground = bpy.data.objects.new("percal_ground", ground_mesh)
         self.ground.is_shadow_catcher = True
+        # The ground's own diffuse albedo (percal's ground_albedo.h): the plane bounces light onto
+        # the object as the photographed ground would.
+        self.ground_material = bpy.data.materials.new("percal_ground")
+        self.ground_material.use_nodes = True
+        gnt = self.ground_material.node_tree
+        gnt.nodes.clear()
+        self.ground_diffuse = gnt.nodes.new("ShaderNodeBsdfDiffuse")
+        gnt.links.new(self.ground_diffuse.outputs["BSDF"], gnt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
+        ground_mesh.materials.append(self.ground_material)
         scene.collection.objects.link(self.ground)
         world = bpy.data.worlds.new("percal_world")
         scene.world = world
@@ -267,6 +276,9 @@ def render_job(cache, job, timer):
     if threads > 0:
         scene.render.threads = threads
     cache.ground.hide_render = not job.get("ground", True)
+    albedo = float(job.get("ground_albedo", 0.8))
+    if abs(cache.ground_diffuse.inputs["Color"].default_value[0] - albedo) > 1e-6:  # touch the shader only on a change
+        cache.ground_diffuse.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
     cache.ground.visible_camera = True
     scene.render.film_transparent = bool(job.get("film_transparent", True))
     cache.set_environment(job.get("environment", {}))

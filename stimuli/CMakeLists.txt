@@ -16,6 +16,7 @@ add_library(percal_stimuli
   render_job.cc
   mesh_footprint.cc
   shadow_region.cc
+  ground_albedo.cc
   blender_driver.cc
   render_layers.cc
   lens_warp.cc

@@ -256,6 +256,7 @@ nlohmann::json RenderJob::ToJson() const {
   else
     j["environment"] = {{"color", {environment_color.x(), environment_color.y(), environment_color.z()}}, {"strength", environment_strength}};
   j["ground"] = ground;
+  j["ground_albedo"] = ground_albedo;
   j["film_transparent"] = transparent;
   if (object) {
     j["object"] = {{"name", object->name},

@@ -126,6 +126,7 @@ struct RenderJob {
   Eigen::Vector3d environment_color = Eigen::Vector3d::Zero();
   double environment_strength = 1.0;
   bool ground = true;
+  double ground_albedo = 0.8;     // the ground plane's diffuse albedo (ground_albedo.h); 0.8: Cycles' default surface
   bool transparent = true;        // film transparent (false: the environment is visible, for tests)
   std::optional<ObjectSpec> object;
   Placement placement;

@@ -14,6 +14,7 @@
 #include "common/shard_of_pair.h"
 #include "stimuli/contact_sheet.h"
 #include "stimuli/equirect_sampler.h"
+#include "stimuli/ground_albedo.h"
 #include "stimuli/progress_bar.h"
 #include "stimuli/render_layers.h"
 #include "stimuli/stimulus_pair_record.h"
@@ -236,6 +237,10 @@ std::pair<RenderJob, RenderJob> JobsForPair(const DesignPair& pair, const Render
     job->settings = settings;
     job->seed = int(pair.render_seed % 1000003);
   }
+  // One ground for both images: the one under the object in the gt camera's background, which
+  // both images show.
+  if (!pair.panorama.path.empty())
+    gt.ground_albedo = p.ground_albedo = GroundAlbedoAt(pair.panorama.path, gt.placement.ground_point, 2 * gt.placement.height_m);
   if (pair.sentinel == common::SentinelFault::kTilted) p.placement.tilt = camera::Deg2Rad(pair.sentinel_amount);
   if (pair.sentinel == common::SentinelFault::kFloating) p.placement.lift_m = pair.sentinel_amount * p.placement.height_m;
   PrepareJobGeometry(gt);

@@ -6,6 +6,7 @@
 #include "insertion_test_util.h"
 #include "stimuli/align.h"
 #include "stimuli/equirect_sampler.h"
+#include "stimuli/ground_albedo.h"
 #include "stimuli/lens_warp.h"
 #include "stimuli/render_layers.h"
 #include "stimuli/render_stimulus_set.h"
@@ -203,6 +204,54 @@ TEST(BlenderRender, ADetailPassRendersTheObjectAsOnePassWouldAndTheRegionPassIts
   EXPECT_GE(object.y0, d.y0);
   EXPECT_LE(object.x1, d.x1);
   EXPECT_LE(object.y1, d.y1);
+}
+
+// The ground plane bounces light onto the object with the job's ground albedo
+// (stimuli/ground_albedo.h): on dark ground the sphere's lower half is darker against its top
+// than on Cycles' default white-ish surface. JobsForPair reads the albedo from the panorama.
+TEST(BlenderRender, TheGroundsAlbedoLightsTheObjectFromBelow) {
+  const auto dir = testing::TempDir("ground_albedo");
+  DesignPair pair;
+  pair.id = "albedo";
+  pair.kind = common::StimulusKind::kTrial;
+  pair.panorama.path = testing::StudioLight("courtyard.exr");
+  pair.gt = pair.perturbed = testing::SmallCamera(96, 72, 60, 0.0, 8, 2, 10);
+  pair.object = {"sphere", "", 1};
+  pair.insertion_pixel = Vector2d(48, 56);
+  pair.height_fraction = 0.4;
+  RenderSettings s;
+  s.samples = 32, s.adaptive_threshold = 0, s.threads = 1, s.base_samples = 0;
+  auto [dark, perturbed] = JobsForPair(pair, s);
+  EXPECT_DOUBLE_EQ(dark.ground_albedo, perturbed.ground_albedo) << "one ground for both images of a pair";
+  EXPECT_GE(dark.ground_albedo, kMinGroundAlbedo);
+  EXPECT_LE(dark.ground_albedo, kMaxGroundAlbedo);
+  RenderJob white = dark;
+  dark.ground_albedo = 0.05, white.ground_albedo = 0.8;
+  dark.id = "dark", white.id = "white";
+  dark.output = dir / "dark.exr", white.output = dir / "white.exr";
+  testing::RenderOrFail({dark, white}, dir);
+  // Mean luminance of the object's top and bottom fifths (fully covered pixels).
+  auto bottom_over_top = [](const OIIO::ImageBuf& layers) {
+    const PixelRect b = MaskBounds(layers, 0.99f);
+    const int fifth = std::max(1, (b.y1 - b.y0) / 5);
+    double sum[2] = {0, 0};
+    int n[2] = {0, 0};
+    for (int y = b.y0; y < b.y1; ++y)
+      for (int x = b.x0; x < b.x1; ++x) {
+        if (layers.getchannel(x, y, 0, kAlpha) < 0.99f) continue;
+        const int band = y < b.y0 + fifth ? 0 : y >= b.y1 - fifth ? 1 : -1;
+        if (band < 0) continue;
+        float p[3];
+        for (int c = 0; c < 3; ++c) p[c] = layers.getchannel(x, y, 0, c);
+        sum[band] += 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2], ++n[band];
+      }
+    EXPECT_GT(n[0], 0);
+    EXPECT_GT(n[1], 0);
+    return (sum[1] / std::max(1, n[1])) / std::max(1e-9, sum[0] / std::max(1, n[0]));
+  };
+  const double on_dark = bottom_over_top(LoadRenderLayers(dark.output, dark.border));
+  const double on_white = bottom_over_top(LoadRenderLayers(white.output, white.border));
+  EXPECT_LT(on_dark, 0.8 * on_white) << "bottom / top luminance: " << on_dark << " on dark ground, " << on_white << " on white";
 }
 
 // Blender truncates border fraction x size to whole pixels; at sizes such as 100 px a fraction
