@@ -51,7 +51,7 @@ AutoExposure ChooseAutoExposure(ToneCurve curve, const OIIO::ImageBuf& gt_compos
     a.limited_by = key < floor ? "floor" : key > ceiling ? "ceiling" : "key";
   }
   if (const double top = Percentile(std::move(object), 0.99); top > 0) lower_to(CurveInputFor(curve, kObjectHighlight) / top, "object highlight");
-  if (const double top = Percentile(std::move(rest), 0.99); top > 0) lower_to(CurveInputFor(curve, kBackgroundHighlight) / top, "background highlight");
+  if (const double top = Percentile(std::move(rest), kBackgroundHighlightQuantile); top > 0) lower_to(CurveInputFor(curve, kBackgroundHighlight) / top, "background highlight");
   if (a.exposure < floor) a.exposure = floor, a.limited_by = "floor";
   return a;
 }

@@ -11,8 +11,10 @@
 //               ceiling  kMaxOverMeteringEv above the metering (a dark object brightens the
 //                        scene that far at most).
 //   caps      then lowered so that the 99th percentile of the object's brightest channel stays at
-//             or below kObjectHighlight and the background's at or below kBackgroundHighlight
-//             (nothing but specular glints reaches the 250/255 clip level).
+//             or below kObjectHighlight (nothing but specular glints reaches the 250/255 clip
+//             level) and the background's kBackgroundHighlightQuantile at or below
+//             kBackgroundHighlight: a light source in the frame (the sun and its glare, a lamp)
+//             may clip on up to 3 % of the background, as it does in any camera.
 //   floor     last, raised back to the floor if a cap went below it: no highlight is worth a
 //             black scene (a bright metal barrel at night went 2.4 stops under the metering,
 //             the scene around it near black). Past the floor the object may clip a little;
@@ -28,13 +30,15 @@
 
 namespace percal::stimuli {
 
-// Display values (encoded, [0, 1]) of the rule: the object's median, the 99th-percentile
-// brightest channel of object and background (under the 250/255 of the clipping figure,
-// stimulus_quality.h, with room for the 1 % above), and the scene's log-average at the floor.
+// Display values (encoded, [0, 1]) of the rule: the object's median, the brightest channel of
+// object (99th percentile) and background (kBackgroundHighlightQuantile) under the 250/255 of
+// the clipping figure (stimulus_quality.h), and the scene's log-average at the floor (0.17: about
+// 2.3 stops under the metering with the High Contrast look).
 constexpr double kObjectKey = 0.5;
 constexpr double kObjectHighlight = 0.88;
 constexpr double kBackgroundHighlight = 0.95;
-constexpr double kBackgroundFloor = 0.2;
+constexpr double kBackgroundHighlightQuantile = 0.97;
+constexpr double kBackgroundFloor = 0.17;
 // How far (stops) the key may brighten the scene past its metering.
 constexpr double kMaxOverMeteringEv = 2.0;
 

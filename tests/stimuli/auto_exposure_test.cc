@@ -95,9 +95,24 @@ TEST(AutoExposure, ABrightObjectAtNightDoesNotPushTheSceneBelowTheFloor) {
         if (s.layers.getchannel(x, y, 0, kAlpha) < 0.5f) street.push_back(image.getchannel(x, y, 0, 1));
     return Percentile(street, 0.5);
   };
-  EXPECT_GT(street_median(shown), 0.15);
+  EXPECT_GT(street_median(shown), 0.12);
   EXPECT_LT(street_median(ApplyDisplayTransform(s.composite, capped)), 0.06) << "the cap alone leaves the street near black";
   EXPECT_LE(MeasureQuality(shown, s.layers).object_clipped, 0.05);
+}
+
+// A light source in the frame (the sun and its glare, on 2 % of the background) clips, as in any
+// camera, and does not pull the exposure down; a bright area of 5 % (a sunlit wall) does.
+TEST(AutoExposure, ASunInTheFrameMayClipABrightAreaMayNot) {
+  auto scene_with_bright_share = [](double share, double radiance) {
+    const int bright_columns = int(std::lround(share * kW));
+    return MakeScene([=](int x, int) { return x < bright_columns ? radiance : 0.08 + 0.08 * x / kW; },
+                     [](double, double dy) { return 0.2 * (1 + 0.3 * dy); });
+  };
+  const AutoExposure sun = Choose(scene_with_bright_share(0.02, 500));
+  EXPECT_EQ(sun.limited_by, "key");
+  const AutoExposure wall = Choose(scene_with_bright_share(0.05, 4));
+  EXPECT_EQ(wall.limited_by, "background highlight");
+  EXPECT_LT(wall.exposure, sun.exposure);
 }
 
 // The key is bounded on both sides: a near-black object on a bright scene brightens the scene by
