@@ -630,12 +630,15 @@ class Drawer {
         continue;
       }
       if (!InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c_.margin)) continue;
-      // Flat faces turned away from face-on to both cameras (object_orientation.h); the uniform
-      // draw above is mapped, so the random stream and the round objects stay as they were.
-      if (p.object.mesh.empty())
-        p.rotation_deg = RotationAwayFromFaceOn(BuiltinFlatFaces(p.object.name),
-                                                {GroundPointThroughPixel(p.gt, p.insertion_pixel), GroundPointThroughPixel(p.perturbed, p.insertion_pixel)},
-                                                p.rotation_deg);
+      // Flat faces turned away from face-on to both cameras and towards the panorama's light
+      // (object_orientation.h); the uniform draw above is mapped, so the random stream and the
+      // round objects stay as they were. A panorama file that is not there (tests' names) has no light.
+      if (const int faces = p.object.mesh.empty() ? BuiltinFlatFaces(p.object.name) : 0; faces > 0) {
+        const auto light = std::filesystem::exists(p.panorama.path) ? GroundIrradianceOfPanorama(p.panorama.path) : nullptr;
+        p.rotation_deg = RotationFacingTheLight(
+            faces, {GroundPointThroughPixel(p.gt, p.insertion_pixel), GroundPointThroughPixel(p.perturbed, p.insertion_pixel)}, light.get(),
+            p.rotation_deg);
+      }
       if (plan_) ++fill_[plan_->parameter][plan_->cell];
       return p;
     }

@@ -85,13 +85,16 @@ TEST(Design, DefaultModeDrawsWhatItDrewBeforeStratification) {
   // is mapped away from face-on to both cameras (object_orientation.h), so the prisms'
   // rotation_deg changed; with the mapping switched off the pins above were still met, so
   // nothing else moved (the mapping draws no random numbers).
+  // Re-pinned on purpose on 2026-12-22 (issue 13): the prism's turn is also drawn among those
+  // whose visible faces the panorama's light tells apart (RotationFacingTheLight); with the light
+  // left out the pins above were still met.
   const auto dir = testing::TempDir("design_golden");
   DesignConfig c = Config("exp1", 40, dir);
   const std::uint64_t exp1 = PairsHash(MakeDesign(c));
   c = Config("exp2", 20, dir);
   const std::uint64_t exp2 = PairsHash(MakeDesign(c));
-  EXPECT_EQ(exp1, 9255994369247934964ull);
-  EXPECT_EQ(exp2, 1264914942147827316ull);
+  EXPECT_EQ(exp1, 4184572409860294347ull);
+  EXPECT_EQ(exp2, 8942146504470257948ull);
   // Off, the config has no stratification keys (old design files stay byte for byte), and an
   // explicit "stratify": false draws the same design.
   const Design d = MakeDesign(c);

@@ -13,6 +13,8 @@
 
 #include "camera/camera.h"
 #include "stimuli/builtin_objects.h"
+#include "stimuli/equirect_image.h"
+#include "tests/stimuli/synthetic_panorama.h"
 
 namespace percal::stimuli {
 namespace {
@@ -87,6 +89,62 @@ TEST(ObjectOrientation, RoundObjectsKeepTheirDraw) {
   const Eigen::Vector3d g(1, -6, 0);
   EXPECT_EQ(RotationAwayFromFaceOn(0, {g}, 123.4), 123.4);
   EXPECT_EQ(RotationAwayFromFaceOn(12, {g}, 123.4), 123.4);  // 30-degree faces: no rotation is out of the band
+}
+
+}  // namespace
+}  // namespace percal::stimuli
+
+namespace percal::stimuli {
+namespace {
+
+// A dim sky with a sun (40x, 6 degrees across) at world azimuth `sun_azimuth_deg` from +x,
+// 30 degrees up: GroundIrradianceOfImage's light.
+GroundIrradiance SunLight(double sun_azimuth_deg) {
+  const int w = 256, h = 128;
+  const double a = camera::Deg2Rad(sun_azimuth_deg), e = camera::Deg2Rad(30);
+  const Eigen::Vector3d sun(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+  return GroundIrradianceOfImage(MakeEquirectImage(testing::MakeImage(w, h, 3, [&](int i, int j, int) {
+    const Eigen::Vector3d d = testing::TexelDirection(i, j, w, h);
+    return d.z() < 0 ? 0.02f : d.dot(sun) > std::cos(camera::Deg2Rad(3)) ? 40.0f : 0.1f;
+  })));
+}
+
+// The sun behind the camera lights both faces of a prism turned corner-on alike (0 stops): the
+// face-on rule alone draws such turns, the light's rule draws only turns whose faces differ.
+TEST(ObjectOrientation, TheLightModelsThePrism) {
+  const Eigen::Vector3d g(5, 0, 0);  // the camera looks along +x; from the object it lies at azimuth 180
+  const GroundIrradiance front = SunLight(180);
+  double best = 0, worst_uniform = 1e9, worst_lit = 1e9;
+  for (double r = 0; r < 360; r += 0.25)
+    if (FaceOnAngleDeg(4, g, r) >= kFaceOnBandDeg) best = std::max(best, FaceContrastStops(4, front, g, r));
+  for (int i = 0; i < 720; ++i) {
+    const double u = 0.5 * i;
+    const double plain = RotationAwayFromFaceOn(4, {g}, u), lit = RotationFacingTheLight(4, {g}, &front, u);
+    worst_uniform = std::min(worst_uniform, FaceContrastStops(4, front, g, plain));
+    worst_lit = std::min(worst_lit, FaceContrastStops(4, front, g, lit));
+    ASSERT_GE(FaceOnAngleDeg(4, g, lit), kFaceOnBandDeg - 1e-9) << u;
+    ASSERT_GE(lit, 0);
+    ASSERT_LT(lit, 360);
+  }
+  EXPECT_GT(best, 0.7) << "near the band's edge the face towards the sun gets 1.8x the other's light";
+  EXPECT_LT(worst_uniform, 0.1) << "corner-on, both faces get the same light";
+  EXPECT_GE(worst_lit, kLitShare * best - 1e-9);
+  // Two cameras: the contrast holds for both lines of sight.
+  const Eigen::Vector3d g2(4, 2, 0);
+  for (int i = 0; i < 90; ++i) {
+    const double lit = RotationFacingTheLight(4, {g, g2}, &front, 4.0 * i);
+    EXPECT_GE(FaceOnAngleDeg(4, g2, lit), kFaceOnBandDeg - 1e-9);
+    EXPECT_GT(std::min(FaceContrastStops(4, front, g, lit), FaceContrastStops(4, front, g2, lit)), 0.5);
+  }
+}
+
+TEST(ObjectOrientation, WithoutLightOrFlatFacesTheTurnIsTheFaceOnRules) {
+  const GroundIrradiance side = SunLight(90);
+  const Eigen::Vector3d g(5, 1, 0);
+  for (double u : {0.0, 37.0, 181.5, 359.0}) {
+    EXPECT_DOUBLE_EQ(RotationFacingTheLight(4, {g}, nullptr, u), RotationAwayFromFaceOn(4, {g}, u));
+    EXPECT_DOUBLE_EQ(RotationFacingTheLight(0, {g}, &side, u), u);
+  }
 }
 
 }  // namespace
