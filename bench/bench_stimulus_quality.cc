@@ -66,15 +66,17 @@ int main(int argc, char** argv) {
   const std::string world = "/usr/share/blender/datafiles/studiolights/world/";
   const std::string picks = std::string(PERCAL_SOURCE_DIR) + "/data/ground_picks/blender_cc0_worlds.json";
 
+  // Rendered object by object across the panoramas (j outer), so that a run cut short still
+  // covers every panorama, the overview's pairs (j = 0) first; each pair's seed is its (i, j)'s.
   Design design;
-  int k = 0;
-  for (int i = 0; i < 8; ++i)
-    for (int j = 0; j < objects_per_panorama; ++j) {
+  for (int j = 0; j < objects_per_panorama; ++j)
+    for (int i = 0; i < 8; ++i) {
+      const int k = i * objects_per_panorama + j;
       const char* pano = kPanoramas[i];
       const std::string object = BenchObjects()[(i + j) % BenchObjects().size()];
       std::ofstream((dir / "one.txt").string()) << world << pano << ".exr artificial outdoor\n";
       DesignConfig c;
-      c.pairs = 1, c.width = width, c.height = height, c.seed = 1000 + k++, c.sentinel_fraction = 0;
+      c.pairs = 1, c.width = width, c.height = height, c.seed = 1000 + k, c.sentinel_fraction = 0;
       c.panoramas = (dir / "one.txt").string();
       c.ground_picks = picks;
       c.objects = {{object, "", 1.0}};
