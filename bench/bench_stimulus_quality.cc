@@ -66,8 +66,9 @@ int main(int argc, char** argv) {
   const std::string world = "/usr/share/blender/datafiles/studiolights/world/";
   const std::string picks = std::string(PERCAL_SOURCE_DIR) + "/data/ground_picks/blender_cc0_worlds.json";
 
-  // Rendered object by object across the panoramas (j outer), so that a run cut short still
-  // covers every panorama, the overview's pairs (j = 0) first; each pair's seed is its (i, j)'s.
+  // Drawn object by object across the panoramas (j outer) and rendered in strata of 8 (below),
+  // so that a run cut short still covers every panorama, the overview's pairs (j = 0) first;
+  // each pair's seed is its (i, j)'s.
   Design design;
   for (int j = 0; j < objects_per_panorama; ++j)
     for (int i = 0; i < 8; ++i) {
@@ -118,7 +119,17 @@ int main(int argc, char** argv) {
     WriteManifest(design, o.out_dir);
     WriteContactSheet(o.out_dir, ReadManifest(o.out_dir), (fs::path(o.out_dir) / "contact_sheet.jpg").string());
   } else {
-    report = RenderStimulusSet(design, o);
+    // One stratum (the j-th object of every panorama) at a time: RenderStimulusSet renders a
+    // design panorama by panorama, so a run cut short would otherwise hold whole panoramas only.
+    for (size_t first = 0; first < design.pairs.size(); first += 8) {
+      Design stratum = design;
+      stratum.pairs.assign(design.pairs.begin() + first, design.pairs.begin() + std::min(design.pairs.size(), first + 8));
+      const RenderSetReport r = RenderStimulusSet(stratum, o);
+      report.total += r.total, report.skipped += r.skipped, report.rendered += r.rendered;
+      report.failures.insert(report.failures.end(), r.failures.begin(), r.failures.end());
+    }
+    WriteManifest(design, o.out_dir);
+    WriteContactSheet(o.out_dir, ReadManifest(o.out_dir), (fs::path(o.out_dir) / "contact_sheet.jpg").string());
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const auto& [id, why] : report.failures) std::cerr << "failed: " << id << ": " << why << "\n";
