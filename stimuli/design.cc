@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -632,9 +633,14 @@ class Drawer {
       if (!InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c_.margin)) continue;
       // Flat faces turned away from face-on to both cameras and towards the panorama's light
       // (object_orientation.h); the uniform draw above is mapped, so the random stream and the
-      // round objects stay as they were. A panorama file that is not there (tests' names) has no light.
+      // round objects stay as they were. A panorama that cannot be read here (a design made
+      // before its panoramas arrive, tests' stand-in names) has no light: the face-on rule alone.
       if (const int faces = p.object.mesh.empty() ? BuiltinFlatFaces(p.object.name) : 0; faces > 0) {
-        const auto light = std::filesystem::exists(p.panorama.path) ? GroundIrradianceOfPanorama(p.panorama.path) : nullptr;
+        std::shared_ptr<const GroundIrradiance> light;
+        try {
+          light = GroundIrradianceOfPanorama(p.panorama.path);
+        } catch (const std::invalid_argument&) {
+        }
         p.rotation_deg = RotationFacingTheLight(
             faces, {GroundPointThroughPixel(p.gt, p.insertion_pixel), GroundPointThroughPixel(p.perturbed, p.insertion_pixel)}, light.get(),
             p.rotation_deg);
