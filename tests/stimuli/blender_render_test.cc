@@ -146,6 +146,19 @@ TEST(BlenderRender, AlignmentMatchesContactPointAndHeight) {
   EXPECT_LT((where - c_gt).norm(), 0.6 * 72) << "shadow far from the object's contact point";
 }
 
+// A sphere on courtyard.exr, one 96x72 camera for both images, standing at (48, 56).
+DesignPair CourtyardSphere(const std::string& id, double height_fraction) {
+  DesignPair pair;
+  pair.id = id;
+  pair.kind = common::StimulusKind::kTrial;
+  pair.panorama.path = testing::StudioLight("courtyard.exr");
+  pair.gt = pair.perturbed = testing::SmallCamera(96, 72, 60, 0.0, 8, 2, 10);
+  pair.object = {"sphere", "", 1};
+  pair.insertion_pixel = Vector2d(48, 56);
+  pair.height_fraction = height_fraction;
+  return pair;
+}
+
 // With a detail pass, the object (Combined RGBA) inside its rectangle is the render one pass
 // of all the samples gives (same seed, one thread, no adaptive stopping): hiding the ground from
 // the detail pass' camera changes nothing on the object. The region pass hides the object from
@@ -153,14 +166,7 @@ TEST(BlenderRender, AlignmentMatchesContactPointAndHeight) {
 // has fewer samples. The object lies inside the rectangle.
 TEST(BlenderRender, ADetailPassRendersTheObjectAsOnePassWouldAndTheRegionPassItsShadow) {
   const auto dir = testing::TempDir("detail_pass");
-  DesignPair pair;
-  pair.id = "detail";
-  pair.kind = common::StimulusKind::kTrial;
-  pair.panorama.path = testing::StudioLight("courtyard.exr");
-  pair.gt = pair.perturbed = testing::SmallCamera(96, 72, 60, 0.0, 8, 2, 10);
-  pair.object = {"sphere", "", 1};
-  pair.insertion_pixel = Vector2d(48, 56);
-  pair.height_fraction = 0.25;
+  const DesignPair pair = CourtyardSphere("detail", 0.25);
   RenderSettings s;
   s.samples = 16, s.adaptive_threshold = 0, s.threads = 1;
   s.base_samples = 0;
@@ -211,14 +217,7 @@ TEST(BlenderRender, ADetailPassRendersTheObjectAsOnePassWouldAndTheRegionPassIts
 // than on Cycles' default white-ish surface. JobsForPair reads the albedo from the panorama.
 TEST(BlenderRender, TheGroundsAlbedoLightsTheObjectFromBelow) {
   const auto dir = testing::TempDir("ground_albedo");
-  DesignPair pair;
-  pair.id = "albedo";
-  pair.kind = common::StimulusKind::kTrial;
-  pair.panorama.path = testing::StudioLight("courtyard.exr");
-  pair.gt = pair.perturbed = testing::SmallCamera(96, 72, 60, 0.0, 8, 2, 10);
-  pair.object = {"sphere", "", 1};
-  pair.insertion_pixel = Vector2d(48, 56);
-  pair.height_fraction = 0.4;
+  const DesignPair pair = CourtyardSphere("albedo", 0.4);
   RenderSettings s;
   s.samples = 32, s.adaptive_threshold = 0, s.threads = 1, s.base_samples = 0;
   auto [dark, perturbed] = JobsForPair(pair, s);
