@@ -54,40 +54,41 @@ Split SplitUnquoted(const char* p, const char* end, bool at_eof, std::vector<std
   };
 #if defined(__SSE2__)
   const __m128i comma = _mm_set1_epi8(','), lf = _mm_set1_epi8('\n'), cr = _mm_set1_epi8('\r'), quote = _mm_set1_epi8('"');
+  // The commas and the stops (LF, CR, quote) of the 16 bytes at `q`, one bit per byte.
+  auto masks = [&](const char* q, uint64_t* commas, uint64_t* stops) {
+    const __m128i chunk = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q));
+    const __m128i special = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi8(chunk, lf), _mm_cmpeq_epi8(chunk, cr)),
+                                         _mm_cmpeq_epi8(chunk, quote));
+    *commas = static_cast<uint16_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(chunk, comma)));
+    *stops = static_cast<uint16_t>(_mm_movemask_epi8(special));
+  };
+  // Adds the fields that end at the commas (bits counted from `base`) before the first stop;
+  // true when there is a stop.
+  auto take_fields = [&](const char* base, uint64_t commas, uint64_t stops) {
+    if (stops) commas &= (uint64_t{1} << __builtin_ctzll(stops)) - 1;  // only the commas before the stop
+    while (commas) {
+      const char* c = base + __builtin_ctzll(commas);
+      out.emplace_back(field, static_cast<size_t>(c - field));
+      field = c + 1;
+      commas &= commas - 1;
+    }
+    return stops != 0;
+  };
   // 64 bytes a step (four 16-byte compares into 64-bit masks): a fifth of the branches of the
   // 16-byte loop below, which takes the tail.
   for (; end - p >= 64; p += 64) {
     uint64_t commas = 0, stops = 0;
     for (int k = 0; k < 4; ++k) {
-      const __m128i chunk = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * k));
-      const __m128i special = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi8(chunk, lf), _mm_cmpeq_epi8(chunk, cr)),
-                                           _mm_cmpeq_epi8(chunk, quote));
-      commas |= static_cast<uint64_t>(static_cast<uint16_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(chunk, comma)))) << (16 * k);
-      stops |= static_cast<uint64_t>(static_cast<uint16_t>(_mm_movemask_epi8(special))) << (16 * k);
+      uint64_t c, s;
+      masks(p + 16 * k, &c, &s);
+      commas |= c << (16 * k), stops |= s << (16 * k);
     }
-    if (stops) commas &= (uint64_t{1} << __builtin_ctzll(stops)) - 1;  // only the commas before the stop
-    while (commas) {
-      const char* c = p + __builtin_ctzll(commas);
-      out.emplace_back(field, static_cast<size_t>(c - field));
-      field = c + 1;
-      commas &= commas - 1;
-    }
-    if (stops) return finish(p + __builtin_ctzll(stops));
+    if (take_fields(p, commas, stops)) return finish(p + __builtin_ctzll(stops));
   }
   for (; end - p >= 16; p += 16) {
-    const __m128i chunk = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
-    unsigned commas = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(chunk, comma)));
-    const __m128i special = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi8(chunk, lf), _mm_cmpeq_epi8(chunk, cr)),
-                                         _mm_cmpeq_epi8(chunk, quote));
-    const unsigned stops = static_cast<unsigned>(_mm_movemask_epi8(special));
-    if (stops) commas &= (1u << __builtin_ctz(stops)) - 1;  // only the commas before the stop
-    while (commas) {
-      const char* c = p + __builtin_ctz(commas);
-      out.emplace_back(field, static_cast<size_t>(c - field));
-      field = c + 1;
-      commas &= commas - 1;
-    }
-    if (stops) return finish(p + __builtin_ctz(stops));
+    uint64_t commas, stops;
+    masks(p, &commas, &stops);
+    if (take_fields(p, commas, stops)) return finish(p + __builtin_ctzll(stops));
   }
 #endif
   for (; p < end; ++p) {
