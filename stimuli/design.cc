@@ -289,6 +289,23 @@ void SaveDesign(const Design& design, const std::string& path) { common::WriteFi
 
 // ---- drawing ----
 
+bool ObjectInFrame(const Camera& cam, const Vector2d& pixel, double fraction, double footprint, double margin) {
+  try {
+    const Eigen::Vector3d g = GroundPointThroughPixel(cam, pixel);
+    const double h = HeightForImageFraction(cam, g, fraction), r = footprint * h;
+    for (int a = 0; a < 16; ++a) {
+      const double t = camera::kPi * a / 8;
+      for (double z : {0.0, 0.5 * h, h}) {
+        const auto q = camera::ProjectWorld(cam, g + Eigen::Vector3d(r * std::cos(t), r * std::sin(t), z));
+        if (!q || q->x() < 0 || q->x() > cam.width || q->y() > cam.height || q->y() < cam.height * margin) return false;
+      }
+    }
+    return true;
+  } catch (const std::invalid_argument&) {
+    return false;
+  }
+}
+
 bool InsertionValid(const Camera& cam, const Vector2d& pixel, double fraction, double distance_min, double distance_max, double margin) {
   if (pixel.y() > cam.height * (1 - margin) || pixel.x() < cam.width * margin || pixel.x() > cam.width * (1 - margin)) return false;
   try {
@@ -631,6 +648,15 @@ class Drawer {
         continue;
       }
       if (!InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c_.margin)) continue;
+      // The whole object in both frames. A user's own points keep only the checks above, and
+      // so does exp2a, which stands the object at 10 % of the width on purpose (where the
+      // distortion shows most; there a wide object may be cut by the left edge).
+      if (points_.empty() && c_.experiment != Experiment::kExp2a) {
+        const double foot = FootprintRadius(ObjectSpec{p.object.name, p.object.mesh});
+        if (!ObjectInFrame(p.gt, p.insertion_pixel, p.height_fraction, foot, c_.margin) ||
+            !ObjectInFrame(p.perturbed, p.insertion_pixel, p.height_fraction, foot, c_.margin))
+          continue;
+      }
       // Flat faces turned away from face-on to both cameras and towards the panorama's light
       // (object_orientation.h); the uniform draw above is mapped, so the random stream and the
       // round objects stay as they were. A panorama that cannot be read here (a design made

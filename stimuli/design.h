@@ -144,4 +144,10 @@ void SaveDesign(const Design& design, const std::string& path);  // atomic
 bool InsertionValid(const camera::Camera& cam, const Eigen::Vector2d& pixel, double fraction, double distance_min,
                     double distance_max, double margin);
 
+// True when the object's bounding cylinder (radius `footprint` object heights about its axis,
+// FootprintRadius; the height `fraction` gives in `cam`) at the ground under `pixel` projects
+// inside the frame: no side cut by the left, right or bottom edge, the top `margin` below the
+// top edge. InsertionValid checks the axis alone, which lets a wide or tilted object run out.
+bool ObjectInFrame(const camera::Camera& cam, const Eigen::Vector2d& pixel, double fraction, double footprint, double margin);
+
 }  // namespace percal::stimuli

@@ -88,13 +88,16 @@ TEST(Design, DefaultModeDrawsWhatItDrewBeforeStratification) {
   // Re-pinned on purpose on 2026-12-22 (issue 13): the prism's turn is also drawn among those
   // whose visible faces the panorama's light tells apart (RotationFacingTheLight); with the light
   // left out the pins above were still met.
+  // Re-pinned on purpose on 2026-12-22 (issue 13): a pair whose object's bounding cylinder
+  // leaves either frame is redrawn (ObjectInFrame; the axis check alone let the demo's barrel,
+  // tower and prism run out of the frame in 4 of 24 pairs).
   const auto dir = testing::TempDir("design_golden");
   DesignConfig c = Config("exp1", 40, dir);
   const std::uint64_t exp1 = PairsHash(MakeDesign(c));
   c = Config("exp2", 20, dir);
   const std::uint64_t exp2 = PairsHash(MakeDesign(c));
-  EXPECT_EQ(exp1, 4184572409860294347ull);
-  EXPECT_EQ(exp2, 8942146504470257948ull);
+  EXPECT_EQ(exp1, 2912739937463096531ull);
+  EXPECT_EQ(exp2, 11025362138684595952ull);
   // Off, the config has no stratification keys (old design files stay byte for byte), and an
   // explicit "stratify": false draws the same design.
   const Design d = MakeDesign(c);
@@ -264,6 +267,20 @@ TEST(Design, StratifiedModeRejectsBadInputWithClearMessages) {
 }
 
 
+// The axis check alone lets a wide object run out of the frame: a footprint of half its
+// height, standing 4 % of the width from the right edge, passes InsertionValid but not
+// ObjectInFrame; in the middle it passes both, and a thin one passes near the edge too.
+TEST(Design, ObjectInFrameSeesTheObjectsWidthNotOnlyItsAxis) {
+  const camera::Camera cam = testing::SmallCamera(192, 144, 60, 0.0, 10, 0, 0);
+  const Eigen::Vector2d edge(0.96 * 192, 120), middle(96, 120);
+  EXPECT_TRUE(InsertionValid(cam, edge, 0.3, 0, 1e9, 0.03));
+  EXPECT_FALSE(ObjectInFrame(cam, edge, 0.3, 0.5, 0.03));
+  EXPECT_TRUE(ObjectInFrame(cam, middle, 0.3, 0.5, 0.03));
+  EXPECT_TRUE(ObjectInFrame(cam, Eigen::Vector2d(0.9 * 192, 120), 0.3, 0.02, 0.03));
+  // Too tall for the frame: the top passes the top margin.
+  EXPECT_FALSE(ObjectInFrame(cam, middle, 0.9, 0.1, 0.03));
+}
+
 TEST(Design, Exp1PerturbationsStayInTheirRanges) {
   const auto dir = testing::TempDir("design_exp1");
   DesignConfig c = Config("exp1", 300, dir);
@@ -277,6 +294,9 @@ TEST(Design, Exp1PerturbationsStayInTheirRanges) {
     EXPECT_LE(p.height_fraction, 0.5);
     EXPECT_TRUE(InsertionValid(p.gt, p.insertion_pixel, p.height_fraction, c.distance_min, c.distance_max, c.margin)) << p.id;
     EXPECT_TRUE(InsertionValid(p.perturbed, p.insertion_pixel, p.height_fraction, 0, 1e9, c.margin)) << p.id;
+    const double foot = FootprintRadius(ObjectSpec{p.object.name, p.object.mesh});
+    EXPECT_TRUE(ObjectInFrame(p.gt, p.insertion_pixel, p.height_fraction, foot, c.margin)) << p.id;
+    EXPECT_TRUE(ObjectInFrame(p.perturbed, p.insertion_pixel, p.height_fraction, foot, c.margin)) << p.id;
     if (p.kind == common::StimulusKind::kSentinel) {
       ++sentinels;
       EXPECT_TRUE(p.sentinel == common::SentinelFault::kTilted || p.sentinel == common::SentinelFault::kFloating);
