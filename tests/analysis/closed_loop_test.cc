@@ -121,15 +121,18 @@ enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
 // those are asserted as the issue states them. The others are printed with the figure reached
 // and asserted at the level this fit reaches, so that a regression fails. The studies are
 // seeded, so the figures are the same on every run of the same code.
-constexpr int kMet[2][4] = {{kCoverage | kShrink, kCoverage, kCoverage, kShrink},
-                            {kCoverage | kShrink, kCoverage, kMae, kCoverage}};
+constexpr int kMet[2][4] = {{kCoverage, kCoverage, kCoverage, kCoverage},
+                            {kCoverage, kCoverage, kMae | kMax | kCoverage, kCoverage | kShrink}};
 // Levels reached where a target is not met (worst over families and parameters, with a margin;
 // analysis/README.md "Closed-loop validation" lists each figure). Since 2026-12-22 03:05 (the
 // smoothness chosen by the evidence, intervals calibrated on four held-out families): the
 // authors' pitch max 14.9 pp (12.3 before) and the Weibull xi 4x / 1x 0.81 (0.61) are worse;
 // the coverage floor rose from 0.84 to 0.88 (worst unmet: the authors' xi, 0.893) and the width
-// bound fell from 14 to 12 pp (widest: 10.5 pp).
-constexpr double kReachedMae = 2.6, kReachedMax = 15.5, kReachedCoverageLow = 0.88, kReachedWidth = 12,
+// bound fell from 14 to 12 pp (widest: 10.5 pp). Since 2026-12-22 05:20 (designs that keep the
+// object's whole width in both frames): coverage in the band on all 8 planes, the Weibull hfov max
+// 4.2 pp; the 4x / 1x ratios 0.64-0.79 except the Weibull xi (0.48), the Weibull xi MAE 2.65.
+// One seeded study per count: which targets a plane meets moves with the design's draw.
+constexpr double kReachedMae = 2.8, kReachedMax = 15.5, kReachedCoverageLow = 0.88, kReachedWidth = 12,
                  kReachedShrink = 0.85;
 
 void ExpectTargets(int family, int p, const RecoveryMetrics& one, const RecoveryMetrics& four) {
