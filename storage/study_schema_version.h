@@ -7,9 +7,9 @@
 
 namespace percal::storage {
 
-constexpr int kStudySchemaVersion = 7;
-// Versions 2 to 7 share the answers_export columns the analysis reads (3, 4, 6 and 7 changed
-// only the server's own tables and indexes; 5 appends server_response_ms).
+constexpr int kStudySchemaVersion = 8;
+// Versions 2 to 8 share the answers_export columns the analysis reads (3, 4, 6, 7 and 8
+// changed only the server's own tables and indexes; 5 appends server_response_ms).
 constexpr int kOldestReadableSchemaVersion = 2;
 
 }  // namespace percal::storage

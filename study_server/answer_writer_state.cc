@@ -1,5 +1,6 @@
 #include "study_server/answer_writer_state.h"
 
+#include <algorithm>
 #include <functional>
 
 #include "study_server/schema.h"
@@ -11,7 +12,7 @@ uint64_t AnswerWriterState::IdHash(const std::string& client_answer_id) {
 }
 
 void AnswerWriterState::Load(Database& db, int64_t hit_timeout_ms) {
-  sentinels_.clear(), hits_.clear(), participants_.clear(), answer_ids_.clear();
+  sentinels_.clear(), hits_.clear(), participants_.clear(), answer_rows_.clear();
   {
     Statement q(db, "SELECT id FROM stimuli WHERE kind = 'sentinel'");
     while (q.Step()) sentinels_.insert(q.Text(0));
@@ -65,8 +66,8 @@ void AnswerWriterState::Load(Database& db, int64_t hit_timeout_ms) {
       h.items[position] = {q.Text(2), q.Text(3), IsSentinel(q.Text(2))};
     }
   }
-  Statement q(db, "SELECT client_answer_id FROM answers");
-  while (q.Step()) answer_ids_.insert(IdHash(q.Text(0)));
+  Statement q(db, "SELECT id, client_answer_id FROM answers ORDER BY id");
+  while (q.Step()) answer_rows_.emplace(IdHash(q.Text(1)), q.Int(0));
 }
 
 AnswerWriterState::Hit* AnswerWriterState::FindHit(const std::string& hit_id) {
@@ -74,8 +75,12 @@ AnswerWriterState::Hit* AnswerWriterState::FindHit(const std::string& hit_id) {
   return it == hits_.end() ? nullptr : &it->second;
 }
 
-bool AnswerWriterState::MaybeStored(const std::string& client_answer_id) const {
-  return answer_ids_.count(IdHash(client_answer_id)) > 0;
+std::vector<int64_t> AnswerWriterState::RowsMaybeWithId(const std::string& client_answer_id) const {
+  std::vector<int64_t> rows;
+  const auto [first, last] = answer_rows_.equal_range(IdHash(client_answer_id));
+  for (auto it = first; it != last; ++it) rows.push_back(it->second);
+  std::sort(rows.begin(), rows.end());
+  return rows;
 }
 
 bool AnswerWriterState::FailedSentinelSince(int64_t participant_id, const std::string& hit_id, int64_t since_ms) const {
@@ -102,8 +107,9 @@ void AnswerWriterState::HitExpired(const std::string& hit_id) {
   }
 }
 
-void AnswerWriterState::Answered(Hit& hit, const std::string& client_answer_id, bool sentinel, bool chose_gt, int64_t expires_at_ms) {
-  answer_ids_.insert(IdHash(client_answer_id));
+void AnswerWriterState::Answered(Hit& hit, const std::string& client_answer_id, int64_t answer_row, bool sentinel, bool chose_gt,
+                                 int64_t expires_at_ms) {
+  answer_rows_.emplace(IdHash(client_answer_id), answer_row);
   if (sentinel) {
     auto& p = ParticipantOf(hit.participant_id);
     ++p.sentinels;

@@ -2,8 +2,10 @@
 // that committing an answer runs only writes: per HIT its participant, progress, expiry and
 // items (the stimulus, ground-truth side and kind at each position), per participant the
 // resume secret, the rejection state, sentinel tallies and the times of their failed
-// sentinels, and the set of stored client_answer_ids (as 64-bit hashes: a hit is confirmed in
-// the database, a miss is certain).
+// sentinels, and the index of stored client_answer_ids (64-bit hash -> answer row: the row
+// confirms a hit, a miss is certain). Since schema 8 this index is the only one: the database
+// has no UNIQUE index on client_answer_id (it cost a random B-tree leaf per answer at COMMIT),
+// so every answer must go through CommitOne's lookup, which holds the ids unique.
 //
 // IN STEP WITH THE DATABASE  As AssignmentIndex: only StudyStore changes it, under its
 // mutex, inside the transaction that writes the same rows; when such a transaction does not
@@ -12,7 +14,7 @@
 // answers must tell this state in the same transaction.
 // MEMORY  Items are kept for active HITs only; a completed or expired HIT keeps its progress
 // (a retry of one of its answers is acknowledged with it). About 100 bytes per answer stored
-// (the id hash) and per HIT.
+// (the id index) and per HIT.
 #pragma once
 
 #include <cstdint>
@@ -58,8 +60,9 @@ class AnswerWriterState {
   Hit* FindHit(const std::string& hit_id);
   // A participant with no entry yet is one with no answers and not rejected.
   Participant& ParticipantOf(int64_t participant_id) { return participants_[participant_id]; }
-  // False: no stored answer has this id. True: one may have (look it up).
-  bool MaybeStored(const std::string& client_answer_id) const;
+  // The answer rows (answers.id) whose client_answer_id may be this one (the same hash), in the
+  // order stored; empty: no stored answer has it. The caller compares the rows' ids.
+  std::vector<int64_t> RowsMaybeWithId(const std::string& client_answer_id) const;
   // Whether the participant has a failed sentinel in a HIT other than `hit_id` answered at or
   // after `since_ms` (the burst rule's condition for a new answer).
   bool FailedSentinelSince(int64_t participant_id, const std::string& hit_id, int64_t since_ms) const;
@@ -68,9 +71,9 @@ class AnswerWriterState {
   void SecretStored(int64_t participant_id, const std::string& secret) { participants_[participant_id].resume_secret = secret; }
   void HitCreated(const std::string& hit_id, int64_t participant_id, int64_t expires_at_ms, std::vector<Item> items);
   void HitExpired(const std::string& hit_id);
-  // An answer was stored at the HIT's next position: progress, expiry or completion, the
-  // answer's id, and the sentinel tallies.
-  void Answered(Hit& hit, const std::string& client_answer_id, bool sentinel, bool chose_gt, int64_t expires_at_ms);
+  // An answer was stored as row `answer_row` at the HIT's next position: progress, expiry or
+  // completion, the answer's id, and the sentinel tallies.
+  void Answered(Hit& hit, const std::string& client_answer_id, int64_t answer_row, bool sentinel, bool chose_gt, int64_t expires_at_ms);
   // A wrong sentinel answer at `answered_at_ms` marked the HIT failed_sentinel.
   void SentinelFailed(Hit& hit, const std::string& hit_id, int64_t answered_at_ms);
 
@@ -82,7 +85,7 @@ class AnswerWriterState {
   std::unordered_set<std::string> sentinels_;  // sentinel stimulus ids
   std::unordered_map<std::string, Hit> hits_;
   std::unordered_map<int64_t, Participant> participants_;
-  std::unordered_set<uint64_t> answer_ids_;  // IdHash of every stored client_answer_id
+  std::unordered_multimap<uint64_t, int64_t> answer_rows_;  // IdHash of every stored client_answer_id -> its row
 };
 
 }  // namespace percal::study_server

@@ -1,5 +1,6 @@
 #include "study_server/schema.h"
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -125,6 +126,44 @@ ALTER TABLE hit_items DROP COLUMN answer_id;
 DROP INDEX answers_by_stimulus;
 DROP INDEX answers_by_participant;
 )sql",
+    // 7 -> 8: answers without the UNIQUE index on client_answer_id, a random B-tree leaf per
+    // answer at COMMIT. The writer's in-memory id index (AnswerWriterState, rebuilt from the
+    // rows at start) is the duplicate check; it already was the only reader. The UNIQUE was
+    // inline, so the table is rebuilt (SQLite's procedure: Migrate() turns foreign keys off
+    // and checks them before COMMIT; the view is dropped first, as a rename checks views).
+    // Same columns in the same order, the same rows and ids.
+    R"sql(
+DROP VIEW answers_export;
+CREATE TABLE answers_rebuilt(
+  id INTEGER PRIMARY KEY, client_answer_id TEXT NOT NULL, hit_id TEXT NOT NULL REFERENCES hits(id),
+  position INTEGER NOT NULL, participant_id INTEGER NOT NULL REFERENCES participants(id),
+  stimulus_id TEXT NOT NULL REFERENCES stimuli(id), chosen_side TEXT NOT NULL CHECK(chosen_side IN ('left','right')),
+  chose_gt INTEGER NOT NULL, response_ms REAL NOT NULL, answered_at TEXT NOT NULL, answered_at_ms INTEGER NOT NULL,
+  valid INTEGER NOT NULL DEFAULT 1,  -- cache of: no flag and participant not rejected
+  server_response_ms REAL,
+  UNIQUE(hit_id, position));
+INSERT INTO answers_rebuilt(id, client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt,
+  response_ms, answered_at, answered_at_ms, valid, server_response_ms)
+SELECT id, client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt,
+  response_ms, answered_at, answered_at_ms, valid, server_response_ms FROM answers ORDER BY id;
+DROP TABLE answers;
+ALTER TABLE answers_rebuilt RENAME TO answers;
+CREATE VIEW answers_export AS
+SELECT a.id AS answer_id, a.client_answer_id, a.participant_id, p.recruitment, p.external_id AS worker_id,
+  a.hit_id, a.stimulus_id, s.kind, s.experiment, a.position, i.gt_side, a.chosen_side, a.chose_gt, a.response_ms,
+  a.answered_at,
+  EXISTS(SELECT 1 FROM answer_flags f WHERE f.answer_id = a.id) AS flagged,
+  COALESCE((SELECT group_concat(reason, ';') FROM (SELECT reason FROM answer_flags f WHERE f.answer_id = a.id ORDER BY reason)), '') AS flag_reasons,
+  p.rejected AS participant_rejected,
+  s.gt_pitch_deg, s.gt_roll_deg, s.gt_hfov_deg, s.gt_xi, s.gt_horizon_midpoint,
+  s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi, s.d_horizon_midpoint,
+  s.perturbed, s.object, s.object_height_fraction, s.mean_brightness, s.scene_type, s.indoor,
+  s.insertion_x, s.insertion_y, s.panorama, a.server_response_ms
+FROM answers a
+JOIN hit_items i ON i.hit_id = a.hit_id AND i.position = a.position
+JOIN participants p ON p.id = a.participant_id
+JOIN stimuli s ON s.id = a.stimulus_id;
+)sql",
 };
 
 }  // namespace
@@ -154,15 +193,48 @@ std::string HitExpirySql(int64_t hit_timeout_ms) {
          std::to_string(hit_timeout_ms) + ", 0))";
 }
 
+namespace {
+
+bool ForeignKeysOn(Database& db) {
+  Statement q(db, "PRAGMA foreign_keys");
+  return q.Step() && q.Int(0) != 0;
+}
+
+int64_t BrokenForeignKeys(Database& db) {
+  Statement q(db, "SELECT count(*) FROM pragma_foreign_key_check");
+  return q.Step() ? q.Int(0) : 0;
+}
+
+}  // namespace
+
 void Migrate(Database& db, int target) {
+  // A step may rebuild a table that others reference (7 -> 8): SQLite's procedure turns
+  // foreign keys off around the transaction (the pragma is a no-op inside one) and checks
+  // them before COMMIT. Every step runs in this one transaction: a migration killed midway
+  // leaves the old database as it was.
+  const bool foreign_keys = ForeignKeysOn(db);
+  if (foreign_keys) db.Exec("PRAGMA foreign_keys=OFF");
+  struct Restore {
+    Database& db;
+    bool on;
+    ~Restore() {
+      if (on && sqlite3_exec(db.handle(), "PRAGMA foreign_keys=ON", nullptr, nullptr, nullptr) != SQLITE_OK)
+        std::fprintf(stderr, "percal: cannot turn foreign keys back on: %s\n", sqlite3_errmsg(db.handle()));
+    }
+  } restore{db, foreign_keys};
   Transaction txn(db);
   const int current = SchemaVersion(db);
   if (current > kSchemaVersion)
     throw SqliteError("the database has schema version " + std::to_string(current) + ", newer than this percal (" +
                           std::to_string(kSchemaVersion) + "); use a newer percal",
                       SQLITE_ERROR);
+  const int64_t broken_before = current < target ? BrokenForeignKeys(db) : 0;
   for (int v = current; v < target; ++v) db.Exec(kMigrations[v]);
   if (target > current) {
+    // Only what the steps broke: a key broken before (none should be) must not stop the server.
+    if (BrokenForeignKeys(db) > broken_before)
+      throw SqliteError("migrating to schema " + std::to_string(target) + " would break foreign keys; the database is left as it was",
+                        SQLITE_CONSTRAINT);
     Statement set(db, "INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', ?)");
     set.Bind(1, std::to_string(target)).Run();
   }

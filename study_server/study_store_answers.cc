@@ -86,13 +86,17 @@ AnswerOutcome StudyStore::Acknowledge(const AnswerRequest& a, int64_t answer_id,
 }
 
 std::optional<AnswerOutcome> StudyStore::RetryAck(const AnswerRequest& a, const AnswerWriterState::Hit& hit) {
-  auto& q = Stmt("SELECT id, hit_id, position, chosen_side FROM answers WHERE client_answer_id = ?");
-  StatementScope scope(q);
-  q.Bind(1, a.client_answer_id);
-  if (!q.Step()) return std::nullopt;  // a hash collision: a new answer
-  if (q.Text(1) != a.hit_id || q.Int(2) != a.position || q.Text(3) != a.chosen_side)
-    throw ApiError(409, "client_answer_id '" + a.client_answer_id + "' was already used for a different answer");
-  return Acknowledge(a, q.Int(0), true, hit);  // the original acknowledgement again, with the HIT's progress now
+  for (const int64_t row : writer_state_.RowsMaybeWithId(a.client_answer_id)) {
+    auto& q = Stmt("SELECT client_answer_id, hit_id, position, chosen_side FROM answers WHERE id = ?");
+    StatementScope scope(q);
+    q.Bind(1, row);
+    if (!q.Step()) throw SqliteError("answer row " + std::to_string(row) + " is in the id index but not in the database", SQLITE_CORRUPT);
+    if (q.Text(0) != a.client_answer_id) continue;  // a hash collision
+    if (q.Text(1) != a.hit_id || q.Int(2) != a.position || q.Text(3) != a.chosen_side)
+      throw ApiError(409, "client_answer_id '" + a.client_answer_id + "' was already used for a different answer");
+    return Acknowledge(a, row, true, hit);  // the original acknowledgement again, with the HIT's progress now
+  }
+  return std::nullopt;  // a new answer
 }
 
 void StudyStore::CheckAnswerFits(const AnswerRequest& a, const AnswerWriterState::Hit& hit, int64_t now) {
@@ -137,8 +141,9 @@ int64_t StudyStore::InsertAnswer(const AnswerRequest& a, int64_t participant_id,
 
 AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   AnswerWriterState::Hit& hit = HitWithSecret(a.hit_id, a.secret);
-  if (writer_state_.MaybeStored(a.client_answer_id))  // a retry (or a hash collision): the stored row decides
-    if (auto ack = RetryAck(a, hit)) return *ack;
+  // The only duplicate check (schema 8 has no UNIQUE index on client_answer_id): a retry gets
+  // the stored row's acknowledgement, the same id for another answer a 409.
+  if (auto ack = RetryAck(a, hit)) return *ack;
   CheckAnswerFits(a, hit, now);  // every refusal comes before any write
   const auto& item = hit.items[static_cast<size_t>(a.position)];
   const bool sentinel = item.sentinel, chose_gt = a.chosen_side == item.gt_side;
@@ -154,7 +159,7 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   const bool hit_done = hit.answered + 1 == hit.n_items;
   const int64_t expires_at_ms = now + HitTimeoutMs();  // in memory only: the answer row itself sets it (HitExpirySql)
   assignment_.Answered(a.hit_id, a.stimulus_id, valid, expires_at_ms, hit_done);
-  writer_state_.Answered(hit, a.client_answer_id, sentinel, chose_gt, expires_at_ms);  // a finished HIT drops its items
+  writer_state_.Answered(hit, a.client_answer_id, answer_id, sentinel, chose_gt, expires_at_ms);  // a finished HIT drops its items
 
   if (sentinel && !chose_gt) {
     writer_state_.SentinelFailed(hit, a.hit_id, now);

@@ -91,7 +91,7 @@ TEST(Schema, ASchema6DatabaseWithAnswersMigratesTo7AndKeepsThemAndTheirExpiry) {
           "INSERT INTO hit_items(hit_id, position, stimulus_id, gt_side) VALUES('h1', 0, 's1', 'left'), ('h1', 1, 's2', 'right'), ('h2', 0, 's2', 'left'), ('h2', 1, 's1', 'left');"
           "INSERT INTO answers(id, client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms,"
           "  answered_at, answered_at_ms) VALUES(7, 'c1', 'h1', 0, 1, 's1', 'left', 1, 900, 'then', 1000);");
-  Migrate(db);
+  Migrate(db, 7);
   EXPECT_EQ(SchemaVersion(db), 7);
   Statement indexes(db, "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name IN ('answers_by_stimulus', 'answers_by_participant')");
   ASSERT_TRUE(indexes.Step());
