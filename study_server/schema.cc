@@ -131,7 +131,9 @@ DROP INDEX answers_by_participant;
     // rows at start) is the duplicate check; it already was the only reader. The UNIQUE was
     // inline, so the table is rebuilt (SQLite's procedure: Migrate() turns foreign keys off
     // and checks them before COMMIT; the view is dropped first, as a rename checks views).
-    // Same columns in the same order, the same rows and ids.
+    // Same columns in the same order, the same rows and ids. answer_flags becomes a WITHOUT
+    // ROWID table on its primary key: one B-tree per flag row instead of a table and its index
+    // (every reader looks flags up by answer_id; nothing used its rowid).
     R"sql(
 DROP VIEW answers_export;
 CREATE TABLE answers_rebuilt(
@@ -148,6 +150,12 @@ SELECT id, client_answer_id, hit_id, position, participant_id, stimulus_id, chos
   response_ms, answered_at, answered_at_ms, valid, server_response_ms FROM answers ORDER BY id;
 DROP TABLE answers;
 ALTER TABLE answers_rebuilt RENAME TO answers;
+CREATE TABLE answer_flags_rebuilt(
+  answer_id INTEGER NOT NULL REFERENCES answers(id), reason TEXT NOT NULL, flagged_at TEXT NOT NULL,
+  PRIMARY KEY(answer_id, reason)) WITHOUT ROWID;
+INSERT INTO answer_flags_rebuilt(answer_id, reason, flagged_at) SELECT answer_id, reason, flagged_at FROM answer_flags ORDER BY answer_id, reason;
+DROP TABLE answer_flags;
+ALTER TABLE answer_flags_rebuilt RENAME TO answer_flags;
 CREATE VIEW answers_export AS
 SELECT a.id AS answer_id, a.client_answer_id, a.participant_id, p.recruitment, p.external_id AS worker_id,
   a.hit_id, a.stimulus_id, s.kind, s.experiment, a.position, i.gt_side, a.chosen_side, a.chose_gt, a.response_ms,

@@ -208,8 +208,9 @@ class StudyStore {
   };
   // The rows of a bound query selecting (id, stimulus_id, valid) of answers.
   std::vector<AnswerToFlag> AnswersToFlag(Statement& query);
-  // Adds the flag and, if the answer was valid, invalidates it.
-  void FlagAnswer(const AnswerToFlag& a, const char* reason, int64_t now);
+  // Adds the flag to every answer `where` selects (over hits h JOIN answers a; `bind` binds
+  // its ?1-?4) that lacks it, and invalidates the valid ones.
+  void FlagAnswersWhere(const std::string& where, const std::function<void(Statement&)>& bind, const char* reason, int64_t now);
   // Sets valid = 0 on a valid answer, keeping the assignment index in step.
   void Invalidate(const AnswerToFlag& a);
   void ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now);

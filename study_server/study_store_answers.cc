@@ -9,13 +9,25 @@
 
 namespace percal::study_server {
 
-// The rows to flag or invalidate are read first and changed one by one: an UPDATE ... RETURNING
-// buffers its rows in a temporary table (a B-tree opened and closed per statement), which cost
-// more than the update itself.
-void StudyStore::FlagAnswer(const AnswerToFlag& a, const char* reason, int64_t now) {
-  Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)")
-      .Bind(1, a.id).BindUnowned(2, reason).BindUnowned(3, AnsweredAt(now)).Run();
-  if (a.valid) Invalidate(a);
+// Flags every answer that `where` selects (over hits h JOIN answers a, with parameters ?1-?4)
+// with `reason`: one INSERT ... SELECT (a statement per row cost as much again, most of them
+// ignored for answers flagged already), then the still-valid ones are invalidated. Those are
+// read first and changed one by one: an UPDATE ... RETURNING buffers its rows in a temporary
+// table (a B-tree opened and closed per statement), which cost more than the update itself.
+void StudyStore::FlagAnswersWhere(const std::string& where, const std::function<void(Statement&)>& bind, const char* reason,
+                                  int64_t now) {
+  auto& flag = Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) SELECT a.id, ?5, ?6 FROM hits h JOIN answers a "
+                    "ON a.hit_id = h.id WHERE " + where);
+  bind(flag);
+  flag.BindUnowned(5, reason).BindUnowned(6, AnsweredAt(now)).Run();
+  auto& valid = Stmt("SELECT a.id, a.stimulus_id FROM hits h JOIN answers a ON a.hit_id = h.id WHERE a.valid = 1 AND " + where);
+  std::vector<AnswerToFlag> rows;
+  {
+    StatementScope scope(valid);
+    bind(valid);
+    while (valid.Step()) rows.push_back({valid.Int(0), valid.Text(1), true});
+  }
+  for (const auto& row : rows) Invalidate(row);
 }
 
 void StudyStore::Invalidate(const AnswerToFlag& a) {
@@ -32,17 +44,13 @@ std::vector<StudyStore::AnswerToFlag> StudyStore::AnswersToFlag(Statement& query
 
 void StudyStore::ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now) {
   Stmt("UPDATE hits SET failed_sentinel = 1 WHERE id = ?").Bind(1, hit_id).Run();
-  if (config_.failed_sentinel_flags_hit) {
-    auto& q = Stmt("SELECT id, stimulus_id, valid FROM answers WHERE hit_id = ?");
-    q.Bind(1, hit_id);
-    for (const auto& a : AnswersToFlag(q)) FlagAnswer(a, "failed_sentinel", now);
-  }
+  if (config_.failed_sentinel_flags_hit)
+    FlagAnswersWhere("h.id = ?1", [&](Statement& q) { q.BindUnowned(1, hit_id); }, "failed_sentinel", now);
   if (config_.burst_window_seconds > 0) {
     const auto window = static_cast<int64_t>(config_.burst_window_seconds * 1000);
-    auto& q = Stmt("SELECT a.id, a.stimulus_id, a.valid FROM hits h JOIN answers a ON a.hit_id = h.id "
-                   "WHERE h.participant_id = ? AND h.id <> ? AND a.answered_at_ms BETWEEN ? AND ?");
-    q.Bind(1, participant_id).Bind(2, hit_id).Bind(3, answer_ms - window).Bind(4, answer_ms + window);
-    for (const auto& a : AnswersToFlag(q)) FlagAnswer(a, "burst_near_failed_sentinel", now);
+    FlagAnswersWhere("h.participant_id = ?1 AND h.id <> ?2 AND a.answered_at_ms BETWEEN ?3 AND ?4",
+                     [&](Statement& q) { q.Bind(1, participant_id).BindUnowned(2, hit_id).Bind(3, answer_ms - window).Bind(4, answer_ms + window); },
+                     "burst_near_failed_sentinel", now);
   }
 }
 
