@@ -95,6 +95,7 @@ TEST(Schema8, ASchema7DatabaseMigratesKeepingEveryRowAndDuplicatesStayRefusedAcr
     EXPECT_EQ(SchemaVersion(db), 8);
     EXPECT_EQ(IndexesOnAnswers(db, "client_answer_id"), 0) << "the UNIQUE index on client_answer_id is gone";
     EXPECT_EQ(IndexesOnAnswers(db, "hit_id"), 1) << "UNIQUE(hit_id, position) stays";
+    EXPECT_EQ(CountOf(db, "SELECT count(*) FROM sqlite_master WHERE name = 'answer_flags' AND sql LIKE '%WITHOUT ROWID'"), 1);
     EXPECT_EQ(ExportRows(db), before) << "every row and column of the export, ids and flags included";
     EXPECT_EQ(CountOf(db, "SELECT count(*) FROM answer_flags f JOIN answers a ON a.id = f.answer_id WHERE a.client_answer_id = 'client-b'"), 1);
     EXPECT_EQ(CountOf(db, "SELECT count(*) FROM pragma_foreign_key_check"), 0);
