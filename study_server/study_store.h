@@ -15,7 +15,8 @@
 //             transaction (group commit) and returns only after COMMIT, i.e. after fsync
 //             (WAL + synchronous=FULL), unless the caller syncs the WAL itself
 //             (CommitSync::kByCaller: the group committer's pipelined sync).
-//             client_answer_id is UNIQUE: a retry returns the original acknowledgement.
+//             client_answer_id is unique (held by the in-memory id index, AnswerWriterState;
+//             schema 8 has no database index on it): a retry returns the original acknowledgement.
 //             Answers must come in position order, to the caller's own active HIT.
 //             What an answer's checks read (HIT progress, items, the participant's resume
 //             secret and state, the stored ids) is in memory (AnswerWriterState), so an answer costs its writes:
