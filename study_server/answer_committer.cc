@@ -29,6 +29,13 @@ namespace {
 // is per answer). An answer waits at most that long for its transaction to begin, and one that
 // arrives after a quiet moment does not wait.
 constexpr auto kMinCommitInterval = std::chrono::milliseconds(4);
+// With a fast disk (syncs shorter than kFastSyncMs), 8 ms: since schema 8 an answer costs less,
+// so the fixed cost is a larger share. 18 answers per transaction and 24.6-24.8 us per answer
+// against 9.3 answers and 28.9-31.6 us at 4 ms, with p99 17-18 ms instead of 12-14 ms
+// (bench_server at the real fsync, 2026-12-22). With a 15 ms sync, 8 ms gave the same CPU
+// (23-24 us, the groups are already large there) and p99 44-45 ms against 41 ms: slow disks keep 4 ms.
+constexpr auto kFastDiskCommitInterval = std::chrono::milliseconds(8);
+constexpr double kFastSyncMs = 4;
 
 }  // namespace
 
@@ -210,9 +217,14 @@ void AnswerCommitter::WriterLoop() {
         if (!writer_committing_) sync_cv_.notify_one();  // nothing to add: the sync need not wait
       }
     }
-    // At most one transaction per kMinCommitInterval: with a fast disk the sync ends before the
-    // next answer arrives, and each answer would pay a transaction's fixed cost alone.
-    std::this_thread::sleep_until(last_commit_ + kMinCommitInterval);
+    // At most one transaction per interval: with a fast disk the sync ends before the next
+    // answer arrives, and each answer would pay a transaction's fixed cost alone.
+    bool fast_disk = false;
+    {
+      std::lock_guard lock(unsynced_mu_);
+      fast_disk = sync_ms_estimate_ < kFastSyncMs;
+    }
+    std::this_thread::sleep_until(last_commit_ + (fast_disk ? kFastDiskCommitInterval : kMinCommitInterval));
     std::vector<Pending*> batch;
     {
       std::unique_lock lock(mu_);

@@ -11,8 +11,8 @@
 // a sync that takes longer (a disk stall) gets another gathered group every expected sync
 // time, so the writer never stops for it. When a sync ends while the writer is gathering or
 // committing, the sync thread waits briefly for that group instead of starting without it.
-// The writer begins at most one transaction per 4 ms (a fast disk would otherwise give each
-// answer a transaction, and its fixed cost, of its own). A group is acknowledged only after a sync
+// The writer begins at most one transaction per 4 ms, 8 ms while syncs take under 4 ms (a fast
+// disk would otherwise give each answer a transaction, and its fixed cost, of its own). A group is acknowledged only after a sync
 // that began after its COMMIT returned (and after its frames were handed to the kernel), so
 // "committed and on disk before acknowledged" holds as with synchronous=FULL; a failed sync
 // turns the group's replies into 503 (a retry finds its answer stored and is acknowledged
