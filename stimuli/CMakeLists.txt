@@ -17,6 +17,7 @@ add_library(percal_stimuli
   mesh_footprint.cc
   shadow_region.cc
   ground_albedo.cc
+  panorama_lighting.cc
   blender_driver.cc
   render_layers.cc
   lens_warp.cc

@@ -2,6 +2,7 @@
 
 #include <OpenImageIO/imagebufalgo.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -71,8 +72,15 @@ void CheckPanoramaFile(const std::string& path) {
   }
 }
 
+namespace {
+std::atomic<int> panorama_decodes{0};
+}  // namespace
+
+int PanoramaDecodes() { return panorama_decodes.load(); }
+
 EquirectImage LoadPanorama(const std::string& path, Encoding encoding) {
   CheckPanoramaFile(path);
+  ++panorama_decodes;
   auto input = OIIO::ImageInput::open(path);
   if (!input) throw std::invalid_argument("cannot read panorama '" + path + "': " + OIIO::geterror());
   const OIIO::ImageSpec spec = input->spec();

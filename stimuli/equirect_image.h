@@ -53,6 +53,9 @@ void CheckPanoramaFile(const std::string& path);
 // Loads a full-sphere equirectangular panorama (its first three channels, or one for gray). Throws std::invalid_argument with a clear
 // message when the file is missing or unreadable, not 2:1 (+-1 px), or absurdly large.
 EquirectImage LoadPanorama(const std::string& path, Encoding encoding = Encoding::kLinear);
+// How many panoramas LoadPanorama has decoded in this process (a hook: tests check that caches
+// decode a file once).
+int PanoramaDecodes();
 
 // Wraps an in-memory float image as a source (copies into a float buffer if needed).
 EquirectImage MakeEquirectImage(const OIIO::ImageBuf& pixels, const LonLatWindow& window = {});

@@ -2,12 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <vector>
 
 #include "stimuli/image_statistics.h"
+#include "stimuli/panorama_lighting.h"
 
 namespace percal::stimuli {
 
@@ -15,16 +13,12 @@ namespace {
 
 using camera::kPi;
 
-// A panorama's luminance at most kMaxWidth texels wide (box-averaged) and its horizontal irradiance.
-constexpr int kMaxWidth = 512;
-struct GroundLight {
-  int width = 0, height = 0;
-  std::vector<float> luminance;  // row-major, equirect_image.h's pixels
-  double irradiance = 0;
-};
+constexpr int kMaxWidth = 512;  // GroundLuminance: fine enough for a disc a few metres across
 
-GroundLight MakeGroundLight(const EquirectImage& panorama) {
-  GroundLight g;
+}  // namespace
+
+GroundLuminance GroundLuminanceOfImage(const EquirectImage& panorama) {
+  GroundLuminance g;
   const int w = panorama.width(), h = panorama.height(), c = panorama.channels();
   const int step = std::max(1, w / kMaxWidth);
   g.width = w / step, g.height = h / step;
@@ -48,7 +42,7 @@ GroundLight MakeGroundLight(const EquirectImage& panorama) {
   return g;
 }
 
-double AlbedoFrom(const GroundLight& g, const Eigen::Vector3d& ground_point, double radius_m) {
+double GroundAlbedoOf(const GroundLuminance& g, const Eigen::Vector3d& ground_point, double radius_m) {
   if (g.irradiance <= 0) return kDefaultGroundAlbedo;
   // A polar grid over the disc, seen from the camera above the origin.
   std::vector<float> seen;
@@ -67,27 +61,13 @@ double AlbedoFrom(const GroundLight& g, const Eigen::Vector3d& ground_point, dou
   return std::clamp(kPi * median / g.irradiance, kMinGroundAlbedo, kMaxGroundAlbedo);
 }
 
-}  // namespace
-
 double GroundAlbedoOfImage(const EquirectImage& panorama, const Eigen::Vector3d& ground_point, double radius_m) {
   if (!panorama.window.IsFullSphere()) return kDefaultGroundAlbedo;
-  return AlbedoFrom(MakeGroundLight(panorama), ground_point, radius_m);
+  return GroundAlbedoOf(GroundLuminanceOfImage(panorama), ground_point, radius_m);
 }
 
 double GroundAlbedoAt(const std::string& panorama_path, const Eigen::Vector3d& ground_point, double radius_m) {
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const GroundLight>> cache;
-  std::shared_ptr<const GroundLight> g;
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    auto& slot = cache[panorama_path];
-    if (!slot) {
-      const EquirectImage panorama = LoadPanorama(panorama_path);
-      slot = std::make_shared<const GroundLight>(panorama.window.IsFullSphere() ? MakeGroundLight(panorama) : GroundLight{});
-    }
-    g = slot;
-  }
-  return AlbedoFrom(*g, ground_point, radius_m);
+  return GroundAlbedoOf(LightingOfPanorama(panorama_path)->ground, ground_point, radius_m);
 }
 
 }  // namespace percal::stimuli

@@ -21,6 +21,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "stimuli/equirect_image.h"
 
@@ -30,9 +31,18 @@ namespace percal::stimuli {
 constexpr double kDefaultGroundAlbedo = 0.8;
 constexpr double kMinGroundAlbedo = 0.02, kMaxGroundAlbedo = 0.9;
 
+// A panorama's luminance, at most 512 texels wide (box-averaged), and its horizontal irradiance E.
+struct GroundLuminance {
+  int width = 0, height = 0;
+  std::vector<float> luminance;  // row-major, equirect_image.h's pixels
+  double irradiance = 0;         // 0 (empty): the albedo falls back to kDefaultGroundAlbedo
+};
+GroundLuminance GroundLuminanceOfImage(const EquirectImage& panorama);
+
 // ground_point: on z = 0 (world), radius_m: the disc around it.
+double GroundAlbedoOf(const GroundLuminance& ground, const Eigen::Vector3d& ground_point, double radius_m);
 double GroundAlbedoOfImage(const EquirectImage& panorama, const Eigen::Vector3d& ground_point, double radius_m);
-// The same for a panorama file (its luminance map loaded once per path and process); throws
+// The same for a panorama file (decoded once per path and process, panorama_lighting.h); throws
 // std::invalid_argument when it cannot be read.
 double GroundAlbedoAt(const std::string& panorama_path, const Eigen::Vector3d& ground_point, double radius_m);
 

@@ -2,11 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
-#include <mutex>
-
 #include "camera/camera.h"
 #include "stimuli/image_statistics.h"
+#include "stimuli/panorama_lighting.h"
 
 namespace percal::stimuli {
 
@@ -77,12 +75,8 @@ bool DiscInterval(const Vector2d& q, const Vector2d& d, const Vector2d& c, doubl
 }  // namespace
 
 std::shared_ptr<const GroundIrradiance> GroundIrradianceOfPanorama(const std::string& path) {
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const GroundIrradiance>> cache;
-  std::lock_guard<std::mutex> lock(mutex);
-  auto& g = cache[path];
-  if (!g) g = std::make_shared<const GroundIrradiance>(GroundIrradianceOfImage(LoadPanorama(path)));
-  return g;
+  const auto lighting = LightingOfPanorama(path);
+  return {lighting, &lighting->irradiance};  // shares the cache entry's ownership
 }
 
 std::shared_ptr<const GroundIrradiance> UniformGroundIrradiance() {

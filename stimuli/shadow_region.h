@@ -31,7 +31,7 @@ struct GroundIrradiance {
 
 // From a full-sphere panorama in memory (equirect_image.h).
 GroundIrradiance GroundIrradianceOfImage(const EquirectImage& panorama);
-// From a panorama file (loaded once per path and process, then shared); throws
+// From a panorama file (decoded once per path and process, panorama_lighting.h); throws
 // std::invalid_argument when it cannot be read.
 std::shared_ptr<const GroundIrradiance> GroundIrradianceOfPanorama(const std::string& path);
 // A uniform sky (the tests' single-colour environments).
