@@ -8,7 +8,9 @@
 // The reference renders each job in one pass with `reference_samples` in every pixel (adaptive
 // sampling off: with it on, Cycles' automatic threshold stops pixels about as early as the
 // candidates' do) over a generous region (shadow threshold 0.5 %), and is cached on disk
-// (ref_WxH_N_fixed): reruns only render the candidates.
+// (ref_WxH_N_fixed) with each job's description (JOB.job.json, without output path): a reference
+// whose job changed since (design, ground albedo, geometry) is rendered again; reruns otherwise only
+// render the candidates.
 //
 // Each candidate renders the same jobs in one Blender process (2 threads), as `percal render`
 // does. Both are composited and encoded the way a stimulus is (stimulus_pair_record.h,
@@ -17,10 +19,14 @@
 // luminance <= 0.9): RMS in 8-bit levels, share of pixels off by > 16 levels (speckle), the
 // object's mean signed error in levels (a clamp's or filter's bias), and the RMS on the
 // object's outline (pixels with both object and non-object in their 3x3 neighbourhood: a
-// filter that smears edges shows there). Cost: the Blender processes' CPU time (getrusage of
+// filter that smears edges shows there). Per job also the object's shading range (5th-95th
+// percentile of display luma, stimulus_quality.h) of reference and candidate: a clamp that cuts
+// highlights narrows it. Cost: the Blender processes' CPU time (getrusage of
 // the children) and wall time; the first candidate is the yardstick of the cost ratios.
 //
-//   bench_noise_levers WIDTH HEIGHT REFERENCE_SAMPLES all|i,j,... CANDIDATE...
+//   bench_noise_levers WIDTH HEIGHT REFERENCE_SAMPLES all|i,j,...|pano:object,... CANDIDATE...
+//   The fourth argument picks jobs: all four, some by index, or other scenes (a CC0 world's file
+//   name and a built-in object, e.g. studio.exr:cone,studio.exr:prism).
 //   REFERENCE_SAMPLES = N: one pass, N samples everywhere; N/M: percal's two passes (N on the
 //   object's rectangle, M on the ground at the default scale), so that the reference composes
 //   the object's outline and shadow the way the candidates do and only the noise differs.
@@ -74,10 +80,10 @@ using namespace percal::stimuli;
 namespace {
 
 struct Scene {
-  const char* panorama;
-  const char* object;
+  std::string panorama;
+  std::string object;
 };
-constexpr Scene kScenes[] = {{"city.exr", "sphere"}, {"interior.exr", "cone"}, {"night.exr", "metal_barrel"}, {"studio.exr", "toy_rocket"}};
+const Scene kScenes[] = {{"city.exr", "sphere"}, {"interior.exr", "cone"}, {"night.exr", "metal_barrel"}, {"studio.exr", "toy_rocket"}};
 constexpr int kCropScale = 3;
 
 struct Candidate {
@@ -122,11 +128,11 @@ Candidate ParseCandidate(const std::string& text) {
 }
 
 // One design pair per scene: its ground-truth camera is the job.
-std::vector<DesignPair> ScenePairs(int width, int height, const fs::path& dir) {
+std::vector<DesignPair> ScenePairs(int width, int height, const std::vector<Scene>& scenes, const fs::path& dir) {
   const std::string w = "/usr/share/blender/datafiles/studiolights/world/";
   std::vector<DesignPair> out;
-  for (const Scene& s : kScenes) {
-    const fs::path list = dir / (std::string(s.panorama) + ".txt");
+  for (const Scene& s : scenes) {
+    const fs::path list = dir / (s.panorama + ".txt");
     std::ofstream(list.string()) << w << s.panorama << " urban\n";
     DesignConfig c;
     c.pairs = 1, c.width = width, c.height = height, c.seed = 13, c.sentinel_fraction = 0;
@@ -163,6 +169,43 @@ std::vector<RenderJob> Jobs(const std::vector<DesignPair>& pairs, const RenderSe
     jobs.push_back(j);
   }
   return jobs;
+}
+
+// What a reference render depends on: its job without the output path.
+std::string JobFingerprint(const RenderJob& job) {
+  nlohmann::json j = job.ToJson();
+  j.erase("output");
+  return j.dump(1) + "\n";
+}
+fs::path JobFingerprintPath(const RenderJob& job) { return fs::path(job.output).replace_extension(".job.json"); }
+std::string StoredJob(const RenderJob& job) {
+  std::ifstream in(JobFingerprintPath(job));
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The fourth argument: all, indices into kScenes, or pano:object specs.
+std::vector<Scene> PickScenes(const std::string& arg) {
+  const std::vector<Scene> all(std::begin(kScenes), std::end(kScenes));
+  if (arg == "all") return all;
+  std::vector<Scene> out;
+  std::istringstream in(arg);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const auto colon = item.find(':');
+    if (colon != std::string::npos) {
+      out.push_back({item.substr(0, colon), item.substr(colon + 1)});
+      continue;
+    }
+    const int i = std::atoi(item.c_str());
+    if (item.empty() || i < 0 || i >= int(all.size())) {
+      std::cerr << "bench_noise_levers: no scene '" << item << "' (0-" << all.size() - 1 << " or pano:object)\n";
+      std::exit(2);
+    }
+    out.push_back(all[i]);
+  }
+  return out;
 }
 
 struct Cost {
@@ -367,23 +410,12 @@ int main(int argc, char** argv) {
     std::cerr << "bench_noise_levers: REFERENCE_SAMPLES is N (one pass) or N/M (percal's two passes, M < N on the ground)\n";
     return 2;
   }
-  std::vector<int> pick;
-  if (std::string(argv[4]) != "all") {
-    std::istringstream in(argv[4]);
-    std::string i;
-    while (std::getline(in, i, ',')) pick.push_back(std::atoi(i.c_str()));
-  }
   std::vector<Candidate> candidates;
   for (int i = 5; i < argc; ++i) candidates.push_back(ParseCandidate(argv[i]));
   const char* env = std::getenv("PERCAL_BENCH_DIR");
   const fs::path dir = fs::absolute(env && *env ? env : "bench_noise_levers");
   fs::create_directories(dir);
-  std::vector<DesignPair> pairs = ScenePairs(width, height, dir);
-  if (!pick.empty()) {
-    std::vector<DesignPair> chosen;
-    for (int i : pick) chosen.push_back(pairs.at(i));
-    pairs = chosen;
-  }
+  std::vector<DesignPair> pairs = ScenePairs(width, height, PickScenes(argv[4]), dir);
   for (auto& p : pairs) p.id = fs::path(p.panorama.path).stem().string() + "-" + p.object.name;
   for (const auto& p : pairs) std::cerr << "job " << p.id << ": focal " << p.gt.f_px << " px, object height " << p.height_fraction << " of the image\n";
 
@@ -398,10 +430,12 @@ int main(int argc, char** argv) {
   const auto ref = Jobs(pairs, ref_s, ref_dir, 0);
   std::vector<RenderJob> missing;
   for (const auto& j : ref)
-    if (!fs::exists(j.output)) missing.push_back(j);
+    if (!fs::exists(j.output) || StoredJob(j) != JobFingerprint(j)) missing.push_back(j);
   if (!missing.empty()) {
-    std::cerr << "bench_noise_levers: " << missing.size() << " reference renders, " << ref_samples << " samples...\n";
+    std::cerr << "bench_noise_levers: " << missing.size() << " reference renders (missing or their job changed), " << ref_samples << " samples...\n";
+    for (const auto& j : missing) fs::remove(JobFingerprintPath(j));
     const Cost c = RenderOrDie(missing, ref_dir);
+    for (const auto& j : missing) std::ofstream(JobFingerprintPath(j)) << JobFingerprint(j);
     std::ofstream(ref_dir / "cost.txt", std::ios::app) << percal::bench::UtcNow() << " " << missing.size() << " jobs: cpu " << c.cpu << " s, wall " << c.wall
                                                          << " s, load " << percal::bench::LoadAverages() << "\n";
   }
@@ -461,10 +495,13 @@ int main(int argc, char** argv) {
       for (int z = 0; z < kZones; ++z) speckle_at[z] += (z == 0 ? sites.object : z == 1 ? sites.shadow : sites.outline);
       bias += b * zone[kObject].back().pixels, bias_n += zone[kObject].back().pixels;
       if (all.back().speckle > worst_speckle) worst_speckle = all.back().speckle, worst = pairs[i].id;
-      char line[320];
-      std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.3f %% | %.2f | %.2f | %.2f | %+.2f | %ld / %ld / %ld |\n", cand.name.c_str(),
+      const double range_ref = MeasureQuality(ref_shown[i].encoded, ref_shown[i].layers).shading_range;
+      const double range = MeasureQuality(shown.encoded, shown.layers).shading_range;
+      char line[360];
+      std::snprintf(line, sizeof line, "| %s | %s | %.2f | %.3f %% | %.2f | %.2f | %.2f | %+.2f | %ld / %ld / %ld | %.3f / %.3f |\n", cand.name.c_str(),
                     pairs[i].id.c_str(), all.back().rms_levels, 100 * all.back().speckle, zone[kObject].back().rms_levels,
-                    zone[kShadowZone].back().rms_levels, zone[kEdge].back().rms_levels, b, sites.outline, sites.object, sites.shadow);
+                    zone[kShadowZone].back().rms_levels, zone[kEdge].back().rms_levels, b, sites.outline, sites.object, sites.shadow,
+                    range_ref, range);
       per_job << line;
     }
     const DisplayError a = Pool(all), o = Pool(zone[kObject]), sh = Pool(zone[kShadowZone]), e = Pool(zone[kEdge]);
@@ -477,7 +514,7 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   std::printf("\nend %s, load average %s\n\nper job:\n\n| candidate | job | RMS levels | > 16 levels | object RMS | shadow RMS | outline RMS | "
-              "object bias | > 16 px: outline / object / shadow |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n%s",
+              "object bias | > 16 px: outline / object / shadow | shading range: reference / candidate |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n%s",
               percal::bench::UtcNow().c_str(), percal::bench::LoadAverages().c_str(), per_job.str().c_str());
   WriteSheet(sheet_rows, dir / "sheet.png");
   WriteSheet(error_rows, dir / "errors.png");
