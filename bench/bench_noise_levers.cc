@@ -398,7 +398,7 @@ std::string Describe(const RenderSettings& s) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   if (argc < 6) {
     std::cerr << "usage: bench_noise_levers WIDTH HEIGHT REFERENCE_SAMPLES all|i,j,.. CANDIDATE... (see the file's header)\n";
     return 2;
@@ -521,4 +521,13 @@ int main(int argc, char** argv) {
   std::printf("\nimages: %s/<candidate>/<job>.png, crops: %s/sheet.png (reference, then the candidates), "
               "errors.png (the same crops of each candidate's error: grey |difference| x 8, red > 16 levels)\n", dir.c_str(), dir.c_str());
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {  // a bad scene (unknown object or panorama), a failed design
+    std::cerr << "bench_noise_levers: " << e.what() << "\n";
+    return 1;
+  }
 }
