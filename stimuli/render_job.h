@@ -82,10 +82,13 @@ Eigen::Matrix3d EquirectSourceFromCam();
 // that scale, and percal interpolates it back up (bilinear). 2 costs a quarter of the
 // full-resolution pass.
 // The defaults come from bench_noise_levers (docs/rendering.md, "Noise in display space"),
-// against a 2048-sample reference with adaptive sampling off: at threshold 0.002 or below every
-// object pixel reaches the cap (adaptive off changed nothing at 640), so the noise falls with the
-// caps; 1024 / 128 / threshold 0.001 with a direct clamp of 30 met RMS <= 2 levels and speckle
-// < 0.1 % on the four lever jobs (1.90 levels, 0.095 %) at 1.46x the CPU of 640 / 96.
+// against references with adaptive sampling off: at threshold 0.002 or below every object pixel
+// reaches the cap, so the noise falls with the caps. With the panorama's ground albedo (session
+// 10) 1024 / 128 / threshold 0.001 / direct clamp 30 reach 2.22 levels RMS and 0.240 % speckle
+// against a 2048-sample reference, 2.00 and 0.195 % against a 4096-sample one: RMS met at the
+// limit, speckle not (the metal barrel's rims under night.exr's lamps: 0.46 %, as much as two
+// 2048-sample references differ there). 1536 / 192 / 0.0005 gives 1.71 levels and 0.155 % at
+// 1.51x the CPU: not taken (the speckle target stays missed, the 56-pair run 1.5x longer).
 struct RenderSettings {
   int samples = 1024;
   int base_samples = 128;        // 0 or >= samples: one pass, `samples` everywhere
@@ -108,7 +111,8 @@ struct RenderSettings {
   // panoramas average 0.13-1.1, their suns reach 3.4e4): clamp_indirect is Blender's default 10;
   // clamp_direct 30 cuts the fireflies of paths that find the sun through a window by chance
   // (interior.exr: 13 speckled object pixels to 0) at a bias of -0.3 levels on that object and
-  // under 0.1 elsewhere. Panoramas on another scale need clamps scaled with them.
+  // under 0.1 elsewhere; it leaves studio.exr's soft boxes (radiance <= 118) alone (cone and prism
+  // render bit-identical with and without it). Panoramas on another scale need clamps scaled with them.
   double clamp_direct = 30;
   double clamp_indirect = 10;
   // Cycles' "Filter Glossy" (blur_glossy, Blender's default 1): blurs glossy reflections seen
