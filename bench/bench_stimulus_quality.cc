@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -46,6 +47,21 @@ std::vector<std::string> BenchObjects() {
   return out;
 }
 
+
+// True when SET/pairs/<id>.json (the kept record) has the pair's insertion pixel, object turn
+// and both cameras' pitch and yaw: the kept renders belong to this design.
+bool SameDesignAsKept(const DesignPair& pair, const std::string& set_dir) {
+  std::ifstream in(fs::path(set_dir) / "pairs" / (pair.id + ".json"));
+  if (!in) return false;
+  const nlohmann::json r = nlohmann::json::parse(in, nullptr, false);
+  if (r.is_discarded()) return false;
+  auto near = [](double a, double b) { return std::abs(a - b) < 1e-6; };
+  const auto& px = r.value("insertion_pixel", nlohmann::json::array());
+  return px.size() == 2 && near(px[0].get<double>(), pair.insertion_pixel.x()) && near(px[1].get<double>(), pair.insertion_pixel.y()) &&
+         near(r.at("object").value("rotation_deg", 0.0), pair.rotation_deg) &&
+         near(r.at("gt_camera").value("pitch_rad", 0.0), pair.gt.pitch) && near(r.at("gt_camera").value("yaw_rad", 0.0), pair.gt.yaw) &&
+         near(r.at("perturbed_camera").value("pitch_rad", 0.0), pair.perturbed.pitch);
+}
 
 void PrintRow(const char* name, const SetQuality& old_q, const SetQuality& new_q, const char* target, double (*get)(const SetQuality&),
               const char* unit) {
@@ -104,11 +120,18 @@ int main(int argc, char** argv) {
   const char* reencode = std::getenv("PERCAL_BENCH_REENCODE");
   RenderSetReport report;
   if (reencode && *reencode == '1' && keep && *keep) {
+    fs::create_directories(fs::path(o.out_dir) / "images");  // a copy of the renders alone holds .work only
     for (const auto& pair : design.pairs) {
       auto [gt, pert] = JobsForPair(pair, o.settings);
       gt.output = (fs::path(o.out_dir) / ".work" / (gt.id + ".exr")).string();
       pert.output = (fs::path(o.out_dir) / ".work" / (pert.id + ".exr")).string();
       if (!fs::exists(gt.output) || !fs::exists(pert.output)) continue;
+      // Renders kept from another design (the design code changed since) would be composited
+      // on this design's crops: skip the pair unless its kept record has the same cameras.
+      if (!SameDesignAsKept(pair, o.out_dir)) {
+        std::cerr << pair.id << ": the kept renders are of another design, not re-encoded\n";
+        continue;
+      }
       try {
         WritePairRecord(pair, gt, pert, EquirectSampler(LoadPanorama(pair.panorama.path)), PairEncoding{}, o.out_dir);
         ++report.rendered;

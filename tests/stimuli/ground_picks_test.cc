@@ -2,12 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
 #include "camera/camera.h"
 #include "insertion_test_util.h"
 #include "stimuli/design.h"
+#include "stimuli/equirect_image.h"
+#include "stimuli/image_statistics.h"
 #include "stimuli/render_job.h"
 
 namespace percal::stimuli {
@@ -69,6 +72,56 @@ TEST(GroundPicks, ShippedPicksCoverTheEightCc0Panoramas) {
     ASSERT_TRUE(picks.count(name)) << name;
     EXPECT_GE(picks.at(name).size(), 4u) << name;
   }
+}
+
+// A design on the shipped picks draws its courtyard.exr pairs on the picked spots (the spots
+// near the camera leave room for the objects).
+TEST(GroundPicks, DesignsOnTheShippedPicksSeeThePickedSpots) {
+  const std::string path = std::string(PERCAL_SOURCE_DIR) + "/data/ground_picks/blender_cc0_worlds.json";
+  const GroundPicks picks = LoadGroundPicks(path);
+  const auto dir = testing::TempDir("shipped_picks");
+  std::ofstream(dir / "panoramas.txt") << testing::StudioLight("courtyard.exr") << " artificial outdoor\n";
+  DesignConfig c;
+  c.pairs = 24, c.width = 128, c.height = 96, c.seed = 11, c.sentinel_fraction = 0;
+  c.panoramas = dir / "panoramas.txt";
+  c.ground_picks = path;
+  const Design d = MakeDesign(c);
+  ASSERT_EQ(d.pairs.size(), 24u);
+  std::vector<int> used(picks.at("courtyard.exr").size());
+  for (const auto& p : d.pairs) {
+    ASSERT_GE(p.ground_pick, 0) << p.id;
+    ++used.at(p.ground_pick);
+    const GroundPick& pick = picks.at("courtyard.exr")[p.ground_pick];
+    const Eigen::Vector3d ground = GroundPointThroughPixel(p.gt, p.insertion_pixel);
+    EXPECT_LE(camera::Rad2Deg(AngleFromPick(pick, ground, camera::kDefaultCameraHeight)), pick.radius_deg + 1e-6) << p.id;
+  }
+  EXPECT_GE(std::count_if(used.begin(), used.end(), [](int n) { return n > 0; }), 3) << "the draws use few of the spots";
+}
+
+// courtyard.exr was captured in a carport's shade, and an object gets the light of the
+// panorama's camera position. Its picks are on the shaded paving that light matches, not on
+// the sunlit yard beyond: the old picks there were 6-52x brighter than the paving under the
+// camera, the new ones 1.0-2.1x (the paving nearer the open side gets more sky).
+TEST(GroundPicks, ShippedCourtyardPicksAreInTheShadeTheCameraStoodIn) {
+  const GroundPicks picks = LoadGroundPicks(std::string(PERCAL_SOURCE_DIR) + "/data/ground_picks/blender_cc0_worlds.json");
+  const EquirectImage pano = LoadPanorama(testing::StudioLight("courtyard.exr"));
+  // Median luminance of the panorama's pixels within radius_deg of a direction.
+  auto median_within = [&](double lon_deg, double lat_deg, double radius_deg) {
+    const Eigen::Vector3d centre = DirectionOfLonLat(camera::Deg2Rad(lon_deg), camera::Deg2Rad(lat_deg));
+    std::vector<float> values;
+    for (int v = 0; v < pano.height(); ++v)
+      for (int u = 0; u < pano.width(); ++u) {
+        const double lon = (u + 0.5) / pano.width() * 2 * camera::kPi - camera::kPi, lat = camera::kPi / 2 - (v + 0.5) / pano.height() * camera::kPi;
+        if (std::acos(std::clamp(centre.dot(DirectionOfLonLat(lon, lat)), -1.0, 1.0)) > camera::Deg2Rad(radius_deg)) continue;
+        values.push_back(float(Luminance(pano.data() + (size_t(v) * pano.width() + u) * pano.channels())));
+      }
+    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+    return double(values[values.size() / 2]);
+  };
+  const double under_camera = median_within(0, -90, 15);
+  ASSERT_GT(under_camera, 0);
+  for (const GroundPick& p : picks.at("courtyard.exr"))
+    EXPECT_LT(median_within(p.lon_deg, p.lat_deg, p.radius_deg) / under_camera, 3.0) << "pick at " << p.lon_deg << ", " << p.lat_deg;
 }
 
 }  // namespace
