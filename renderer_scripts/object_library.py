@@ -5,7 +5,10 @@ Every object comes out normalized: upright along +z, base at z = 0, centred on t
 and neutral (participants are told to ignore colour and texture), with the albedos of real things: a grey
 paint of 0.45 (between concrete, ~0.35, and white-ish plastic, ~0.6), a lighter 0.55 for the
 rocket's plastic, and aluminium's ~0.7 reflectance for the barrel. A white 0.8 would sit at the
-top of the display range wherever the sun hits it.
+top of the display range wherever the sun hits it. The paint and the plastic have a satin finish
+(Principled roughness 0.3, its default specular 0.5: a dielectric's 4 % reflectance), the sheen
+painted and moulded objects have; at 0.5 they were nearly matte, and under the soft light of
+dusk or overcast a matte grey object shows almost no shape (docs/rendering.md, "Materials").
 """
 import math
 import os
@@ -16,8 +19,9 @@ from mathutils import Matrix, Vector
 
 GREY = (0.45, 0.45, 0.45)
 LIGHT_GREY = (0.55, 0.55, 0.55)
+SATIN = 0.3  # Principled roughness of the paint and the plastic
 
-def _material(name, color, metallic=0.0, roughness=0.5):
+def _material(name, color, metallic=0.0, roughness=SATIN):
     mat = bpy.data.materials.get(name)
     if mat is None:
         mat = bpy.data.materials.new(name)
@@ -103,7 +107,7 @@ def build_builtin(name):
             a = math.pi / 2 * k
             _box(bm, (0.0, 0.0, 0.0), (0.3, 0.02, 0.25),
                  Matrix.Rotation(a, 4, "Z") @ Matrix.Translation((0.15, 0, 0.125)))
-        return _object_from_bmesh(name, bm, _material("percal_light_grey", LIGHT_GREY, roughness=0.4), smooth=False)
+        return _object_from_bmesh(name, bm, _material("percal_light_grey", LIGHT_GREY), smooth=False)
     if name == "lattice_tower":
         # Four tapering legs joined by cross braces, a spire on top (an Eiffel-like lattice).
         def half_width(z):
