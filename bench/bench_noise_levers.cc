@@ -8,9 +8,9 @@
 // The reference renders each job in one pass with `reference_samples` in every pixel (adaptive
 // sampling off: with it on, Cycles' automatic threshold stops pixels about as early as the
 // candidates' do) over a generous region (shadow threshold 0.5 %), and is cached on disk
-// (ref_WxH_N_fixed) with each job's description (JOB.job.json, without output path): a reference
-// whose job changed since (design, ground albedo, geometry) is rendered again; reruns otherwise only
-// render the candidates.
+// (ref_WxH_N_fixed) with each job's description (JOB.job.json: the job without its output path, and
+// a hash of the Blender scripts): a reference whose job or scene scripts changed since (design,
+// ground albedo, geometry, materials) is rendered again; reruns otherwise only render the candidates.
 //
 // Each candidate renders the same jobs in one Blender process (2 threads), as `percal render`
 // does. Both are composited and encoded the way a stimulus is (stimulus_pair_record.h,
@@ -55,6 +55,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -171,10 +172,19 @@ std::vector<RenderJob> Jobs(const std::vector<DesignPair>& pairs, const RenderSe
   return jobs;
 }
 
-// What a reference render depends on: its job without the output path.
+// What a reference render depends on: its job without the output path, and the Blender scripts
+// that build the scene (the objects' materials live there), by a hash of their text.
 std::string JobFingerprint(const RenderJob& job) {
   nlohmann::json j = job.ToJson();
   j.erase("output");
+  std::string scripts;
+  for (const char* name : {"render_jobs.py", "object_library.py"}) {
+    std::ifstream in(percal::common::ResourcePath(std::string("renderer_scripts/") + name));
+    std::stringstream text;
+    text << in.rdbuf();
+    scripts += text.str();
+  }
+  j["renderer_scripts_hash"] = std::to_string(std::hash<std::string>{}(scripts));
   return j.dump(1) + "\n";
 }
 fs::path JobFingerprintPath(const RenderJob& job) { return fs::path(job.output).replace_extension(".job.json"); }
