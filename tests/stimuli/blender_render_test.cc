@@ -1,12 +1,15 @@
 // Tests that run Debian's Blender 3.4 (small images, few samples: well under a minute each).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "insertion_test_util.h"
 #include "stimuli/align.h"
 #include "stimuli/equirect_sampler.h"
 #include "stimuli/ground_albedo.h"
+#include "stimuli/image_statistics.h"
+#include "stimuli/image_writer.h"
 #include "stimuli/lens_warp.h"
 #include "stimuli/render_layers.h"
 #include "stimuli/render_stimulus_set.h"
@@ -251,6 +254,45 @@ TEST(BlenderRender, TheGroundsAlbedoLightsTheObjectFromBelow) {
   const double on_dark = bottom_over_top(LoadRenderLayers(dark.output, dark.border));
   const double on_white = bottom_over_top(LoadRenderLayers(white.output, white.border));
   EXPECT_LT(on_dark, 0.8 * on_white) << "bottom / top luminance: " << on_dark << " on dark ground, " << on_white << " on white";
+}
+
+// The paint has a satin sheen (object_library.py): under a small lamp at the zenith and a dim
+// sky, the sphere shows the lamp's highlight on its upper front, a compact spot far brighter
+// than its diffusely lit top. The 99th percentile of the object's luminance over its 75th is
+// 2.93 with the satin paint and 2.12 with the nearly matte paint of before (roughness 0.5,
+// measured on this scene at these settings), whose highlight is a broad glow.
+TEST(BlenderRender, ThePaintShowsALampsHighlight) {
+  const auto dir = testing::TempDir("satin");
+  // Equirectangular: the lamp a disc of 6 degrees about the zenith (the top rows), a sky of
+  // 0.3 above the horizon, dark below.
+  OIIO::ImageBuf sky(OIIO::ImageSpec(256, 128, 3, OIIO::TypeDesc::FLOAT));
+  for (int y = 0; y < 128; ++y)
+    for (int x = 0; x < 256; ++x) {
+      const double lat = 90 - (y + 0.5) * 180 / 128;
+      const float v = lat > 84 ? 400.f : lat > 0 ? 0.3f : 0.02f;
+      const float p[3] = {v, v, v};
+      sky.setpixel(x, y, p, 3);
+    }
+  WriteImageAtomic(sky, dir / "lamp.exr");
+  DesignPair pair = CourtyardSphere("satin", 0.4);
+  pair.panorama.path = dir / "lamp.exr";
+  RenderSettings s;
+  s.samples = 64, s.adaptive_threshold = 0, s.threads = 1, s.base_samples = 0;
+  RenderJob job = JobsForPair(pair, s).first;
+  job.id = "satin", job.output = dir / "satin.exr";
+  testing::RenderOrFail({job}, dir);
+  const OIIO::ImageBuf layers = LoadRenderLayers(job.output, job.border);
+  std::vector<float> luma;
+  for (int y = 0; y < layers.spec().height; ++y)
+    for (int x = 0; x < layers.spec().width; ++x) {
+      if (layers.getchannel(x, y, 0, kAlpha) < 0.99f) continue;
+      float p[3];
+      for (int c = 0; c < 3; ++c) p[c] = layers.getchannel(x, y, 0, c);
+      luma.push_back(float(Luminance(p)));
+    }
+  ASSERT_GT(luma.size(), 200u);
+  const double ratio = Percentile(luma, 0.99) / std::max(1e-9, Percentile(luma, 0.75));
+  EXPECT_GT(ratio, 2.5) << "the lamp's highlight over the lit top: " << ratio;
 }
 
 // Blender truncates border fraction x size to whole pixels; at sizes such as 100 px a fraction
