@@ -215,6 +215,7 @@ int main(int argc, char** argv) {
   PrintRow("noise on object + shadow, median (levels RMS)", old_q, new_q, "", [](const SetQuality& q) { return q.noise_rms_median; }, "");
   PrintRow("noise on object + shadow, 95th percentile", old_q, new_q, "", [](const SetQuality& q) { return q.noise_rms_p95; }, "");
   PrintRow("speckle (> 16 levels), worst image", old_q, new_q, "< 0.1 %", [](const SetQuality& q) { return 100 * q.speckle_max; }, " %");
+  std::printf("| images with the object cut by the frame | %d | %d | |\n", old_q.cut_by_frame, new_q.cut_by_frame);
   std::printf("| images failing a threshold | %zu | %zu | |\n\n", old_q.problems.size(), new_q.problems.size());
   // What set each pair's exposure (auto_exposure.h), and the images that look flat.
   std::map<std::string, int> limits;

@@ -75,7 +75,7 @@ int RunRender(int argc, char** argv) {
 }
 
 int RunCheckSet(int argc, char** argv) {
-  CLI::App app{"List the stimuli of a set that miss the quality thresholds (clipping, flat shading, noise, speckle) and why",
+  CLI::App app{"List the stimuli of a set that miss the quality thresholds (clipping, flat shading, cut by the frame, noise, speckle) and why",
                "check-set"};
   std::string set;
   stimuli::QualityThresholds t;
@@ -88,6 +88,9 @@ int RunCheckSet(int argc, char** argv) {
   app.add_option("--max-noise", t.max_noise_rms, "largest noise on object and shadow, 8-bit levels RMS")->capture_default_str();
   app.add_option("--max-speckle", t.max_speckle, "largest share of object and shadow pixels off by > 16 levels")->capture_default_str();
   app.add_option("--min-object-pixels", t.min_object_pixels, "smallest object, pixels")->capture_default_str();
+  app.add_option("--max-object-at-edge", t.max_object_at_edge,
+                 "most object pixels on the frame's edge (the object cut by the frame; exp2a stands it near the left edge on purpose)")
+      ->capture_default_str();
   int failing = 0;
   const int rc = RunCli(app, argc, argv, [&] {
     std::vector<nlohmann::json> manifest;

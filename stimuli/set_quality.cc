@@ -31,6 +31,7 @@ SetQuality SummarizeSetQuality(const std::vector<nlohmann::json>& manifest, cons
         clipped.push_back(q.object_clipped), background.push_back(q.background_clipped);
         noise.push_back(q.noise_rms), speckle.push_back(q.speckle);
         shading_ok += q.shading_range >= t.min_shading_range;
+        s.cut_by_frame += q.object_at_edge > t.max_object_at_edge;
         problem.reasons = QualityProblems(q, t);
       } catch (const nlohmann::json::exception&) {
         problem.reasons = {"no quality figures (re-render the set)"};
@@ -47,16 +48,17 @@ SetQuality SummarizeSetQuality(const std::vector<nlohmann::json>& manifest, cons
 }
 
 std::string FormatSetQuality(const SetQuality& q, int max_problems) {
-  char buf[512];
+  char buf[768];
   std::string out;
   std::snprintf(buf, sizeof buf,
                 "quality of %d images:\n"
                 "  object clipped      median %.2f %%, 95th percentile %.2f %%   (targets <= 1 %%, <= 5 %%)\n"
                 "  shading range       >= 0.15 in %.1f %% of images              (target >= 95 %%)\n"
                 "  background clipped  median %.2f %%\n"
-                "  noise on object+shadow  median %.2f, 95th percentile %.2f levels RMS; speckle median %.3f %%, max %.3f %%\n",
+                "  noise on object+shadow  median %.2f, 95th percentile %.2f levels RMS; speckle median %.3f %%, max %.3f %%\n"
+                "  cut by the frame    %d images\n",
                 q.images, 100 * q.object_clipped_median, 100 * q.object_clipped_p95, 100 * q.shading_ok_share,
-                100 * q.background_clipped_median, q.noise_rms_median, q.noise_rms_p95, 100 * q.speckle_median, 100 * q.speckle_max);
+                100 * q.background_clipped_median, q.noise_rms_median, q.noise_rms_p95, 100 * q.speckle_median, 100 * q.speckle_max, q.cut_by_frame);
   out += buf;
   int shown = 0;
   for (const auto& p : q.problems) {

@@ -24,6 +24,7 @@ struct SetQuality {
   double background_clipped_median = 0;
   double noise_rms_median = 0, noise_rms_p95 = 0;
   double speckle_median = 0, speckle_max = 0;
+  int cut_by_frame = 0;  // images whose object reaches the frame's edge
   std::vector<StimulusProblem> problems;
 };
 

@@ -26,7 +26,7 @@ std::string Percent(double share) {
 nlohmann::json QualityFigures::ToJson() const {
   return {{"object_pixels", object_pixels}, {"object_clipped", object_clipped}, {"shading_range", shading_range},
           {"background_clipped", background_clipped}, {"noise_pixels", noise_pixels}, {"noise_rms", noise_rms},
-          {"speckle", speckle}};
+          {"speckle", speckle}, {"object_at_edge", object_at_edge}};
 }
 
 QualityFigures QualityFigures::FromJson(const nlohmann::json& j) {
@@ -38,6 +38,7 @@ QualityFigures QualityFigures::FromJson(const nlohmann::json& j) {
   q.noise_pixels = j.at("noise_pixels");
   q.noise_rms = j.at("noise_rms");
   q.speckle = j.at("speckle");
+  q.object_at_edge = j.value("object_at_edge", 0);
   return q;
 }
 
@@ -85,6 +86,8 @@ QualityFigures MeasureQuality(const OIIO::ImageBuf& encoded, const OIIO::ImageBu
     const int* v = &level[3 * i];
     const bool clipped = std::max({v[0], v[1], v[2]}) >= kClipLevel;
     if (zone[i] == kObjectZone) {
+      const size_t x = i % w, y = i / w;
+      q.object_at_edge += x == 0 || y == 0 || x + 1 == size_t(w) || y + 1 == size_t(h);
       ++q.object_pixels, object_clipped += clipped;
       luma.push_back(float(Luminance(v) / 255.0));
     } else {
@@ -137,6 +140,10 @@ std::vector<std::string> QualityProblems(const QualityFigures& q, const QualityT
     out.push_back("object " + Percent(q.object_clipped) + " clipped (> " + Percent(t.max_object_clipped) + ")");
   if (q.object_pixels > 0 && q.shading_range < t.min_shading_range) {
     std::snprintf(buf, sizeof buf, "object shading range %.3f (< %.2f): it looks flat", q.shading_range, t.min_shading_range);
+    out.push_back(buf);
+  }
+  if (q.object_at_edge > t.max_object_at_edge) {
+    std::snprintf(buf, sizeof buf, "object cut by the frame (%d pixels on its edge)", q.object_at_edge);
     out.push_back(buf);
   }
   if (q.background_clipped > t.max_background_clipped)

@@ -6,6 +6,8 @@
 //   clipped           any channel >= 250/255
 //   shading range     5th to 95th percentile of the object's luma (Rec. 709 weights on the
 //                     encoded values, [0, 1])
+//   at the edge       object pixels in the frame's outermost rows and columns: the object
+//                     runs out of the frame there and is cut
 //   noise             on object and shadow pixels whose 3x3 neighbourhood lies in the same mask:
 //                     the residual to the 3x3 median, per channel in 8-bit levels. noise_rms is
 //                     its RMS over those pixels, speckle the share of those pixels with a
@@ -42,6 +44,7 @@ struct QualityFigures {
   int noise_pixels = 0;           // object + shadow pixels the noise figures are measured on
   double noise_rms = 0;           // 8-bit levels
   double speckle = 0;             // share of noise_pixels
+  int object_at_edge = 0;         // object pixels on the frame's border (0 in records from before it)
 
   nlohmann::json ToJson() const;
   static QualityFigures FromJson(const nlohmann::json& j);  // throws nlohmann::json::exception
@@ -54,6 +57,7 @@ struct QualityThresholds {
   double max_background_clipped = 0.25;
   double max_noise_rms = 3.0;
   double max_speckle = 0.001;
+  int max_object_at_edge = 0;
 };
 
 struct ShadowProbe {

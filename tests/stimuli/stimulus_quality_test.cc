@@ -40,9 +40,41 @@ TEST(StimulusQuality, FiguresOfAKnownImage) {
   EXPECT_LT(q.noise_rms, 2.5);
   EXPECT_EQ(q.speckle, 0);
   EXPECT_GT(q.noise_pixels, 0);
+  // The object fills the left half: it runs out of the frame on the left, top and bottom.
+  EXPECT_EQ(q.object_at_edge, h + 2 * (w / 2 - 1));
   const auto problems = QualityProblems(q);
-  ASSERT_EQ(problems.size(), 1u);  // 10 % of the object clipped
+  ASSERT_EQ(problems.size(), 2u);  // 10 % of the object clipped, and cut by the frame
   EXPECT_NE(problems[0].find("clipped"), std::string::npos) << problems[0];
+  EXPECT_NE(problems[1].find("cut by the frame"), std::string::npos) << problems[1];
+}
+
+// An object one pixel inside the frame is whole; one that reaches the right edge is cut.
+TEST(StimulusQuality, AnObjectReachingTheFramesEdgeIsCut) {
+  const int w = 30, h = 20;
+  auto layers_from = [&](int x0, int x1) {
+    return testing::MakeImage(w, h, kLayerChannels, [&](int i, int j, int c) {
+      const bool object = i >= x0 && i < x1 && j >= 5 && j < 15;
+      if (c < 3) return object ? 0.5f : 0.0f;
+      if (c == kAlpha) return object ? 1.0f : 0.0f;
+      return 1.0f;
+    });
+  };
+  const OIIO::ImageBuf image = testing::MakeImage(w, h, 3, [&](int, int j, int) { return (60 + 8 * j) / 255.0f; });
+  const QualityFigures inside = MeasureQuality(image, layers_from(10, w - 1)), cut = MeasureQuality(image, layers_from(10, w));
+  EXPECT_EQ(inside.object_at_edge, 0);
+  EXPECT_EQ(cut.object_at_edge, 10);
+  auto names_cut = [](const QualityFigures& q) {
+    for (const auto& p : QualityProblems(q))
+      if (p.find("cut by the frame") != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_FALSE(names_cut(inside));
+  EXPECT_TRUE(names_cut(cut));
+  // Records written before the figure read as 0.
+  nlohmann::json old = cut.ToJson();
+  old.erase("object_at_edge");
+  EXPECT_EQ(QualityFigures::FromJson(old).object_at_edge, 0);
+  EXPECT_EQ(QualityFigures::FromJson(cut.ToJson()).object_at_edge, 10);
 }
 
 TEST(StimulusQuality, SpeckleCountsIsolatedOutliersOnObjectAndShadow) {
