@@ -45,6 +45,11 @@ add_executable(calibrate_intervals calibrate_intervals.cc)
 target_link_libraries(calibrate_intervals PRIVATE percal_analysis)
 target_compile_definitions(calibrate_intervals PRIVATE PERCAL_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
+# The closed loop's targets over replicate studies (independent designs and answers; analysis/README.md "Closed-loop validation").
+add_executable(bench_closed_loop_replicates bench_closed_loop_replicates.cc)
+target_link_libraries(bench_closed_loop_replicates PRIVATE percal_analysis percal_stimuli)
+target_compile_definitions(bench_closed_loop_replicates PRIVATE PERCAL_SHARED_DIR="${PERCAL_SHARED_DIR}")
+
 # The fit's bias against its noise: the isotonic yardstick (no smoothing) and other smoothness multipliers on the closed loop's truths.
 add_executable(bench_fit_smoothness bench_fit_smoothness.cc)
 target_link_libraries(bench_fit_smoothness PRIVATE percal_analysis percal_stimuli)

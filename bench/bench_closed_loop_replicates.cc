@@ -1,0 +1,266 @@
+// bench_closed_loop_replicates: the closed loop's targets (issue 15) over R replicate studies,
+// so that "met" says what the fit does and not what one design draw did.
+//
+// Per replicate r: a design drawn by `percal design`'s code (stimuli::MakeDesign) at the paper's
+// counts (exp1 11,450 pairs, exp2 222) with its own seed, then for each true observer (the
+// authors' planes from PERCAL_SHARED_DIR/reference when present, the Weibull family) answers at
+// 1x and at 4x the paper's counts with answer seeds of their own (PaperScaleSimulation: HITs of
+// 20, 10 % random clickers, 2 % too fast, lapse 0.05, no server flags), analysed as `percal
+// analyze` does (attention rules, lapse from sentinels, evidence smoothness, 200 bootstrap
+// resamples at 1x, none at 4x). Recovery on the nodes with data (recovery_metrics.h).
+// Each variant (--variant, repeatable; default: "default") is fitted to the same answers, so
+// variants compare paired.
+//
+// Per (family, parameter): mean, SD and the share of replicates meeting each target (MAE <=
+// 1.5 pp, max <= 5 pp, coverage in [0.90, 0.97], MAE 4x / 1x <= 0.6), the pooled coverage, and
+// the bias the replicates show: per node, the mean signed error over the replicates that
+// support it (nodes supported in at least half of them), its mean absolute value and its worst
+// node (the noise part averages out over R; what is left is the fit's systematic error, plus
+// noise / sqrt(R)).
+// Usage: bench_closed_loop_replicates [--replicates R (8)] [--seed S (1000): design seed S + r,
+// answer seeds 7 S + 10 r + family + {1, 4}] [--variant NAME ...] [--resamples N (200)]
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "analysis/analyze.h"
+#include "analysis/design_stimuli.h"
+#include "analysis/parameter_axes.h"
+#include "analysis/recovery_metrics.h"
+#include "analysis/simulated_observers.h"
+#include "bench/bench_environment.h"
+#include "bench/placeholder_panoramas.h"
+#include "measure/reference_import.h"
+#include "stimuli/design.h"
+
+namespace fs = std::filesystem;
+using namespace percal;
+using analysis::StimulusInfo;
+
+namespace {
+
+const fs::path kScratch = fs::temp_directory_path() / ("percal_bench_closed_loop_replicates_" + std::to_string(getpid()));
+
+double CpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+std::vector<StimulusInfo> PaperDesign(uint64_t seed, const std::string& panoramas) {
+  std::vector<StimulusInfo> all;
+  for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
+    stimuli::DesignConfig c;
+    c.experiment = common::ParseExperiment(experiment), c.pairs = pairs, c.seed = seed;
+    c.panoramas = panoramas;
+    const auto part = analysis::StimuliFromDesign(stimuli::MakeDesign(c).ToJson());
+    all.insert(all.end(), part.begin(), part.end());
+  }
+  return all;
+}
+
+// The fit variants this bench can compare (each an edit of analyze's default options).
+const std::map<std::string, std::function<void(analysis::AnalyzeOptions&)>>& Variants() {
+  static const std::map<std::string, std::function<void(analysis::AnalyzeOptions&)>> v = {
+      {"default", [](analysis::AnalyzeOptions&) {}},
+      {"fixed", [](analysis::AnalyzeOptions& o) { o.smoothness.criterion = analysis::SmoothnessCriterion::kFixed; }},
+      {"grid-1/16-4", [](analysis::AnalyzeOptions& o) {
+         o.smoothness.multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4};
+         o.smoothness.error_multipliers = o.smoothness.multipliers;
+       }},
+      {"grid-1/16-16", [](analysis::AnalyzeOptions& o) {
+         o.smoothness.multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16};
+         o.smoothness.error_multipliers = o.smoothness.multipliers;
+       }},
+      {"no-first-diff", [](analysis::AnalyzeOptions& o) { o.fit.smoothness = 0; }},
+  };
+  return v;
+}
+
+struct NodeBias {  // per (variant, family, parameter): signed errors per node over replicates
+  std::map<std::pair<int, int>, std::vector<double>> errors;
+};
+
+struct Tally {  // per (variant, family, parameter), over replicates
+  std::vector<double> mae1, max1, coverage, width, mae4, ratio;
+  double covered = 0, nodes = 0;
+  std::map<std::string, int> chosen;  // evidence's multipliers at 1x
+  NodeBias bias;
+};
+
+// Signed node errors of a fitted plane on the nodes with data (recovery_metrics.h's rule).
+void AddNodeErrors(const measure::Plane& plane, const analysis::TruthSurface& truth, measure::Parameter p,
+                   const std::vector<StimulusInfo>& design, NodeBias& out) {
+  const int pi = analysis::ParameterIndex(p);
+  const auto& vn = plane.value_axis.nodes;
+  const auto& en = plane.error_axis.nodes;
+  const double dv = vn[1] - vn[0], de = en[1] - en[0];
+  Eigen::MatrixXi count = Eigen::MatrixXi::Zero(vn.size(), en.size());
+  for (const StimulusInfo& s : design) {
+    if (s.SingleParameter() != pi || !std::isfinite(s.gt_value[pi]) || !std::isfinite(s.error[pi])) continue;
+    const long i = std::lround((s.gt_value[pi] - vn.front()) / dv), j = std::lround((s.error[pi] - en.front()) / de);
+    if (i < 0 || j < 0 || i >= long(vn.size()) || j >= long(en.size())) continue;
+    if (std::abs(s.gt_value[pi] - vn[i]) <= dv / 2 && std::abs(s.error[pi] - en[j]) <= de / 2) ++count(i, j);
+  }
+  for (int i = 0; i < count.rows(); ++i)
+    for (int j = 0; j < count.cols(); ++j)
+      if (count(i, j) >= 3 && en[j] != 0 && std::isfinite(plane.percent(i, j)))
+        out.errors[{i, j}].push_back(plane.percent(i, j) - truth.Percent(p, vn[i], en[j]));
+}
+
+analysis::AnalysisResult Study(const analysis::ResponseTable& table, const std::string& variant, int resamples, uint64_t seed) {
+  analysis::AnalyzeOptions options;
+  Variants().at(variant)(options);
+  options.bootstrap.resamples = resamples;
+  options.bootstrap.seed = seed;
+  options.bootstrap.threads = 2;
+  options.groups = false;
+  return analysis::Analyze(table, options);
+}
+
+// One replicate of one family: both scales, every variant, into the tallies.
+void RunReplicate(const std::vector<StimulusInfo>& design, const analysis::TruthSurface& truth, uint64_t seed,
+                  const std::vector<std::string>& variants, int resamples, std::vector<std::array<Tally, 4>>& tally) {
+  std::vector<int> answers1, answers4;
+  const analysis::ResponseTable one = analysis::SimulateAnswers(design, analysis::PaperScaleSimulation(truth, 1, seed + 1));
+  const analysis::ResponseTable four = analysis::SimulateAnswers(design, analysis::PaperScaleSimulation(truth, 4, seed + 4));
+  for (size_t v = 0; v < variants.size(); ++v) {
+    const auto r1 = Study(one, variants[v], resamples, seed + 1), r4 = Study(four, variants[v], 0, seed + 4);
+    for (const auto* r : {&r1, &r4}) {
+      auto& answers = r == &r1 ? answers1 : answers4;
+      answers.assign(design.size(), 0);
+      for (const auto& s : r->shares) answers[s.stimulus] = s.answers;
+    }
+    const auto m1 = analysis::CompareWithTruth(r1.measure, truth, one, 3, answers1);
+    const auto m4 = analysis::CompareWithTruth(r4.measure, truth, one, 3, answers4);
+    for (int p = 0; p < 4; ++p) {
+      Tally& t = tally[v][p];
+      t.mae1.push_back(m1[p].mae), t.max1.push_back(m1[p].max_error), t.coverage.push_back(m1[p].coverage);
+      t.width.push_back(m1[p].mean_width), t.mae4.push_back(m4[p].mae), t.ratio.push_back(m4[p].mae / m1[p].mae);
+      t.covered += m1[p].coverage * m1[p].nodes, t.nodes += m1[p].nodes;
+      char chosen[48];
+      std::snprintf(chosen, sizeof chosen, "x%g/e x%g", r1.smoothness[p].multiplier, r1.smoothness[p].error_multiplier);
+      ++t.chosen[chosen];
+      AddNodeErrors(r1.measure.plane(measure::kAllParameters[p]), truth, measure::kAllParameters[p], design, t.bias);
+    }
+  }
+}
+
+struct Stat {
+  double mean = 0, sd = 0;
+};
+Stat MeanSd(const std::vector<double>& x) {
+  Stat s;
+  for (double v : x) s.mean += v / x.size();
+  for (double v : x) s.sd += (v - s.mean) * (v - s.mean) / std::max<size_t>(1, x.size() - 1);
+  s.sd = std::sqrt(s.sd);
+  return s;
+}
+double ShareMeeting(const std::vector<double>& x, double low, double high) {
+  double n = 0;
+  for (double v : x) n += v >= low && v <= high;
+  return n / x.size();
+}
+
+void PrintTally(const std::string& family, const std::string& variant, const std::array<Tally, 4>& tally, int replicates) {
+  const char* names[4] = {"pitch", "roll", "hfov", "xi"};
+  for (int p = 0; p < 4; ++p) {
+    const Tally& t = tally[p];
+    const Stat mae = MeanSd(t.mae1), mx = MeanSd(t.max1), cov = MeanSd(t.coverage), w = MeanSd(t.width), m4 = MeanSd(t.mae4),
+               ratio = MeanSd(t.ratio);
+    // Bias: per node, the mean signed error over the replicates that support it.
+    double bias_sum = 0, worst = 0;
+    int bias_nodes = 0;
+    std::pair<int, int> worst_node{-1, -1};
+    for (const auto& [node, e] : t.bias.errors) {
+      if (2 * int(e.size()) < replicates) continue;
+      const double b = MeanSd(e).mean;
+      bias_sum += std::abs(b), ++bias_nodes;
+      if (std::abs(b) > std::abs(worst)) worst = b, worst_node = node;
+    }
+    const measure::Parameter param = measure::kAllParameters[p];
+    const double wv = worst_node.first < 0 ? NAN : analysis::ValueNodes(param)[worst_node.first];
+    const double we = worst_node.first < 0 ? NAN : analysis::ErrorNodes(param)[worst_node.second];
+    std::string chosen;
+    for (const auto& [c, n] : t.chosen) chosen += c + " " + std::to_string(n) + "; ";
+    std::printf("| %s | %s | %s | %.2f ± %.2f (%.2f) | %.1f ± %.1f (%.2f) | %.3f ± %.3f (%.2f) | %.3f | %.1f | %.2f ± %.2f | "
+                "%.2f ± %.2f (%.2f) | %.2f | %+.1f at (%.3g, %.3g) | %s|\n",
+                family.c_str(), variant.c_str(), names[p], mae.mean, mae.sd, ShareMeeting(t.mae1, 0, 1.5), mx.mean, mx.sd,
+                ShareMeeting(t.max1, 0, 5), cov.mean, cov.sd, ShareMeeting(t.coverage, 0.90, 0.97), t.covered / t.nodes, w.mean,
+                m4.mean, m4.sd, ratio.mean, ratio.sd, ShareMeeting(t.ratio, 0, 0.6), bias_nodes ? bias_sum / bias_nodes : NAN, worst,
+                wv, we, chosen.c_str());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int replicates = 8, resamples = 200;
+  uint64_t seed = 1000;
+  std::vector<std::string> variants;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--replicates" && i + 1 < argc) replicates = std::atoi(argv[++i]);
+    else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--resamples" && i + 1 < argc) resamples = std::atoi(argv[++i]);
+    else if (a == "--variant" && i + 1 < argc && Variants().count(argv[i + 1])) variants.push_back(argv[++i]);
+    else {
+      std::fprintf(stderr, "usage: bench_closed_loop_replicates [--replicates R (1-50)] [--seed S] [--resamples N] [--variant NAME]...\n"
+                           "variants:");
+      for (const auto& [name, edit] : Variants()) std::fprintf(stderr, " %s", name.c_str());
+      std::fprintf(stderr, "\n");
+      return 2;
+    }
+  }
+  if (replicates < 1 || replicates > 50 || resamples < 0) {
+    std::fprintf(stderr, "--replicates must be in [1, 50], --resamples >= 0\n");
+    return 2;
+  }
+  if (variants.empty()) variants = {"default"};
+  const auto start = std::chrono::steady_clock::now();
+  std::printf("bench_closed_loop_replicates: %s, load average %s, %d replicates, design seeds %llu + r, %d resamples at 1x\n",
+              bench::UtcNow().c_str(), bench::LoadAverages().c_str(), replicates, static_cast<unsigned long long>(seed), resamples);
+  std::vector<std::pair<std::string, analysis::TruthSurface>> truths;
+  const fs::path planes = fs::path(PERCAL_SHARED_DIR) / "reference" / "perceptual_planes";
+  if (fs::exists(planes / "pitch_plane.json"))
+    truths.push_back({"authors", analysis::TruthFromMeasure(measure::ImportReferencePlanes(planes.string()), 0.05)});
+  else
+    std::printf("(the authors' planes are not in %s: that observer is left out)\n", planes.string().c_str());
+  analysis::TruthSurface weibull;
+  weibull.family = analysis::TruthFamily::kWeibull, weibull.lapse = 0.05;
+  truths.push_back({"Weibull", weibull});
+
+  const std::string panoramas = bench::WritePlaceholderPanoramas(kScratch);
+  std::vector<std::vector<std::array<Tally, 4>>> tally(truths.size(), std::vector<std::array<Tally, 4>>(variants.size()));
+  double design_cpu = 0;
+  for (int r = 0; r < replicates; ++r) {
+    const double c0 = CpuSeconds();
+    const auto design = PaperDesign(seed + r, panoramas);
+    design_cpu += CpuSeconds() - c0;
+    for (size_t f = 0; f < truths.size(); ++f)
+      RunReplicate(design, truths[f].second, 7 * seed + 10 * r + f, variants, resamples, tally[f]);
+    std::fprintf(stderr, "replicate %d done, %.0f s CPU\n", r + 1, CpuSeconds());
+  }
+  std::printf("\nmean ± SD over replicates (share of replicates meeting the target); pooled coverage: covered nodes / nodes over"
+              " all replicates; bias: per node the mean signed error over the replicates supporting it (nodes in >= half)\n");
+  std::printf("| truth | variant | param | MAE 1x (pp) | max 1x (pp) | coverage | pooled coverage | width (pp) | MAE 4x (pp) |"
+              " 4x / 1x | mean abs node bias (pp) | worst node bias (value, error) | evidence's choice at 1x |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (size_t f = 0; f < truths.size(); ++f)
+    for (size_t v = 0; v < variants.size(); ++v) PrintTally(truths[f].first, variants[v], tally[f][v], replicates);
+  std::error_code ignored;
+  fs::remove_all(kScratch, ignored);
+  std::printf("\nwall %.0f s, CPU %.1f s (designs %.1f s), load average %s at the end, %s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), CpuSeconds(), design_cpu,
+              bench::LoadAverages().c_str(), bench::UtcNow().c_str());
+  return 0;
+}
