@@ -130,42 +130,209 @@ class SideProblem {
       }
   }
 
-  // Coordinate ascent: per knot, a Newton step on the exact local objective (concave and
-  // smooth in the knot: p is linear in it), clipped to the knot's monotone bracket and
-  // halved until it does not lose. Two passes over the knot's cells per step.
-  void Optimise(std::vector<std::vector<double>>& x, int sweeps) const {
-    for (int sweep = 0; sweep < sweeps; ++sweep)
-      for (int b = 0; b < B_; ++b)
-        for (int k = 0; k < K_; ++k) {
-          const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
-          if (!(hi > lo)) continue;
-          const std::vector<Touch>& touching = touching_[b * K_ + k];
-          double g = 0, h = 0, ll = 0;
+  // Rounds of one coordinate-ascent sweep and one Newton step on blocks of tied knots, until a
+  // round gains less than kConverged (log-likelihood units) or `rounds` are done. The sweep
+  // alone converges slowly where the penalties couple many knots (the across-value curvature
+  // couples whole columns: 14 sweeps left fits up to a few log-likelihood units, and several pp
+  // at sparse nodes, from the optimum); the Newton step moves all knots at once, and the sweep
+  // frees knots from ties and bounds, which the Newton step keeps.
+  void Optimise(std::vector<std::vector<double>>& x, int rounds) const {
+    double f = Objective(x);
+    for (int round = 0; round < rounds; ++round) {
+      SweepOnce(x);
+      NewtonStep(x);
+      const double next = Objective(x);
+      if (next - f < kConverged) break;
+      f = next;
+    }
+  }
+
+  double Objective(const std::vector<std::vector<double>>& x) const { return CellsLogLikelihood(x) - TotalPenalty(x); }
+
+  // The whole penalty: 1/2 x'Px + q'x + const, P and q from PenaltyTerms.
+  double TotalPenalty(const std::vector<std::vector<double>>& x) const {
+    double pen = 0;
+    ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
+      double r = c;
+      for (auto [i, a] : d) r += a * x[i / K_][i % K_];
+      pen += weight * r * r;
+    });
+    return pen;
+  }
+
+  // Per knot: a Newton step on the exact local objective (concave and smooth in the knot: p
+  // is linear in it), clipped to the knot's monotone bracket and halved until it does not lose.
+  void SweepOnce(std::vector<std::vector<double>>& x) const {
+    for (int b = 0; b < B_; ++b)
+      for (int k = 0; k < K_; ++k) {
+        const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
+        if (!(hi > lo)) continue;
+        const std::vector<Touch>& touching = touching_[b * K_ + k];
+        double g = 0, h = 0, ll = 0;
+        for (const Touch& t : touching) {
+          const Cell& c = cells_[t.cell];
+          const double p = CellShare(x, c), q = 1 - p;
+          ll += c.k * std::log(p) + (c.n - c.k) * std::log(q);
+          g += t.slope * (c.k / p - (c.n - c.k) / q);
+          h += t.slope * t.slope * (c.k / (p * p) + (c.n - c.k) / (q * q));
+        }
+        double pen_d1, pen_d2;
+        PenaltySlope(x, b, k, pen_d1, pen_d2);
+        g -= pen_d1, h += pen_d2;
+        if (!(h > 0)) continue;
+        const double keep = x[b][k], keep_f = ll - Penalty(x, b, k);
+        double step = g / h;
+        for (int halving = 0; halving < 6 && std::abs(step) > 1e-9; ++halving, step /= 2) {
+          x[b][k] = std::clamp(keep + step, lo, hi);
+          double f = -Penalty(x, b, k);
           for (const Touch& t : touching) {
             const Cell& c = cells_[t.cell];
-            const double p = CellShare(x, c), q = 1 - p;
-            ll += c.k * std::log(p) + (c.n - c.k) * std::log(q);
-            g += t.slope * (c.k / p - (c.n - c.k) / q);
-            h += t.slope * t.slope * (c.k / (p * p) + (c.n - c.k) / (q * q));
+            const double p = CellShare(x, c);
+            f += c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
           }
-          double pen_d1, pen_d2;
-          PenaltySlope(x, b, k, pen_d1, pen_d2);
-          g -= pen_d1, h += pen_d2;
-          if (!(h > 0)) continue;
-          const double keep = x[b][k], keep_f = ll - Penalty(x, b, k);
-          double step = g / h;
-          for (int halving = 0; halving < 6 && std::abs(step) > 1e-9; ++halving, step /= 2) {
-            x[b][k] = std::clamp(keep + step, lo, hi);
-            double f = -Penalty(x, b, k);
-            for (const Touch& t : touching) {
-              const Cell& c = cells_[t.cell];
-              const double p = CellShare(x, c);
-              f += c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
-            }
-            if (f >= keep_f) break;
-            x[b][k] = keep;
-          }
+          if (f >= keep_f) break;
+          x[b][k] = keep;
         }
+      }
+  }
+
+  // A Newton step on blocks: per value node, runs of tied knots move as one (a run tied to
+  // 50 % or 100 % stays unless its gradient points inwards). The step is cut to keep every
+  // row monotone and within [0.5, 1], then halved until the objective does not lose.
+  void NewtonStep(std::vector<std::vector<double>>& x) const {
+    const int D = B_ * K_;
+    Eigen::VectorXd g;
+    Eigen::MatrixXd H;
+    GradientAndInformation(x, g, H);  // H: negative Hessian of the objective
+    std::vector<int> block(D, -1);
+    std::vector<double> level;  // per block: its knots' value
+    for (int b = 0; b < B_; ++b)
+      for (int k = 0; k < K_; ++k) {
+        const int i = b * K_ + k;
+        const bool tied = k > 0 && std::abs(x[b][k] - x[b][k - 1]) <= kTie;
+        if (tied && block[i - 1] >= 0) block[i] = block[i - 1];
+        else if (!tied) block[i] = static_cast<int>(level.size()), level.push_back(x[b][k]);
+      }
+    const int M = static_cast<int>(level.size());
+    Eigen::VectorXd gb = Eigen::VectorXd::Zero(M);
+    for (int i = 0; i < D; ++i)
+      if (block[i] >= 0) gb(block[i]) += g(i);
+    // Blocks at a bound whose gradient points outwards stay where they are.
+    for (int i = 0; i < D; ++i) {
+      const int m = block[i];
+      if (m < 0) continue;
+      if ((level[m] <= 0.5 + kTie && gb(m) <= 0) || (level[m] >= 1 - kTie && gb(m) >= 0)) block[i] = -1;
+    }
+    std::vector<int> free_index(M, -1);
+    int F = 0;
+    for (int i = 0; i < D; ++i)
+      if (block[i] >= 0 && free_index[block[i]] < 0) free_index[block[i]] = F++;
+    if (F == 0) return;
+    Eigen::VectorXd gr = Eigen::VectorXd::Zero(F);
+    Eigen::MatrixXd Hr = Eigen::MatrixXd::Zero(F, F);
+    for (int i = 0; i < D; ++i) {
+      if (block[i] < 0) continue;
+      const int a = free_index[block[i]];
+      gr(a) += g(i);
+      for (int j = 0; j < D; ++j)
+        if (block[j] >= 0) Hr(a, free_index[block[j]]) += H(i, j);
+    }
+    Hr.diagonal().array() += 1e-9;
+    const Eigen::LLT<Eigen::MatrixXd> llt(Hr);
+    if (llt.info() != Eigen::Success) return;
+    const Eigen::VectorXd delta = llt.solve(gr);
+    std::vector<double> step(D, 0.0);
+    for (int i = 0; i < D; ++i)
+      if (block[i] >= 0) step[i] = delta(free_index[block[i]]);
+    LineSearch(x, step, MaxFeasibleStep(x, step));
+  }
+
+  // The largest t <= 1 for which x + t step keeps every row monotone and in [0.5, 1].
+  double MaxFeasibleStep(const std::vector<std::vector<double>>& x, const std::vector<double>& step) const {
+    double t = 1;
+    for (int b = 0; b < B_; ++b)
+      for (int k = 0; k <= K_; ++k) {
+        const double lo = k == 0 ? 0.5 : x[b][k - 1], lo_step = k == 0 ? 0.0 : step[b * K_ + k - 1];
+        const double hi = k == K_ ? 1.0 : x[b][k], hi_step = k == K_ ? 0.0 : step[b * K_ + k];
+        if (lo_step > hi_step) t = std::min(t, std::max(0.0, hi - lo) / (lo_step - hi_step));
+      }
+    return t;
+  }
+
+  void LineSearch(std::vector<std::vector<double>>& x, const std::vector<double>& step, double t) const {
+    const std::vector<std::vector<double>> keep = x;
+    const double f0 = Objective(x);
+    for (int halving = 0; halving < 12 && t > 1e-12; ++halving, t /= 2) {
+      for (int b = 0; b < B_; ++b)
+        for (int k = 0; k < K_; ++k) {
+          const double lo = k == 0 ? 0.5 : x[b][k - 1];
+          x[b][k] = std::clamp(keep[b][k] + t * step[b * K_ + k], lo, 1.0);  // rounding only
+        }
+      if (Objective(x) >= f0) return;
+    }
+    x = keep;
+  }
+
+  // Calls term(weight, {(knot index, coefficient)}, constant) for every squared penalty term
+  // weight (d . x + constant)^2 (the constant: the 0.5 origin's part).
+  template <typename Term>
+  void ForEachPenaltyTerm(Term&& term) const {
+    for (int b = 0; b < B_; ++b)
+      for (int k = 0; k < K_; ++k) {
+        const int i = b * K_ + k;
+        if (b + 1 < B_ && smooth_ > 0) term(smooth_, {{i, 1.0}, {i + K_, -1.0}}, 0.0);
+        if (b + 2 < B_ && curvature_ > 0) term(curvature_, {{i, 1.0}, {i + K_, -2.0}, {i + 2 * K_, 1.0}}, 0.0);
+        if (k + 1 < K_ && error_smooth_ > 0) {  // second difference centred on knot k (knot -1 is the origin at 0.5)
+          if (k == 0) term(error_smooth_, {{i, -2.0}, {i + 1, 1.0}}, 0.5);
+          else term(error_smooth_, {{i - 1, 1.0}, {i, -2.0}, {i + 1, 1.0}}, 0.0);
+        }
+      }
+  }
+
+  // The knots a cell's share depends on, with d p / d knot; returns how many (at most four).
+  int CellSlopes(const Cell& c, int index[4], double slope[4]) const {
+    int m = 0;
+    for (int dj = 0; dj < 2; ++dj) {
+      if ((dj == 0 && c.w >= 1) || (dj == 1 && c.w <= 0)) continue;
+      const int b = c.j + dj;
+      const double dp = (1 - lapse_) * (dj == 0 ? 1 - c.w : c.w);
+      if (c.kk >= 1 && c.u < 1) index[m] = b * K_ + c.kk - 1, slope[m++] = dp * (1 - c.u);
+      if (c.kk < K_ && c.u > 0) index[m] = b * K_ + c.kk, slope[m++] = dp * c.u;
+    }
+    return m;
+  }
+
+  // The penalty's Hessian P (constant) and, with data, the objective's gradient g and its
+  // negative Hessian H = observed information + P.
+  Eigen::MatrixXd PenaltyHessian() const {
+    const int D = B_ * K_;
+    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(D, D);
+    ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double) {
+      for (auto [i, a] : d)
+        for (auto [j, b] : d) P(i, j) += 2 * weight * a * b;
+    });
+    return P;
+  }
+
+  void GradientAndInformation(const std::vector<std::vector<double>>& x, Eigen::VectorXd& g, Eigen::MatrixXd& H) const {
+    const int D = B_ * K_;
+    H = PenaltyHessian();
+    g = Eigen::VectorXd::Zero(D);
+    ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
+      double r = c;
+      for (auto [i, a] : d) r += a * x[i / K_][i % K_];
+      for (auto [i, a] : d) g(i) -= 2 * weight * r * a;
+    });
+    for (const Cell& c : cells_) {
+      const double p = CellShare(x, c), q = 1 - p, w = c.k / (p * p) + (c.n - c.k) / (q * q), d1 = c.k / p - (c.n - c.k) / q;
+      int index[4];
+      double slope[4];
+      const int m = CellSlopes(c, index, slope);
+      for (int a = 0; a < m; ++a) {
+        g(index[a]) += d1 * slope[a];
+        for (int b = 0; b < m; ++b) H(index[a], index[b]) += w * slope[a] * slope[b];
+      }
+    }
   }
 
   // The Laplace approximation to the log marginal likelihood of the penalty weights at the
@@ -175,55 +342,25 @@ class SideProblem {
   // H the negative log-likelihood's (observed information). The knots' bounds are ignored.
   double LogEvidence(const std::vector<std::vector<double>>& x) const {
     const int D = B_ * K_;
-    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(D, D), H = Eigen::MatrixXd::Zero(D, D);
-    double pen = 0;
-    // Adds weight (d . x + c)^2 over the listed knots (c: the 0.5 origin's part).
-    auto term = [&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
-      if (weight <= 0) return;
-      double r = c;
-      for (auto [i, a] : d) r += a * x[i / K_][i % K_];
-      pen += weight * r * r;
-      for (auto [i, a] : d)
-        for (auto [j, b] : d) P(i, j) += 2 * weight * a * b;
-    };
-    for (int b = 0; b < B_; ++b)
-      for (int k = 0; k < K_; ++k) {
-        const int i = b * K_ + k;
-        if (b + 1 < B_) term(smooth_, {{i, 1.0}, {i + K_, -1.0}}, 0);
-        if (b + 2 < B_) term(curvature_, {{i, 1.0}, {i + K_, -2.0}, {i + 2 * K_, 1.0}}, 0);
-        if (k + 1 < K_) {  // second difference centred on knot k (knot -1 is the origin at 0.5)
-          if (k == 0) term(error_smooth_, {{i, -2.0}, {i + 1, 1.0}}, 0.5);
-          else term(error_smooth_, {{i - 1, 1.0}, {i, -2.0}, {i + 1, 1.0}}, 0);
-        }
-      }
-    for (const Cell& c : cells_) {  // a cell touches at most four knots
-      const double p = CellShare(x, c), q = 1 - p, w = c.k / (p * p) + (c.n - c.k) / (q * q);
-      int index[4];
-      double slope[4];
-      int m = 0;
-      for (int dj = 0; dj < 2; ++dj) {
-        if ((dj == 0 && c.w >= 1) || (dj == 1 && c.w <= 0)) continue;
-        const int b = c.j + dj;
-        const double dp = (1 - lapse_) * (dj == 0 ? 1 - c.w : c.w);
-        if (c.kk >= 1 && c.u < 1) index[m] = b * K_ + c.kk - 1, slope[m++] = dp * (1 - c.u);
-        if (c.kk < K_ && c.u > 0) index[m] = b * K_ + c.kk, slope[m++] = dp * c.u;
-      }
-      for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b) H(index[a], index[b]) += w * slope[a] * slope[b];
-    }
+    const Eigen::MatrixXd P = PenaltyHessian();
+    Eigen::VectorXd g;
+    Eigen::MatrixXd HP;
+    GradientAndInformation(x, g, HP);
     const Eigen::VectorXd eigen = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P, Eigen::EigenvaluesOnly).eigenvalues();
     double log_det_p = 0;
     for (int i = 0; i < D; ++i)
       if (eigen(i) > 1e-9 * eigen(D - 1)) log_det_p += std::log(eigen(i));
-    const Eigen::LLT<Eigen::MatrixXd> llt(H + P);
+    const Eigen::LLT<Eigen::MatrixXd> llt(HP);
     if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
     double log_det_hp = 0;
     for (int i = 0; i < D; ++i) log_det_hp += 2 * std::log(llt.matrixL()(i, i));
-    return CellsLogLikelihood(x) - pen + 0.5 * log_det_p - 0.5 * log_det_hp;
+    return Objective(x) + 0.5 * log_det_p - 0.5 * log_det_hp;
   }
 
  private:
   static constexpr double kMinShare = 1e-9;
+  static constexpr double kConverged = 1e-6;  // log-likelihood units gained per round
+  static constexpr double kTie = 1e-9;        // knots closer than this move as one block
   double lapse_, smooth_, error_smooth_, curvature_;
   int B_, K_;
   std::vector<Cell> cells_;

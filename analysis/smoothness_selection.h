@@ -22,13 +22,14 @@ namespace percal::analysis {
 enum class SmoothnessCriterion { kFixed, kEvidence, kCrossValidation };
 
 // The default (analysis/README.md "Smoothness", chosen on answer seeds of its own): the evidence
-// over 5 x 5 pairs of multipliers, across values and along |e| separately.
+// over 9 x 9 pairs of multipliers from 1/16 to 16, across values and along |e| separately
+// (1/4-4 until the fit converged: then the evidence chose an end of that grid on most planes).
 struct SmoothnessSelection {
   SmoothnessCriterion criterion = SmoothnessCriterion::kEvidence;
-  std::vector<double> multipliers = {0.25, 0.5, 1, 2, 4};
+  std::vector<double> multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16};
   // Non-empty: the along-|e| penalty gets its own multiplier from this list (candidates: every
   // pair), the across-value penalties the one from `multipliers`; empty: one for all three.
-  std::vector<double> error_multipliers = {0.25, 0.5, 1, 2, 4};
+  std::vector<double> error_multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16};
   int folds = 5;  // kCrossValidation
 };
 

@@ -82,6 +82,8 @@ const std::map<std::string, std::function<void(analysis::AnalyzeOptions&)>>& Var
          o.smoothness.error_multipliers = o.smoothness.multipliers;
        }},
       {"no-first-diff", [](analysis::AnalyzeOptions& o) { o.fit.smoothness = 0; }},
+      {"sweeps-50", [](analysis::AnalyzeOptions& o) { o.fit.sweeps = 50; }},
+      {"sweeps-200", [](analysis::AnalyzeOptions& o) { o.fit.sweeps = 200; }},
   };
   return v;
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 #include "analysis/parameter_axes.h"
 #include "analysis/smoothness_selection.h"
@@ -51,6 +52,40 @@ TEST(PiecewiseFit, RecoversToleranceRampAndPlateauFromExpectedCounts) {
     }
   EXPECT_DOUBLE_EQ(fit.Percent(0, 0), 50.0);
   EXPECT_NEAR(fit.ObservedShare(3, 18), 0.02 + 0.96 * 0.85, 5e-3);
+}
+
+// The fit reaches the penalised optimum in its default rounds, also where strong penalties
+// couple every knot of a column and the data are sparse and noisy (coordinate ascent alone,
+// 14 sweeps, stopped up to several pp short there: analysis/README.md "The fit").
+TEST(PiecewiseFit, ReachesThePenalisedOptimumWithStrongPenaltiesAndSparseData) {
+  const Ramp truth{0.1, 0.25, 0.8};
+  PlaneCells cells = ExpectedCells(Parameter::kPitch, truth, 0.05, 6);
+  std::mt19937_64 rng(3);
+  for (auto& side : cells.sides) {
+    for (size_t f = 0; f < side.n.size(); ++f) {
+      if (f % 4) {  // three cells in four empty
+        side.k[f] = side.n[f] = side.value_sum[f] = side.abs_error_sum[f] = 0;
+        continue;
+      }
+      std::binomial_distribution<int> draw(static_cast<int>(side.n[f]), side.k[f] / side.n[f]);
+      side.k[f] = draw(rng);
+    }
+    side.UpdateTotals();
+  }
+  for (double across : {1.0, 16.0})
+    for (double along : {1.0, 16.0}) {
+      FitOptions o = ScaledSmoothness(FitOptions{}, across);
+      o.error_smoothness = FitOptions{}.error_smoothness * along;
+      const PlaneFit fit = FitPlane(cells, o, 0.05);
+      o.sweeps = 3000;
+      const PlaneFit converged = FitPlane(cells, o, 0.05);
+      double worst = 0;
+      for (int side = 0; side < 2; ++side)
+        for (size_t b = 0; b < fit.knots[side].size(); ++b)
+          for (size_t k = 0; k < fit.knots[side][b].size(); ++k)
+            worst = std::max(worst, std::abs(fit.knots[side][b][k] - converged.knots[side][b][k]));
+      EXPECT_LT(worst, 1e-4) << "x" << across << ", along e x" << along;  // 0.01 pp
+    }
 }
 
 // The across-value multiplier (of {1/4, ..., 4}) with the largest evidence for `cells`.
