@@ -34,10 +34,10 @@ struct IntervalCalibration {
 };
 
 // Per plane (pitch, roll, hfov, xi), calibrated by bench/calibrate_intervals against replicate
-// simulated studies of three observer families the closed-loop test does not use
-// (analysis/README.md, "Intervals").
+// simulated studies of four observer families the closed-loop test does not use
+// (analysis/README.md, "Intervals"; re-run 2026-12-22 05:42 UTC for the converged fit).
 inline constexpr std::array<IntervalCalibration, 4> kCalibratedIntervals = {{
-    {0.60, 0.5, 4.0}, {0.30, 1.0, 4.0}, {1.05, 1.0, 2.0}, {0.45, 0.5, 5.0}}};
+    {0.60, 0.0, 4.0}, {0.35, 1.0, 4.0}, {1.15, 0.5, 2.0}, {0.30, 0.0, 5.0}}};
 
 struct BootstrapOptions {
   int resamples = 200;
