@@ -197,8 +197,8 @@ class SideProblem {
   }
 
   // A Newton step on blocks: per value node, runs of tied knots move as one (a run tied to
-  // 50 % or 100 % stays unless its gradient points inwards). The step is cut to keep every
-  // row monotone and within [0.5, 1], then halved until the objective does not lose.
+  // 50 % or 100 % stays unless its gradient points inwards); then a line search on the
+  // projected path.
   void NewtonStep(std::vector<std::vector<double>>& x) const {
     const int D = B_ * K_;
     Eigen::VectorXd g;
@@ -244,21 +244,12 @@ class SideProblem {
     std::vector<double> step(D, 0.0);
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0) step[i] = delta(free_index[block[i]]);
-    LineSearch(x, step, MaxFeasibleStep(x, step));
+    LineSearch(x, step, 1.0);
   }
 
-  // The largest t <= 1 for which x + t step keeps every row monotone and in [0.5, 1].
-  double MaxFeasibleStep(const std::vector<std::vector<double>>& x, const std::vector<double>& step) const {
-    double t = 1;
-    for (int b = 0; b < B_; ++b)
-      for (int k = 0; k <= K_; ++k) {
-        const double lo = k == 0 ? 0.5 : x[b][k - 1], lo_step = k == 0 ? 0.0 : step[b * K_ + k - 1];
-        const double hi = k == K_ ? 1.0 : x[b][k], hi_step = k == K_ ? 0.0 : step[b * K_ + k];
-        if (lo_step > hi_step) t = std::min(t, std::max(0.0, hi - lo) / (lo_step - hi_step));
-      }
-    return t;
-  }
-
+  // Along the projected path x(t) = clamp(x + t step), each row clamped to be monotone and
+  // within [0.5, 1], from t = 1, halved until the objective does not lose. (Cutting the step at
+  // the first knot that meets a neighbour instead added one tie per round: tens of rounds.)
   void LineSearch(std::vector<std::vector<double>>& x, const std::vector<double>& step, double t) const {
     const std::vector<std::vector<double>> keep = x;
     const double f0 = Objective(x);
@@ -266,7 +257,7 @@ class SideProblem {
       for (int b = 0; b < B_; ++b)
         for (int k = 0; k < K_; ++k) {
           const double lo = k == 0 ? 0.5 : x[b][k - 1];
-          x[b][k] = std::clamp(keep[b][k] + t * step[b * K_ + k], lo, 1.0);  // rounding only
+          x[b][k] = std::clamp(keep[b][k] + t * step[b * K_ + k], lo, 1.0);
         }
       if (Objective(x) >= f0) return;
     }

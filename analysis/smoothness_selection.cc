@@ -35,12 +35,18 @@ std::vector<SmoothnessChoice> Candidates(const SmoothnessSelection& selection) {
 void ScoreByEvidence(const FitLayout& layout, const std::vector<double>& k, const std::vector<double>& n, double lapse,
                      const std::vector<SmoothnessChoice>& candidates, std::array<SmoothnessChoice, 4>& out) {
   const auto cells = BuildCells(layout, k, n);
-  for (int p = 0; p < 4; ++p)
+  for (int p = 0; p < 4; ++p) {
+    PlaneFit previous;
     for (size_t m = 0; m < candidates.size(); ++m) {
       FitOptions o = ScaledSmoothness(layout.options, candidates[m]);
       o.evidence = true;
-      out[p].score[m] = FitPlane(cells[p], o, lapse).log_evidence;
+      // Each candidate starts from its neighbour's optimum and runs to convergence (the rounds
+      // stop when one gains < 1e-6): the same optimum as a cold start, in fewer rounds.
+      o.warm_sweeps = o.sweeps;
+      previous = FitPlane(cells[p], o, lapse, m > 0 ? &previous : nullptr);
+      out[p].score[m] = previous.log_evidence;
     }
+  }
 }
 
 void ScoreByCrossValidation(const FitLayout& layout, const std::vector<double>& k, const std::vector<double>& n, double lapse,

@@ -285,9 +285,12 @@ TEST(ClosedLoop, DataDrivenSmoothnessPicksTheBestScoredCandidate) {
       EXPECT_DOUBLE_EQ(c.multiplier, selection.multipliers[best / E]);
       EXPECT_DOUBLE_EQ(c.error_multiplier, E > 1 ? selection.error_multipliers[best % E] : c.multiplier);
       std::printf("criterion %d: x%.3g, along e x%.3g\n", static_cast<int>(criterion), c.multiplier, c.error_multiplier);
-      if (criterion == SmoothnessCriterion::kEvidence) {  // a smooth truth, 30k answers: no extreme wins
-        EXPECT_GT(c.multiplier, selection.multipliers.front());
-        EXPECT_LT(c.multiplier, selection.multipliers.back());
+      // The slope truth, 30k answers: its rows change smoothly with the value (a width w0
+      // exp(b t + c t^2)), so the evidence smooths strongly across values; along |e| each row
+      // has a kink where it reaches 100 %, so it picks an interior multiplier there. (With the
+      // unconverged fit before 2026-12-22 05:40 it picked interior multipliers of 1/4-4 on both.)
+      if (criterion == SmoothnessCriterion::kEvidence) {
+        EXPECT_GE(c.multiplier, 2.0);
         EXPECT_GT(c.error_multiplier, selection.error_multipliers.front());
         EXPECT_LT(c.error_multiplier, selection.error_multipliers.back());
       }
