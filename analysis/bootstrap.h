@@ -35,9 +35,10 @@ struct IntervalCalibration {
 
 // Per plane (pitch, roll, hfov, xi), calibrated by bench/calibrate_intervals against replicate
 // simulated studies of four observer families the closed-loop test does not use
-// (analysis/README.md, "Intervals"; re-run 2026-12-22 05:42 UTC for the converged fit).
+// (analysis/README.md, "Intervals"; re-run 2026-12-22 06:06 UTC for the converged fit, whose
+// bootstrap resamples converge too).
 inline constexpr std::array<IntervalCalibration, 4> kCalibratedIntervals = {{
-    {0.60, 0.0, 4.0}, {0.35, 1.0, 4.0}, {1.15, 0.5, 2.0}, {0.30, 0.0, 5.0}}};
+    {0.60, 0.5, 3.0}, {0.55, 1.0, 3.0}, {0.85, 0.0, 0.0}, {0.65, 4.0, 1.0}}};
 
 struct BootstrapOptions {
   int resamples = 200;
