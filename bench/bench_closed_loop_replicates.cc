@@ -19,9 +19,11 @@
 // noise / sqrt(R)).
 // Usage: bench_closed_loop_replicates [--replicates R (8)] [--seed S (1000): design seed S + r,
 // answer seeds 7 S + 10 r + family + {1, 4}] [--variant NAME ...] [--resamples N (200)]
+// [--uncovered TOP: per plane, where the intervals miss, and the TOP nodes missed most often]
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -88,8 +90,14 @@ const std::map<std::string, std::function<void(analysis::AnalyzeOptions&)>>& Var
   return v;
 }
 
+struct UncoveredNode {  // a node with data whose interval missed the truth
+  int replicate;
+  double value, error, truth, estimate, lower, upper;
+};
+
 struct NodeBias {  // per (variant, family, parameter): signed errors per node over replicates
   std::map<std::pair<int, int>, std::vector<double>> errors;
+  std::vector<UncoveredNode> uncovered;
 };
 
 struct Tally {  // per (variant, family, parameter), over replicates
@@ -101,7 +109,7 @@ struct Tally {  // per (variant, family, parameter), over replicates
 
 // Signed node errors of a fitted plane on the nodes with data (recovery_metrics.h's rule).
 void AddNodeErrors(const measure::Plane& plane, const analysis::TruthSurface& truth, measure::Parameter p,
-                   const std::vector<StimulusInfo>& design, NodeBias& out) {
+                   const std::vector<StimulusInfo>& design, int replicate, NodeBias& out) {
   const int pi = analysis::ParameterIndex(p);
   const auto& vn = plane.value_axis.nodes;
   const auto& en = plane.error_axis.nodes;
@@ -115,8 +123,11 @@ void AddNodeErrors(const measure::Plane& plane, const analysis::TruthSurface& tr
   }
   for (int i = 0; i < count.rows(); ++i)
     for (int j = 0; j < count.cols(); ++j)
-      if (count(i, j) >= 3 && en[j] != 0 && std::isfinite(plane.percent(i, j)))
-        out.errors[{i, j}].push_back(plane.percent(i, j) - truth.Percent(p, vn[i], en[j]));
+      if (count(i, j) >= 3 && en[j] != 0 && std::isfinite(plane.percent(i, j))) {
+        const double t = truth.Percent(p, vn[i], en[j]), lo = plane.percent_lower(i, j), hi = plane.percent_upper(i, j);
+        out.errors[{i, j}].push_back(plane.percent(i, j) - t);
+        if (std::isfinite(lo) && !(t >= lo && t <= hi)) out.uncovered.push_back({replicate, vn[i], en[j], t, plane.percent(i, j), lo, hi});
+      }
 }
 
 analysis::AnalysisResult Study(const analysis::ResponseTable& table, const std::string& variant, int resamples, uint64_t seed) {
@@ -130,7 +141,7 @@ analysis::AnalysisResult Study(const analysis::ResponseTable& table, const std::
 }
 
 // One replicate of one family: both scales, every variant, into the tallies.
-void RunReplicate(const std::vector<StimulusInfo>& design, const analysis::TruthSurface& truth, uint64_t seed,
+void RunReplicate(const std::vector<StimulusInfo>& design, const analysis::TruthSurface& truth, uint64_t seed, int replicate,
                   const std::vector<std::string>& variants, int resamples, std::vector<std::array<Tally, 4>>& tally) {
   std::vector<int> answers1, answers4;
   const analysis::ResponseTable one = analysis::SimulateAnswers(design, analysis::PaperScaleSimulation(truth, 1, seed + 1));
@@ -152,7 +163,7 @@ void RunReplicate(const std::vector<StimulusInfo>& design, const analysis::Truth
       char chosen[48];
       std::snprintf(chosen, sizeof chosen, "x%g/e x%g", r1.smoothness[p].multiplier, r1.smoothness[p].error_multiplier);
       ++t.chosen[chosen];
-      AddNodeErrors(r1.measure.plane(measure::kAllParameters[p]), truth, measure::kAllParameters[p], design, t.bias);
+      AddNodeErrors(r1.measure.plane(measure::kAllParameters[p]), truth, measure::kAllParameters[p], design, replicate, t.bias);
     }
   }
 }
@@ -203,20 +214,53 @@ void PrintTally(const std::string& family, const std::string& variant, const std
   }
 }
 
+// Where the intervals miss: per plane, the misses (truth at 50 % or not, interval above or
+// below the truth), then the nodes missed most often with their mean truth, estimate and bounds.
+void PrintUncovered(const std::string& family, const std::string& variant, const std::array<Tally, 4>& tally, int top) {
+  const char* names[4] = {"pitch", "roll", "hfov", "xi"};
+  for (int p = 0; p < 4; ++p) {
+    const auto& u = tally[p].bias.uncovered;
+    int at50 = 0, above = 0, above50 = 0;
+    double gap50 = 0, est50 = 0;
+    std::map<std::pair<double, double>, std::vector<const UncoveredNode*>> by_node;
+    for (const UncoveredNode& n : u) {
+      const bool flat = n.truth <= 50.5;
+      at50 += flat, above += n.lower > n.truth;
+      if (flat && n.lower > n.truth) ++above50, gap50 += n.lower - n.truth, est50 += n.estimate - n.truth;
+      by_node[{n.value, n.error}].push_back(&n);
+    }
+    std::printf("%s %s %s: %zu misses of %.0f nodes; truth <= 50.5 %%: %d; interval above the truth: %d (of them truth <= 50.5: %d,"
+                " mean lower - truth %.2f pp, estimate - truth %.2f pp)\n",
+                family.c_str(), variant.c_str(), names[p], u.size(), tally[p].nodes, at50, above, above50,
+                above50 ? gap50 / above50 : NAN, above50 ? est50 / above50 : NAN);
+    std::vector<std::pair<std::pair<double, double>, std::vector<const UncoveredNode*>>> nodes(by_node.begin(), by_node.end());
+    std::sort(nodes.begin(), nodes.end(), [](const auto& a, const auto& b) { return a.second.size() > b.second.size(); });
+    for (int k = 0; k < std::min<int>(top, nodes.size()); ++k) {
+      double t = 0, e = 0, lo = 0, hi = 0;
+      const auto& list = nodes[k].second;
+      for (const UncoveredNode* n : list) t += n->truth / list.size(), e += n->estimate / list.size(), lo += n->lower / list.size(), hi += n->upper / list.size();
+      std::printf("  (%.3g, %.3g): missed in %zu replicates; mean truth %.1f, estimate %.1f, interval [%.1f, %.1f]\n",
+                  nodes[k].first.first, nodes[k].first.second, list.size(), t, e, lo, hi);
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int replicates = 8, resamples = 200;
   uint64_t seed = 1000;
   std::vector<std::string> variants;
+  int uncovered_top = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--replicates" && i + 1 < argc) replicates = std::atoi(argv[++i]);
     else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
     else if (a == "--resamples" && i + 1 < argc) resamples = std::atoi(argv[++i]);
+    else if (a == "--uncovered" && i + 1 < argc) uncovered_top = std::atoi(argv[++i]);
     else if (a == "--variant" && i + 1 < argc && Variants().count(argv[i + 1])) variants.push_back(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: bench_closed_loop_replicates [--replicates R (1-50)] [--seed S] [--resamples N] [--variant NAME]...\n"
+      std::fprintf(stderr, "usage: bench_closed_loop_replicates [--replicates R (1-50)] [--seed S] [--resamples N] [--variant NAME]... [--uncovered TOP]\n"
                            "variants:");
       for (const auto& [name, edit] : Variants()) std::fprintf(stderr, " %s", name.c_str());
       std::fprintf(stderr, "\n");
@@ -249,7 +293,7 @@ int main(int argc, char** argv) {
     const auto design = PaperDesign(seed + r, panoramas);
     design_cpu += CpuSeconds() - c0;
     for (size_t f = 0; f < truths.size(); ++f)
-      RunReplicate(design, truths[f].second, 7 * seed + 10 * r + f, variants, resamples, tally[f]);
+      RunReplicate(design, truths[f].second, 7 * seed + 10 * r + f, r, variants, resamples, tally[f]);
     std::fprintf(stderr, "replicate %d done, %.0f s CPU\n", r + 1, CpuSeconds());
   }
   std::printf("\nmean ± SD over replicates (share of replicates meeting the target); pooled coverage: covered nodes / nodes over"
@@ -259,6 +303,11 @@ int main(int argc, char** argv) {
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (size_t f = 0; f < truths.size(); ++f)
     for (size_t v = 0; v < variants.size(); ++v) PrintTally(truths[f].first, variants[v], tally[f][v], replicates);
+  if (uncovered_top > 0) {
+    std::printf("\nuncovered nodes at 1x (truth outside [lower, upper])\n");
+    for (size_t f = 0; f < truths.size(); ++f)
+      for (size_t v = 0; v < variants.size(); ++v) PrintUncovered(truths[f].first, variants[v], tally[f][v], uncovered_top);
+  }
   std::error_code ignored;
   fs::remove_all(kScratch, ignored);
   std::printf("\nwall %.0f s, CPU %.1f s (designs %.1f s), load average %s at the end, %s\n",
