@@ -57,10 +57,12 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
                           ? nlohmann::json{{"resamples", bootstrap.resamples},
                                            {"scheme", "participants and stimuli (stratified by parameter) with replacement, "
                                                       "answer weight a_p * b_s; half-width = hypot(interval_scale x percentile distance, "
-                                                      "model_error_scale x |estimate - less-smoothed fit|, model_error_floor)"},
+                                                      "model_error_scale x |estimate - less-smoothed fit|, model_error_floor); the lower bound is 50 "
+                                                      "when estimate - boundary_reach x lower half-width <= 50"},
                                            {"interval_scale", bootstrap.calibration[i].scale},
                                            {"model_error_scale", bootstrap.calibration[i].model_error_scale},
                                            {"model_error_floor_pp", bootstrap.calibration[i].floor},
+                                           {"boundary_reach", bootstrap.calibration[i].boundary_reach},
                                            {"lapse_95", {bootstrap.planes[i].lapse_lower, bootstrap.planes[i].lapse_upper}}}
                           : nlohmann::json()},
         {"source", source},

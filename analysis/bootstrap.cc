@@ -66,6 +66,13 @@ void CountPerStimulus(const ResponseTable& table, const std::vector<size_t>& use
   }
 }
 
+IntervalBounds CalibratedBounds(const IntervalCalibration& cal, double estimate, double below, double above, double rough) {
+  const double d = std::hypot(cal.model_error_scale * rough, cal.floor);
+  const double reach_below = std::hypot(cal.scale * below, d), reach_above = std::hypot(cal.scale * above, d);
+  const double lower = estimate - cal.boundary_reach * reach_below <= 50.0 ? 50.0 : estimate - reach_below;
+  return {std::clamp(lower, 50.0, 100.0), std::clamp(estimate + reach_above, 50.0, 100.0)};
+}
+
 BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<size_t>& used, const FitLayout& layout,
                                  const std::array<PlaneFit, 4>& fits, const LapseInput& lapse_input,
                                  const BootstrapOptions& options, const std::array<PlaneFit, 4>* rough) {
@@ -134,7 +141,6 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
     out.upper = out.lower;
     const Eigen::MatrixXd estimate = fits[p].SampleGrid(value_nodes[p], error_nodes[p]);
     const Eigen::MatrixXd rough_grid = rough ? (*rough)[p].SampleGrid(value_nodes[p], error_nodes[p]) : estimate;
-    const double c = options.calibration[p].scale, km = options.calibration[p].model_error_scale;
     std::vector<double> values;
     for (int i = 0; i < rows; ++i)
       for (int j = 0; j < cols; ++j) {
@@ -144,10 +150,9 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
         if (values.size() * 2 <= static_cast<size_t>(R) || values.empty()) continue;  // mostly undefined
         const double lo = Quantile(values, 0.025), hi = Quantile(values, 0.975), e = estimate(i, j);
         if (!std::isfinite(e)) continue;
-        const double d = std::hypot(std::isfinite(rough_grid(i, j)) ? km * std::abs(rough_grid(i, j) - e) : 0.0,
-                                    options.calibration[p].floor);
-        out.lower(i, j) = std::clamp(e - std::hypot(c * std::max(0.0, e - lo), d), 50.0, 100.0);
-        out.upper(i, j) = std::clamp(e + std::hypot(c * std::max(0.0, hi - e), d), 50.0, 100.0);
+        const double rough_distance = std::isfinite(rough_grid(i, j)) ? std::abs(rough_grid(i, j) - e) : 0.0;
+        const IntervalBounds b = CalibratedBounds(options.calibration[p], e, std::max(0.0, e - lo), std::max(0.0, hi - e), rough_distance);
+        out.lower(i, j) = b.lower, out.upper(i, j) = b.upper;
       }
     out.lapse_lower = Quantile(lapses[p], 0.025);
     out.lapse_upper = Quantile(lapses[p], 0.975);

@@ -29,9 +29,21 @@ namespace percal::analysis {
 
 // One plane's interval rule: half-width = sqrt((scale x percentile distance)^2 +
 // (model_error_scale x |estimate - less-smoothed fit|)^2 + floor^2), floor in pp.
+// Boundary: the fit and its resamples cannot go below 50 %, so where the truth is 50 % and the
+// smoothing lifts the fit a little, the whole interval sits just above it. The lower bound
+// therefore reaches 50 % when estimate - boundary_reach x (lower half-width) <= 50: the data
+// cannot tell the node from 50 % at boundary_reach times the interval's reach (1: plain clip).
 struct IntervalCalibration {
-  double scale = 1, model_error_scale = 0, floor = 0;
+  double scale = 1, model_error_scale = 0, floor = 0, boundary_reach = 1;
 };
+
+struct IntervalBounds {
+  double lower, upper;
+};
+
+// The rule above for one node: `below`, `above` the percentile distances (>= 0), `rough` the
+// |estimate - less-smoothed fit| (0 when there is none); clipped to [50, 100].
+IntervalBounds CalibratedBounds(const IntervalCalibration& cal, double estimate, double below, double above, double rough);
 
 // Per plane (pitch, roll, hfov, xi), calibrated by bench/calibrate_intervals against replicate
 // simulated studies of four observer families the closed-loop test does not use

@@ -2,10 +2,11 @@
 // against replicate simulated studies at the paper's scale, on true observers the closed-loop
 // test does not use (held out from it): the old slope family, a Weibull family with its error
 // signs swapped, a piecewise-linear family with sharp tolerance zones, ramps and plateaus
-// below 100 %, and the same made rough (a 2 pp jitter per grid node). Per replicate: a design from `percal design` (exp1 11,450 pairs, exp2
-// 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
+// below 100 %, the same made rough (a 2 pp jitter per grid node), and one with wide flat-50 %
+// tolerance regions. Per replicate: a design of its own from `percal design` (seed 77 + r; exp1
+// 11,450 pairs, exp2 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
 // too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
-// error). Over the nodes with data it then searches, per plane, (c, k, floor) for the
+// error). Over the nodes with data it then searches, per plane, (c, k, floor, boundary reach) for the
 // intervals whose worst coverage over the families falls least outside a band (0.92-0.965 by
 // default), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
@@ -35,13 +36,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<StimulusInfo> PaperDesign(const fs::path& dir) {
-  const std::string panoramas = percal::bench::WritePlaceholderPanoramas(dir);
+std::vector<StimulusInfo> PaperDesign(const fs::path& dir, const std::string& panoramas, int seed) {
   std::vector<StimulusInfo> all;
   for (auto [experiment, pairs] : {std::pair<const char*, int>{"exp1", 11450}, {"exp2", 222}}) {
     const fs::path out = dir / (std::string(experiment) + ".json");
     const std::vector<std::string> argv = {std::string(PERCAL_BINARY_DIR) + "/bin/percal", "design", "--experiment", experiment,
-                                           "--pairs", std::to_string(pairs), "--seed", "77", "--panoramas",
+                                           "--pairs", std::to_string(pairs), "--seed", std::to_string(seed), "--panoramas",
                                            panoramas, "--out", out.string()};
     percal::common::ChildOptions quiet;
     quiet.output_file = "/dev/null";
@@ -62,10 +62,11 @@ struct Node {
 };
 
 
-constexpr int kFamilies = 4;
+constexpr int kFamilies = 5;
 const char* const kFamilyNames[kFamilies] = {"slopes (min(1, 0.5 + |e|/2w))", "Weibull, signs swapped",
                                              "piecewise (sharp tolerance, ramp, plateau)",
-                                             "piecewise, rough (2 pp jitter per grid node)"};
+                                             "piecewise, rough (2 pp jitter per grid node)",
+                                             "piecewise, wide tolerance (flat 50 % to 30-55 %)"};
 
 std::vector<TruthSurface> HeldOutFamilies() {
   std::vector<TruthSurface> families(kFamilies);
@@ -78,6 +79,16 @@ std::vector<TruthSurface> HeldOutFamilies() {
   families[3].family = TruthFamily::kPiecewise;
   families[3].roughness = 2.0;
   families[3].roughness_seed = 7;
+  // Large regions at exactly 50 %, where a fit bounded below by 50 % sits above the truth: a
+  // tolerance of 30-55 % of the error range, a slow ramp to a plateau of 60-85 % (our own
+  // numbers, not the closed loop's truths).
+  families[4].family = TruthFamily::kPiecewise;
+  families[4].piecewise = {{
+      {{{0.70, 0.80, 0.65, 0.40, 0.30, 0.45, 0.45, 0.50, 0.40}, {0.62, 0.75, 0.85, 0.50, 0.35, 0.30, 0.40, 0.45, 0.50}}},  // pitch
+      {{{0.85, 0.75, 0.80, 0.30, 0.40, 0.55, 0.45, 0.40, 0.35}, {0.80, 0.70, 0.85, 0.55, 0.40, 0.30, 0.35, 0.40, 0.45}}},  // roll
+      {{{0.65, 0.72, 0.80, 0.55, 0.45, 0.35, 0.35, 0.40, 0.45}, {0.80, 0.70, 0.62, 0.30, 0.40, 0.50, 0.45, 0.40, 0.35}}},  // hfov
+      {{{0.80, 0.70, 0.65, 0.35, 0.45, 0.50, 0.40, 0.45, 0.40}, {0.65, 0.75, 0.85, 0.50, 0.40, 0.30, 0.45, 0.40, 0.35}}},  // xi
+  }};
   for (auto& f : families) f.lapse = 0.05;
   return families;
 }
@@ -121,9 +132,7 @@ double Coverage(const std::vector<Node>& nodes, const IntervalCalibration& cal, 
   double covered = 0, total = 0, w = 0;
   for (const Node& n : nodes) {
     if (!filter.Keeps(n)) continue;
-    const double d = std::hypot(cal.model_error_scale * n.rough, cal.floor);
-    const double lo = std::clamp(n.estimate - std::hypot(cal.scale * n.below, d), 50.0, 100.0);
-    const double hi = std::clamp(n.estimate + std::hypot(cal.scale * n.above, d), 50.0, 100.0);
+    const auto [lo, hi] = CalibratedBounds(cal, n.estimate, n.below, n.above, n.rough);
     covered += n.truth >= lo - 1e-9 && n.truth <= hi + 1e-9, total += 1, w += hi - lo;
   }
   if (width) *width = total > 0 ? w / total : NAN;
@@ -155,20 +164,21 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
     double miss, width;
   };
   std::vector<Row> rows;
-  std::printf("\n%s\n%-6s %-6s %8s %12s %12s %16s\n", percal::measure::ParameterName(percal::measure::kAllParameters[parameter]), "k",
-              "floor", "c", "coverage", "width (pp)", "worst miss");
+  std::printf("\n%s\n%-6s %-6s %-6s %8s %12s %12s %16s\n", percal::measure::ParameterName(percal::measure::kAllParameters[parameter]),
+              "reach", "k", "floor", "c", "coverage", "width (pp)", "worst miss");
+  for (double reach : {1.0, 1.5, 2.0, 3.0})
   for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
     for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
-      IntervalCalibration row{1, k, floor};
+      IntervalCalibration row{1, k, floor, reach};
       double row_miss = INFINITY, row_width = INFINITY;
       for (double c = 0.3; c <= 2.0 + 1e-9; c += 0.05) {
-        const IntervalCalibration cal{c, k, floor};
+        const IntervalCalibration cal{c, k, floor, reach};
         double width;
         Coverage(nodes, cal, {-1, -1, parameter}, &width);
         const double m = WorstMiss(nodes, cal, parameter);
         if (m < row_miss - 1e-12 || (std::abs(m - row_miss) <= 1e-12 && width < row_width)) row_miss = m, row = cal, row_width = width;
       }
-      std::printf("%-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
+      std::printf("%-6.1f %-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", reach, k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
                   row_width, row_miss);
       rows.push_back({row, row_miss, row_width});
     }
@@ -177,8 +187,8 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
   const Row* best = nullptr;
   for (const Row& r : rows)
     if (r.miss <= least + kMissTolerance + 1e-12 && (!best || r.width < best->width)) best = &r;
-  std::printf("chosen: k %.1f, floor %.1f, c %.2f (worst miss %.3f, least %.3f, width %.2f pp)\n", best->cal.model_error_scale,
-              best->cal.floor, best->cal.scale, best->miss, least, best->width);
+  std::printf("chosen: reach %.1f, k %.1f, floor %.1f, c %.2f (worst miss %.3f, least %.3f, width %.2f pp)\n",
+              best->cal.boundary_reach, best->cal.model_error_scale, best->cal.floor, best->cal.scale, best->miss, least, best->width);
   return best->cal;
 }
 
@@ -188,7 +198,9 @@ int main(int argc, char** argv) {
   const int replicates = argc > 1 ? std::atoi(argv[1]) : 3, resamples = argc > 2 ? std::atoi(argv[2]) : 100;
   if (argc > 4) kLow = std::atof(argv[3]), kHigh = std::atof(argv[4]);
   const fs::path dir = fs::temp_directory_path() / ("percal_calibrate_intervals_" + std::to_string(getpid()));
-  const auto design = PaperDesign(dir);
+  const std::string panoramas = percal::bench::WritePlaceholderPanoramas(dir);
+  std::vector<std::vector<StimulusInfo>> designs;  // one per replicate: the design's spread is in the calibration
+  for (int r = 0; r < replicates; ++r) designs.push_back(PaperDesign(dir, panoramas, 77 + r));
   const std::vector<TruthSurface> families = HeldOutFamilies();
   std::vector<Node> nodes;
   const double load = percal::bench::LoadAverage1();
@@ -196,7 +208,7 @@ int main(int argc, char** argv) {
   for (int f = 0; f < kFamilies; ++f)
     for (int r = 0; r < replicates; ++r) {
       const SimulationOptions sim = PaperScaleSimulation(families[f], 1, 1000 + 17 * f + r);
-      const ResponseTable table = SimulateAnswers(design, sim);
+      const ResponseTable table = SimulateAnswers(designs[r], sim);
       AnalyzeOptions options;
       options.groups = false;
       options.bootstrap.resamples = resamples;
@@ -214,10 +226,10 @@ int main(int argc, char** argv) {
               kMissTolerance);
   std::array<IntervalCalibration, 4> calibration;
   for (int p = 0; p < 4; ++p) calibration[p] = Calibrate(nodes, p);
-  std::printf("\ncalibration per plane (c, k, floor pp):");
+  std::printf("\ncalibration per plane (c, k, floor pp, boundary reach):");
   for (int p = 0; p < 4; ++p)
-    std::printf("  %s {%.2f, %.1f, %.1f}", percal::measure::ParameterName(percal::measure::kAllParameters[p]), calibration[p].scale,
-                calibration[p].model_error_scale, calibration[p].floor);
+    std::printf("  %s {%.2f, %.1f, %.1f, %.1f}", percal::measure::ParameterName(percal::measure::kAllParameters[p]), calibration[p].scale,
+                calibration[p].model_error_scale, calibration[p].floor, calibration[p].boundary_reach);
   std::printf("\n\n%-44s %-6s %6s %10s %11s %11s %18s\n", "family", "param", "nodes", "raw cover", "calibrated", "width (pp)",
               "one study min-max");
   for (int f = 0; f < kFamilies; ++f)

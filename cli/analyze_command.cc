@@ -44,7 +44,7 @@ int RunAnalyze(int argc, char** argv) {
   app.add_option("--lapse", lapse, "lapse rate: 'sentinels' (a mixture of honest and random answerers fitted to all participants' sentinels) or a fixed value in [0, 0.5]")
       ->capture_default_str();
   app.add_flag("--no-lapse", [&](int64_t) { lapse = "0"; }, "same as --lapse 0");
-  double interval_scale = 0, model_error_scale = 0, model_error_floor = 0;
+  double interval_scale = 0, model_error_scale = 0, model_error_floor = 0, boundary_reach = 1;
   auto* scale_opt = app.add_option("--interval-scale", interval_scale,
                                    "multiplies the bootstrap percentile distances of every plane (default: calibrated per "
                                    "plane, analysis/README.md, Intervals)")
@@ -57,6 +57,10 @@ int RunAnalyze(int argc, char** argv) {
                                    "percentage points added to every interval's half-width in quadrature, every plane "
                                    "(default: calibrated per plane)")
                         ->check(CLI::NonNegativeNumber);
+  auto* reach_opt = app.add_option("--boundary-reach", boundary_reach,
+                                   "the lower bound is 50 % where estimate - this x lower half-width <= 50, every plane (1: "
+                                   "a plain clip; default: calibrated per plane)")
+                        ->check(CLI::Range(1.0, 10.0));
   std::string smoothness = "evidence";
   app.add_option("--smoothness", smoothness,
                  "penalty weights per plane: evidence (the 9 x 9 candidate multipliers, 1/16 to 16, across values and along the error with the "
@@ -71,6 +75,7 @@ int RunAnalyze(int argc, char** argv) {
       if (*scale_opt) c.scale = interval_scale;
       if (*model_opt) c.model_error_scale = model_error_scale;
       if (*floor_opt) c.floor = model_error_floor;
+      if (*reach_opt) c.boundary_reach = boundary_reach;
     }
     options.smoothness.criterion = smoothness == "evidence" ? analysis::SmoothnessCriterion::kEvidence
                                    : smoothness == "cv"     ? analysis::SmoothnessCriterion::kCrossValidation

@@ -271,6 +271,22 @@ TEST(ClosedLoop, BootstrapIsReproducibleAndIndependentOfThreads) {
   EXPECT_GT(widened, 0);
 }
 
+// The boundary rule: the lower bound reaches 50 % only where estimate - reach x lower half-width
+// <= 50; elsewhere, and for the upper bound, the rule is the plain one.
+TEST(ClosedLoop, LowerBoundReachesFiftyWhereTheDataCannotTellTheNodeFromFifty) {
+  const IntervalCalibration plain{1, 0, 0, 1}, reach{1, 0, 0, 2.5};
+  EXPECT_DOUBLE_EQ(CalibratedBounds(plain, 52, 1, 2, 0).lower, 51);
+  EXPECT_DOUBLE_EQ(CalibratedBounds(reach, 52, 1, 2, 0).lower, 50);  // 52 - 2.5 <= 50
+  EXPECT_DOUBLE_EQ(CalibratedBounds(reach, 52, 1, 2, 0).upper, 54);
+  EXPECT_DOUBLE_EQ(CalibratedBounds(reach, 53, 1, 2, 0).lower, 52);  // 53 - 2.5 > 50: untouched
+  EXPECT_DOUBLE_EQ(CalibratedBounds(plain, 50.5, 1, 2, 0).lower, 50);  // clipped
+  // With a floor and a model-error term the reach is their quadrature sum: hypot(3, 4) = 5.
+  const IntervalCalibration full{1, 1, 4, 2};
+  EXPECT_DOUBLE_EQ(CalibratedBounds(full, 59, 3, 0, 0).lower, 50);   // 59 - 2 x 5 <= 50
+  EXPECT_DOUBLE_EQ(CalibratedBounds(full, 61, 3, 0, 0).lower, 56);   // 61 - 10 > 50
+  EXPECT_DOUBLE_EQ(CalibratedBounds(full, 98, 0, 3, 0).upper, 100);  // clipped above
+}
+
 TEST(ClosedLoop, DataDrivenSmoothnessPicksTheBestScoredCandidate) {
   SimulationOptions sim;
   sim.stimuli = 3000;
