@@ -46,11 +46,11 @@ struct IntervalBounds {
 IntervalBounds CalibratedBounds(const IntervalCalibration& cal, double estimate, double below, double above, double rough);
 
 // Per plane (pitch, roll, hfov, xi), calibrated by bench/calibrate_intervals against replicate
-// simulated studies of four observer families the closed-loop test does not use
-// (analysis/README.md, "Intervals"; re-run 2026-12-22 06:06 UTC for the converged fit, whose
-// bootstrap resamples converge too).
+// simulated studies of five observer families the closed-loop test does not use, each
+// replicate with a design of its own (analysis/README.md, "Intervals"; re-run 2026-12-22
+// 06:43 UTC with the boundary rule and the wide-tolerance family).
 inline constexpr std::array<IntervalCalibration, 4> kCalibratedIntervals = {{
-    {0.60, 0.5, 3.0}, {0.55, 1.0, 3.0}, {0.85, 0.0, 0.0}, {0.65, 4.0, 1.0}}};
+    {0.55, 0.5, 3.0, 1.0}, {0.45, 1.0, 3.0, 2.0}, {0.65, 0.5, 2.0, 1.5}, {0.30, 0.0, 4.0, 1.5}}};
 
 struct BootstrapOptions {
   int resamples = 200;

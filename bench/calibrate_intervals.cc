@@ -156,7 +156,7 @@ double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal,
 // The optimum is flat: rules whose worst miss is within this much of the least are equals.
 constexpr double kMissTolerance = 0.005;
 
-// Per plane: per (k, floor) the c with the least worst miss; then, among the rows whose worst
+// Per plane: per (reach, k, floor) the c with the least worst miss; then, among the rows whose worst
 // miss is within kMissTolerance of the least, the narrowest.
 IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
   struct Row {
@@ -166,22 +166,22 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
   std::vector<Row> rows;
   std::printf("\n%s\n%-6s %-6s %-6s %8s %12s %12s %16s\n", percal::measure::ParameterName(percal::measure::kAllParameters[parameter]),
               "reach", "k", "floor", "c", "coverage", "width (pp)", "worst miss");
-  for (double reach : {1.0, 1.5, 2.0, 3.0})
-  for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
-    for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
-      IntervalCalibration row{1, k, floor, reach};
-      double row_miss = INFINITY, row_width = INFINITY;
-      for (double c = 0.3; c <= 2.0 + 1e-9; c += 0.05) {
-        const IntervalCalibration cal{c, k, floor, reach};
-        double width;
-        Coverage(nodes, cal, {-1, -1, parameter}, &width);
-        const double m = WorstMiss(nodes, cal, parameter);
-        if (m < row_miss - 1e-12 || (std::abs(m - row_miss) <= 1e-12 && width < row_width)) row_miss = m, row = cal, row_width = width;
+  for (double reach : {1.0, 1.5, 2.0, 3.0})  // the boundary rule (bootstrap.h)
+    for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
+      for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
+        IntervalCalibration row{1, k, floor, reach};
+        double row_miss = INFINITY, row_width = INFINITY;
+        for (double c = 0.3; c <= 2.0 + 1e-9; c += 0.05) {
+          const IntervalCalibration cal{c, k, floor, reach};
+          double width;
+          Coverage(nodes, cal, {-1, -1, parameter}, &width);
+          const double m = WorstMiss(nodes, cal, parameter);
+          if (m < row_miss - 1e-12 || (std::abs(m - row_miss) <= 1e-12 && width < row_width)) row_miss = m, row = cal, row_width = width;
+        }
+        std::printf("%-6.1f %-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", reach, k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
+                    row_width, row_miss);
+        rows.push_back({row, row_miss, row_width});
       }
-      std::printf("%-6.1f %-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", reach, k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
-                  row_width, row_miss);
-      rows.push_back({row, row_miss, row_width});
-    }
   double least = INFINITY;
   for (const Row& r : rows) least = std::min(least, r.miss);
   const Row* best = nullptr;
