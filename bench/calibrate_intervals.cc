@@ -10,7 +10,7 @@
 // intervals whose worst coverage over the families falls least outside a band (0.92-0.965 by
 // default), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
-// [replicates] [resamples] [band low] [band high] (default 0.92 0.965).
+// [replicates] [resamples] [band low] [band high] (default 0.92 0.965) [families: the first N, 5].
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -144,9 +144,10 @@ double Coverage(const std::vector<Node>& nodes, const IntervalCalibration& cal, 
 // +-0.05 around the pooled figure, and a rule calibrated to 0.905 on these families fell to
 // 0.83-0.89 on the closed loop's truths (analysis/README.md, "Intervals").
 double kLow = 0.92, kHigh = 0.965;  // argv[3], argv[4]
+int families_used = kFamilies;      // argv[5]: the first N families only (ablations)
 double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal, int parameter) {
   double worst = 0;
-  for (int f = 0; f < kFamilies; ++f) {
+  for (int f = 0; f < families_used; ++f) {
     const double cov = Coverage(nodes, cal, {f, -1, parameter});
     worst = std::max(worst, std::max(kLow - cov, cov - kHigh));
   }
@@ -197,6 +198,11 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
 int main(int argc, char** argv) {
   const int replicates = argc > 1 ? std::atoi(argv[1]) : 3, resamples = argc > 2 ? std::atoi(argv[2]) : 100;
   if (argc > 4) kLow = std::atof(argv[3]), kHigh = std::atof(argv[4]);
+  if (argc > 5) families_used = std::atoi(argv[5]);
+  if (families_used < 1 || families_used > kFamilies) {
+    std::fprintf(stderr, "calibrate_intervals: families must be in [1, %d]\n", kFamilies);
+    return 2;
+  }
   const fs::path dir = fs::temp_directory_path() / ("percal_calibrate_intervals_" + std::to_string(getpid()));
   const std::string panoramas = percal::bench::WritePlaceholderPanoramas(dir);
   std::vector<std::vector<StimulusInfo>> designs;  // one per replicate: the design's spread is in the calibration
@@ -205,7 +211,7 @@ int main(int argc, char** argv) {
   std::vector<Node> nodes;
   const double load = percal::bench::LoadAverage1();
   const std::time_t started = std::time(nullptr);
-  for (int f = 0; f < kFamilies; ++f)
+  for (int f = 0; f < families_used; ++f)
     for (int r = 0; r < replicates; ++r) {
       const SimulationOptions sim = PaperScaleSimulation(families[f], 1, 1000 + 17 * f + r);
       const ResponseTable table = SimulateAnswers(designs[r], sim);
@@ -222,7 +228,7 @@ int main(int argc, char** argv) {
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&started));
   std::printf("calibrate_intervals: %d replicates x %d held-out families, %d resamples, %zu node estimates; started %s, "
               "load average %.1f at the start, %.1f at the end; band %.3f-%.3f, miss tolerance %.3f\n",
-              replicates, kFamilies, resamples, nodes.size(), when, load, percal::bench::LoadAverage1(), kLow, kHigh,
+              replicates, families_used, resamples, nodes.size(), when, load, percal::bench::LoadAverage1(), kLow, kHigh,
               kMissTolerance);
   std::array<IntervalCalibration, 4> calibration;
   for (int p = 0; p < 4; ++p) calibration[p] = Calibrate(nodes, p);
@@ -232,7 +238,7 @@ int main(int argc, char** argv) {
                 calibration[p].model_error_scale, calibration[p].floor, calibration[p].boundary_reach);
   std::printf("\n\n%-44s %-6s %6s %10s %11s %11s %18s\n", "family", "param", "nodes", "raw cover", "calibrated", "width (pp)",
               "one study min-max");
-  for (int f = 0; f < kFamilies; ++f)
+  for (int f = 0; f < families_used; ++f)
     for (int p = 0; p < 4; ++p) {
       double width, lo = 1, hi = 0;
       const double raw = Coverage(nodes, {1, 0, 0}, {f, -1, p}), cal = Coverage(nodes, calibration[p], {f, -1, p}, &width);
