@@ -62,9 +62,10 @@ TEST(AnalyzeCli, WritesMeasureDataFiguresAndReport) {
   for (const auto& plane : data.at("fit")) {
     const auto& s = plane.at("smoothness");
     EXPECT_EQ(s.at("candidate_scores").size(), 81u) << plane.at("parameter");
-    if (plane.at("parameter") == "roll")
+    if (plane.at("parameter") == "roll") {
       EXPECT_DOUBLE_EQ(roll.provenance.at("smoothness").at("along_error").get<double>(),
                        60.0 * s.at("along_error_multiplier").get<double>());
+    }
   }
   std::ifstream in(out / "report.html");
   std::stringstream html;

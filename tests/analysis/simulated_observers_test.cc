@@ -38,8 +38,9 @@ TEST(SimulatedObservers, RoughnessJittersEveryGridNodeReproduciblyAndStaysAShare
     const double v = (vn[3] + vn[4]) / 2, e = en[12];
     const double mid = rough.Percent(p, v, e) - smooth.Percent(p, v, e);
     const double a = rough.Percent(p, vn[3], e) - smooth.Percent(p, vn[3], e), b = rough.Percent(p, vn[4], e) - smooth.Percent(p, vn[4], e);
-    if (smooth.Percent(p, v, e) < 95 && smooth.Percent(p, vn[3], e) < 95 && smooth.Percent(p, vn[4], e) < 95)
+    if (smooth.Percent(p, v, e) < 95 && smooth.Percent(p, vn[3], e) < 95 && smooth.Percent(p, vn[4], e) < 95) {
       EXPECT_NEAR(mid, (a + b) / 2, 0.2);  // the smooth part is not exactly linear in value
+    }
   }
   ASSERT_GT(nodes, 300);
   const double mean = sum / nodes, sd = std::sqrt(sum2 / nodes - mean * mean);

@@ -117,7 +117,9 @@ TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWa
   for (const auto& s : syncs) {
     // The one sync SQLite makes in a COMMIT at synchronous=NORMAL: the new WAL header's, when
     // the transaction restarts the WAL after a complete checkpoint.
-    if (s.thread == "percal-writer") EXPECT_TRUE(s.after_header) << "a COMMIT of the writer synced the WAL's frames itself";
+    if (s.thread == "percal-writer") {
+      EXPECT_TRUE(s.after_header) << "a COMMIT of the writer synced the WAL's frames itself";
+    }
     if (s.thread == "percal-syncer") ++by_syncer, first_sync_end = std::min(first_sync_end, s.end);
   }
   EXPECT_GT(by_syncer, 0);
