@@ -14,7 +14,7 @@
   // Quality figures per image (percal render, stimuli/stimulus_quality.h) and the thresholds
   // of percal check-set (QualityThresholds there).
   const limits = {object_pixels: 150, object_clipped: 0.05, shading_range: 0.15, background_clipped: 0.25, noise_rms: 3.0,
-                  speckle: 0.001};
+                  speckle: 0.001, object_at_edge: 0};
   const lowIsBad = {shading_range: true, object_pixels: true};
   const quality = (s, which) => (s.quality && s.quality[which]) || null;
   const failing = (q) => !q || Object.keys(limits).some((k) => (lowIsBad[k] ? q[k] < limits[k] : q[k] > limits[k]));
@@ -29,7 +29,7 @@
     const pct = (v) => (100 * v).toFixed(1) + '%';
     return 'object ' + q.object_pixels + ' px, clipped ' + pct(q.object_clipped) + ', shading ' + q.shading_range.toFixed(2) +
       ' | background clipped ' + pct(q.background_clipped) + ' | noise ' + q.noise_rms.toFixed(1) + ', speckle ' +
-      (100 * q.speckle).toFixed(2) + '%';
+      (100 * q.speckle).toFixed(2) + '%' + (q.object_at_edge > 0 ? ' | cut by the frame (' + q.object_at_edge + ' px on its border)' : '');
   }
   function render() {
     const kind = $('filter-kind').value, exp = $('filter-experiment').value, pert = $('filter-perturbed').value;

@@ -249,6 +249,16 @@ async function main() {
     await page.goto(base + '/admin/gallery');  // the token stays in the session
     await page.waitForSelector('.gallery-item');
     assert.strictEqual(await page.textContent('#gallery-count'), '36 of 36');
+    // Sorted by the frame figure, the cut pairs come first, worst first, with their caption (the
+    // synthetic set cuts trials 3, 10, 17 and 24 in the perturbed image: 13, 20, 27, 34 px).
+    await page.selectOption('#sort-by', 'object_at_edge');
+    const firstIds = await page.$$eval('.gallery-item', (items) => items.slice(0, 4).map((e) => e.textContent));
+    ['exp1-00024', 'exp1-00017', 'exp1-00010', 'exp1-00003'].forEach((id, k) => assert.ok(firstIds[k].includes(id), `item ${k} is not ${id}`));
+    assert.ok(firstIds[0].includes('cut by the frame (34 px on its border)'), 'no frame caption on the worst pair');
+    await page.check('#filter-failing');  // the 4 cut pairs and the 6 sentinels, which have no figures
+    assert.strictEqual(await page.textContent('#gallery-count'), '10 of 36');
+    await page.uncheck('#filter-failing');
+    await page.selectOption('#sort-by', '');
     await page.selectOption('#filter-kind', 'sentinel');
     assert.strictEqual(await page.textContent('#gallery-count'), '6 of 36');
     await page.waitForFunction(() => {

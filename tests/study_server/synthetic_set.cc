@@ -97,6 +97,16 @@ std::filesystem::path WriteSyntheticSet(const std::filesystem::path& dir, const 
         {"insertion_pixel", {256.5, 300.0}}, {"object_height_fraction", 0.3}, {"mean_brightness", 0.4},
         {"sentinel", sentinel ? nlohmann::json("tilted") : nlohmann::json(nullptr)},
         {"images", {{"gt", o.write_images ? gt : "images/shared_gt.png"}, {"perturbed", o.write_images ? pert : "images/shared_perturbed.png"}}}};
+    // Quality figures (docs/formats.md) for the gallery: every seventh trial's object is cut by
+    // the frame in its perturbed image, and its shading shrinks with the index.
+    if (!sentinel) {
+      const auto figures = [&](int at_edge) {
+        return nlohmann::json{{"object_pixels", 400 + i}, {"object_clipped", 0.0}, {"shading_range", 0.5 - 0.01 * i},
+                              {"background_clipped", 0.0}, {"noise_pixels", 800}, {"noise_rms", 0.5}, {"speckle", 0.0},
+                              {"object_at_edge", at_edge}};
+      };
+      line["quality"] = {{"gt", figures(0)}, {"perturbed", figures(i % 7 == 3 ? 10 + i : 0)}};
+    }
     manifest << line.dump() << "\n";
   }
   return dir;
