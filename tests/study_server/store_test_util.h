@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <map>
 #include <memory>
 #include <string>
@@ -127,7 +128,7 @@ struct StoreFixture {
   }
 
   int64_t now = 1'700'000'000'000;
-  int next_answer = 0;
+  std::atomic<int> next_answer{0};  // atomic: tests submit from several threads at once
   std::filesystem::path set_dir;
   StimulusSet set;
   std::unique_ptr<StudyStore> store;
