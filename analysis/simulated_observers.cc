@@ -4,12 +4,14 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <ctime>
 #include <numeric>
 #include <random>
 #include <stdexcept>
 
 #include "analysis/parameter_axes.h"
+#include "measure/reference_import.h"
 
 namespace percal::analysis {
 
@@ -87,6 +89,17 @@ double FamilyPercent(const TruthSurface& t, Parameter p, double value, double er
 }
 
 }  // namespace
+
+std::vector<std::pair<std::string, TruthSurface>> ClosedLoopTruths(const std::string& planes_dir) {
+  std::vector<std::pair<std::string, TruthSurface>> truths;
+  if (std::filesystem::exists(std::filesystem::path(planes_dir) / "pitch_plane.json"))
+    truths.push_back({"authors", TruthFromMeasure(measure::ImportReferencePlanes(planes_dir), 0.05)});
+  TruthSurface weibull;
+  weibull.family = TruthFamily::kWeibull;
+  weibull.lapse = 0.05;
+  truths.push_back({"Weibull", weibull});
+  return truths;
+}
 
 TruthSurface TruthFromMeasure(const measure::Measure& m, double lapse) {
   TruthSurface t;

@@ -26,6 +26,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "analysis/response_table.h"
@@ -75,6 +76,12 @@ struct TruthSurface {
 
 // The authors' planes (or any measure file) as a true observer.
 TruthSurface TruthFromMeasure(const measure::Measure& m, double lapse);
+
+// The closed loop's true observers from outside the fit's family, each with a 5 % lapse: the
+// authors' planes ("authors", when `planes_dir` holds pitch_plane.json) and the soft-tolerance
+// Weibull family with plateaus below 100 % ("Weibull"). One list for the closed-loop test and
+// the closed-loop benchmarks; a caller that needs both can tell from the size.
+std::vector<std::pair<std::string, TruthSurface>> ClosedLoopTruths(const std::string& planes_dir);
 
 struct SimulationOptions {
   int stimuli = 10000;

@@ -41,7 +41,6 @@
 #include "analysis/simulated_observers.h"
 #include "bench/bench_environment.h"
 #include "bench/placeholder_panoramas.h"
-#include "measure/reference_import.h"
 #include "stimuli/design.h"
 
 namespace fs = std::filesystem;
@@ -275,15 +274,9 @@ int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   std::printf("bench_closed_loop_replicates: %s, load average %s, %d replicates, design seeds %llu + r, %d resamples at 1x\n",
               bench::UtcNow().c_str(), bench::LoadAverages().c_str(), replicates, static_cast<unsigned long long>(seed), resamples);
-  std::vector<std::pair<std::string, analysis::TruthSurface>> truths;
   const fs::path planes = fs::path(PERCAL_SHARED_DIR) / "reference" / "perceptual_planes";
-  if (fs::exists(planes / "pitch_plane.json"))
-    truths.push_back({"authors", analysis::TruthFromMeasure(measure::ImportReferencePlanes(planes.string()), 0.05)});
-  else
-    std::printf("(the authors' planes are not in %s: that observer is left out)\n", planes.string().c_str());
-  analysis::TruthSurface weibull;
-  weibull.family = analysis::TruthFamily::kWeibull, weibull.lapse = 0.05;
-  truths.push_back({"Weibull", weibull});
+  const auto truths = analysis::ClosedLoopTruths(planes.string());
+  if (truths.size() < 2) std::printf("(the authors' planes are not in %s: that observer is left out)\n", planes.string().c_str());
 
   const std::string panoramas = bench::WritePlaceholderPanoramas(kScratch);
   std::vector<std::vector<std::array<Tally, 4>>> tally(truths.size(), std::vector<std::array<Tally, 4>>(variants.size()));

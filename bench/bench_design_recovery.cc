@@ -31,7 +31,6 @@
 #include "analysis/parameter_axes.h"
 #include "analysis/recovery_metrics.h"
 #include "analysis/simulated_observers.h"
-#include "measure/reference_import.h"
 #include "stimuli/design.h"
 #include "simulation/simulated_export.h"
 
@@ -155,16 +154,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const auto start = std::chrono::steady_clock::now();
-  std::vector<std::pair<std::string, analysis::TruthSurface>> truths;
   const fs::path planes = fs::path(PERCAL_SHARED_DIR) / "reference" / "perceptual_planes";
-  if (fs::exists(planes / "pitch_plane.json"))
-    truths.push_back({"the authors' planes", analysis::TruthFromMeasure(measure::ImportReferencePlanes(planes.string()), 0.05)});
-  else
-    std::printf("(the authors' planes are not in %s: that observer is left out)\n", planes.string().c_str());
-  analysis::TruthSurface weibull;
-  weibull.family = analysis::TruthFamily::kWeibull;
-  weibull.lapse = 0.05;
-  truths.push_back({"Weibull (tolerance zone, ramp, plateaus < 100 %)", weibull});
+  const auto truths = analysis::ClosedLoopTruths(planes.string());
+  if (truths.size() < 2) std::printf("(the authors' planes are not in %s: that observer is left out)\n", planes.string().c_str());
 
   const char* names[4] = {"pitch", "roll", "hfov", "xi"};
   std::printf("bench_design_recovery: paper's counts (exp1 11,450 pairs, exp2 222), %d replicate(s), baseline = default design\n",

@@ -22,7 +22,6 @@
 #include "analysis/load_responses.h"
 #include "analysis/parameter_axes.h"
 #include "analysis/recovery_metrics.h"
-#include "measure/reference_import.h"
 #include "simulation/simulated_export.h"
 
 namespace percal::analysis {
@@ -95,19 +94,10 @@ void Print(const char* label, const StudyRun& run, const std::array<RecoveryMetr
 }
 
 std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
-  std::vector<TruthSurface> truths;
   const fs::path planes = fs::path(PERCAL_SHARED_DIR) / "reference" / "perceptual_planes";
-  if (fs::exists(planes / "pitch_plane.json")) {
-    truths.push_back(TruthFromMeasure(measure::ImportReferencePlanes(planes.string()), 0.05));
-    names.push_back("the authors' planes");
-  } else {
-    std::printf("SKIPPED family: the authors' planes are not in %s\n", planes.string().c_str());
-  }
-  TruthSurface weibull;
-  weibull.family = TruthFamily::kWeibull;
-  weibull.lapse = 0.05;
-  truths.push_back(weibull);
-  names.push_back("soft tolerance, Weibull ramp, plateaus below 100 %");
+  std::vector<TruthSurface> truths;
+  for (auto& [name, truth] : ClosedLoopTruths(planes.string())) names.push_back(name), truths.push_back(truth);
+  if (truths.size() < 2) std::printf("SKIPPED family: the authors' planes are not in %s\n", planes.string().c_str());
   return truths;
 }
 
