@@ -10,6 +10,30 @@
 #include "stimuli/render_job.h"
 
 namespace percal::cli {
+namespace {
+
+// Pairs per ground pick, and a warning for each pick that holds less than a tenth of an even
+// share (judged once the panorama has at least 10 pairs per pick).
+void PrintGroundPickUse(const std::vector<stimuli::GroundPickUse>& use) {
+  for (size_t i = 0; i < use.size();) {
+    size_t end = i;
+    while (end < use.size() && use[end].panorama == use[i].panorama) ++end;
+    std::cout << "ground picks on " << use[i].panorama << " (pairs per spot):";
+    for (size_t k = i; k < end; ++k) std::cout << " " << use[k].pairs;
+    std::cout << "\n";
+    const double even = double(use[i].panorama_pairs) / double(end - i);
+    for (size_t k = i; k < end && even >= 10; ++k)
+      if (use[k].pairs < even / 10)
+        std::cout << "warning: " << use[k].panorama << "'s pick " << use[k].pick << " (lon " << use[k].spot.lon_deg << ", lat "
+                  << use[k].spot.lat_deg << ", radius " << use[k].spot.radius_deg << ") holds " << use[k].pairs << " of "
+                  << use[k].panorama_pairs << " pairs (an even share: " << int(even + 0.5)
+                  << "): the cameras the distributions draw seldom see it with room for the object. A spot far below "
+                     "the horizon needs a camera pitched far down; move it nearer the horizon or drop it.\n";
+    i = end;
+  }
+}
+
+}  // namespace
 
 int RunDesign(int argc, char** argv) {
   CLI::App app{"Draw a study design (pairs of ground-truth and perturbed cameras, objects, insertion points)", "design"};
@@ -94,6 +118,7 @@ int RunDesign(int argc, char** argv) {
                   << " pairs per cell\n";
       }
     }
+    PrintGroundPickUse(stimuli::CountGroundPickUse(d));
     const int automatic = int(d.pairs.size()) - on_picks;
     if (automatic > 0 && base.points.empty())
       std::cout << "note: " << automatic << " pairs use automatic insertion points. An automatic point only knows that its pixel "

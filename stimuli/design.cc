@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <numeric>
 #include <random>
@@ -581,6 +582,7 @@ class Drawer {
     char id[64];
     std::snprintf(id, sizeof id, "%s-%05d", std::string(ToString(c_.experiment)).c_str(), i);
     StimulusKind kind = StimulusKind::kTrial;
+    PanoramaEntry panorama;
     for (int attempt = 0; attempt < 2000; ++attempt) {
       DesignPair p;
       p.id = id;
@@ -609,7 +611,13 @@ class Drawer {
       } else {
         std::optional<PickedPoint> pick;
         if (!points_.empty()) pick = points_[i % points_.size()];
-        p.panorama = panoramas_[std::uniform_int_distribution<size_t>(0, panoramas_.size() - 1)(rng_)];
+        // With ground picks the panorama is drawn once per pair, as the kind is: redrawn per
+        // attempt, the panoramas whose pairs fail more often (small spots near the camera, where
+        // large objects leave the frame) got fewer pairs (interior.exr 24 of 1,200, forest.exr
+        // 191). After 200 failed attempts it is redrawn, so a panorama that cannot host the pair
+        // does not stop the design. Without picks the draw order is as before (byte for byte).
+        if (attempt == 0 || attempt >= 200 || ground_picks_.empty()) panorama = panoramas_[std::uniform_int_distribution<size_t>(0, panoramas_.size() - 1)(rng_)];
+        p.panorama = panorama;
         if (pick) {
           auto it = std::find_if(panoramas_.begin(), panoramas_.end(),
                                  [&](const PanoramaEntry& e) { return fs::path(e.path).filename() == fs::path(pick->panorama).filename(); });
@@ -715,6 +723,29 @@ Design MakeDesign(const DesignConfig& given) {
     }
   if (const auto why = config.Check(); !why.empty()) throw std::invalid_argument(why);
   return Drawer(config).Draw();
+}
+
+std::vector<GroundPickUse> CountGroundPickUse(const Design& design) {
+  std::vector<GroundPickUse> use;
+  if (design.config.ground_picks.empty()) return use;
+  const GroundPicks picks = LoadGroundPicks(design.config.ground_picks);
+  std::vector<std::string> order;  // panoramas with pairs on picks, first seen first
+  std::map<std::string, std::vector<int>> counts;
+  for (const DesignPair& p : design.pairs) {
+    if (p.ground_pick < 0) continue;
+    const std::string name = fs::path(p.panorama.path).filename().string();
+    const auto it = picks.find(name);
+    if (it == picks.end()) continue;
+    auto [slot, inserted] = counts.try_emplace(name, std::vector<int>(it->second.size(), 0));
+    if (inserted) order.push_back(name);
+    if (p.ground_pick < int(slot->second.size())) ++slot->second[p.ground_pick];
+  }
+  for (const std::string& name : order) {
+    const std::vector<int>& n = counts.at(name);
+    const int total = std::accumulate(n.begin(), n.end(), 0);
+    for (size_t k = 0; k < n.size(); ++k) use.push_back({name, int(k), picks.at(name)[k], n[k], total});
+  }
+  return use;
 }
 
 }  // namespace percal::stimuli

@@ -139,6 +139,20 @@ Design MakeDesign(const DesignConfig& config);
 Design LoadDesign(const std::string& path);
 void SaveDesign(const Design& design, const std::string& path);  // atomic
 
+// How a design's pairs spread over each panorama's ground picks. A pick is drawn uniformly and
+// kept only when the sampled camera sees it with room for the object, so a spot far below the
+// horizon (seen only by cameras pitched far down) may hold few pairs or none: the numbers tell
+// a user which picks the distributions cannot reach. One entry per pick of each panorama that
+// has pairs on picked ground, in the design's panorama order; empty without ground picks.
+struct GroundPickUse {
+  std::string panorama;  // file name, as keyed in the picks file
+  int pick = 0;          // index in that panorama's list
+  GroundPick spot;
+  int pairs = 0;            // pairs standing on this pick
+  int panorama_pairs = 0;   // pairs on any pick of this panorama
+};
+std::vector<GroundPickUse> CountGroundPickUse(const Design& design);
+
 // True when `pixel` of `cam` sees the ground between the distance limits, with room for an
 // object of `fraction` of the image height above it.
 bool InsertionValid(const camera::Camera& cam, const Eigen::Vector2d& pixel, double fraction, double distance_min,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "camera/camera.h"
 #include "insertion_test_util.h"
@@ -122,6 +123,66 @@ TEST(GroundPicks, ShippedCourtyardPicksAreInTheShadeTheCameraStoodIn) {
   ASSERT_GT(under_camera, 0);
   for (const GroundPick& p : picks.at("courtyard.exr"))
     EXPECT_LT(median_within(p.lon_deg, p.lat_deg, p.radius_deg) / under_camera, 3.0) << "pick at " << p.lon_deg << ", " << p.lat_deg;
+}
+
+
+// The design reports how its pairs spread over the picks: a spot near the nadir, which the
+// camera distributions never look at, holds no pairs, and the counts add up to the pairs on picks.
+TEST(GroundPicks, PickUseCountsThePairsOnEachSpotAndFindsOneNoCameraSees) {
+  const auto dir = testing::TempDir("pick_use");
+  std::ofstream(dir / "panoramas.txt") << testing::StudioLight("sunrise.exr") << " artificial outdoor\n";
+  std::ofstream(dir / "picks.json") << R"({"format": "percal-ground-picks", "version": 1, "panoramas": {"sunrise.exr": [
+      {"lon_deg": 0, "lat_deg": -30, "radius_deg": 15}, {"lon_deg": 90, "lat_deg": -86, "radius_deg": 3}]}})";
+  DesignConfig c;
+  c.pairs = 40, c.width = 128, c.height = 96, c.seed = 5, c.sentinel_fraction = 0;
+  c.panoramas = dir / "panoramas.txt";
+  c.ground_picks = dir / "picks.json";
+  const auto use = CountGroundPickUse(MakeDesign(c));
+  ASSERT_EQ(use.size(), 2u);
+  EXPECT_EQ(use[0].panorama, "sunrise.exr");
+  EXPECT_EQ(use[0].pairs, 40);
+  EXPECT_EQ(use[1].pairs, 0);
+  EXPECT_EQ(use[1].panorama_pairs, 40);
+  EXPECT_DOUBLE_EQ(use[1].spot.lat_deg, -86);
+}
+
+// Every shipped pick is one the design's cameras reach: on each CC0 panorama, each spot holds
+// at least a tenth of an even share of 160 pairs (the `percal design` warning's rule).
+TEST(GroundPicks, EveryShippedPickHoldsPairs) {
+  const std::string path = std::string(PERCAL_SOURCE_DIR) + "/data/ground_picks/blender_cc0_worlds.json";
+  const GroundPicks picks = LoadGroundPicks(path);
+  const auto dir = testing::TempDir("shipped_pick_use");
+  for (const auto& [name, spots] : picks) {
+    std::ofstream(dir / "panoramas.txt") << testing::StudioLight(name) << " artificial outdoor\n";
+    DesignConfig c;
+    c.pairs = 160, c.width = 128, c.height = 96, c.seed = 21, c.sentinel_fraction = 0;
+    c.panoramas = dir / "panoramas.txt";
+    c.ground_picks = path;
+    const auto use = CountGroundPickUse(MakeDesign(c));
+    ASSERT_EQ(use.size(), spots.size()) << name;
+    for (const auto& u : use)
+      EXPECT_GE(u.pairs, 160.0 / spots.size() / 10) << name << " pick " << u.pick << " (lat " << u.spot.lat_deg << ")";
+  }
+}
+
+// With ground picks each panorama gets about an even share of the pairs. When the panorama was
+// redrawn on every failed attempt, those whose spots fail more often got fewer: interior.exr
+// 24 of 1,200 pairs, forest.exr 191.
+TEST(GroundPicks, PanoramasWithPicksShareThePairsEvenly) {
+  const std::string path = std::string(PERCAL_SOURCE_DIR) + "/data/ground_picks/blender_cc0_worlds.json";
+  const auto dir = testing::TempDir("pick_balance");
+  std::ofstream list(dir / "panoramas.txt");
+  for (const auto& [name, spots] : LoadGroundPicks(path)) list << testing::StudioLight(name) << " artificial outdoor\n";
+  list.close();
+  DesignConfig c;
+  c.pairs = 320, c.seed = 9, c.panoramas = dir / "panoramas.txt", c.ground_picks = path;
+  std::map<std::string, int> pairs;
+  for (const auto& p : MakeDesign(c).pairs) ++pairs[std::filesystem::path(p.panorama.path).filename().string()];
+  ASSERT_EQ(pairs.size(), 8u);
+  for (const auto& [name, n] : pairs) {
+    EXPECT_GE(n, 25) << name << " (an even share: 40)";
+    EXPECT_LE(n, 55) << name;
+  }
 }
 
 }  // namespace
