@@ -20,14 +20,9 @@ void StudyStore::FlagAnswersWhere(const std::string& where, const std::function<
                     "ON a.hit_id = h.id WHERE " + where);
   bind(flag);
   flag.BindUnowned(5, reason).BindUnowned(6, AnsweredAt(now)).Run();
-  auto& valid = Stmt("SELECT a.id, a.stimulus_id FROM hits h JOIN answers a ON a.hit_id = h.id WHERE a.valid = 1 AND " + where);
-  std::vector<AnswerToFlag> rows;
-  {
-    StatementScope scope(valid);
-    bind(valid);
-    while (valid.Step()) rows.push_back({valid.Int(0), valid.Text(1), true});
-  }
-  for (const auto& row : rows) Invalidate(row);
+  auto& valid = Stmt("SELECT a.id, a.stimulus_id, a.valid FROM hits h JOIN answers a ON a.hit_id = h.id WHERE a.valid = 1 AND " + where);
+  bind(valid);
+  for (const auto& row : AnswersToFlag(valid)) Invalidate(row);
 }
 
 void StudyStore::Invalidate(const AnswerToFlag& a) {
