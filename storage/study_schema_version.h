@@ -7,8 +7,8 @@
 
 namespace percal::storage {
 
-constexpr int kStudySchemaVersion = 8;
-// Versions 2 to 8 share the answers_export columns the analysis reads (3, 4, 6, 7 and 8
+constexpr int kStudySchemaVersion = 9;
+// Versions 2 to 9 share the answers_export columns the analysis reads (3, 4, 6, 7, 8 and 9
 // changed only the server's own tables and indexes; 5 appends server_response_ms).
 constexpr int kOldestReadableSchemaVersion = 2;
 

@@ -41,7 +41,7 @@ void AnswerWriterState::Load(Database& db, int64_t hit_timeout_ms) {
     while (q.Step()) participants_[q.Int(0)].failed_sentinels.push_back({q.Int(1), q.Text(2)});
   }
   {
-    Statement q(db, "SELECT h.id, h.participant_id, h.status, h.n_items, " + HitExpirySql(hit_timeout_ms) + ", h.failed_sentinel FROM hits h");
+    Statement q(db, "SELECT id, participant_id, status, n_items, expires_at_ms, failed_sentinel FROM hits");
     while (q.Step()) {
       Hit& h = hits_[q.Text(0)];
       h.participant_id = q.Int(1);
@@ -49,11 +49,6 @@ void AnswerWriterState::Load(Database& db, int64_t hit_timeout_ms) {
       h.status = status == "active" ? HitStatus::kActive : status == "completed" ? HitStatus::kCompleted : HitStatus::kExpired;
       h.n_items = q.Int(3), h.expires_at_ms = q.Int(4), h.failed_sentinel = q.Int(5) != 0;
     }
-  }
-  {
-    Statement q(db, "SELECT hit_id, count(*) FROM answers GROUP BY hit_id");
-    while (q.Step())
-      if (auto* h = FindHit(q.Text(0))) h->answered = q.Int(1);
   }
   {
     Statement q(db,
@@ -66,8 +61,31 @@ void AnswerWriterState::Load(Database& db, int64_t hit_timeout_ms) {
       h.items[position] = {q.Text(2), q.Text(3), IsSentinel(q.Text(2))};
     }
   }
-  Statement q(db, "SELECT id, client_answer_id FROM answers ORDER BY id");
-  while (q.Step()) answer_rows_.emplace(IdHash(q.Text(1)), q.Int(0));
+  LoadAnswers(db, hit_timeout_ms);
+}
+
+void AnswerWriterState::LoadAnswers(Database& db, int64_t hit_timeout_ms) {
+  std::unordered_set<int64_t> burst;
+  {
+    Statement q(db, "SELECT answer_id FROM answer_flags WHERE reason = 'burst_near_failed_sentinel'");
+    while (q.Step()) burst.insert(q.Int(0));
+  }
+  // One pass in row order (the answers table has no other index): progress, the last answer's
+  // time (the highest position, HitExpirySql's rule), the participants' lists and the ids.
+  std::unordered_map<Hit*, std::pair<int64_t, int64_t>> last;  // hit -> (position, answered_at_ms)
+  Statement q(db, "SELECT id, client_answer_id, hit_id, participant_id, answered_at_ms, position FROM answers ORDER BY id");
+  while (q.Step()) {
+    const int64_t row = q.Int(0);
+    answer_rows_.emplace(IdHash(q.Text(1)), row);
+    Hit* h = FindHit(q.Text(2));
+    participants_[q.Int(3)].answers.push_back({row, q.Int(4), h, burst.count(row) > 0});
+    if (!h) continue;  // (foreign keys rule this out)
+    ++h->answered;
+    auto [it, first] = last.try_emplace(h, q.Int(5), q.Int(4));
+    if (!first && q.Int(5) > it->second.first) it->second = {q.Int(5), q.Int(4)};
+  }
+  for (auto& [hit, position_and_ms] : last)
+    hit->expires_at_ms = std::max(hit->expires_at_ms, position_and_ms.second + hit_timeout_ms);
 }
 
 AnswerWriterState::Hit* AnswerWriterState::FindHit(const std::string& hit_id) {
@@ -107,11 +125,12 @@ void AnswerWriterState::HitExpired(const std::string& hit_id) {
   }
 }
 
-void AnswerWriterState::Answered(Hit& hit, const std::string& client_answer_id, int64_t answer_row, bool sentinel, bool chose_gt,
-                                 int64_t expires_at_ms) {
+void AnswerWriterState::Answered(Hit& hit, const std::string& client_answer_id, int64_t answer_row, int64_t answered_at_ms,
+                                 bool burst_flagged, bool sentinel, bool chose_gt, int64_t expires_at_ms) {
   answer_rows_.emplace(IdHash(client_answer_id), answer_row);
+  auto& p = ParticipantOf(hit.participant_id);
+  p.answers.push_back({answer_row, answered_at_ms, &hit, burst_flagged});
   if (sentinel) {
-    auto& p = ParticipantOf(hit.participant_id);
     ++p.sentinels;
     p.sentinels_correct += chose_gt ? 1 : 0;
   }
@@ -119,7 +138,7 @@ void AnswerWriterState::Answered(Hit& hit, const std::string& client_answer_id, 
     hit.status = HitStatus::kCompleted;
     hit.items = {};
   } else {
-    hit.expires_at_ms = expires_at_ms;
+    hit.expires_at_ms = std::max(hit.expires_at_ms, expires_at_ms);  // HitExpirySql: never before the reservation ends
   }
 }
 

@@ -3,11 +3,10 @@
 #include <algorithm>
 #include <tuple>
 
-#include "study_server/schema.h"
 
 namespace percal::study_server {
 
-void AssignmentIndex::Load(Database& db, int64_t hit_timeout_ms) {
+void AssignmentIndex::Load(Database& db, const AnswerWriterState& writer_state) {
   ids_.clear(), index_.clear(), count_.clear(), hits_.clear(), expiry_.clear(), sentinels_.clear();
   {
     Statement q(db, "SELECT id FROM stimuli WHERE kind = 'sentinel' ORDER BY id");
@@ -26,18 +25,16 @@ void AssignmentIndex::Load(Database& db, int64_t hit_timeout_ms) {
     while (q.Step())
       if (const int i = IndexOf(q.Text(0)); i >= 0) count_[i] += q.Int(1);
   }
-  Statement q(db,
-              "SELECT h.id, " + HitExpirySql(hit_timeout_ms) + ", i.stimulus_id FROM hits h JOIN hit_items i ON i.hit_id = h.id "
-              "WHERE h.status = 'active' AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position)");
-  while (q.Step()) {
-    const std::string hit_id = q.Text(0);
-    auto [it, inserted] = hits_.try_emplace(hit_id);
-    if (inserted) {
-      it->second.expires_at_ms = it->second.queued_ms = q.Int(1);
-      expiry_.insert({q.Int(1), hit_id});
-    }
-    if (const int i = IndexOf(q.Text(2)); i >= 0) it->second.unanswered.push_back(i), ++count_[i];
-  }
+  // The unanswered items of active HITs: those at and after the HIT's progress (answers come
+  // in position order), with the HIT's expiry, both from the writer's state (schema 9: the
+  // answers table has no index by HIT to look them up in SQL).
+  writer_state.ForEachActiveHit([&](const std::string& hit_id, const AnswerWriterState::Hit& h) {
+    auto& hit = hits_[hit_id];
+    hit.expires_at_ms = hit.queued_ms = h.expires_at_ms;
+    expiry_.insert({h.expires_at_ms, hit_id});
+    for (size_t p = static_cast<size_t>(h.answered); p < h.items.size(); ++p)
+      if (const int i = IndexOf(h.items[p].stimulus_id); i >= 0) hit.unanswered.push_back(i), ++count_[i];
+  });
 }
 
 int AssignmentIndex::IndexOf(const std::string& stimulus_id) const {

@@ -20,15 +20,16 @@
 #include <unordered_set>
 #include <vector>
 
+#include "study_server/answer_writer_state.h"
 #include "study_server/sqlite_database.h"
 
 namespace percal::study_server {
 
 class AssignmentIndex {
  public:
-  // Rebuilds everything from the valid answers and the unanswered items of active HITs (their
-  // expiry as HitExpirySql in schema.h has it).
-  void Load(Database& db, int64_t hit_timeout_ms);
+  // Rebuilds everything from the valid answers and the unanswered items of active HITs, with
+  // their expiry, as `writer_state` (loaded first, from the same tables) has them.
+  void Load(Database& db, const AnswerWriterState& writer_state);
 
   // Up to `n` trial stimuli with the lowest COUNT below `target` at time `now`, none of them in
   // `exclude`; ties are broken at random with `rng`.

@@ -172,6 +172,44 @@ JOIN hit_items i ON i.hit_id = a.hit_id AND i.position = a.position
 JOIN participants p ON p.id = a.participant_id
 JOIN stimuli s ON s.id = a.stimulus_id;
 )sql",
+    // 8 -> 9: answers without UNIQUE(hit_id, position), a random B-tree leaf per answer at
+    // COMMIT (HIT ids are random): the table keeps only its row id, which grows with time.
+    // Every reader of that index now reads the writer's state (AnswerWriterState: a HIT's
+    // answers, progress and expiry; the participant's answers) or one pass over the rows; the
+    // writer holds (hit_id, position) unique by taking a HIT's answers in position order. A
+    // rebuild as in 7 -> 8: the same columns in the same order, the same rows and ids; the
+    // export view (which joins hit_items on its own key) is made again unchanged.
+    R"sql(
+DROP VIEW answers_export;
+CREATE TABLE answers_rebuilt(
+  id INTEGER PRIMARY KEY, client_answer_id TEXT NOT NULL, hit_id TEXT NOT NULL REFERENCES hits(id),
+  position INTEGER NOT NULL, participant_id INTEGER NOT NULL REFERENCES participants(id),
+  stimulus_id TEXT NOT NULL REFERENCES stimuli(id), chosen_side TEXT NOT NULL CHECK(chosen_side IN ('left','right')),
+  chose_gt INTEGER NOT NULL, response_ms REAL NOT NULL, answered_at TEXT NOT NULL, answered_at_ms INTEGER NOT NULL,
+  valid INTEGER NOT NULL DEFAULT 1,  -- cache of: no flag and participant not rejected
+  server_response_ms REAL);
+INSERT INTO answers_rebuilt(id, client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt,
+  response_ms, answered_at, answered_at_ms, valid, server_response_ms)
+SELECT id, client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt,
+  response_ms, answered_at, answered_at_ms, valid, server_response_ms FROM answers ORDER BY id;
+DROP TABLE answers;
+ALTER TABLE answers_rebuilt RENAME TO answers;
+CREATE VIEW answers_export AS
+SELECT a.id AS answer_id, a.client_answer_id, a.participant_id, p.recruitment, p.external_id AS worker_id,
+  a.hit_id, a.stimulus_id, s.kind, s.experiment, a.position, i.gt_side, a.chosen_side, a.chose_gt, a.response_ms,
+  a.answered_at,
+  EXISTS(SELECT 1 FROM answer_flags f WHERE f.answer_id = a.id) AS flagged,
+  COALESCE((SELECT group_concat(reason, ';') FROM (SELECT reason FROM answer_flags f WHERE f.answer_id = a.id ORDER BY reason)), '') AS flag_reasons,
+  p.rejected AS participant_rejected,
+  s.gt_pitch_deg, s.gt_roll_deg, s.gt_hfov_deg, s.gt_xi, s.gt_horizon_midpoint,
+  s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi, s.d_horizon_midpoint,
+  s.perturbed, s.object, s.object_height_fraction, s.mean_brightness, s.scene_type, s.indoor,
+  s.insertion_x, s.insertion_y, s.panorama, a.server_response_ms
+FROM answers a
+JOIN hit_items i ON i.hit_id = a.hit_id AND i.position = a.position
+JOIN participants p ON p.id = a.participant_id
+JOIN stimuli s ON s.id = a.stimulus_id;
+)sql",
 };
 
 }  // namespace
@@ -195,8 +233,9 @@ int SchemaVersion(Database& db) {
 }
 
 std::string HitExpirySql(int64_t hit_timeout_ms) {
-  // The last answer is the one at the highest position (answers come in position order), found
-  // through UNIQUE(hit_id, position).
+  // The last answer is the one at the highest position (answers come in position order). Since
+  // schema 9 nothing indexes answers by HIT, so this scans them: the server keeps the rule in
+  // memory (AnswerWriterState); the SQL is the reference for tests and ad-hoc queries.
   return "max(h.expires_at_ms, COALESCE((SELECT a.answered_at_ms FROM answers a WHERE a.hit_id = h.id ORDER BY a.position DESC LIMIT 1) + " +
          std::to_string(hit_timeout_ms) + ", 0))";
 }

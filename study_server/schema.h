@@ -22,7 +22,8 @@ int SchemaVersion(Database& db);
 // A HIT's expiry as an SQL expression over the hits row aliased `h`: its reservation
 // (hits.expires_at_ms) or `hit_timeout_ms` after its last answer, whichever is later. Since
 // schema 7 an answer does not rewrite the HIT's row: the answers, which are durable, decide
-// (the in-memory state keeps the same rule, and a restart rebuilds it from this).
+// (the in-memory state keeps the same rule and a restart rebuilds it from the rows; this SQL,
+// a scan since schema 9, is the reference for tests).
 std::string HitExpirySql(int64_t hit_timeout_ms);
 
 }  // namespace percal::study_server

@@ -104,8 +104,8 @@ Statement& StudyStore::Stmt(std::string_view sql) {
 
 void StudyStore::LoadMemoryIfStale() {
   if (!memory_stale_) return;
-  assignment_.Load(db_, HitTimeoutMs());
   writer_state_.Load(db_, HitTimeoutMs());
+  assignment_.Load(db_, writer_state_);
   memory_stale_ = false;
 }
 

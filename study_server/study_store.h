@@ -202,19 +202,13 @@ class StudyStore {
   // Inserts the answer row and marks its item answered; returns the answer's id.
   int64_t InsertAnswer(const AnswerRequest& a, int64_t participant_id, bool chose_gt, bool valid, int64_t now);
   AnswerOutcome Acknowledge(const AnswerRequest& a, int64_t answer_id, bool duplicate, const AnswerWriterState::Hit& hit);
-  struct AnswerToFlag {
-    int64_t id;
-    std::string stimulus_id;
-    bool valid;
-  };
-  // The rows of a bound query selecting (id, stimulus_id, valid) of answers.
-  std::vector<AnswerToFlag> AnswersToFlag(Statement& query);
-  // Adds the flag to every answer `where` selects (over hits h JOIN answers a; `bind` binds
-  // its ?1-?4) that lacks it, and invalidates the valid ones.
-  void FlagAnswersWhere(const std::string& where, const std::function<void(Statement&)>& bind, const char* reason, int64_t now);
-  // Sets valid = 0 on a valid answer, keeping the assignment index in step.
-  void Invalidate(const AnswerToFlag& a);
-  void ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now);
+  // Adds the flag to the answer row unless it has it; a new flag invalidates a valid answer.
+  void FlagRow(int64_t row, const char* reason, int64_t now);
+  // Sets valid = 0 on the answer if it is valid, keeping the assignment index in step.
+  void InvalidateRow(int64_t row);
+  // A wrong sentinel answer (just stored, in `hit` of participant `p`): marks the HIT and flags
+  // its answers and those of the burst window, found in the writer's state.
+  void ApplySentinelFailure(AnswerWriterState::Hit& hit, const std::string& hit_id, AnswerWriterState::Participant& p, int64_t now);
   void UpdateRejection(int64_t participant_id, AnswerWriterState::Participant& p, int64_t now);
   // answered_at text of `now`, formatted once per group commit.
   const std::string& AnsweredAt(int64_t now);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <unordered_map>
 
 #include "study_server/schema.h"
 #include "study_server/study_store.h"
@@ -109,6 +110,7 @@ std::string StudyStore::ImageForStimulus(const std::string& stimulus_id, const s
 
 nlohmann::json StudyStore::AdminSummary() {
   std::lock_guard lock(mu_);
+  LoadMemoryIfStale();
   const int64_t now = now_ms_();
   nlohmann::json out;
   out["target_answers_per_stimulus"] = config_.target_answers_per_stimulus;
@@ -116,15 +118,21 @@ nlohmann::json StudyStore::AdminSummary() {
     // Answers are counted in one pass (answers has no index by stimulus since schema 7).
     Statement q(db_,
                 "SELECT s.id, s.kind, s.experiment, s.perturbed, COALESCE(c.valid_answers, 0) AS valid_answers, "
-                "COALESCE(c.answers, 0) AS answers, COALESCE(f.n, 0) AS in_flight FROM stimuli s "
+                "COALESCE(c.answers, 0) AS answers FROM stimuli s "
                 "LEFT JOIN (SELECT stimulus_id, sum(valid) AS valid_answers, count(*) AS answers FROM answers GROUP BY stimulus_id) c "
-                "ON c.stimulus_id = s.id LEFT JOIN "
-                "(SELECT i.stimulus_id, count(*) AS n FROM hits h CROSS JOIN hit_items i ON i.hit_id = h.id "
-                " WHERE h.status = 'active' AND " + HitExpirySql(HitTimeoutMs()) +
-                " > ?1 AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) GROUP BY i.stimulus_id) f "
-                "ON f.stimulus_id = s.id ORDER BY s.id");
-    q.Bind(1, now);
+                "ON c.stimulus_id = s.id ORDER BY s.id");
     out["stimuli"] = Rows(q);
+    // In flight: the unanswered items of active, unexpired HITs, from the writer's state (the
+    // answers table has no index by HIT since schema 9).
+    std::unordered_map<std::string, int64_t> in_flight;
+    writer_state_.ForEachActiveHit([&](const std::string&, const AnswerWriterState::Hit& h) {
+      if (h.expires_at_ms <= now) return;
+      for (size_t p = static_cast<size_t>(h.answered); p < h.items.size(); ++p) ++in_flight[h.items[p].stimulus_id];
+    });
+    for (auto& s : out["stimuli"]) {
+      const auto it = in_flight.find(s["id"].get<std::string>());
+      s["in_flight"] = it == in_flight.end() ? 0 : it->second;
+    }
   }
   int trials = 0, met = 0;
   for (const auto& s : out["stimuli"])
@@ -149,10 +157,12 @@ nlohmann::json StudyStore::AdminSummary() {
     Statement q(db_,
                 "SELECT h.id AS hit_id, p.recruitment, p.external_id AS worker_id, h.created_at, h.n_items, "
                 "(h.expires_at_ms - ?1) / 1000 AS lapses_in_seconds FROM hits h JOIN participants p ON p.id = h.participant_id "
-                "WHERE h.status = 'active' AND h.expires_at_ms > ?1 AND NOT EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = h.id) "
-                "ORDER BY h.created_at");
+                "WHERE h.status = 'active' AND h.expires_at_ms > ?1 ORDER BY h.created_at");
     q.Bind(1, now);
-    out["idle_reservations"] = Rows(q);
+    nlohmann::json idle = nlohmann::json::array();
+    for (auto& row : Rows(q))  // without an answer: from the writer's state
+      if (const auto* h = writer_state_.FindHit(row["hit_id"].get<std::string>()); h && h->answered == 0) idle.push_back(std::move(row));
+    out["idle_reservations"] = std::move(idle);
   }
   {
     Statement q(db_, "SELECT reason, count(*) AS answers FROM answer_flags GROUP BY reason ORDER BY reason");

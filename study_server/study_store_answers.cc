@@ -3,49 +3,55 @@
 // triggers, and feedback.
 #include <cmath>
 #include <cstdio>
+#include <string_view>
 
 #include "study_server/constant_time_equal.h"
 #include "study_server/study_store.h"
 
 namespace percal::study_server {
 
-// Flags every answer that `where` selects (over hits h JOIN answers a, with parameters ?1-?4)
-// with `reason`: one INSERT ... SELECT (a statement per row cost as much again, most of them
-// ignored for answers flagged already), then the still-valid ones are invalidated. Those are
-// read first and changed one by one: an UPDATE ... RETURNING buffers its rows in a temporary
-// table (a B-tree opened and closed per statement), which cost more than the update itself.
-void StudyStore::FlagAnswersWhere(const std::string& where, const std::function<void(Statement&)>& bind, const char* reason,
-                                  int64_t now) {
-  auto& flag = Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) SELECT a.id, ?5, ?6 FROM hits h JOIN answers a "
-                    "ON a.hit_id = h.id WHERE " + where);
-  bind(flag);
-  flag.BindUnowned(5, reason).BindUnowned(6, AnsweredAt(now)).Run();
-  auto& valid = Stmt("SELECT a.id, a.stimulus_id, a.valid FROM hits h JOIN answers a ON a.hit_id = h.id WHERE a.valid = 1 AND " + where);
-  bind(valid);
-  for (const auto& row : AnswersToFlag(valid)) Invalidate(row);
+namespace {
+constexpr std::string_view kBurstReason = "burst_near_failed_sentinel";
+}  // namespace
+
+// One row per flag: the rows come from memory (schema 9: answers has no index by HIT), and
+// an answer that had a flag already is invalid already, so only a new flag is looked at.
+void StudyStore::FlagRow(int64_t row, const char* reason, int64_t now) {
+  Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, row).BindUnowned(2, reason).BindUnowned(3, AnsweredAt(now)).Run();
+  if (writing_->Changes() > 0) InvalidateRow(row);
 }
 
-void StudyStore::Invalidate(const AnswerToFlag& a) {
-  Stmt("UPDATE answers SET valid = 0 WHERE id = ?").Bind(1, a.id).Run();
-  assignment_.Invalidated(a.stimulus_id, 1);
+void StudyStore::InvalidateRow(int64_t row) {
+  std::string stimulus_id;
+  {
+    auto& q = Stmt("SELECT stimulus_id FROM answers WHERE id = ? AND valid = 1");
+    StatementScope scope(q);
+    q.Bind(1, row);
+    if (!q.Step()) return;  // invalid already
+    stimulus_id = q.Text(0);
+  }
+  Stmt("UPDATE answers SET valid = 0 WHERE id = ?").Bind(1, row).Run();
+  assignment_.Invalidated(stimulus_id, 1);
 }
 
-std::vector<StudyStore::AnswerToFlag> StudyStore::AnswersToFlag(Statement& query) {
-  std::vector<AnswerToFlag> rows;
-  StatementScope scope(query);
-  while (query.Step()) rows.push_back({query.Int(0), query.Text(1), query.Int(2) != 0});
-  return rows;
-}
-
-void StudyStore::ApplySentinelFailure(const std::string& hit_id, int64_t participant_id, int64_t answer_ms, int64_t now) {
-  Stmt("UPDATE hits SET failed_sentinel = 1 WHERE id = ?").Bind(1, hit_id).Run();
-  if (config_.failed_sentinel_flags_hit)
-    FlagAnswersWhere("h.id = ?1", [&](Statement& q) { q.BindUnowned(1, hit_id); }, "failed_sentinel", now);
+void StudyStore::ApplySentinelFailure(AnswerWriterState::Hit& hit, const std::string& hit_id, AnswerWriterState::Participant& p, int64_t now) {
+  // After a HIT's first failure every answer of it gets failed_sentinel as it is stored
+  // (OwnFlags), so only the first one flags the answers before it (and itself).
+  const bool first = !hit.failed_sentinel;
+  writer_state_.SentinelFailed(hit, hit_id, now);
+  if (first) Stmt("UPDATE hits SET failed_sentinel = 1 WHERE id = ?").Bind(1, hit_id).Run();
+  if (config_.failed_sentinel_flags_hit && first) {
+    int64_t left = hit.answered;  // the HIT's answers, this one included, are the last of its participant's of that HIT
+    for (auto it = p.answers.rbegin(); it != p.answers.rend() && left > 0; ++it)
+      if (it->hit == &hit) FlagRow(it->row, "failed_sentinel", now), --left;
+  }
   if (config_.burst_window_seconds > 0) {
     const auto window = static_cast<int64_t>(config_.burst_window_seconds * 1000);
-    FlagAnswersWhere("h.participant_id = ?1 AND h.id <> ?2 AND a.answered_at_ms BETWEEN ?3 AND ?4",
-                     [&](Statement& q) { q.Bind(1, participant_id).BindUnowned(2, hit_id).Bind(3, answer_ms - window).Bind(4, answer_ms + window); },
-                     "burst_near_failed_sentinel", now);
+    for (auto& r : p.answers)  // (a participant's answers are few; no assumption on the clock)
+      if (r.hit && r.hit != &hit && !r.burst_flagged && r.answered_at_ms >= now - window && r.answered_at_ms <= now + window) {
+        FlagRow(r.row, kBurstReason.data(), now);
+        r.burst_flagged = true;
+      }
   }
 }
 
@@ -59,9 +65,8 @@ void StudyStore::UpdateRejection(int64_t participant_id, AnswerWriterState::Part
   std::snprintf(reason, sizeof reason, "sentinel accuracy %lld/%lld = %.2f below %.2f (at %s)", static_cast<long long>(correct),
                 static_cast<long long>(n), accuracy, config_.sentinel_accuracy_threshold, IsoUtc(now).c_str());
   Stmt("UPDATE participants SET rejected = 1, reject_reason = ? WHERE id = ? AND rejected = 0").Bind(1, reason).Bind(2, participant_id).Run();
-  auto& q = Stmt("SELECT a.id, a.stimulus_id, a.valid FROM hits h JOIN answers a ON a.hit_id = h.id WHERE h.participant_id = ? AND a.valid = 1");
-  q.Bind(1, participant_id);
-  for (const auto& a : AnswersToFlag(q)) Invalidate(a);
+  for (const auto& r : p.answers)
+    if (r.hit) InvalidateRow(r.row);
   p.rejected = true;
 }
 
@@ -123,7 +128,7 @@ int StudyStore::OwnFlags(const AnswerRequest& a, const AnswerWriterState::Hit& h
   // Burst: a failed sentinel of this participant in another HIT within the window before now.
   if (config_.burst_window_seconds > 0 &&
       writer_state_.FailedSentinelSince(hit.participant_id, a.hit_id, now - static_cast<int64_t>(config_.burst_window_seconds * 1000)))
-    flags[n++] = "burst_near_failed_sentinel";
+    flags[n++] = kBurstReason.data();
   return n;
 }
 
@@ -157,17 +162,18 @@ AnswerOutcome StudyStore::CommitOne(const AnswerRequest& a, int64_t now) {
   const int n_flags = OwnFlags(a, hit, now, flags);
   const bool valid = !participant.rejected && n_flags == 0;
   const int64_t answer_id = InsertAnswer(a, pid, chose_gt, valid, now);
-  for (int f = 0; f < n_flags; ++f)
+  bool burst = false;
+  for (int f = 0; f < n_flags; ++f) {
     Stmt("INSERT OR IGNORE INTO answer_flags(answer_id, reason, flagged_at) VALUES(?,?,?)").Bind(1, answer_id).BindUnowned(2, flags[f]).BindUnowned(3, AnsweredAt(now)).Run();
+    burst = burst || flags[f] == kBurstReason;
+  }
   const bool hit_done = hit.answered + 1 == hit.n_items;
   const int64_t expires_at_ms = now + HitTimeoutMs();  // in memory only: the answer row itself sets it (HitExpirySql)
   assignment_.Answered(a.hit_id, a.stimulus_id, valid, expires_at_ms, hit_done);
-  writer_state_.Answered(hit, a.client_answer_id, answer_id, sentinel, chose_gt, expires_at_ms);  // a finished HIT drops its items
+  // A finished HIT drops its items; the participant's list gets the answer.
+  writer_state_.Answered(hit, a.client_answer_id, answer_id, now, burst, sentinel, chose_gt, expires_at_ms);
 
-  if (sentinel && !chose_gt) {
-    writer_state_.SentinelFailed(hit, a.hit_id, now);
-    ApplySentinelFailure(a.hit_id, pid, now, now);  // rare: flags earlier answers, found in SQL
-  }
+  if (sentinel && !chose_gt) ApplySentinelFailure(hit, a.hit_id, participant, now);  // flags earlier answers, found in memory
   if (sentinel) UpdateRejection(pid, participant, now);
   if (hit_done)
     Stmt("UPDATE hits SET status = 'completed', completed_at = ? WHERE id = ?").Bind(1, AnsweredAt(now)).Bind(2, a.hit_id).Run();

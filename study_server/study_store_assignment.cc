@@ -49,14 +49,15 @@ std::string StudyStore::CreateHit(int64_t participant_id, int64_t now, std::vect
 }
 
 nlohmann::json StudyStore::HitJson(const std::string& hit_id) {
+  // The progress from memory: answers come in position order (schema 9 has no index of
+  // answers by HIT to count them in SQL).
+  const AnswerWriterState::Hit* hit = writer_state_.FindHit(hit_id);
   std::vector<std::string> items;
-  int answered = 0;
-  auto& q = Stmt("SELECT i.stimulus_id, EXISTS (SELECT 1 FROM answers a WHERE a.hit_id = i.hit_id AND a.position = i.position) "
-                 "FROM hit_items i WHERE i.hit_id = ? ORDER BY i.position");
+  auto& q = Stmt("SELECT stimulus_id FROM hit_items WHERE hit_id = ? ORDER BY position");
   StatementScope scope(q);
   q.Bind(1, hit_id);
-  while (q.Step()) items.push_back(q.Text(0)), answered += static_cast<int>(q.Int(1));
-  return HitJson(hit_id, items, answered);
+  while (q.Step()) items.push_back(q.Text(0));
+  return HitJson(hit_id, items, hit ? static_cast<int>(hit->answered) : 0);
 }
 
 nlohmann::json StudyStore::HitJson(const std::string& hit_id, const std::vector<std::string>& items, int answered) {
@@ -139,11 +140,19 @@ nlohmann::json StudyStore::StartOrResumeLocked(const ParticipantInfo& who, int64
     Stmt("UPDATE participants SET assignment_id = ?, turk_submit_to = ? WHERE id = ?")
         .Bind(1, who.assignment_id).Bind(2, who.turk_submit_to).Bind(3, pid).Run();
   {
-    auto& q = Stmt("UPDATE hits AS h SET status = 'expired' WHERE participant_id = ? AND status = 'active' AND " + HitExpirySql(HitTimeoutMs()) +
-                   " <= ? RETURNING id");
-    StatementScope scope(q);
-    q.Bind(1, pid).Bind(2, now);
-    while (q.Step()) writer_state_.HitExpired(q.Text(0));
+    // Lapsed HITs (their expiry, HitExpirySql's rule, from memory) expire now.
+    std::vector<std::string> lapsed;
+    auto& q = Stmt("SELECT id FROM hits WHERE participant_id = ? AND status = 'active'");
+    {
+      StatementScope scope(q);
+      q.Bind(1, pid);
+      while (q.Step())
+        if (const auto* h = writer_state_.FindHit(q.Text(0)); h && h->expires_at_ms <= now) lapsed.push_back(q.Text(0));
+    }
+    for (const auto& id : lapsed) {
+      Stmt("UPDATE hits SET status = 'expired' WHERE id = ?").Bind(1, id).Run();
+      writer_state_.HitExpired(id);
+    }
   }
 
   nlohmann::json out;

@@ -7,7 +7,7 @@ add_executable(make_test_set make_test_set_main.cc)
 target_link_libraries(make_test_set PRIVATE percal_study_server_testing)
 
 percal_add_test(study_server
-  SOURCES study_store_test.cc answer_writer_state_test.cc answer_committer_test.cc wal_write_coalescing_test.cc wal_checkpointer_test.cc server_api_test.cc crash_test.cc schema_config_test.cc schema8_migration_test.cc keep_alive_server_test.cc hardening_test.cc
+  SOURCES study_store_test.cc answer_writer_state_test.cc answer_committer_test.cc wal_write_coalescing_test.cc wal_checkpointer_test.cc server_api_test.cc crash_test.cc schema_config_test.cc schema8_migration_test.cc schema9_migration_test.cc keep_alive_server_test.cc hardening_test.cc
   LIBS percal_study_server percal_study_server_testing)
 add_dependencies(test_study_server percal)
 

@@ -90,17 +90,21 @@ TEST(Schema8, ASchema7DatabaseMigratesKeepingEveryRowAndDuplicatesStayRefusedAcr
   }
   ASSERT_EQ(before.size(), 2u);
 
-  auto store = OpenStore(path);
-  store->WithDatabase([&](Database& db) {
+  {
+    // To 8 only (a store migrates on to the latest schema).
+    Database db(path);
+    ConfigureDurability(db);
+    Migrate(db, 8);
     EXPECT_EQ(SchemaVersion(db), 8);
     EXPECT_EQ(IndexesOnAnswers(db, "client_answer_id"), 0) << "the UNIQUE index on client_answer_id is gone";
-    EXPECT_EQ(IndexesOnAnswers(db, "hit_id"), 1) << "UNIQUE(hit_id, position) stays";
+    EXPECT_EQ(IndexesOnAnswers(db, "hit_id"), 1) << "UNIQUE(hit_id, position) stays in schema 8";
     EXPECT_EQ(CountOf(db, "SELECT count(*) FROM sqlite_master WHERE name = 'answer_flags' AND sql LIKE '%WITHOUT ROWID'"), 1);
     EXPECT_EQ(ExportRows(db), before) << "every row and column of the export, ids and flags included";
     EXPECT_EQ(CountOf(db, "SELECT count(*) FROM answer_flags f JOIN answers a ON a.id = f.answer_id WHERE a.client_answer_id = 'client-b'"), 1);
     EXPECT_EQ(CountOf(db, "SELECT count(*) FROM pragma_foreign_key_check"), 0);
     EXPECT_EQ(CountOf(db, "PRAGMA foreign_keys"), 1) << "foreign keys are on again after the rebuild";
-  });
+  }
+  auto store = OpenStore(path);
   // The ids stored under schema 7 are in the writer's index: a retry is the original answer,
   // the same id for another answer a 409.
   auto retry = store->CommitAnswers({Request("client-a", 0, "s1", "left")}).at(0);
@@ -185,7 +189,7 @@ TEST(Schema8, AMigrationKilledMidwayLeavesTheSchema7DatabaseUsable) {
   }
   auto store = OpenStore(path);
   store->WithDatabase([&](Database& db) {
-    EXPECT_EQ(SchemaVersion(db), 8);
+    EXPECT_EQ(SchemaVersion(db), kSchemaVersion);
     EXPECT_EQ(CountOf(db, "SELECT count(*) FROM answers"), 4002);
     Statement q(db, kRows);
     ASSERT_TRUE(q.Step());
