@@ -16,7 +16,10 @@
 //              case that real participants do not produce.
 // usage: bench_server [--participants 500] [--rate 2500] [--seconds 8] [--threads 600] [--warm-sessions 0|1]
 //                     [--arrivals staggered|lockstep] [--modes per_answer,group]   (the ratio columns need the baseline first)
-//                     [--fsync-ms 0]
+//                     [--fsync-ms 0] [--attention-flags on|off]
+// --attention-flags off: no failed_sentinel or burst flags (the simulated participants pick
+// sides alternately, so with them on 96 % of the answers get flagged); the honest-participant
+// case, where the writer writes the answer row alone.
 // --fsync-ms X emulates a slower disk: every sync SQLite makes takes at least X ms (a sleep
 // after the real one, in a VFS over the default; see sync_timing_vfs.h). At X >= 5 the
 // per-answer baseline cannot keep up at all: run --modes group.
@@ -108,13 +111,14 @@ double ProcessCpuSeconds() {
 }
 
 Result Run(const std::string& mode, const StimulusSet& set, const std::filesystem::path& dir, int participants, double rate,
-           double seconds, int threads, bool warm_sessions, bool staggered) {
+           double seconds, int threads, bool warm_sessions, bool staggered, bool attention_flags) {
   const auto db_path = dir / ("bench_" + mode + ".sqlite");
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_path.string() + suffix);
   StudyConfig config;
   config.pairs_per_hit = 20, config.sentinels_per_hit = 2, config.target_answers_per_stimulus = 1000000;
   config.max_hits_per_participant = 100000;
   config.min_response_ms = 0, config.sentinel_accuracy_threshold = 0;
+  if (!attention_flags) config.failed_sentinel_flags_hit = false, config.burst_window_seconds = 0;  // as for honest participants: no flag rows
   config.rate_ip_per_second = 0, config.rate_participant_per_second = 0;
   config.new_sessions_ip_per_minute = 0, config.max_connections_per_address = 0;  // every participant is on 127.0.0.1
   config.threads = threads;
@@ -277,7 +281,7 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   int participants = 500, threads = 600;
   double rate = 2500, seconds = 8, fsync_ms = 0;
-  bool warm_sessions = false, staggered = true;
+  bool warm_sessions = false, staggered = true, attention_flags = true;
   std::string modes = "per_answer,group";  // exploration: "group" alone
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--participants")) participants = std::atoi(argv[i + 1]);
@@ -286,6 +290,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--warm-sessions")) warm_sessions = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--modes")) modes = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--attention-flags") && (!std::strcmp(argv[i + 1], "on") || !std::strcmp(argv[i + 1], "off")))
+      attention_flags = !std::strcmp(argv[i + 1], "on");
     else if (!std::strcmp(argv[i], "--fsync-ms") && std::atof(argv[i + 1]) >= 0) fsync_ms = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--arrivals") && (!std::strcmp(argv[i + 1], "staggered") || !std::strcmp(argv[i + 1], "lockstep")))
       staggered = !std::strcmp(argv[i + 1], "staggered");
@@ -299,9 +305,9 @@ int main(int argc, char** argv) {
   double load_before[3] = {0, 0, 0};
   getloadavg(load_before, 3);
   std::printf("bench_server: %d participants, offered %.0f answers/s, %.0f s per mode, %d server threads, %u cores, warm sessions %d, "
-              "arrivals %s\n",
+              "arrivals %s, attention flags %s\n",
               participants, rate, seconds, threads, std::thread::hardware_concurrency(), warm_sessions ? 1 : 0,
-              staggered ? "staggered" : "lockstep");
+              staggered ? "staggered" : "lockstep", attention_flags ? "on" : "off");
   // With sched_autogroup (Linux' default for desktop kernels) CPU is shared between sessions
   // first, and nice only orders the threads inside one: other sessions' jobs at nice 19 still
   // take their session's share. The line says how this run was scheduled.
@@ -320,7 +326,7 @@ int main(int argc, char** argv) {
               Quantile(probe, 0.5), Quantile(probe, 0.9), Quantile(probe, 0.99), fsync_ms);
   std::vector<Result> results;
   for (const char* mode : {"per_answer", "group"})
-    if (modes.find(mode) != std::string::npos) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions, staggered));
+    if (modes.find(mode) != std::string::npos) results.push_back(Run(mode, set, dir, participants, rate, seconds, threads, warm_sessions, staggered, attention_flags));
   auto writer_us_per_answer = [](const Result& r) {
     const auto& c = r.commits;
     return c.costs.answers ? 1e3 * (c.cpu_ms - c.costs.start_cpu_ms) / static_cast<double>(c.costs.answers) : 0.0;
