@@ -60,12 +60,13 @@ void BindManifestValue(Statement& s, const ManifestColumn& c, const nlohmann::js
   else if (v && c.type == ManifestType::kBool && v->is_boolean()) s.Bind(c.parameter, v->get<bool>() ? 1 : 0);
   else s.BindNull(c.parameter);
 }
-// The WAL's length (4 KiB frames) at which the checkpointer makes it restart: 256 MiB, about
-// 10 s of the benchmark's 2,500 answers/s (about 11 KB of log per answer). A restart holds
-// the writer for two syncs and the copy of the last frames, and SQLite's first commit after it
-// syncs the new WAL header: with a 13-15 ms sync about 40-50 ms, so the answers that arrive
-// meanwhile wait that much longer. At 32 MiB (a restart every 1-2 s) that was about 2 % of the
-// answers, at 128 MiB about 1 % (p99 50 ms at a 13 ms sync; bench_server, 2026-12-22).
+// The WAL's length (4 KiB frames) at which the checkpointer makes it restart: 256 MiB. Schema
+// 9 writes 4-8 KB of log per answer in bench_server (96 % of its answers flagged) and 0.2-3 KB
+// with no flags (10-11 KB in schema 8), so at 2,500 answers/s the log restarts every 13-27 s,
+// or every 36 s to a few minutes. A restart holds the writer for two syncs and the copy of
+// the last frames, and SQLite's first commit after it syncs the new WAL header: with a 13-15 ms
+// sync about 30-45 ms, so the answers that arrive meanwhile wait that much longer. At 32 MiB
+// (a restart every 1-2 s) that was about 2 % of the answers (bench_server, 2026-12-22).
 constexpr int kWalRestartFrames = 65536;
 
 // The path, once the VFS that writes a commit's WAL frames in one call is the default.
