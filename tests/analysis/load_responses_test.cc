@@ -8,6 +8,7 @@
 
 #include "analysis_test_util.h"
 #include "storage/answers_export_columns.h"
+#include "storage/study_schema_version.h"
 #include "simulation/simulated_export.h"
 
 namespace percal::analysis {
@@ -178,8 +179,9 @@ TEST(LoadResponses, BadInputGivesClearErrors) {
   std::ofstream(dir / "garbage.sqlite") << std::string(4096, 'x');
   ExpectInputError([&] { LoadResponsesFromDatabase(dir / "garbage.sqlite"); }, "not a SQLite database");
 
-  simulation::WriteAnswersDatabase(Small(), dir / "v9.sqlite", "9");
-  ExpectInputError([&] { LoadResponsesFromDatabase(dir / "v9.sqlite"); }, "schema version 9");
+  const std::string newer = std::to_string(storage::kStudySchemaVersion + 1);  // a schema this percal does not know
+  simulation::WriteAnswersDatabase(Small(), dir / "newer.sqlite", newer);
+  ExpectInputError([&] { LoadResponsesFromDatabase(dir / "newer.sqlite"); }, "schema version " + newer);
 
   std::ofstream(dir / "columns.csv") << "participant_id,hit_id,stimulus_id\np,h,s\n";
   ExpectInputError([&] { LoadResponsesFromCsv(dir / "columns.csv"); }, "missing column(s) kind, experiment");
