@@ -56,9 +56,13 @@ nlohmann::json AccuracyByErrorBin(const Database& db) {
   }
   struct Cell { int64_t stimuli = 0, answers = 0, chose_gt = 0; };
   std::map<std::pair<std::string, int>, Cell> cells;  // (parameter, bin; -1 = all)
+  // Counted in one pass over answers, then joined: with the join inside, SQLite's planner (no
+  // statistics) scanned answers once per trial stimulus (answers has no index by stimulus),
+  // 90 s at 1M answers and 300 stimuli, under the store's lock; this takes about a second.
   Statement q(db,
-              "SELECT s.perturbed, s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi, count(*), sum(a.chose_gt) "
-              "FROM answers a JOIN stimuli s ON s.id = a.stimulus_id WHERE a.valid = 1 AND s.kind = 'trial' GROUP BY s.id");
+              "SELECT s.perturbed, s.d_pitch_deg, s.d_roll_deg, s.d_hfov_deg, s.d_xi, c.n, c.chose_gt FROM "
+              "(SELECT stimulus_id, count(*) AS n, sum(chose_gt) AS chose_gt FROM answers WHERE valid = 1 GROUP BY stimulus_id) c "
+              "CROSS JOIN stimuli s ON s.id = c.stimulus_id WHERE s.kind = 'trial'");
   while (q.Step()) {
     const std::string param = q.Text(0).empty() ? "none" : q.Text(0);
     const auto it = delta_column.find(param);
