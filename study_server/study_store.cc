@@ -85,6 +85,8 @@ StudyStore::StudyStore(const std::string& db_path, StudyConfig config, std::func
     db_.Exec("PRAGMA wal_autocheckpoint=0");
     pipelined_db_ = std::make_unique<Database>(db_path);
     pipelined_db_->Exec("PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=OFF; PRAGMA cache_size=-65536; PRAGMA wal_autocheckpoint=0");
+    admin_db_ = std::make_unique<Database>(db_path);
+    admin_db_->Exec("PRAGMA query_only=1; PRAGMA wal_autocheckpoint=0");
     // The log restarts about every kWalRestartFrames frames (see wal_checkpointer.h): the
     // writer waits for one short checkpoint then, instead of the log growing without end.
     checkpointer_ = std::make_unique<WalCheckpointer>(db_path, std::chrono::milliseconds(200), kWalRestartFrames, [this](const std::function<void()>& fn) {

@@ -225,6 +225,9 @@ class StudyStore {
   // every key it writes against its in-memory state). Switching one connection between the
   // two would re-prepare every cached statement: PRAGMA foreign_keys expires them.
   std::unique_ptr<Database> pipelined_db_;
+  // File databases: the admin dashboard's reads, outside mu_ (query_only), one at a time.
+  std::unique_ptr<Database> admin_db_;
+  std::mutex admin_mu_;
   Database* writing_ = &db_;  // the connection of the running transaction (Stmt, InTransaction)
   AssignmentIndex assignment_;
   AnswerWriterState writer_state_;

@@ -112,40 +112,27 @@ std::string StudyStore::ImageForStimulus(const std::string& stimulus_id, const s
   return which == "gt" ? q.Text(0) : q.Text(1);
 }
 
-nlohmann::json StudyStore::AdminSummary() {
-  std::lock_guard lock(mu_);
-  LoadMemoryIfStale();
-  const int64_t now = now_ms_();
+namespace {
+
+// The dashboard's tables, in one read transaction (one snapshot) of `db`.
+nlohmann::json AdminTables(Database& db, int64_t now) {
+  struct ReadTransaction {
+    Database& db;
+    explicit ReadTransaction(Database& d) : db(d) { db.Exec("BEGIN"); }
+    ~ReadTransaction() { sqlite3_exec(db.handle(), "COMMIT", nullptr, nullptr, nullptr); }
+  } snapshot(db);
   nlohmann::json out;
-  out["target_answers_per_stimulus"] = config_.target_answers_per_stimulus;
   {
     // Answers are counted in one pass (answers has no index by stimulus since schema 7).
-    Statement q(db_,
+    Statement q(db,
                 "SELECT s.id, s.kind, s.experiment, s.perturbed, COALESCE(c.valid_answers, 0) AS valid_answers, "
                 "COALESCE(c.answers, 0) AS answers FROM stimuli s "
                 "LEFT JOIN (SELECT stimulus_id, sum(valid) AS valid_answers, count(*) AS answers FROM answers GROUP BY stimulus_id) c "
                 "ON c.stimulus_id = s.id ORDER BY s.id");
     out["stimuli"] = Rows(q);
-    // In flight: the unanswered items of active, unexpired HITs, from the writer's state (the
-    // answers table has no index by HIT since schema 9).
-    std::unordered_map<std::string, int64_t> in_flight;
-    writer_state_.ForEachActiveHit([&](const std::string&, const AnswerWriterState::Hit& h) {
-      if (h.expires_at_ms <= now) return;
-      for (size_t p = static_cast<size_t>(h.answered); p < h.items.size(); ++p) ++in_flight[h.items[p].stimulus_id];
-    });
-    for (auto& s : out["stimuli"]) {
-      const auto it = in_flight.find(s["id"].get<std::string>());
-      s["in_flight"] = it == in_flight.end() ? 0 : it->second;
-    }
   }
-  int trials = 0, met = 0;
-  for (const auto& s : out["stimuli"])
-    if (s["kind"] == "trial") trials++, met += s["valid_answers"].get<int64_t>() >= config_.target_answers_per_stimulus;
-  out["trials"] = trials;
-  out["trials_at_target"] = met;
-  out["targets_met"] = trials > 0 && met == trials;
   {
-    Statement q(db_,
+    Statement q(db,
                 "SELECT p.id, p.recruitment, p.external_id, p.created_at, p.rejected, p.reject_reason, p.user_agent, p.feedback, "
                 "(SELECT count(*) FROM hits h WHERE h.participant_id = p.id AND h.status = 'completed') AS hits_completed, "
                 "(SELECT count(*) FROM hits h WHERE h.participant_id = p.id AND h.status = 'active') AS hits_active, "
@@ -156,29 +143,71 @@ nlohmann::json StudyStore::AdminSummary() {
     out["participants"] = Rows(q);
   }
   {
-    // Reserved but idle: active, unexpired HITs without any answer. Each holds its items
-    // until it lapses (hit.reservation_minutes after it was created).
-    Statement q(db_,
+    // Reserved but idle: active, unexpired HITs without any answer (the caller keeps those the
+    // writer's state has no answer for). Each holds its items until it lapses
+    // (hit.reservation_minutes after it was created).
+    Statement q(db,
                 "SELECT h.id AS hit_id, p.recruitment, p.external_id AS worker_id, h.created_at, h.n_items, "
                 "(h.expires_at_ms - ?1) / 1000 AS lapses_in_seconds FROM hits h JOIN participants p ON p.id = h.participant_id "
                 "WHERE h.status = 'active' AND h.expires_at_ms > ?1 ORDER BY h.created_at");
     q.Bind(1, now);
-    nlohmann::json idle = nlohmann::json::array();
-    for (auto& row : Rows(q))  // without an answer: from the writer's state
-      if (const auto* h = writer_state_.FindHit(row["hit_id"].get<std::string>()); h && h->answered == 0) idle.push_back(std::move(row));
-    out["idle_reservations"] = std::move(idle);
+    out["idle_reservations"] = Rows(q);
   }
   {
-    Statement q(db_, "SELECT reason, count(*) AS answers FROM answer_flags GROUP BY reason ORDER BY reason");
+    Statement q(db, "SELECT reason, count(*) AS answers FROM answer_flags GROUP BY reason ORDER BY reason");
     out["flag_counts"] = Rows(q);
   }
   {
-    Statement q(db_,
+    Statement q(db,
                 "SELECT answer_id, worker_id, hit_id, stimulus_id, position, response_ms, server_response_ms, flag_reasons, participant_rejected "
                 "FROM answers_export WHERE flagged = 1 OR participant_rejected = 1 ORDER BY answer_id DESC LIMIT 500");
     out["flagged_answers"] = Rows(q);
   }
-  out["accuracy"] = AccuracyByErrorBin(db_);
+  out["accuracy"] = AccuracyByErrorBin(db);
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json StudyStore::AdminSummary() {
+  const int64_t now = now_ms_();
+  nlohmann::json out;
+  // A file database's tables are read on the admin's own connection, outside the store's lock:
+  // at 1M answers they take seconds and the dashboard asks every 5 s, which under the lock
+  // would hold up every answer. (An in-memory database has one connection.)
+  if (admin_db_) {
+    std::lock_guard admin(admin_mu_);
+    out = AdminTables(*admin_db_, now);
+  } else {
+    std::lock_guard lock(mu_);
+    out = AdminTables(db_, now);
+  }
+  out["target_answers_per_stimulus"] = config_.target_answers_per_stimulus;
+  int trials = 0, met = 0;
+  for (const auto& s : out["stimuli"])
+    if (s["kind"] == "trial") trials++, met += s["valid_answers"].get<int64_t>() >= config_.target_answers_per_stimulus;
+  out["trials"] = trials;
+  out["trials_at_target"] = met;
+  out["targets_met"] = trials > 0 && met == trials;
+
+  // In flight and idle from the writer's state (the answers table has no index by HIT since
+  // schema 9), under the lock: a pass over the active HITs.
+  std::lock_guard lock(mu_);
+  LoadMemoryIfStale();
+  std::unordered_map<std::string, int64_t> in_flight;
+  writer_state_.ForEachActiveHit([&](const std::string&, const AnswerWriterState::Hit& h) {
+    if (h.expires_at_ms <= now) return;
+    for (size_t p = static_cast<size_t>(h.answered); p < h.items.size(); ++p) ++in_flight[h.items[p].stimulus_id];
+  });
+  for (auto& s : out["stimuli"]) {
+    const auto it = in_flight.find(s["id"].get<std::string>());
+    s["in_flight"] = it == in_flight.end() ? 0 : it->second;
+  }
+  nlohmann::json idle = nlohmann::json::array();
+  for (auto& row : out["idle_reservations"])
+    if (const auto* h = writer_state_.FindHit(row["hit_id"].get<std::string>()); h && h->status == AnswerWriterState::HitStatus::kActive && h->answered == 0)
+      idle.push_back(std::move(row));
+  out["idle_reservations"] = std::move(idle);
   return out;
 }
 
