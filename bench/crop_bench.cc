@@ -7,7 +7,12 @@
 //                the fly)
 //   NumPy        the reference generator's algorithm in NumPy (bench/reference_crop_numpy.py)
 // Then the quality table: each filter's error against a supersampled reference on a zone plate.
-// usage: bench_crop [--quick] | --quality | --psnr PANORAMA...
+// usage: bench_crop [--quick] | --quality | --psnr PANORAMA... | --profile FILTER N
+//   --profile  N renders of the minified view (512x384, hfov 100, xi 0.5) with FILTER (bilinear,
+//              antialiased, anisotropic), one thread, nothing else: a target for `perf record`
+//   --dump PATH  the raw float pixels of every filter on the bench's and the quality table's views
+//              (synthetic and zone plate panoramas, one thread and two), concatenated: `cmp` two
+//              builds' dumps to show that a speed-up left the output bit for bit the same
 //   --psnr  how much the default filter's output changed (2026-12-16, bounded trilinear) against
 //           the previous default (--filter anisotropic) on real panoramas: 7 seeded dataset crops
 //           per panorama (the dataset sampler, heights 384 and 144), PSNR of the display values
@@ -353,10 +358,73 @@ int PrintPsnr(int count, char** paths) {
   return 0;
 }
 
+// The minified view alone, `renders` times with `filter`, one thread (for a profiler).
+int Profile(const char* filter_name, int renders) {
+  const std::pair<const char*, stimuli::Filter> filters[] = {{"bilinear", stimuli::Filter::kBilinear},
+                                                            {"antialiased", stimuli::Filter::kAntialiased},
+                                                            {"anisotropic", stimuli::Filter::kAnisotropic}};
+  const auto* found = std::find_if(std::begin(filters), std::end(filters),
+                                   [&](const auto& f) { return std::strcmp(f.first, filter_name) == 0; });
+  if (found == std::end(filters) || renders <= 0 || renders > 100000) {
+    std::fprintf(stderr, "usage: bench_crop --profile bilinear|antialiased|anisotropic N (1 <= N <= 100000)\n");
+    return 2;
+  }
+  const stimuli::EquirectSampler sampler(SynthesizePanorama());
+  camera::Camera cam{kCropW / 2, kCropH / 2, 0, 0.5, camera::Deg2Rad(10), camera::Deg2Rad(5), camera::Deg2Rad(30)};
+  cam.f_px = camera::FocalFromFov(camera::Deg2Rad(100), cam.width, cam.xi);
+  const Eigen::Matrix3d R = camera::WorldFromCamRotation(cam);
+  OIIO::ImageBuf crop;
+  const double c0 = ProcessCpuSeconds();
+  for (int r = 0; r < renders; ++r) sampler.RenderInto(cam, R, {found->second, stimuli::PixelConvention::kPercal, 1}, &crop);
+  const double cpu = ProcessCpuSeconds() - c0;
+  std::printf("%s: %d renders of 512x384, %.3f ms CPU each, %.1f Mpix/CPU-s\n", found->first, renders, 1e3 * cpu / renders,
+              renders * cam.width * cam.height / 1e6 / cpu);
+  return 0;
+}
+
+// Every filter's raw output on the bench views and the quality views, one thread and two, to `path`.
+int Dump(const char* path) {
+  std::FILE* file = std::fopen(path, "wb");
+  if (!file) {
+    std::fprintf(stderr, "bench_crop --dump: cannot write %s\n", path);
+    return 2;
+  }
+  auto camera = [](int w, int h, double hfov, double xi, double pitch, double roll, double yaw) {
+    camera::Camera cam{w, h, 0, xi, camera::Deg2Rad(pitch), camera::Deg2Rad(roll), camera::Deg2Rad(yaw)};
+    cam.f_px = camera::FocalFromFov(camera::Deg2Rad(hfov), w, xi);
+    return cam;
+  };
+  const camera::Camera views[] = {camera(kCropW, kCropH, 70, 0.0, 10, 5, 30), camera(kCropW, kCropH, 70, 0.5, 10, 5, 30),
+                                  camera(kCropW / 2, kCropH / 2, 100, 0.5, 10, 5, 30), camera(128, 96, 90, 0.0, 0, 3, 0),
+                                  camera(256, 192, 90, 0.0, 0, 3, 0), camera(512, 384, 100, 0.5, 5, 3, 10),
+                                  camera(256, 192, 90, 0.0, -65, 3, 20), camera(256, 192, 170, 0.9, 0, 3, 0),
+                                  camera(300, 200, 120, 0.7, 80, 10, 45), camera(333, 222, 60, 0.2, -30, 0, 179)};
+  size_t floats = 0;
+  for (const stimuli::EquirectImage& pano : {SynthesizePanorama(), ZonePlatePanorama()}) {
+    const stimuli::EquirectSampler sampler(pano);
+    for (const camera::Camera& cam : views)
+      for (const stimuli::Filter filter : {stimuli::Filter::kBilinear, stimuli::Filter::kAntialiased, stimuli::Filter::kAnisotropic})
+        for (const int threads : {1, 2}) {
+          const OIIO::ImageBuf crop = sampler.RenderCamera(cam, {filter, stimuli::PixelConvention::kPercal, threads});
+          const size_t n = static_cast<size_t>(cam.width) * cam.height * crop.spec().nchannels;
+          std::fwrite(crop.localpixels(), sizeof(float), n, file);
+          floats += n;
+        }
+  }
+  if (std::fclose(file) != 0) {
+    std::fprintf(stderr, "bench_crop --dump: writing %s failed\n", path);
+    return 2;
+  }
+  std::printf("wrote %zu floats to %s\n", floats, path);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 2 && std::strcmp(argv[1], "--dump") == 0) return Dump(argv[2]);
   if (argc > 1 && std::strcmp(argv[1], "--psnr") == 0) return PrintPsnr(argc - 2, argv + 2);
+  if (argc > 1 && std::strcmp(argv[1], "--profile") == 0) return Profile(argc > 2 ? argv[2] : "", argc > 3 ? std::atoi(argv[3]) : 0);
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   if (argc > 1 && std::strcmp(argv[1], "--quality") == 0) {  // the quality table alone
     PrintQuality();
