@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 
 #include "camera/unified_spherical.h"
@@ -40,7 +41,7 @@ Level Downsample(const Level& fine, int nc, bool wrap) {
   Level coarse;
   coarse.width = std::max(1, (fine.width + 1) / 2);
   coarse.height = std::max(1, (fine.height + 1) / 2);
-  coarse.texels.assign(static_cast<size_t>(coarse.width) * coarse.height * nc, 0.0f);
+  coarse.texels.assign(static_cast<size_t>(coarse.width) * coarse.height * nc + Level::kPadding, 0.0f);
   const int inside = fine.width / 2;  // coarse columns i with 2 i + 1 < fine.width
   for (int j = 0; j < coarse.height; ++j) {
     const int j0 = ClampIndex(2 * j, fine.height), j1 = ClampIndex(2 * j + 1, fine.height);
@@ -230,27 +231,32 @@ struct FootprintRow {
 
 // Per-pixel footprint of one row, from a branch-free pass that vectorizes: `lod` is the MIP
 // level of an isotropic trilinear tap covering the footprint (0 when it is within a texel),
-// `simple` says that tap is the whole filter.
+// `simple` says that tap is the whole filter. Written so that GCC vectorizes it: the row's
+// arrays through local restrict pointers (through `r` the stores might alias them), the
+// conditions combined with | and & (|| and a branch on `wrap` kept it scalar).
 PERCAL_MULTIVERSION
 void ClassifyFootprints(const FootprintRow& r, float wf, float hf, bool wrap, bool full, float isotropic_ratio2,
-                        float* lod, std::uint8_t* simple) {
-  const float half = 0.5f * wf, pole_span = 0.125f * wf;
-  for (int i = 0; i < r.width; ++i) {
-    const float u = r.u0[i], v = r.v0[i];
-    float ax = r.u0[i + 1] - u, bx = r.u1[i] - u;
-    if (wrap) {
-      ax = ax > half ? ax - wf : (ax < -half ? ax + wf : ax);
-      bx = bx > half ? bx - wf : (bx < -half ? bx + wf : bx);
-    }
-    const float ay = r.v0[i + 1] - v, by = r.v1[i] - v;
+                        float* __restrict lod, std::uint8_t* __restrict simple) {
+  const float half = wrap ? 0.5f * wf : INFINITY, pole_span = 0.125f * wf;  // no wrap: no step exceeds half
+  const float* __restrict u0 = r.u0;
+  const float* __restrict v0 = r.v0;
+  const float* __restrict u1 = r.u1;
+  const float* __restrict v1 = r.v1;
+  const int n = r.width;
+  for (int i = 0; i < n; ++i) {
+    const float u = u0[i], v = v0[i];
+    float ax = u0[i + 1] - u, bx = u1[i] - u;
+    ax = ax > half ? ax - wf : (ax < -half ? ax + wf : ax);
+    bx = bx > half ? bx - wf : (bx < -half ? bx + wf : bx);
+    const float ay = v0[i + 1] - v, by = v1[i] - v;
     const float la2 = ax * ax + ay * ay, lb2 = bx * bx + by * by;
     const float major2 = la2 > lb2 ? la2 : lb2, minor2 = la2 > lb2 ? lb2 : la2;
     const float v_extent = std::fabs(ay) > std::fabs(by) ? std::fabs(ay) : std::fabs(by);
     const float u_extent = std::fabs(ax) > std::fabs(bx) ? std::fabs(ax) : std::fabs(bx);
-    const bool pole = u_extent > pole_span || v - v_extent < 0.0f || v + v_extent > hf;
-    const bool inside = full || (u >= 0 && u <= wf && v >= 0 && v <= hf);
-    const bool isotropic = major2 <= 1.0f || major2 <= isotropic_ratio2 * minor2;
-    simple[i] = static_cast<std::uint8_t>(inside && !pole && isotropic);
+    const bool pole = (u_extent > pole_span) | (v - v_extent < 0.0f) | (v + v_extent > hf);
+    const bool inside = full | ((u >= 0) & (u <= wf) & (v >= 0) & (v <= hf));
+    const bool isotropic = (major2 <= 1.0f) | (major2 <= isotropic_ratio2 * minor2);
+    simple[i] = static_cast<std::uint8_t>(inside & !pole & isotropic);
     lod[i] = major2 > 1.0f ? 0.5f * FastLog2(major2) : 0.0f;
   }
 }
@@ -265,14 +271,56 @@ struct TrilinearScratch {
   }
 };
 
-// The bounded filter's common minified row: every pixel one trilinear tap at `lod` (levels
-// l and l + 1), full sphere, NC channels. As BilinearRowFullSphere, a vectorizable pass makes
-// the indices and weights, then a gather pass blends; a tap that crosses a pole goes through
-// AddBilinearTap. Same taps and weights as FilterFootprintRow's, in another order of operations.
-template <int NC>
-PERCAL_MULTIVERSION void TrilinearRowFullSphere(const std::vector<Level>& levels, const LevelScale* scale, const float* u,
-                                                const float* v, const float* lod, int n, TrilinearScratch& t, float* out) {
-  const int top = static_cast<int>(levels.size()) - 1;
+// 2^-l as a float, from its bits (0 <= l < 127): vectorizes, where a table lookup would not.
+inline float InversePowerOfTwo(int l) {
+  const std::uint32_t bits = static_cast<std::uint32_t>(127 - l) << 23;
+  float x;
+  std::memcpy(&x, &bits, sizeof x);
+  return x;
+}
+
+// TrilinearRowFullSphere's first pass when level l's texels per level-0 texel are exactly 2^-l
+// (both axes) up to the levels this row uses: u * 2^-l is then the same float as u * scale[l],
+// and the loop vectorizes. Returns the highest level used; the caller redoes the row with
+// TrilinearIndices when that is beyond the power-of-two levels.
+PERCAL_MULTIVERSION
+int TrilinearIndicesPowerOfTwo(const float* __restrict u, const float* __restrict v, const float* __restrict lod, int n,
+                               int top, TrilinearScratch& t) {
+  int* __restrict level = t.level.data();
+  int* __restrict i0 = t.i0.data();
+  int* __restrict j0 = t.j0.data();
+  int* __restrict i1 = t.i1.data();
+  int* __restrict j1 = t.j1.data();
+  float* __restrict fx0 = t.fx0.data();
+  float* __restrict fy0 = t.fy0.data();
+  float* __restrict fx1 = t.fx1.data();
+  float* __restrict fy1 = t.fy1.data();
+  float* __restrict fl = t.fl.data();
+  const float ftop = static_cast<float>(top);
+  int highest = 0;
+#pragma GCC ivdep  // the scratch arrays are distinct (GCC does not take restrict from local pointers)
+  for (int k = 0; k < n; ++k) {
+    const float l = lod[k] < 0.0f ? 0.0f : (lod[k] > ftop ? ftop : lod[k]);
+    const int l0 = static_cast<int>(l);
+    const int l1 = l0 + 1 > top ? top : l0 + 1;
+    highest = highest > l1 ? highest : l1;
+    level[k] = l0;
+    fl[k] = l - static_cast<float>(l0);
+    const float s0 = InversePowerOfTwo(l0), s1 = InversePowerOfTwo(l1);
+    const float x0 = u[k] * s0 - 0.5f, y0 = v[k] * s0 - 0.5f;
+    const float x1 = u[k] * s1 - 0.5f, y1 = v[k] * s1 - 0.5f;
+    const int a = static_cast<int>(x0 + 1.0f) - 1, b = static_cast<int>(y0 + 1.0f) - 1;  // x, y >= -1: floor
+    const int c = static_cast<int>(x1 + 1.0f) - 1, d = static_cast<int>(y1 + 1.0f) - 1;
+    i0[k] = a, j0[k] = b, i1[k] = c, j1[k] = d;
+    fx0[k] = x0 - static_cast<float>(a), fy0[k] = y0 - static_cast<float>(b);
+    fx1[k] = x1 - static_cast<float>(c), fy1[k] = y1 - static_cast<float>(d);
+  }
+  return highest;
+}
+
+// The same for any level sizes, through the per-level scale table (scalar).
+void TrilinearIndices(const LevelScale* scale, const float* u, const float* v, const float* lod, int n, int top,
+                      TrilinearScratch& t) {
   const float ftop = static_cast<float>(top);
   for (int k = 0; k < n; ++k) {
     const float l = lod[k] < 0.0f ? 0.0f : (lod[k] > ftop ? ftop : lod[k]);
@@ -288,29 +336,57 @@ PERCAL_MULTIVERSION void TrilinearRowFullSphere(const std::vector<Level>& levels
     t.fx0[k] = x0 - static_cast<float>(a), t.fy0[k] = y0 - static_cast<float>(b);
     t.fx1[k] = x1 - static_cast<float>(c), t.fy1[k] = y1 - static_cast<float>(d);
   }
-  // One level's bilinear tap, weight w, added to o; false when it crosses a pole.
-  auto tap = [&](const Level& L, int i0, int j0, float fx, float fy, float w, float* o) {
-    if (j0 < 0 || j0 + 1 >= L.height) return false;
-    int i1 = i0 + 1;
-    i0 = i0 < 0 ? i0 + L.width : i0;
-    i1 = i1 >= L.width ? i1 - L.width : i1;
-    const float* r0 = L.texels.data() + static_cast<size_t>(j0) * L.width * NC;
-    const float* r1 = r0 + static_cast<size_t>(L.width) * NC;
-    const float *p00 = r0 + i0 * NC, *p10 = r0 + i1 * NC, *p01 = r1 + i0 * NC, *p11 = r1 + i1 * NC;
-    for (int ch = 0; ch < NC; ++ch) {
-      const float top_ = p00[ch] + fx * (p10[ch] - p00[ch]), bottom = p01[ch] + fx * (p11[ch] - p01[ch]);
-      o[ch] += w * (top_ + fy * (bottom - top_));
-    }
-    return true;
-  };
+}
+
+// Four floats of one texel (RGB: the fourth is the next texel's first channel, or the level's
+// padding after the last texel), for arithmetic on all channels at once.
+using Float4 = float __attribute__((vector_size(16)));
+inline Float4 LoadFloat4(const float* p) {
+  Float4 x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
+
+// One level's bilinear tap on all channels at once (NC <= 4), weight w, added to acc; false
+// when it crosses a pole. Per channel the same operations as AddBilinearTap's interior case.
+template <int NC>
+inline bool AddBilinearTap4(const Level& L, int i0, int j0, float fx, float fy, float w, Float4& acc) {
+  if (j0 < 0 || j0 + 1 >= L.height) return false;
+  int i1 = i0 + 1;
+  i0 = i0 < 0 ? i0 + L.width : i0;
+  i1 = i1 >= L.width ? i1 - L.width : i1;
+  const float* r0 = L.texels.data() + static_cast<size_t>(j0) * L.width * NC;
+  const float* r1 = r0 + static_cast<size_t>(L.width) * NC;
+  const Float4 p00 = LoadFloat4(r0 + i0 * NC), p10 = LoadFloat4(r0 + i1 * NC);
+  const Float4 p01 = LoadFloat4(r1 + i0 * NC), p11 = LoadFloat4(r1 + i1 * NC);
+  const Float4 top = p00 + fx * (p10 - p00), bottom = p01 + fx * (p11 - p01);
+  acc += w * (top + fy * (bottom - top));
+  return true;
+}
+
+// The bounded filter's common minified row: every pixel one trilinear tap at `lod` (levels
+// l and l + 1), full sphere, NC channels (3 or 4). As BilinearRowFullSphere, a vectorizable pass
+// makes the indices and weights, then a gather pass blends, all channels of a texel at once; a
+// tap that crosses a pole goes through AddBilinearTap. Same taps and weights as
+// FilterFootprintRow's, in another order of operations.
+template <int NC>
+PERCAL_MULTIVERSION void TrilinearRowFullSphere(const std::vector<Level>& levels, const LevelScale* scale,
+                                                int power_of_two_levels, const float* u, const float* v,
+                                                const float* lod, int n, TrilinearScratch& t, float* out) {
+  static_assert(NC == 3 || NC == 4);
+  const int top = static_cast<int>(levels.size()) - 1;
+  if (TrilinearIndicesPowerOfTwo(u, v, lod, n, top, t) >= power_of_two_levels) TrilinearIndices(scale, u, v, lod, n, top, t);
   for (int k = 0; k < n; ++k) {
     float* o = out + static_cast<size_t>(k) * NC;
-    for (int ch = 0; ch < NC; ++ch) o[ch] = 0.0f;
     const int l0 = t.level[k], l1 = l0 + 1 > top ? top : l0 + 1;
     const float fl = t.fl[k];
-    const bool ok = tap(levels[l0], t.i0[k], t.j0[k], t.fx0[k], t.fy0[k], 1.0f - fl, o) &&
-                    (fl <= 0.0f || tap(levels[l1], t.i1[k], t.j1[k], t.fx1[k], t.fy1[k], fl, o));
-    if (ok) continue;
+    Float4 acc = {0.0f, 0.0f, 0.0f, 0.0f};
+    const bool ok = AddBilinearTap4<NC>(levels[l0], t.i0[k], t.j0[k], t.fx0[k], t.fy0[k], 1.0f - fl, acc) &&
+                    (fl <= 0.0f || AddBilinearTap4<NC>(levels[l1], t.i1[k], t.j1[k], t.fx1[k], t.fy1[k], fl, acc));
+    if (ok) {
+      std::memcpy(o, &acc, NC * sizeof(float));
+      continue;
+    }
     for (int ch = 0; ch < NC; ++ch) o[ch] = 0.0f;  // over a pole: the general tap
     AddBilinearTap<NC>(levels[l0], NC, true, u[k] * scale[l0].u, v[k] * scale[l0].v, 1.0f - fl, o);
     if (fl > 0.0f) AddBilinearTap<NC>(levels[l1], NC, true, u[k] * scale[l1].u, v[k] * scale[l1].v, fl, o);
@@ -409,6 +485,7 @@ EquirectSampler::EquirectSampler(EquirectImage source) : source_(std::move(sourc
   Level base;
   base.width = spec.width, base.height = spec.height;
   base.texels.assign(source_.data(), source_.data() + static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
+  base.texels.resize(base.texels.size() + Level::kPadding, 0.0f);
   levels_.push_back(std::move(base));
   while (levels_.back().width > 1 || levels_.back().height > 1)
     levels_.push_back(Downsample(levels_.back(), spec.nchannels, wrap_lon_));
@@ -471,6 +548,11 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
   if (aa) trilinear.Resize(W);
   std::vector<LevelScale> scale;
   for (const Level& level : levels_) scale.push_back({level.width / wf, level.height / hf});
+  int power_of_two_levels = 0;  // leading levels l whose scale is exactly 2^-l on both axes
+  while (power_of_two_levels < static_cast<int>(scale.size()) &&
+         scale[power_of_two_levels].u == InversePowerOfTwo(power_of_two_levels) &&
+         scale[power_of_two_levels].v == InversePowerOfTwo(power_of_two_levels))
+    ++power_of_two_levels;
   for (int j = row_begin; j < row_end; ++j) {
     if (!aa) {
       map.Row(0.5f, static_cast<float>(j) + 0.5f, W, u0.data(), v0.data());
@@ -504,8 +586,10 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
       continue;
     }
     if (full && wrap_lon_ && (nc == 3 || nc == 4) && AllSimple(simple.data(), W)) {
-      if (nc == 3) TrilinearRowFullSphere<3>(levels_, scale.data(), u0.data(), v0.data(), lod.data(), W, trilinear, row);
-      else TrilinearRowFullSphere<4>(levels_, scale.data(), u0.data(), v0.data(), lod.data(), W, trilinear, row);
+      if (nc == 3)
+        TrilinearRowFullSphere<3>(levels_, scale.data(), power_of_two_levels, u0.data(), v0.data(), lod.data(), W, trilinear, row);
+      else
+        TrilinearRowFullSphere<4>(levels_, scale.data(), power_of_two_levels, u0.data(), v0.data(), lod.data(), W, trilinear, row);
       continue;
     }
     if (nc == 3) FilterFootprintRow<3>(levels_, nc, wrap_lon_, full, rows, lod.data(), simple.data(), row);

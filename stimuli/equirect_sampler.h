@@ -73,8 +73,10 @@ class EquirectSampler {
   // Source texel coordinates (continuous, kPercal convention) of a source-frame direction.
   Eigen::Vector2d TexelOfDirection(const Eigen::Vector3d& d_source) const;
 
-  // One MIP level: float, interleaved, `channels` per texel.
+  // One MIP level: float, interleaved, `channels` per texel, then kPadding zeros (a 4-float
+  // load of the last RGB texel stays inside).
   struct Level {
+    static constexpr int kPadding = 1;
     int width = 0, height = 0;
     std::vector<float> texels;
   };
