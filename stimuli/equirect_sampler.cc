@@ -261,12 +261,19 @@ void ClassifyFootprints(const FootprintRow& r, float wf, float hf, bool wrap, bo
   }
 }
 
-// Per pixel of a row for TrilinearRowFullSphere: the two levels' texel indices and weights.
+// Per pixel of a row for TrilinearRowFullSphere: its levels l0 = level and l1 = l0 + 1 (the top
+// level at most), the weight fl of l1, and per level the texel index (j w + i) of the bilinear
+// tap's top-left (a) and top-right (b) texels, u wrapped, and its weights fx, fy. `edge`: the tap
+// of l0, or of l1 when fl > 0, needs a row beyond a pole (the pixel then takes AddBilinearTap).
+// Indices are unsigned 32-bit: a 65536 x 32768 level has 2^31 texels.
 struct TrilinearScratch {
-  std::vector<int> i0, j0, i1, j1, level;
+  std::vector<int> level;
+  std::vector<std::uint32_t> a0, b0, a1, b1;
   std::vector<float> fx0, fy0, fx1, fy1, fl;
+  std::vector<std::uint8_t> edge;
   void Resize(int n) {
-    for (auto* v : {&i0, &j0, &i1, &j1, &level}) v->resize(n);
+    level.resize(n), edge.resize(n);
+    for (auto* v : {&a0, &b0, &a1, &b1}) v->resize(n);
     for (auto* v : {&fx0, &fy0, &fx1, &fy1, &fl}) v->resize(n);
   }
 };
@@ -279,23 +286,40 @@ inline float InversePowerOfTwo(int l) {
   return x;
 }
 
+// One level's part of TrilinearScratch for level-0 coordinates (u, v): s = the level's texels per
+// level-0 texel (su, sv), w x h its size; `used` = whether the tap is used (its pole check counts).
+struct LevelTap {
+  std::uint32_t a, b;
+  float fx, fy;
+  bool edge;
+};
+inline LevelTap MakeLevelTap(float u, float v, float su, float sv, int w, int h, bool used) {
+  const float x = u * su - 0.5f, y = v * sv - 0.5f;
+  const int i = static_cast<int>(x + 1.0f) - 1, j = static_cast<int>(y + 1.0f) - 1;  // x, y >= -1: floor
+  const int i0 = i < 0 ? i + w : i, i1 = i + 1 >= w ? i + 1 - w : i + 1;
+  const std::uint32_t row = static_cast<std::uint32_t>(j) * static_cast<std::uint32_t>(w);  // j = -1: edge
+  return {row + static_cast<std::uint32_t>(i0), row + static_cast<std::uint32_t>(i1), x - static_cast<float>(i),
+          y - static_cast<float>(j), static_cast<bool>(used & ((j < 0) | (j + 1 >= h)))};
+}
+
 // TrilinearRowFullSphere's first pass when level l's texels per level-0 texel are exactly 2^-l
 // (both axes) up to the levels this row uses: u * 2^-l is then the same float as u * scale[l],
-// and the loop vectorizes. Returns the highest level used; the caller redoes the row with
-// TrilinearIndices when that is beyond the power-of-two levels.
+// the level's size is (w0 >> l) x (h0 >> l), and the loop vectorizes. Returns the highest level
+// used; the caller redoes the row with TrilinearIndices when that is beyond the power-of-two levels.
 PERCAL_MULTIVERSION
 int TrilinearIndicesPowerOfTwo(const float* __restrict u, const float* __restrict v, const float* __restrict lod, int n,
-                               int top, TrilinearScratch& t) {
+                               int top, int w0, int h0, TrilinearScratch& t) {
   int* __restrict level = t.level.data();
-  int* __restrict i0 = t.i0.data();
-  int* __restrict j0 = t.j0.data();
-  int* __restrict i1 = t.i1.data();
-  int* __restrict j1 = t.j1.data();
+  std::uint32_t* __restrict a0 = t.a0.data();
+  std::uint32_t* __restrict b0 = t.b0.data();
+  std::uint32_t* __restrict a1 = t.a1.data();
+  std::uint32_t* __restrict b1 = t.b1.data();
   float* __restrict fx0 = t.fx0.data();
   float* __restrict fy0 = t.fy0.data();
   float* __restrict fx1 = t.fx1.data();
   float* __restrict fy1 = t.fy1.data();
   float* __restrict fl = t.fl.data();
+  std::uint8_t* __restrict edge = t.edge.data();
   const float ftop = static_cast<float>(top);
   int highest = 0;
 #pragma GCC ivdep  // the scratch arrays are distinct (GCC does not take restrict from local pointers)
@@ -304,37 +328,34 @@ int TrilinearIndicesPowerOfTwo(const float* __restrict u, const float* __restric
     const int l0 = static_cast<int>(l);
     const int l1 = l0 + 1 > top ? top : l0 + 1;
     highest = highest > l1 ? highest : l1;
-    level[k] = l0;
-    fl[k] = l - static_cast<float>(l0);
+    const float f = l - static_cast<float>(l0);
     const float s0 = InversePowerOfTwo(l0), s1 = InversePowerOfTwo(l1);
-    const float x0 = u[k] * s0 - 0.5f, y0 = v[k] * s0 - 0.5f;
-    const float x1 = u[k] * s1 - 0.5f, y1 = v[k] * s1 - 0.5f;
-    const int a = static_cast<int>(x0 + 1.0f) - 1, b = static_cast<int>(y0 + 1.0f) - 1;  // x, y >= -1: floor
-    const int c = static_cast<int>(x1 + 1.0f) - 1, d = static_cast<int>(y1 + 1.0f) - 1;
-    i0[k] = a, j0[k] = b, i1[k] = c, j1[k] = d;
-    fx0[k] = x0 - static_cast<float>(a), fy0[k] = y0 - static_cast<float>(b);
-    fx1[k] = x1 - static_cast<float>(c), fy1[k] = y1 - static_cast<float>(d);
+    const LevelTap p = MakeLevelTap(u[k], v[k], s0, s0, w0 >> l0, h0 >> l0, true);
+    const LevelTap q = MakeLevelTap(u[k], v[k], s1, s1, w0 >> l1, h0 >> l1, f > 0.0f);
+    level[k] = l0, fl[k] = f;
+    a0[k] = p.a, b0[k] = p.b, fx0[k] = p.fx, fy0[k] = p.fy;
+    a1[k] = q.a, b1[k] = q.b, fx1[k] = q.fx, fy1[k] = q.fy;
+    edge[k] = static_cast<std::uint8_t>(p.edge | q.edge);
   }
   return highest;
 }
 
-// The same for any level sizes, through the per-level scale table (scalar).
-void TrilinearIndices(const LevelScale* scale, const float* u, const float* v, const float* lod, int n, int top,
-                      TrilinearScratch& t) {
+// The same for any level sizes, through the per-level table (scalar).
+void TrilinearIndices(const std::vector<Level>& levels, const LevelScale* scale, const float* u, const float* v,
+                      const float* lod, int n, TrilinearScratch& t) {
+  const int top = static_cast<int>(levels.size()) - 1;
   const float ftop = static_cast<float>(top);
   for (int k = 0; k < n; ++k) {
     const float l = lod[k] < 0.0f ? 0.0f : (lod[k] > ftop ? ftop : lod[k]);
     const int l0 = static_cast<int>(l);
     const int l1 = l0 + 1 > top ? top : l0 + 1;
-    t.level[k] = l0;
-    t.fl[k] = l - static_cast<float>(l0);
-    const float x0 = u[k] * scale[l0].u - 0.5f, y0 = v[k] * scale[l0].v - 0.5f;
-    const float x1 = u[k] * scale[l1].u - 0.5f, y1 = v[k] * scale[l1].v - 0.5f;
-    const int a = static_cast<int>(x0 + 1.0f) - 1, b = static_cast<int>(y0 + 1.0f) - 1;  // x, y >= -1: floor
-    const int c = static_cast<int>(x1 + 1.0f) - 1, d = static_cast<int>(y1 + 1.0f) - 1;
-    t.i0[k] = a, t.j0[k] = b, t.i1[k] = c, t.j1[k] = d;
-    t.fx0[k] = x0 - static_cast<float>(a), t.fy0[k] = y0 - static_cast<float>(b);
-    t.fx1[k] = x1 - static_cast<float>(c), t.fy1[k] = y1 - static_cast<float>(d);
+    const float f = l - static_cast<float>(l0);
+    const LevelTap p = MakeLevelTap(u[k], v[k], scale[l0].u, scale[l0].v, levels[l0].width, levels[l0].height, true);
+    const LevelTap q = MakeLevelTap(u[k], v[k], scale[l1].u, scale[l1].v, levels[l1].width, levels[l1].height, f > 0.0f);
+    t.level[k] = l0, t.fl[k] = f;
+    t.a0[k] = p.a, t.b0[k] = p.b, t.fx0[k] = p.fx, t.fy0[k] = p.fy;
+    t.a1[k] = q.a, t.b1[k] = q.b, t.fx1[k] = q.fx, t.fy1[k] = q.fy;
+    t.edge[k] = static_cast<std::uint8_t>(p.edge | q.edge);
   }
 }
 
@@ -347,21 +368,21 @@ inline Float4 LoadFloat4(const float* p) {
   return x;
 }
 
-// One level's bilinear tap on all channels at once (NC <= 4), weight w, added to acc; false
-// when it crosses a pole. Per channel the same operations as AddBilinearTap's interior case.
+// A level's texels and row length in floats, copied out of the std::vector for the gather loop
+// (whose stores could otherwise alias the vectors' pointers, reloaded on every pixel).
+struct LevelView {
+  const float* texels;
+  size_t row;
+};
+
+// weight x one level's bilinear tap on all channels at once (NC <= 4), from its top-left and
+// top-right texel indices; per channel the same operations as AddBilinearTap's.
 template <int NC>
-inline bool AddBilinearTap4(const Level& L, int i0, int j0, float fx, float fy, float w, Float4& acc) {
-  if (j0 < 0 || j0 + 1 >= L.height) return false;
-  int i1 = i0 + 1;
-  i0 = i0 < 0 ? i0 + L.width : i0;
-  i1 = i1 >= L.width ? i1 - L.width : i1;
-  const float* r0 = L.texels.data() + static_cast<size_t>(j0) * L.width * NC;
-  const float* r1 = r0 + static_cast<size_t>(L.width) * NC;
-  const Float4 p00 = LoadFloat4(r0 + i0 * NC), p10 = LoadFloat4(r0 + i1 * NC);
-  const Float4 p01 = LoadFloat4(r1 + i0 * NC), p11 = LoadFloat4(r1 + i1 * NC);
-  const Float4 top = p00 + fx * (p10 - p00), bottom = p01 + fx * (p11 - p01);
-  acc += w * (top + fy * (bottom - top));
-  return true;
+inline Float4 BilinearTap4(const LevelView& L, std::uint32_t a, std::uint32_t b, float fx, float fy, float w) {
+  const float *p00 = L.texels + static_cast<size_t>(a) * NC, *p10 = L.texels + static_cast<size_t>(b) * NC;
+  const Float4 t00 = LoadFloat4(p00), t10 = LoadFloat4(p10), t01 = LoadFloat4(p00 + L.row), t11 = LoadFloat4(p10 + L.row);
+  const Float4 top = t00 + fx * (t10 - t00), bottom = t01 + fx * (t11 - t01);
+  return w * (top + fy * (bottom - top));
 }
 
 // The bounded filter's common minified row: every pixel one trilinear tap at `lod` (levels
@@ -375,21 +396,32 @@ PERCAL_MULTIVERSION void TrilinearRowFullSphere(const std::vector<Level>& levels
                                                 const float* lod, int n, TrilinearScratch& t, float* out) {
   static_assert(NC == 3 || NC == 4);
   const int top = static_cast<int>(levels.size()) - 1;
-  if (TrilinearIndicesPowerOfTwo(u, v, lod, n, top, t) >= power_of_two_levels) TrilinearIndices(scale, u, v, lod, n, top, t);
+  if (TrilinearIndicesPowerOfTwo(u, v, lod, n, top, levels[0].width, levels[0].height, t) >= power_of_two_levels)
+    TrilinearIndices(levels, scale, u, v, lod, n, t);
+  constexpr int kMaxLevels = 33;  // sides below 2^32
+  LevelView view[kMaxLevels];
+  for (int l = 0; l <= top && l < kMaxLevels; ++l)
+    view[l] = {levels[l].texels.data(), static_cast<size_t>(levels[l].width) * NC};
+  const int* level = t.level.data();
+  const std::uint32_t *a0 = t.a0.data(), *b0 = t.b0.data(), *a1 = t.a1.data(), *b1 = t.b1.data();
+  const float *fx0 = t.fx0.data(), *fy0 = t.fy0.data(), *fx1 = t.fx1.data(), *fy1 = t.fy1.data(), *fls = t.fl.data();
+  const std::uint8_t* edge = t.edge.data();
   for (int k = 0; k < n; ++k) {
     float* o = out + static_cast<size_t>(k) * NC;
-    const int l0 = t.level[k], l1 = l0 + 1 > top ? top : l0 + 1;
-    const float fl = t.fl[k];
-    Float4 acc = {0.0f, 0.0f, 0.0f, 0.0f};
-    const bool ok = AddBilinearTap4<NC>(levels[l0], t.i0[k], t.j0[k], t.fx0[k], t.fy0[k], 1.0f - fl, acc) &&
-                    (fl <= 0.0f || AddBilinearTap4<NC>(levels[l1], t.i1[k], t.j1[k], t.fx1[k], t.fy1[k], fl, acc));
-    if (ok) {
-      std::memcpy(o, &acc, NC * sizeof(float));
+    const int l0 = level[k], l1 = l0 + 1 > top ? top : l0 + 1;
+    const float fl = fls[k];
+    if (edge[k]) {  // over a pole: the general tap
+      for (int ch = 0; ch < NC; ++ch) o[ch] = 0.0f;
+      AddBilinearTap<NC>(levels[l0], NC, true, u[k] * scale[l0].u, v[k] * scale[l0].v, 1.0f - fl, o);
+      if (fl > 0.0f) AddBilinearTap<NC>(levels[l1], NC, true, u[k] * scale[l1].u, v[k] * scale[l1].v, fl, o);
       continue;
     }
-    for (int ch = 0; ch < NC; ++ch) o[ch] = 0.0f;  // over a pole: the general tap
-    AddBilinearTap<NC>(levels[l0], NC, true, u[k] * scale[l0].u, v[k] * scale[l0].v, 1.0f - fl, o);
-    if (fl > 0.0f) AddBilinearTap<NC>(levels[l1], NC, true, u[k] * scale[l1].u, v[k] * scale[l1].v, fl, o);
+    Float4 acc = {0.0f, 0.0f, 0.0f, 0.0f};
+    acc += BilinearTap4<NC>(view[l0], a0[k], b0[k], fx0[k], fy0[k], 1.0f - fl);
+    if (fl > 0.0f) acc += BilinearTap4<NC>(view[l1], a1[k], b1[k], fx1[k], fy1[k], fl);
+    // RGB: all four floats but for the last pixel (the next pixel overwrites the fourth)
+    if (NC == 4 || k + 1 < n) std::memcpy(o, &acc, sizeof acc);
+    else o[0] = acc[0], o[1] = acc[1], o[2] = acc[2];
   }
 }
 
