@@ -11,7 +11,7 @@
 //   --profile  N renders of the minified view (512x384, hfov 100, xi 0.5) with FILTER (bilinear,
 //              antialiased, anisotropic), one thread, nothing else: a target for `perf record`
 //   --dump PATH  the raw float pixels of every filter on the bench's and the quality table's views
-//              (synthetic and zone plate panoramas, one thread and two), concatenated: `cmp` two
+//              (synthetic and zone plate panoramas, odd sizes, RGBA; one thread and two), concatenated: `cmp` two
 //              builds' dumps to show that a speed-up left the output bit for bit the same
 //   --psnr  how much the default filter's output changed (2026-12-16, bounded trilinear) against
 //           the previous default (--filter anisotropic) on real panoramas: 7 seeded dataset crops
@@ -76,16 +76,16 @@ Timing Time(const std::function<void()>& fn, int repeats) {
   return best;
 }
 
-// Smooth-plus-noise RGB panorama, seeded.
-stimuli::EquirectImage SynthesizePanorama() {
-  OIIO::ImageBuf buf(OIIO::ImageSpec(kPanoW, kPanoH, 3, OIIO::TypeDesc::FLOAT));
+// Smooth-plus-noise panorama (RGB and 4096x2048 unless asked), seeded.
+stimuli::EquirectImage SynthesizePanorama(int width = kPanoW, int height = kPanoH, int channels = 3) {
+  OIIO::ImageBuf buf(OIIO::ImageSpec(width, height, channels, OIIO::TypeDesc::FLOAT));
   float* p = static_cast<float*>(buf.localpixels());
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> noise(0.0f, 0.2f);
-  for (int j = 0; j < kPanoH; ++j)
-    for (int i = 0; i < kPanoW; ++i)
-      for (int c = 0; c < 3; ++c)
-        p[(static_cast<size_t>(j) * kPanoW + i) * 3 + c] =
+  for (int j = 0; j < height; ++j)
+    for (int i = 0; i < width; ++i)
+      for (int c = 0; c < channels; ++c)
+        p[(static_cast<size_t>(j) * width + i) * channels + c] =
             0.5f + 0.3f * std::sin(0.01f * i * (c + 1)) * std::cos(0.013f * j) + noise(rng);
   return stimuli::MakeEquirectImage(buf);
 }
@@ -400,7 +400,9 @@ int Dump(const char* path) {
                                   camera(256, 192, 90, 0.0, -65, 3, 20), camera(256, 192, 170, 0.9, 0, 3, 0),
                                   camera(300, 200, 120, 0.7, 80, 10, 45), camera(333, 222, 60, 0.2, -30, 0, 179)};
   size_t floats = 0;
-  for (const stimuli::EquirectImage& pano : {SynthesizePanorama(), ZonePlatePanorama()}) {
+  // 3000 x 1500 and 1000 x 500 (RGBA): levels whose size is not the base's halved l times.
+  for (const stimuli::EquirectImage& pano :
+       {SynthesizePanorama(), ZonePlatePanorama(), SynthesizePanorama(3000, 1500, 3), SynthesizePanorama(1000, 500, 4)}) {
     const stimuli::EquirectSampler sampler(pano);
     for (const camera::Camera& cam : views)
       for (const stimuli::Filter filter : {stimuli::Filter::kBilinear, stimuli::Filter::kAntialiased, stimuli::Filter::kAnisotropic})

@@ -340,7 +340,9 @@ int TrilinearIndicesPowerOfTwo(const float* __restrict u, const float* __restric
   return highest;
 }
 
-// The same for any level sizes, through the per-level table (scalar).
+// The same for any level sizes, through the per-level table (scalar; compiled for the same ISAs,
+// so that FMA contraction, and with it the rounding, is that of the vectorized pass).
+PERCAL_MULTIVERSION
 void TrilinearIndices(const std::vector<Level>& levels, const LevelScale* scale, const float* u, const float* v,
                       const float* lod, int n, TrilinearScratch& t) {
   const int top = static_cast<int>(levels.size()) - 1;
