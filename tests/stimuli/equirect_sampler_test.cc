@@ -100,10 +100,15 @@ TEST(EquirectSampler, AntialiasingRemovesCheckerAliasing) {
   EXPECT_GT(bl_rms, 0.15);  // the fast path aliases: that is why it is not the default
 }
 
-TEST(EquirectSampler, AntialiasedIsCloseToAHeavilySupersampledCrop) {
-  // Reference: the same camera at 16x the resolution (f and size scaled, so its pixels tile
-  // each crop pixel exactly), bilinear, box-averaged over 16 x 16.
-  const EquirectSampler sampler(MakeEquirectImage(testing::NoiseImage(512, 256, 9)));
+// Reference: the same camera at 16x the resolution (f and size scaled, so its pixels tile each
+// crop pixel exactly), bilinear, box-averaged over 16 x 16. 512 x 256: every MIP level the
+// base halved l times (the minified row's vectorized indices); 520 x 260: its level 3 is 65 x 33,
+// not 65 x 32.5, so this crop's rows (levels 2 and 3) take the per-level table.
+class SupersampledReference : public ::testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(PanoramaWidths, SupersampledReference, ::testing::Values(512, 520));
+
+TEST_P(SupersampledReference, AntialiasedIsCloseToAHeavilySupersampledCrop) {
+  const EquirectSampler sampler(MakeEquirectImage(testing::NoiseImage(GetParam(), GetParam() / 2, 9)));
   constexpr int kS = 16;
   Camera cam{24, 18, 0, 0.5, 0.3, 0.1, -2.0};
   cam.f_px = camera::FocalFromFov(camera::Deg2Rad(90), cam.width, cam.xi);
@@ -151,6 +156,32 @@ TEST(EquirectSampler, MagnifiedRowsTakeTheBilinearPathMinifiedOnesDoNot) {
   EXPECT_LT(max_difference(cam), 1e-5);
   cam.f_px = camera::FocalFromFov(camera::Deg2Rad(150), cam.width, cam.xi);
   EXPECT_GT(max_difference(cam), 0.05);
+}
+
+TEST(EquirectSampler, ChannelCountDoesNotChangeTheFilter) {
+  // The minified row blends four floats per texel: for RGB the fourth belongs to the next texel
+  // (or the level's padding). RGB + a constant alpha of 1 must give the RGB crop's pixels bit for
+  // bit, and an alpha of 1 (the weights sum to 1), on a minified view and one over a pole.
+  const OIIO::ImageBuf rgb = testing::NoiseImage(520, 260, 4);
+  const OIIO::ImageBuf rgba = testing::MakeImage(520, 260, 4, [&](int i, int j, int c) {
+    return c < 3 ? static_cast<const float*>(rgb.localpixels())[(static_cast<size_t>(j) * 520 + i) * 3 + c] : 1.0f;
+  });
+  const EquirectSampler sampler3(MakeEquirectImage(rgb)), sampler4(MakeEquirectImage(rgba));
+  for (const double pitch : {0.1, camera::Deg2Rad(-80)}) {
+    Camera cam{40, 30, 0, 0.5, pitch, 0.1, 2.5};
+    cam.f_px = camera::FocalFromFov(camera::Deg2Rad(120), cam.width, cam.xi);
+    const OIIO::ImageBuf a = sampler3.RenderCamera(cam, {Filter::kAntialiased});
+    const OIIO::ImageBuf b = sampler4.RenderCamera(cam, {Filter::kAntialiased});
+    int differ = 0;
+    double alpha_error = 0;
+    for (int j = 0; j < cam.height; ++j)
+      for (int i = 0; i < cam.width; ++i) {
+        for (int c = 0; c < 3; ++c) differ += Pixel(a, i, j)[c] != Pixel(b, i, j)[c];
+        alpha_error = std::max(alpha_error, std::abs(Pixel(b, i, j)[3] - 1.0));
+      }
+    EXPECT_EQ(differ, 0) << "pitch " << pitch;
+    EXPECT_LT(alpha_error, 1e-5) << "pitch " << pitch;
+  }
 }
 
 TEST(EquirectSampler, AntialiasingHoldsAtThePoles) {
