@@ -236,7 +236,7 @@ struct FootprintRow {
 // conditions combined with | and & (|| and a branch on `wrap` kept it scalar).
 PERCAL_MULTIVERSION
 void ClassifyFootprints(const FootprintRow& r, float wf, float hf, bool wrap, bool full, float isotropic_ratio2,
-                        float* __restrict lod, std::uint8_t* __restrict simple) {
+                        float* __restrict lod, std::uint32_t* __restrict simple) {
   const float half = wrap ? 0.5f * wf : INFINITY, pole_span = 0.125f * wf;  // no wrap: no step exceeds half
   const float* __restrict u0 = r.u0;
   const float* __restrict v0 = r.v0;
@@ -256,7 +256,7 @@ void ClassifyFootprints(const FootprintRow& r, float wf, float hf, bool wrap, bo
     const bool pole = (u_extent > pole_span) | (v - v_extent < 0.0f) | (v + v_extent > hf);
     const bool inside = full | ((u >= 0) & (u <= wf) & (v >= 0) & (v <= hf));
     const bool isotropic = (major2 <= 1.0f) | (major2 <= isotropic_ratio2 * minor2);
-    simple[i] = static_cast<std::uint8_t>(inside & !pole & isotropic);
+    simple[i] = static_cast<std::uint32_t>(inside & !pole & isotropic);
     lod[i] = major2 > 1.0f ? 0.5f * FastLog2(major2) : 0.0f;
   }
 }
@@ -270,7 +270,7 @@ struct TrilinearScratch {
   std::vector<int> level;
   std::vector<std::uint32_t> a0, b0, a1, b1;
   std::vector<float> fx0, fy0, fx1, fy1, fl;
-  std::vector<std::uint8_t> edge;
+  std::vector<std::uint32_t> edge;
   void Resize(int n) {
     level.resize(n), edge.resize(n);
     for (auto* v : {&a0, &b0, &a1, &b1}) v->resize(n);
@@ -319,7 +319,7 @@ int TrilinearIndicesPowerOfTwo(const float* __restrict u, const float* __restric
   float* __restrict fx1 = t.fx1.data();
   float* __restrict fy1 = t.fy1.data();
   float* __restrict fl = t.fl.data();
-  std::uint8_t* __restrict edge = t.edge.data();
+  std::uint32_t* __restrict edge = t.edge.data();
   const float ftop = static_cast<float>(top);
   int highest = 0;
 #pragma GCC ivdep  // the scratch arrays are distinct (GCC does not take restrict from local pointers)
@@ -335,7 +335,7 @@ int TrilinearIndicesPowerOfTwo(const float* __restrict u, const float* __restric
     level[k] = l0, fl[k] = f;
     a0[k] = p.a, b0[k] = p.b, fx0[k] = p.fx, fy0[k] = p.fy;
     a1[k] = q.a, b1[k] = q.b, fx1[k] = q.fx, fy1[k] = q.fy;
-    edge[k] = static_cast<std::uint8_t>(p.edge | q.edge);
+    edge[k] = static_cast<std::uint32_t>(p.edge | q.edge);
   }
   return highest;
 }
@@ -357,7 +357,7 @@ void TrilinearIndices(const std::vector<Level>& levels, const LevelScale* scale,
     t.level[k] = l0, t.fl[k] = f;
     t.a0[k] = p.a, t.b0[k] = p.b, t.fx0[k] = p.fx, t.fy0[k] = p.fy;
     t.a1[k] = q.a, t.b1[k] = q.b, t.fx1[k] = q.fx, t.fy1[k] = q.fy;
-    t.edge[k] = static_cast<std::uint8_t>(p.edge | q.edge);
+    t.edge[k] = static_cast<std::uint32_t>(p.edge | q.edge);
   }
 }
 
@@ -407,7 +407,7 @@ PERCAL_MULTIVERSION void TrilinearRowFullSphere(const std::vector<Level>& levels
   const int* level = t.level.data();
   const std::uint32_t *a0 = t.a0.data(), *b0 = t.b0.data(), *a1 = t.a1.data(), *b1 = t.b1.data();
   const float *fx0 = t.fx0.data(), *fy0 = t.fy0.data(), *fx1 = t.fx1.data(), *fy1 = t.fy1.data(), *fls = t.fl.data();
-  const std::uint8_t* edge = t.edge.data();
+  const std::uint32_t* edge = t.edge.data();
   for (int k = 0; k < n; ++k) {
     float* o = out + static_cast<size_t>(k) * NC;
     const int l0 = level[k], l1 = l0 + 1 > top ? top : l0 + 1;
@@ -430,7 +430,7 @@ PERCAL_MULTIVERSION void TrilinearRowFullSphere(const std::vector<Level>& levels
 // Whether every pixel of a classified row is one trilinear tap (the bounded filter's isotropic
 // case, or magnified): the row then takes TrilinearRowFullSphere.
 PERCAL_MULTIVERSION
-bool AllSimple(const std::uint8_t* simple, int n) {
+bool AllSimple(const std::uint32_t* simple, int n) {
   int count = 0;
   for (int i = 0; i < n; ++i) count += simple[i] != 0;
   return count == n;
@@ -439,7 +439,7 @@ bool AllSimple(const std::uint8_t* simple, int n) {
 // Whether every pixel of a classified row is one bilinear tap at level 0 (magnification): the
 // row then takes the bilinear fast path.
 PERCAL_MULTIVERSION
-bool AllMagnified(const float* lod, const std::uint8_t* simple, int n) {
+bool AllMagnified(const float* lod, const std::uint32_t* simple, int n) {
   int trivial = 0;
   for (int i = 0; i < n; ++i) trivial += (simple[i] != 0) & (lod[i] <= 0.0f);
   return trivial == n;
@@ -457,7 +457,7 @@ bool AllMagnified(const float* lod, const std::uint8_t* simple, int n) {
 //                              sample trilinear at the level of the latitude extent.
 template <int NC>
 void FilterFootprintRow(const std::vector<Level>& levels, int nc, bool wrap, bool full, const FootprintRow& r,
-                        const float* lod_buffer, const std::uint8_t* simple, float* row) {
+                        const float* lod_buffer, const std::uint32_t* simple, float* row) {
   if constexpr (NC > 0) nc = NC;
   const Level& base = levels[0];
   const float wf = static_cast<float>(base.width), hf = static_cast<float>(base.height);
@@ -575,7 +575,7 @@ void EquirectSampler::RenderRows(const camera::Camera& cam, const Eigen::Matrix3
   std::vector<float> u0(W + 1), v0(W + 1), u1(W + 1), v1(W + 1);
   std::vector<int> index(2 * static_cast<size_t>(W));
   std::vector<float> lod(aa ? W : 0);
-  std::vector<std::uint8_t> simple(aa ? W : 0);
+  std::vector<std::uint32_t> simple(aa ? W : 0);
   std::vector<float> fx(aa ? W : 0), fy(aa ? W : 0);  // the fast path's weights (u1, v1 hold the next row)
   const float isotropic_ratio2 = max_taps == kAntialiasedTaps ? kIsotropicRatio * kIsotropicRatio : 0.0f;
   TrilinearScratch trilinear;
