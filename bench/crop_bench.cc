@@ -1,18 +1,19 @@
 // bench_crop: crop throughput (Mpixel/s) of stimuli::EquirectSampler for 1024x768 crops from a
 // synthetic 4096x2048 RGB panorama (xi = 0 and 0.5; mostly magnified) and for a minified
 // 512x384 crop, one thread and all threads, for each filter: bilinear, antialiased (the
-// default, up to 16 taps) and trilinear (bounded cost). Baselines measured in the same run:
+// default, bounded trilinear MIP) and anisotropic (up to 16 taps). Baselines measured in the same run:
 //   plain remap  a straightforward bilinear remap over precomputed float maps (the yardstick:
 //                it tells a slow machine from a slow change; the sampler computes its maps on
 //                the fly)
 //   NumPy        the reference generator's algorithm in NumPy (bench/reference_crop_numpy.py)
 // Then the quality table: each filter's error against a supersampled reference on a zone plate.
-// usage: bench_crop [--quick] | --quality | --psnr PANORAMA... | --profile FILTER N
+// usage: bench_crop [--quick] | --quality | --psnr PANORAMA... | --profile FILTER N | --dump PATH
 //   --profile  N renders of the minified view (512x384, hfov 100, xi 0.5) with FILTER (bilinear,
 //              antialiased, anisotropic), one thread, nothing else: a target for `perf record`
-//   --dump PATH  the raw float pixels of every filter on the bench's and the quality table's views
-//              (synthetic and zone plate panoramas, odd sizes, RGBA; one thread and two), concatenated: `cmp` two
-//              builds' dumps to show that a speed-up left the output bit for bit the same
+//   --dump     the raw float pixels of every filter on the bench's and the quality table's views
+//              (synthetic and zone plate panoramas, odd sizes, RGBA; one thread and two),
+//              concatenated into PATH: `cmp` two builds' dumps to show that a speed-up left the
+//              output bit for bit the same
 //   --psnr  how much the default filter's output changed (2026-12-16, bounded trilinear) against
 //           the previous default (--filter anisotropic) on real panoramas: 7 seeded dataset crops
 //           per panorama (the dataset sampler, heights 384 and 144), PSNR of the display values
