@@ -100,14 +100,15 @@ TEST(EquirectSampler, AntialiasingRemovesCheckerAliasing) {
   EXPECT_GT(bl_rms, 0.15);  // the fast path aliases: that is why it is not the default
 }
 
-// Reference: the same camera at 16x the resolution (f and size scaled, so its pixels tile each
-// crop pixel exactly), bilinear, box-averaged over 16 x 16. 512 x 256: every MIP level the
-// base halved l times (the minified row's vectorized indices); 520 x 260: its level 3 is 65 x 33,
-// not 65 x 32.5, so this crop's rows (levels 2 and 3) take the per-level table.
-class SupersampledReference : public ::testing::TestWithParam<int> {};
-INSTANTIATE_TEST_SUITE_P(PanoramaWidths, SupersampledReference, ::testing::Values(512, 520));
+// Panorama widths for the minified row's two index passes. 512 x 256: every MIP level the base
+// halved l times (the vectorized pass); 520 x 260: its level 3 is 65 x 33, not 65 x 32.5, so rows
+// that use level 3 or coarser take the per-level table.
+class MipLevelSizes : public ::testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(PanoramaWidths, MipLevelSizes, ::testing::Values(512, 520));
 
-TEST_P(SupersampledReference, AntialiasedIsCloseToAHeavilySupersampledCrop) {
+TEST_P(MipLevelSizes, AntialiasedIsCloseToAHeavilySupersampledCrop) {
+  // Reference: the same camera at 16x the resolution (f and size scaled, so its pixels tile each
+  // crop pixel exactly), bilinear, box-averaged over 16 x 16.
   const EquirectSampler sampler(MakeEquirectImage(testing::NoiseImage(GetParam(), GetParam() / 2, 9)));
   constexpr int kS = 16;
   Camera cam{24, 18, 0, 0.5, 0.3, 0.1, -2.0};
@@ -158,13 +159,15 @@ TEST(EquirectSampler, MagnifiedRowsTakeTheBilinearPathMinifiedOnesDoNot) {
   EXPECT_GT(max_difference(cam), 0.05);
 }
 
-TEST(EquirectSampler, ChannelCountDoesNotChangeTheFilter) {
+TEST_P(MipLevelSizes, ChannelCountDoesNotChangeTheFilter) {
   // The minified row blends four floats per texel: for RGB the fourth belongs to the next texel
   // (or the level's padding). RGB + a constant alpha of 1 must give the RGB crop's pixels bit for
-  // bit, and an alpha of 1 (the weights sum to 1), on a minified view and one over a pole.
-  const OIIO::ImageBuf rgb = testing::NoiseImage(520, 260, 4);
-  const OIIO::ImageBuf rgba = testing::MakeImage(520, 260, 4, [&](int i, int j, int c) {
-    return c < 3 ? static_cast<const float*>(rgb.localpixels())[(static_cast<size_t>(j) * 520 + i) * 3 + c] : 1.0f;
+  // bit, and an alpha of 1 (the weights sum to 1), on a minified view and one near a pole (rows
+  // of both kinds: one trilinear tap per pixel, and the per-pixel footprint filter).
+  const int w = GetParam(), h = w / 2;
+  const OIIO::ImageBuf rgb = testing::NoiseImage(w, h, 4);
+  const OIIO::ImageBuf rgba = testing::MakeImage(w, h, 4, [&](int i, int j, int c) {
+    return c < 3 ? static_cast<const float*>(rgb.localpixels())[(static_cast<size_t>(j) * w + i) * 3 + c] : 1.0f;
   });
   const EquirectSampler sampler3(MakeEquirectImage(rgb)), sampler4(MakeEquirectImage(rgba));
   for (const double pitch : {0.1, camera::Deg2Rad(-80)}) {
