@@ -1,10 +1,35 @@
 #include "analysis/recovery_metrics.h"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "analysis/parameter_axes.h"
 
 namespace percal::analysis {
+
+namespace {
+
+// The node-local estimator's expected max and mean |error| (recovery_metrics.h): per simulated
+// study, every node's answers drawn from its truth's share, the lapse removed, clipped.
+void SimulateNodeLocalEstimator(const std::vector<std::pair<double, int>>& truth_and_answers, double lapse, RecoveryMetrics& m) {
+  constexpr int kStudies = 400;
+  std::mt19937_64 rng(20261222);
+  double max_sum = 0, mae_sum = 0;
+  for (int s = 0; s < kStudies; ++s) {
+    double worst = 0, sum = 0;
+    for (const auto& [t, n] : truth_and_answers) {
+      const double share = lapse / 2 + (1 - lapse) * t / 100;
+      const int k = std::binomial_distribution<int>(std::max(1, n), share)(rng);
+      const double estimate = std::clamp(100 * (double(k) / std::max(1, n) - lapse / 2) / (1 - lapse), 50.0, 100.0);
+      worst = std::max(worst, std::abs(estimate - t)), sum += std::abs(estimate - t);
+    }
+    max_sum += worst, mae_sum += sum / truth_and_answers.size();
+  }
+  m.local_expected_max = max_sum / kStudies, m.local_expected_mae = mae_sum / kStudies;
+}
+
+}  // namespace
 
 std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, const TruthSurface& truth,
                                                 const ResponseTable& design, int min_stimuli, const std::vector<int>& answers,
@@ -35,6 +60,7 @@ std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, 
     const bool intervals = plane.percent_lower.size() > 0;
     double covered = 0, width = 0, sum = 0, sd_sum = 0, log_within = 0;
     m.max_binomial_sd = 0;
+    std::vector<std::pair<double, int>> truth_and_answers;
     for (size_t i = 0; i < vn.size(); ++i)
       for (size_t j = 0; j < en.size(); ++j) {
         if (en[j] == 0 || count(i, j) < min_stimuli || !std::isfinite(plane.percent(i, j))) continue;
@@ -43,6 +69,7 @@ std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, 
         const double share = truth.lapse / 2 + (1 - truth.lapse) * t / 100;
         const double sd = 100 * std::sqrt(share * (1 - share) / std::max(1, answered(i, j))) / (1 - truth.lapse);
         ++m.nodes;
+        truth_and_answers.push_back({t, answered(i, j)});
         sum += err, sd_sum += sd;
         m.sparse_nodes += count(i, j) < 6;
         m.max_binomial_sd = std::max(m.max_binomial_sd, sd);
@@ -59,6 +86,7 @@ std::array<RecoveryMetrics, 4> CompareWithTruth(const measure::Measure& fitted, 
     if (m.nodes > 0) {
       m.mae = sum / m.nodes, m.mean_binomial_sd = sd_sum / m.nodes, m.local_max_within = std::exp(log_within);
       if (intervals) m.coverage = covered / m.nodes, m.mean_width = width / m.nodes;
+      SimulateNodeLocalEstimator(truth_and_answers, truth.lapse, m);
     }
   }
   return out;

@@ -9,6 +9,10 @@
 // about 0.8 of it on average; smoothing can do better only by borrowing from neighbours.
 // `local_max_within` is the chance that such a node-local estimate (normal, unbiased, with that
 // SD) is within `max_target` pp of the truth at every node at once: the max target's yardstick.
+// `local_expected_max` / `local_expected_mae`: the mean over 400 simulated studies (fixed seed)
+// of the largest / mean |error| over the nodes of that node-local estimator drawn exactly:
+// Binomial(n, share) answers at the node's count, lapse removed, clipped to [50, 100] % as the
+// fit is. What an unbiased estimator using only each node's own answers reaches on max and MAE.
 #pragma once
 
 #include <array>
@@ -35,6 +39,7 @@ struct RecoveryMetrics {
   int sparse_nodes = 0;                      // nodes with 3-5 stimuli
   double max_binomial_sd = std::nan("");    // pp, the largest over the nodes
   double local_max_within = std::nan("");   // chance a node-local estimate is within max_target everywhere
+  double local_expected_max = std::nan(""), local_expected_mae = std::nan("");  // pp, node-local estimator, simulated
 };
 
 // `answers`: used answers per stimulus of `design` (empty: every answer in design.answers).

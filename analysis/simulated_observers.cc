@@ -112,8 +112,14 @@ TruthSurface TruthFromMeasure(const measure::Measure& m, double lapse) {
 
 double TruthSurface::Percent(Parameter p, double value, double error) const {
   if (error == 0) return 50.0;
-  const double m = FamilyPercent(*this, p, value, error);
-  if (roughness <= 0 || family == TruthFamily::kMeasure) return m;
+  double m = FamilyPercent(*this, p, value, error);
+  if (family == TruthFamily::kMeasure) return m;
+  const ParameterAxes& ax = AxesOf(p);
+  const double fraction = (value - ax.value_min) / (ax.value_max - ax.value_min);
+  for (const Dip& d : dips)
+    if (d.parameter == ParameterIndex(p))
+      m = 50 + (m - 50) * (1 - d.depth * std::max(0.0, 1 - std::abs(fraction - d.value) / d.half_width));
+  if (roughness <= 0) return m;
   return std::clamp(m + roughness * Jitter(roughness_seed, p, value, error), 50.0, 100.0);
 }
 

@@ -16,6 +16,10 @@
 // jitter drawn per node of the 15 x 15 measure grid, bilinear between nodes, added to m and
 // clamped to [50, 100] %: truths whose rows differ from node to node as an estimated grid's do
 // (the interval calibration's rough held-out family).
+// Any family but kMeasure can have dips (`dips`): rows whose excess over 50 % is scaled by
+// 1 - depth x a triangle in the value, one node spacing wide on each side by default (a single row
+// below its neighbours, as the authors' pitch row at 0.143: 64 % between rows at 78 %; the
+// kinked held-out family of the interval calibration).
 // Sentinels are answered right with probability 1 - lapse / 2 (they are obvious), random
 // clickers answer everything at random. Several perturbed parameters combine by probability
 // summation over the per-parameter detection rates d = 2 m - 1.
@@ -66,6 +70,13 @@ struct TruthSurface {
   double lapse = 0.04;
   double roughness = 0;        // pp, the SD of the per-node jitter (0: none)
   uint64_t roughness_seed = 1;
+  struct Dip {
+    int parameter = 0;           // ParameterIndex
+    double value = 0;            // where, as a fraction of the value range (0: its start, 1: its end)
+    double depth = 0.5;          // the excess over 50 % is scaled by 1 - depth at the centre
+    double half_width = 1.0 / 14;  // fraction of the value range (1 / 14: one node spacing)
+  };
+  std::vector<Dip> dips;
 
   // The lapse-free measure in percent.
   double Percent(Parameter p, double value, double error) const;

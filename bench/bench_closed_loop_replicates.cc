@@ -82,6 +82,14 @@ const std::map<std::string, std::function<void(analysis::AnalyzeOptions&)>>& Var
          o.smoothness.multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16};
          o.smoothness.error_multipliers = o.smoothness.multipliers;
        }},
+      {"grid-1/16-64", [](analysis::AnalyzeOptions& o) {
+         o.smoothness.multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16, 32, 64};
+         o.smoothness.error_multipliers = o.smoothness.multipliers;
+       }},
+      {"grid-1/64-64", [](analysis::AnalyzeOptions& o) {
+         o.smoothness.multipliers = {1.0 / 64, 1.0 / 32, 0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16, 32, 64};
+         o.smoothness.error_multipliers = o.smoothness.multipliers;
+       }},
       {"no-first-diff", [](analysis::AnalyzeOptions& o) { o.fit.smoothness = 0; }},
       {"sweeps-50", [](analysis::AnalyzeOptions& o) { o.fit.sweeps = 50; }},
       {"sweeps-200", [](analysis::AnalyzeOptions& o) { o.fit.sweeps = 200; }},
@@ -102,8 +110,9 @@ struct NodeBias {  // per (variant, family, parameter): signed errors per node o
 struct Tally {  // per (variant, family, parameter), over replicates
   std::vector<double> mae1, max1, coverage, width, mae4, ratio;
   double covered = 0, nodes = 0;
-  std::map<std::string, int> chosen;  // evidence's multipliers at 1x
-  NodeBias bias;
+  std::vector<double> local_max, local_mae;  // the node-local unbiased estimator at 1x (recovery_metrics.h)
+  std::map<std::string, int> chosen, chosen4;  // evidence's multipliers at 1x and 4x
+  NodeBias bias, bias4;                        // at 1x and 4x
 };
 
 // Signed node errors of a fitted plane on the nodes with data (recovery_metrics.h's rule).
@@ -123,8 +132,10 @@ void AddNodeErrors(const measure::Plane& plane, const analysis::TruthSurface& tr
   for (int i = 0; i < count.rows(); ++i)
     for (int j = 0; j < count.cols(); ++j)
       if (count(i, j) >= 3 && en[j] != 0 && std::isfinite(plane.percent(i, j))) {
-        const double t = truth.Percent(p, vn[i], en[j]), lo = plane.percent_lower(i, j), hi = plane.percent_upper(i, j);
+        const double t = truth.Percent(p, vn[i], en[j]);
         out.errors[{i, j}].push_back(plane.percent(i, j) - t);
+        if (plane.percent_lower.size() == 0) continue;  // no intervals (the 4x fits)
+        const double lo = plane.percent_lower(i, j), hi = plane.percent_upper(i, j);
         if (std::isfinite(lo) && !(t >= lo && t <= hi)) out.uncovered.push_back({replicate, vn[i], en[j], t, plane.percent(i, j), lo, hi});
       }
 }
@@ -159,10 +170,14 @@ void RunReplicate(const std::vector<StimulusInfo>& design, const analysis::Truth
       t.mae1.push_back(m1[p].mae), t.max1.push_back(m1[p].max_error), t.coverage.push_back(m1[p].coverage);
       t.width.push_back(m1[p].mean_width), t.mae4.push_back(m4[p].mae), t.ratio.push_back(m4[p].mae / m1[p].mae);
       t.covered += m1[p].coverage * m1[p].nodes, t.nodes += m1[p].nodes;
+      t.local_max.push_back(m1[p].local_expected_max), t.local_mae.push_back(m1[p].local_expected_mae);
       char chosen[48];
       std::snprintf(chosen, sizeof chosen, "x%g/e x%g", r1.smoothness[p].multiplier, r1.smoothness[p].error_multiplier);
       ++t.chosen[chosen];
+      std::snprintf(chosen, sizeof chosen, "x%g/e x%g", r4.smoothness[p].multiplier, r4.smoothness[p].error_multiplier);
+      ++t.chosen4[chosen];
       AddNodeErrors(r1.measure.plane(measure::kAllParameters[p]), truth, measure::kAllParameters[p], design, replicate, t.bias);
+      AddNodeErrors(r4.measure.plane(measure::kAllParameters[p]), truth, measure::kAllParameters[p], design, replicate, t.bias4);
     }
   }
 }
@@ -183,33 +198,53 @@ double ShareMeeting(const std::vector<double>& x, double low, double high) {
   return n / x.size();
 }
 
+struct BiasSummary {
+  double mean_abs = NAN, worst = 0;
+  std::pair<int, int> worst_node{-1, -1};
+};
+// Per node, the mean signed error over the replicates that support it (nodes in >= half).
+BiasSummary SummariseBias(const NodeBias& bias, int replicates) {
+  BiasSummary out;
+  double sum = 0;
+  int nodes = 0;
+  for (const auto& [node, e] : bias.errors) {
+    if (2 * int(e.size()) < replicates) continue;
+    const double b = MeanSd(e).mean;
+    sum += std::abs(b), ++nodes;
+    if (std::abs(b) > std::abs(out.worst)) out.worst = b, out.worst_node = node;
+  }
+  if (nodes) out.mean_abs = sum / nodes;
+  return out;
+}
+
+std::string ChoiceText(const std::map<std::string, int>& chosen) {
+  std::string text;
+  for (const auto& [c, n] : chosen) text += c + " " + std::to_string(n) + "; ";
+  return text;
+}
+
 void PrintTally(const std::string& family, const std::string& variant, const std::array<Tally, 4>& tally, int replicates) {
   const char* names[4] = {"pitch", "roll", "hfov", "xi"};
   for (int p = 0; p < 4; ++p) {
     const Tally& t = tally[p];
     const Stat mae = MeanSd(t.mae1), mx = MeanSd(t.max1), cov = MeanSd(t.coverage), w = MeanSd(t.width), m4 = MeanSd(t.mae4),
                ratio = MeanSd(t.ratio);
-    // Bias: per node, the mean signed error over the replicates that support it.
-    double bias_sum = 0, worst = 0;
-    int bias_nodes = 0;
-    std::pair<int, int> worst_node{-1, -1};
-    for (const auto& [node, e] : t.bias.errors) {
-      if (2 * int(e.size()) < replicates) continue;
-      const double b = MeanSd(e).mean;
-      bias_sum += std::abs(b), ++bias_nodes;
-      if (std::abs(b) > std::abs(worst)) worst = b, worst_node = node;
-    }
+    const BiasSummary b1 = SummariseBias(t.bias, replicates), b4 = SummariseBias(t.bias4, replicates);
     const measure::Parameter param = measure::kAllParameters[p];
-    const double wv = worst_node.first < 0 ? NAN : analysis::ValueNodes(param)[worst_node.first];
-    const double we = worst_node.first < 0 ? NAN : analysis::ErrorNodes(param)[worst_node.second];
-    std::string chosen;
-    for (const auto& [c, n] : t.chosen) chosen += c + " " + std::to_string(n) + "; ";
-    std::printf("| %s | %s | %s | %.2f ± %.2f (%.2f) | %.1f ± %.1f (%.2f) | %.3f ± %.3f (%.2f) | %.3f | %.1f | %.2f ± %.2f | "
-                "%.2f ± %.2f (%.2f) | %.2f | %+.1f at (%.3g, %.3g) | %s|\n",
+    const auto node_text = [&](const BiasSummary& b) {
+      char text[64];
+      if (b.worst_node.first < 0) return std::string("-");
+      std::snprintf(text, sizeof text, "%+.1f at (%.3g, %.3g)", b.worst, analysis::ValueNodes(param)[b.worst_node.first],
+                    analysis::ErrorNodes(param)[b.worst_node.second]);
+      return std::string(text);
+    };
+    std::printf("| %s | %s | %s | %.2f ± %.2f (%.2f) | %.1f ± %.1f (%.2f) | %.2f / %.1f | %.3f ± %.3f (%.2f) | %.3f | %.1f | %.2f ± %.2f | "
+                "%.2f ± %.2f (%.2f) | %.2f / %.2f | %s / %s | %s| %s|\n",
                 family.c_str(), variant.c_str(), names[p], mae.mean, mae.sd, ShareMeeting(t.mae1, 0, 1.5), mx.mean, mx.sd,
-                ShareMeeting(t.max1, 0, 5), cov.mean, cov.sd, ShareMeeting(t.coverage, 0.90, 0.97), t.covered / t.nodes, w.mean,
-                m4.mean, m4.sd, ratio.mean, ratio.sd, ShareMeeting(t.ratio, 0, 0.6), bias_nodes ? bias_sum / bias_nodes : NAN, worst,
-                wv, we, chosen.c_str());
+                ShareMeeting(t.max1, 0, 5), MeanSd(t.local_mae).mean, MeanSd(t.local_max).mean, cov.mean, cov.sd,
+                ShareMeeting(t.coverage, 0.90, 0.97), t.covered / t.nodes, w.mean, m4.mean, m4.sd, ratio.mean, ratio.sd,
+                ShareMeeting(t.ratio, 0, 0.6), b1.mean_abs, b4.mean_abs, node_text(b1).c_str(), node_text(b4).c_str(),
+                ChoiceText(t.chosen).c_str(), ChoiceText(t.chosen4).c_str());
   }
 }
 
@@ -291,9 +326,10 @@ int main(int argc, char** argv) {
   }
   std::printf("\nmean ± SD over replicates (share of replicates meeting the target); pooled coverage: covered nodes / nodes over"
               " all replicates; bias: per node the mean signed error over the replicates supporting it (nodes in >= half)\n");
-  std::printf("| truth | variant | param | MAE 1x (pp) | max 1x (pp) | coverage | pooled coverage | width (pp) | MAE 4x (pp) |"
-              " 4x / 1x | mean abs node bias (pp) | worst node bias (value, error) | evidence's choice at 1x |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| truth | variant | param | MAE 1x (pp) | max 1x (pp) | node-local MAE / max 1x (pp) | coverage | pooled coverage |"
+              " width (pp) | MAE 4x (pp) | 4x / 1x | mean abs node bias 1x / 4x (pp) | worst node bias 1x / 4x (value, error) |"
+              " evidence's choice at 1x | at 4x |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (size_t f = 0; f < truths.size(); ++f)
     for (size_t v = 0; v < variants.size(); ++v) PrintTally(truths[f].first, variants[v], tally[f][v], replicates);
   if (uncovered_top > 0) {

@@ -2,15 +2,15 @@
 // against replicate simulated studies at the paper's scale, on true observers the closed-loop
 // test does not use (held out from it): the old slope family, a Weibull family with its error
 // signs swapped, a piecewise-linear family with sharp tolerance zones, ramps and plateaus
-// below 100 %, the same made rough (a 2 pp jitter per grid node), and one with wide flat-50 %
-// tolerance regions. Per replicate: a design of its own from `percal design` (seed 77 + r; exp1
+// below 100 %, the same made rough (a 2 pp jitter per grid node), one with wide flat-50 %
+// tolerance regions, and the piecewise family with kinked rows (two single-row dips per plane). Per replicate: a design of its own from `percal design` (seed 77 + r; exp1
 // 11,450 pairs, exp2 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
 // too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
 // error). Over the nodes with data it then searches, per plane, (c, k, floor, boundary reach) for the
 // intervals whose worst coverage over the families falls least outside a band (0.92-0.965 by
 // default), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
-// [replicates] [resamples] [band low] [band high] (default 0.92 0.965) [families: the first N, 5].
+// [replicates] [resamples] [band low] [band high] (default 0.92 0.965) [families: the first N, 6].
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -62,11 +62,12 @@ struct Node {
 };
 
 
-constexpr int kFamilies = 5;
+constexpr int kFamilies = 6;
 const char* const kFamilyNames[kFamilies] = {"slopes (min(1, 0.5 + |e|/2w))", "Weibull, signs swapped",
                                              "piecewise (sharp tolerance, ramp, plateau)",
                                              "piecewise, rough (2 pp jitter per grid node)",
-                                             "piecewise, wide tolerance (flat 50 % to 30-55 %)"};
+                                             "piecewise, wide tolerance (flat 50 % to 30-55 %)",
+                                             "piecewise, kinked (2 one-row dips per plane)"};
 
 std::vector<TruthSurface> HeldOutFamilies() {
   std::vector<TruthSurface> families(kFamilies);
@@ -89,6 +90,12 @@ std::vector<TruthSurface> HeldOutFamilies() {
       {{{0.65, 0.72, 0.80, 0.55, 0.45, 0.35, 0.35, 0.40, 0.45}, {0.80, 0.70, 0.62, 0.30, 0.40, 0.50, 0.45, 0.40, 0.35}}},  // hfov
       {{{0.80, 0.70, 0.65, 0.35, 0.45, 0.50, 0.40, 0.45, 0.40}, {0.65, 0.75, 0.85, 0.50, 0.40, 0.30, 0.45, 0.40, 0.35}}},  // xi
   }};
+  // Kinked rows: the piecewise family with two single-row dips per plane that scale the excess
+  // over 50 % by 1 - 0.30..0.55 (the authors' pitch row at 0.143 has about 0.5: 64 % between rows
+  // at 78 %); positions and depths our own, none on a closed-loop truth's row.
+  families[5].family = TruthFamily::kPiecewise;
+  families[5].dips = {{0, 0.30, 0.50}, {0, 0.75, 0.35}, {1, 0.40, 0.45}, {1, 0.85, 0.30},
+                      {2, 0.20, 0.40}, {2, 0.60, 0.55}, {3, 0.35, 0.45}, {3, 0.70, 0.35}};
   for (auto& f : families) f.lapse = 0.05;
   return families;
 }
@@ -172,7 +179,7 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
       for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
         IntervalCalibration row{1, k, floor, reach};
         double row_miss = INFINITY, row_width = INFINITY;
-        for (double c = 0.3; c <= 2.0 + 1e-9; c += 0.05) {
+        for (double c = 0.05; c <= 2.0 + 1e-9; c += 0.05) {
           const IntervalCalibration cal{c, k, floor, reach};
           double width;
           Coverage(nodes, cal, {-1, -1, parameter}, &width);
