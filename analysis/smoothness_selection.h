@@ -22,14 +22,16 @@ namespace percal::analysis {
 enum class SmoothnessCriterion { kFixed, kEvidence, kCrossValidation };
 
 // The default (analysis/README.md "Smoothness", chosen on answer seeds of its own): the evidence
-// over 9 x 9 pairs of multipliers from 1/16 to 16, across values and along |e| separately
-// (1/4-4 until the fit converged: then the evidence chose an end of that grid on most planes).
+// over 11 x 11 pairs of multipliers from 1/16 to 64, across values and along |e| separately
+// (1/4-4 until the fit converged: then the evidence chose an end of that grid on most planes;
+// 1/16-16 until 2026-12-22 08:50: the evidence chose x16 along |e| on the authors' pitch and
+// hfov, whose rows are straight in |e|, at 1x and 4x; no plane chose 1/16 or below).
 struct SmoothnessSelection {
   SmoothnessCriterion criterion = SmoothnessCriterion::kEvidence;
-  std::vector<double> multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16};
+  std::vector<double> multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16, 32, 64};
   // Non-empty: the along-|e| penalty gets its own multiplier from this list (candidates: every
   // pair), the across-value penalties the one from `multipliers`; empty: one for all three.
-  std::vector<double> error_multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16};
+  std::vector<double> error_multipliers = {0.0625, 0.125, 0.25, 0.5, 1, 2, 4, 8, 16, 32, 64};
   int folds = 5;  // kCrossValidation
 };
 

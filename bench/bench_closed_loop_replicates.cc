@@ -16,7 +16,9 @@
 // the bias the replicates show: per node, the mean signed error over the replicates that
 // support it (nodes supported in at least half of them), its mean absolute value and its worst
 // node (the noise part averages out over R; what is left is the fit's systematic error, plus
-// noise / sqrt(R)).
+// noise / sqrt(R): "noise alone" is what that figure would read with no bias), at 1x and 4x;
+// the evidence's choices at 1x and 4x; and the node-local yardstick (recovery_metrics.h: an
+// unbiased estimator from each node's own answers, its expected MAE and max at 1x).
 // Usage: bench_closed_loop_replicates [--replicates R (8)] [--seed S (1000): design seed S + r,
 // answer seeds 7 S + 10 r + family + {1, 4}] [--variant NAME ...] [--resamples N (200)]
 // [--uncovered TOP: per plane, where the intervals miss, and the TOP nodes missed most often]
@@ -200,20 +202,22 @@ double ShareMeeting(const std::vector<double>& x, double low, double high) {
 
 struct BiasSummary {
   double mean_abs = NAN, worst = 0;
+  double noise_only = NAN;  // what mean_abs would read with no bias: mean over nodes of sqrt(2 / pi) SD / sqrt(n)
   std::pair<int, int> worst_node{-1, -1};
 };
 // Per node, the mean signed error over the replicates that support it (nodes in >= half).
 BiasSummary SummariseBias(const NodeBias& bias, int replicates) {
   BiasSummary out;
-  double sum = 0;
+  double sum = 0, noise = 0;
   int nodes = 0;
   for (const auto& [node, e] : bias.errors) {
     if (2 * int(e.size()) < replicates) continue;
-    const double b = MeanSd(e).mean;
-    sum += std::abs(b), ++nodes;
+    const Stat s = MeanSd(e);
+    const double b = s.mean;
+    sum += std::abs(b), noise += std::sqrt(2 / M_PI) * s.sd / std::sqrt(double(e.size())), ++nodes;
     if (std::abs(b) > std::abs(out.worst)) out.worst = b, out.worst_node = node;
   }
-  if (nodes) out.mean_abs = sum / nodes;
+  if (nodes) out.mean_abs = sum / nodes, out.noise_only = noise / nodes;
   return out;
 }
 
@@ -239,11 +243,11 @@ void PrintTally(const std::string& family, const std::string& variant, const std
       return std::string(text);
     };
     std::printf("| %s | %s | %s | %.2f ± %.2f (%.2f) | %.1f ± %.1f (%.2f) | %.2f / %.1f | %.3f ± %.3f (%.2f) | %.3f | %.1f | %.2f ± %.2f | "
-                "%.2f ± %.2f (%.2f) | %.2f / %.2f | %s / %s | %s| %s|\n",
+                "%.2f ± %.2f (%.2f) | %.2f / %.2f (noise alone %.2f / %.2f) | %s / %s | %s| %s|\n",
                 family.c_str(), variant.c_str(), names[p], mae.mean, mae.sd, ShareMeeting(t.mae1, 0, 1.5), mx.mean, mx.sd,
                 ShareMeeting(t.max1, 0, 5), MeanSd(t.local_mae).mean, MeanSd(t.local_max).mean, cov.mean, cov.sd,
                 ShareMeeting(t.coverage, 0.90, 0.97), t.covered / t.nodes, w.mean, m4.mean, m4.sd, ratio.mean, ratio.sd,
-                ShareMeeting(t.ratio, 0, 0.6), b1.mean_abs, b4.mean_abs, node_text(b1).c_str(), node_text(b4).c_str(),
+                ShareMeeting(t.ratio, 0, 0.6), b1.mean_abs, b4.mean_abs, b1.noise_only, b4.noise_only, node_text(b1).c_str(), node_text(b4).c_str(),
                 ChoiceText(t.chosen).c_str(), ChoiceText(t.chosen4).c_str());
   }
 }

@@ -116,7 +116,7 @@ std::vector<Variant> Variants(bool with_cv) {
   v.push_back({"along e x4", o});
   v.push_back({"evidence, one multiplier", base, analysis::SmoothnessCriterion::kEvidence, false, {0.125, 0.25, 0.5, 1, 2, 4, 8}});
   v.push_back({"evidence, along e on its own, 1/4-4 (default until 12-22 05:45)", base, analysis::SmoothnessCriterion::kEvidence, true});
-  v.push_back({"evidence, along e on its own, 1/16-16 (default)", base, analysis::SmoothnessCriterion::kEvidence, true,
+  v.push_back({"evidence, along e on its own, 1/16-64 (default)", base, analysis::SmoothnessCriterion::kEvidence, true,
                analysis::SmoothnessSelection{}.multipliers});
   if (with_cv)
     v.push_back({"5-fold CV, one multiplier", base, analysis::SmoothnessCriterion::kCrossValidation, false, {0.125, 0.25, 0.5, 1, 2, 4, 8}});

@@ -63,7 +63,7 @@ int RunAnalyze(int argc, char** argv) {
                         ->check(CLI::Range(1.0, 10.0));
   std::string smoothness = "evidence";
   app.add_option("--smoothness", smoothness,
-                 "penalty weights per plane: evidence (the 9 x 9 candidate multipliers, 1/16 to 16, across values and along the error with the "
+                 "penalty weights per plane: evidence (the 11 x 11 candidate multipliers, 1/16 to 64, across values and along the error with the "
                  "largest Laplace marginal likelihood), fixed (FitOptions) or cv (one multiplier by 5-fold cross-validation over "
                  "stimuli); analysis/README.md, Smoothness")
       ->capture_default_str()->check(CLI::IsMember({"fixed", "evidence", "cv"}));

@@ -56,12 +56,12 @@ TEST(AnalyzeCli, WritesMeasureDataFiguresAndReport) {
   EXPECT_EQ(roll.percent_lower.rows(), 15);
   EXPECT_DOUBLE_EQ(roll.percent(7, 7), 50.0);
   EXPECT_EQ(roll.provenance.at("bootstrap").at("resamples"), 20);
-  // The smoothness is chosen by the evidence by default: 9 x 9 candidates scored per plane,
+  // The smoothness is chosen by the evidence by default: 11 x 11 candidates scored per plane,
   // and the measure records the weights the fit used.
   const nlohmann::json data = nlohmann::json::parse(std::ifstream(out / "analysis.json"));
   for (const auto& plane : data.at("fit")) {
     const auto& s = plane.at("smoothness");
-    EXPECT_EQ(s.at("candidate_scores").size(), 81u) << plane.at("parameter");
+    EXPECT_EQ(s.at("candidate_scores").size(), 121u) << plane.at("parameter");
     if (plane.at("parameter") == "roll") {
       EXPECT_DOUBLE_EQ(roll.provenance.at("smoothness").at("along_error").get<double>(),
                        60.0 * s.at("along_error_multiplier").get<double>());

@@ -286,7 +286,7 @@ TEST(ClosedLoop, DataDrivenSmoothnessPicksTheBestScoredCandidate) {
   std::vector<double> k, n;
   CountPerStimulus(t, FilterAnswers(t, {}), k, n);
   for (SmoothnessCriterion criterion : {SmoothnessCriterion::kEvidence, SmoothnessCriterion::kCrossValidation}) {
-    SmoothnessSelection selection;  // the default: evidence over 9 x 9 pairs
+    SmoothnessSelection selection;  // the default: evidence over 11 x 11 pairs
     selection.criterion = criterion;
     if (criterion == SmoothnessCriterion::kCrossValidation) selection.error_multipliers.clear();  // one multiplier
     const size_t E = std::max<size_t>(1, selection.error_multipliers.size());
