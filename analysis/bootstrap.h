@@ -46,11 +46,13 @@ struct IntervalBounds {
 IntervalBounds CalibratedBounds(const IntervalCalibration& cal, double estimate, double below, double above, double rough);
 
 // Per plane (pitch, roll, hfov, xi), calibrated by bench/calibrate_intervals against replicate
-// simulated studies of five observer families the closed-loop test does not use, each
+// simulated studies of six observer families the closed-loop test does not use, each
 // replicate with a design of its own (analysis/README.md, "Intervals"; re-run 2026-12-22
-// 06:43 UTC with the boundary rule and the wide-tolerance family).
+// 09:00 UTC with the kinked family, the evidence grid 1/16-64, c searched from 0 and floors to
+// 8 pp). xi's c = 0: at about 200 exp2 images the held-out families cannot tell its bootstrap
+// spread from a constant, so its interval is the floor (recalibrate for other counts).
 inline constexpr std::array<IntervalCalibration, 4> kCalibratedIntervals = {{
-    {0.55, 0.5, 3.0, 1.0}, {0.45, 1.0, 3.0, 2.0}, {0.65, 0.5, 2.0, 1.5}, {0.30, 0.0, 4.0, 1.5}}};
+    {0.55, 0.5, 3.0, 1.0}, {0.60, 0.0, 3.0, 1.5}, {0.45, 0.5, 3.0, 1.0}, {0.00, 0.0, 5.0, 1.5}}};
 
 struct BootstrapOptions {
   int resamples = 200;

@@ -10,7 +10,9 @@
 // intervals whose worst coverage over the families falls least outside a band (0.92-0.965 by
 // default), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
-// [replicates] [resamples] [band low] [band high] (default 0.92 0.965) [families: the first N, 6].
+// [replicates] [resamples] [band low] [band high] (default 0.92 0.965) [families: the first N, 6]
+// [nodes file: written after the simulation; when it exists, read instead of simulating, so the
+// rule search can be re-run on the same node estimates].
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -176,10 +178,10 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
               "reach", "k", "floor", "c", "coverage", "width (pp)", "worst miss");
   for (double reach : {1.0, 1.5, 2.0, 3.0})  // the boundary rule (bootstrap.h)
     for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
-      for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
+      for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0}) {
         IntervalCalibration row{1, k, floor, reach};
         double row_miss = INFINITY, row_width = INFINITY;
-        for (double c = 0.05; c <= 2.0 + 1e-9; c += 0.05) {
+        for (double c = 0.0; c <= 2.0 + 1e-9; c += 0.05) {
           const IntervalCalibration cal{c, k, floor, reach};
           double width;
           Coverage(nodes, cal, {-1, -1, parameter}, &width);
@@ -202,6 +204,34 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
 
 }  // namespace
 
+// The node estimates as text, one per line (the rule search's whole input).
+void WriteNodes(const std::vector<Node>& nodes, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out.precision(17);
+    for (const Node& n : nodes)
+      out << n.family << ' ' << n.replicate << ' ' << n.parameter << ' ' << n.truth << ' ' << n.estimate << ' ' << n.below << ' '
+          << n.above << ' ' << n.rough << '\n';
+    if (!out) {
+      std::fprintf(stderr, "calibrate_intervals: cannot write %s\n", tmp.c_str());
+      std::exit(2);
+    }
+  }
+  fs::rename(tmp, path);
+}
+
+std::vector<Node> ReadNodes(const std::string& path) {
+  std::vector<Node> nodes;
+  std::ifstream in(path);
+  for (Node n; in >> n.family >> n.replicate >> n.parameter >> n.truth >> n.estimate >> n.below >> n.above >> n.rough;) nodes.push_back(n);
+  if (nodes.empty()) {
+    std::fprintf(stderr, "calibrate_intervals: no node estimates in %s\n", path.c_str());
+    std::exit(2);
+  }
+  return nodes;
+}
+
 int main(int argc, char** argv) {
   const int replicates = argc > 1 ? std::atoi(argv[1]) : 3, resamples = argc > 2 ? std::atoi(argv[2]) : 100;
   if (argc > 4) kLow = std::atof(argv[3]), kHigh = std::atof(argv[4]);
@@ -210,27 +240,34 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "calibrate_intervals: families must be in [1, %d]\n", kFamilies);
     return 2;
   }
+  const std::string nodes_file = argc > 6 ? argv[6] : "";
   const fs::path dir = fs::temp_directory_path() / ("percal_calibrate_intervals_" + std::to_string(getpid()));
-  const std::string panoramas = percal::bench::WritePlaceholderPanoramas(dir);
-  std::vector<std::vector<StimulusInfo>> designs;  // one per replicate: the design's spread is in the calibration
-  for (int r = 0; r < replicates; ++r) designs.push_back(PaperDesign(dir, panoramas, 77 + r));
-  const std::vector<TruthSurface> families = HeldOutFamilies();
   std::vector<Node> nodes;
   const double load = percal::bench::LoadAverage1();
   const std::time_t started = std::time(nullptr);
-  for (int f = 0; f < families_used; ++f)
-    for (int r = 0; r < replicates; ++r) {
-      const SimulationOptions sim = PaperScaleSimulation(families[f], 1, 1000 + 17 * f + r);
-      const ResponseTable table = SimulateAnswers(designs[r], sim);
-      AnalyzeOptions options;
-      options.groups = false;
-      options.bootstrap.resamples = resamples;
-      options.bootstrap.seed = sim.seed;
-      options.bootstrap.calibration.fill({1, 0, 0});
-      const AnalysisResult result = Analyze(table, options);
-      CollectNodes(result, table, sim.truth, f, r, nodes);
-      std::fprintf(stderr, "replicate %d/%d done (lapse %.3f)\n", f, r, result.lapse);
-    }
+  if (!nodes_file.empty() && fs::exists(nodes_file)) {
+    nodes = ReadNodes(nodes_file);
+    std::printf("(node estimates read from %s)\n", nodes_file.c_str());
+  } else {
+    const std::string panoramas = percal::bench::WritePlaceholderPanoramas(dir);
+    std::vector<std::vector<StimulusInfo>> designs;  // one per replicate: the design's spread is in the calibration
+    for (int r = 0; r < replicates; ++r) designs.push_back(PaperDesign(dir, panoramas, 77 + r));
+    const std::vector<TruthSurface> families = HeldOutFamilies();
+    for (int f = 0; f < families_used; ++f)
+      for (int r = 0; r < replicates; ++r) {
+        const SimulationOptions sim = PaperScaleSimulation(families[f], 1, 1000 + 17 * f + r);
+        const ResponseTable table = SimulateAnswers(designs[r], sim);
+        AnalyzeOptions options;
+        options.groups = false;
+        options.bootstrap.resamples = resamples;
+        options.bootstrap.seed = sim.seed;
+        options.bootstrap.calibration.fill({1, 0, 0});
+        const AnalysisResult result = Analyze(table, options);
+        CollectNodes(result, table, sim.truth, f, r, nodes);
+        std::fprintf(stderr, "replicate %d/%d done (lapse %.3f)\n", f, r, result.lapse);
+      }
+    if (!nodes_file.empty()) WriteNodes(nodes, nodes_file);
+  }
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&started));
   std::printf("calibrate_intervals: %d replicates x %d held-out families, %d resamples, %zu node estimates; started %s, "
@@ -259,6 +296,7 @@ int main(int argc, char** argv) {
                   percal::measure::ParameterName(percal::measure::kAllParameters[p]), count / std::max(1, replicates), raw, cal,
                   width, lo, hi);
     }
-  fs::remove_all(dir);
+  std::error_code ignored;
+  fs::remove_all(dir, ignored);
   return 0;
 }
