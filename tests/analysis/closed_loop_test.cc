@@ -111,8 +111,8 @@ std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
 constexpr int kReplicates = 2;
 enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
 // The levels come from bench_closed_loop_replicates's report set (16 replicates, design seeds
-// 2000-2015, 2026-12-22 06:14 UTC; coverage from its re-run with the 06:43 interval rules at
-// 06:47 UTC), never from this test's own seeds: a target is asserted as
+// 2000-2015; recomputed the same way at 2026-12-22 09:13-09:26 UTC for the evidence grid 1/16-64
+// and the 09:00 interval rules), never from this test's own seeds: a target is asserted as
 // the issue states it where that set's mean plus (coverage: minus and plus) k SD meets it,
 // k = 3 / sqrt(kReplicates) (a mean of 2 falls outside about once in a thousand draws). Else
 // the level reached, mean + k SD, rounded outwards, is asserted so that a regression fails.
@@ -124,10 +124,10 @@ struct Reached {
   double mae, max, coverage_low, coverage_high, shrink;
 };
 constexpr Reached kReached[2][4] = {
-    {{1.95, 13.0, 0.89, 1.0, 0.90}, {1.95, 16.5, 0.90, 1.0, 0.90}, {1.5, 10.5, 0.90, 1.0, 1.05}, {1.7, 7.5, 0.90, 1.0, 1.8}},
-    {{1.9, 11.5, 0.90, 1.0, 1.1}, {1.6, 8.5, 0.90, 1.0, 1.0}, {1.55, 8.0, 0.90, 1.0, 0.95}, {3.1, 8.5, 0.78, 1.0, 1.05}}};
+    {{1.7, 11.5, 0.90, 1.0, 0.95}, {1.95, 16.5, 0.90, 1.0, 0.90}, {1.5, 11.0, 0.89, 1.0, 1.0}, {1.7, 7.5, 0.90, 1.0, 1.85}},
+    {{1.9, 11.5, 0.90, 1.0, 1.1}, {1.6, 8.5, 0.90, 1.0, 1.0}, {1.55, 8.0, 0.90, 1.0, 0.95}, {3.15, 8.5, 0.87, 1.0, 1.1}}};
 // pp: no trivially wide intervals (16 with the 06:06 rules, whose xi rule was 14.8 pp wide on the
-// Weibull xi; the 06:43 rules are at most 8.4 pp wide in the report set).
+// Weibull xi; the 09:00 rules are at most 9.4 pp wide in the report set).
 constexpr double kMaxWidth = 12;
 
 struct Means {
