@@ -2,15 +2,17 @@
 // against replicate simulated studies at the paper's scale, on true observers the closed-loop
 // test does not use (held out from it): the old slope family, a Weibull family with its error
 // signs swapped, a piecewise-linear family with sharp tolerance zones, ramps and plateaus
-// below 100 %, the same made rough (a 2 pp jitter per grid node), and one with wide flat-50 %
-// tolerance regions. Per replicate: a design of its own from `percal design` (seed 77 + r; exp1
+// below 100 %, the same made rough (a 2 pp jitter per grid node), one with wide flat-50 %
+// tolerance regions, and the piecewise family with kinked rows (two single-row dips per plane). Per replicate: a design of its own from `percal design` (seed 77 + r; exp1
 // 11,450 pairs, exp2 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
 // too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
 // error). Over the nodes with data it then searches, per plane, (c, k, floor, boundary reach) for the
 // intervals whose worst coverage over the families falls least outside a band (0.92-0.965 by
 // default), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
-// [replicates] [resamples] [band low] [band high] (default 0.92 0.965) [families: the first N, 5].
+// [replicates] [resamples] [band low] [band high] (default 0.92 0.965) [families: the first N, 6]
+// [nodes file: written after the simulation; when it exists, read instead of simulating, so the
+// rule search can be re-run on the same node estimates].
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -62,11 +64,12 @@ struct Node {
 };
 
 
-constexpr int kFamilies = 5;
+constexpr int kFamilies = 6;
 const char* const kFamilyNames[kFamilies] = {"slopes (min(1, 0.5 + |e|/2w))", "Weibull, signs swapped",
                                              "piecewise (sharp tolerance, ramp, plateau)",
                                              "piecewise, rough (2 pp jitter per grid node)",
-                                             "piecewise, wide tolerance (flat 50 % to 30-55 %)"};
+                                             "piecewise, wide tolerance (flat 50 % to 30-55 %)",
+                                             "piecewise, kinked (2 one-row dips per plane)"};
 
 std::vector<TruthSurface> HeldOutFamilies() {
   std::vector<TruthSurface> families(kFamilies);
@@ -89,6 +92,12 @@ std::vector<TruthSurface> HeldOutFamilies() {
       {{{0.65, 0.72, 0.80, 0.55, 0.45, 0.35, 0.35, 0.40, 0.45}, {0.80, 0.70, 0.62, 0.30, 0.40, 0.50, 0.45, 0.40, 0.35}}},  // hfov
       {{{0.80, 0.70, 0.65, 0.35, 0.45, 0.50, 0.40, 0.45, 0.40}, {0.65, 0.75, 0.85, 0.50, 0.40, 0.30, 0.45, 0.40, 0.35}}},  // xi
   }};
+  // Kinked rows: the piecewise family with two single-row dips per plane that scale the excess
+  // over 50 % by 1 - 0.30..0.55 (the authors' pitch row at 0.143 has about 0.5: 64 % between rows
+  // at 78 %); positions and depths our own, none on a closed-loop truth's row.
+  families[5].family = TruthFamily::kPiecewise;
+  families[5].dips = {{0, 0.30, 0.50}, {0, 0.75, 0.35}, {1, 0.40, 0.45}, {1, 0.85, 0.30},
+                      {2, 0.20, 0.40}, {2, 0.60, 0.55}, {3, 0.35, 0.45}, {3, 0.70, 0.35}};
   for (auto& f : families) f.lapse = 0.05;
   return families;
 }
@@ -169,10 +178,10 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
               "reach", "k", "floor", "c", "coverage", "width (pp)", "worst miss");
   for (double reach : {1.0, 1.5, 2.0, 3.0})  // the boundary rule (bootstrap.h)
     for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
-      for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
+      for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0}) {
         IntervalCalibration row{1, k, floor, reach};
         double row_miss = INFINITY, row_width = INFINITY;
-        for (double c = 0.3; c <= 2.0 + 1e-9; c += 0.05) {
+        for (double c = 0.0; c <= 2.0 + 1e-9; c += 0.05) {
           const IntervalCalibration cal{c, k, floor, reach};
           double width;
           Coverage(nodes, cal, {-1, -1, parameter}, &width);
@@ -195,6 +204,34 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
 
 }  // namespace
 
+// The node estimates as text, one per line (the rule search's whole input).
+void WriteNodes(const std::vector<Node>& nodes, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out.precision(17);
+    for (const Node& n : nodes)
+      out << n.family << ' ' << n.replicate << ' ' << n.parameter << ' ' << n.truth << ' ' << n.estimate << ' ' << n.below << ' '
+          << n.above << ' ' << n.rough << '\n';
+    if (!out) {
+      std::fprintf(stderr, "calibrate_intervals: cannot write %s\n", tmp.c_str());
+      std::exit(2);
+    }
+  }
+  fs::rename(tmp, path);
+}
+
+std::vector<Node> ReadNodes(const std::string& path) {
+  std::vector<Node> nodes;
+  std::ifstream in(path);
+  for (Node n; in >> n.family >> n.replicate >> n.parameter >> n.truth >> n.estimate >> n.below >> n.above >> n.rough;) nodes.push_back(n);
+  if (nodes.empty()) {
+    std::fprintf(stderr, "calibrate_intervals: no node estimates in %s\n", path.c_str());
+    std::exit(2);
+  }
+  return nodes;
+}
+
 int main(int argc, char** argv) {
   const int replicates = argc > 1 ? std::atoi(argv[1]) : 3, resamples = argc > 2 ? std::atoi(argv[2]) : 100;
   if (argc > 4) kLow = std::atof(argv[3]), kHigh = std::atof(argv[4]);
@@ -203,27 +240,34 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "calibrate_intervals: families must be in [1, %d]\n", kFamilies);
     return 2;
   }
+  const std::string nodes_file = argc > 6 ? argv[6] : "";
   const fs::path dir = fs::temp_directory_path() / ("percal_calibrate_intervals_" + std::to_string(getpid()));
-  const std::string panoramas = percal::bench::WritePlaceholderPanoramas(dir);
-  std::vector<std::vector<StimulusInfo>> designs;  // one per replicate: the design's spread is in the calibration
-  for (int r = 0; r < replicates; ++r) designs.push_back(PaperDesign(dir, panoramas, 77 + r));
-  const std::vector<TruthSurface> families = HeldOutFamilies();
   std::vector<Node> nodes;
   const double load = percal::bench::LoadAverage1();
   const std::time_t started = std::time(nullptr);
-  for (int f = 0; f < families_used; ++f)
-    for (int r = 0; r < replicates; ++r) {
-      const SimulationOptions sim = PaperScaleSimulation(families[f], 1, 1000 + 17 * f + r);
-      const ResponseTable table = SimulateAnswers(designs[r], sim);
-      AnalyzeOptions options;
-      options.groups = false;
-      options.bootstrap.resamples = resamples;
-      options.bootstrap.seed = sim.seed;
-      options.bootstrap.calibration.fill({1, 0, 0});
-      const AnalysisResult result = Analyze(table, options);
-      CollectNodes(result, table, sim.truth, f, r, nodes);
-      std::fprintf(stderr, "replicate %d/%d done (lapse %.3f)\n", f, r, result.lapse);
-    }
+  if (!nodes_file.empty() && fs::exists(nodes_file)) {
+    nodes = ReadNodes(nodes_file);
+    std::printf("(node estimates read from %s)\n", nodes_file.c_str());
+  } else {
+    const std::string panoramas = percal::bench::WritePlaceholderPanoramas(dir);
+    std::vector<std::vector<StimulusInfo>> designs;  // one per replicate: the design's spread is in the calibration
+    for (int r = 0; r < replicates; ++r) designs.push_back(PaperDesign(dir, panoramas, 77 + r));
+    const std::vector<TruthSurface> families = HeldOutFamilies();
+    for (int f = 0; f < families_used; ++f)
+      for (int r = 0; r < replicates; ++r) {
+        const SimulationOptions sim = PaperScaleSimulation(families[f], 1, 1000 + 17 * f + r);
+        const ResponseTable table = SimulateAnswers(designs[r], sim);
+        AnalyzeOptions options;
+        options.groups = false;
+        options.bootstrap.resamples = resamples;
+        options.bootstrap.seed = sim.seed;
+        options.bootstrap.calibration.fill({1, 0, 0});
+        const AnalysisResult result = Analyze(table, options);
+        CollectNodes(result, table, sim.truth, f, r, nodes);
+        std::fprintf(stderr, "replicate %d/%d done (lapse %.3f)\n", f, r, result.lapse);
+      }
+    if (!nodes_file.empty()) WriteNodes(nodes, nodes_file);
+  }
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&started));
   std::printf("calibrate_intervals: %d replicates x %d held-out families, %d resamples, %zu node estimates; started %s, "
@@ -252,6 +296,7 @@ int main(int argc, char** argv) {
                   percal::measure::ParameterName(percal::measure::kAllParameters[p]), count / std::max(1, replicates), raw, cal,
                   width, lo, hi);
     }
-  fs::remove_all(dir);
+  std::error_code ignored;
+  fs::remove_all(dir, ignored);
   return 0;
 }
