@@ -20,10 +20,10 @@ uint64_t SplitMix(uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// The fit's answers, sorted by stimulus (participants keep the table's numbering).
+// The fit's answers, sorted by stimulus (participants keep the table's numbering), each packed
+// as 2 x participant + chose_gt: one stream for the resample loop.
 struct CompactAnswers {
-  std::vector<int32_t> participant;
-  std::vector<uint8_t> chose_gt;
+  std::vector<uint32_t> packed;
   std::vector<int64_t> stimulus_begin;  // CSR offsets, size stimuli + 1
   int participants = 0;
 };
@@ -40,15 +40,12 @@ CompactAnswers Compact(const ResponseTable& table, const std::vector<size_t>& us
   }
   for (size_t s = 0; s < S; ++s) count[s + 1] += count[s];
   c.stimulus_begin = count;
-  c.participant.resize(count[S]);
-  c.chose_gt.resize(count[S]);
+  c.packed.resize(count[S]);
   std::vector<int64_t> cursor(count.begin(), count.end() - 1);
   for (size_t i : used) {
     const auto& a = table.answers[i];
     if (layout.plane[a.stimulus] < 0) continue;
-    const int64_t at = cursor[a.stimulus]++;
-    c.participant[at] = a.participant;
-    c.chose_gt[at] = a.chose_gt;
+    c.packed[cursor[a.stimulus]++] = 2 * static_cast<uint32_t>(a.participant) + (a.chose_gt ? 1 : 0);
   }
   return c;
 }
@@ -90,14 +87,18 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
   std::atomic<int> next{0};
   auto worker = [&] {
     std::vector<double> a(answers.participants), b(S), k(S), n(S);
+    // The participants' multiplicities as integers too: every weighted count is a sum of
+    // integers, exact in either type, and the integer loop has no branch and no FP latency.
+    std::vector<int64_t> a_count(answers.participants);
     for (int r; (r = next++) < R;) {
       std::mt19937_64 rng(SplitMix(options.seed * 0x100000001b3ULL + static_cast<uint64_t>(r)));
-      std::fill(a.begin(), a.end(), 0.0);
+      std::fill(a_count.begin(), a_count.end(), 0);
       std::fill(b.begin(), b.end(), 0.0);
       if (answers.participants > 0) {
         std::uniform_int_distribution<int> pick(0, answers.participants - 1);
-        for (int i = 0; i < answers.participants; ++i) a[pick(rng)] += 1;
+        for (int i = 0; i < answers.participants; ++i) a_count[pick(rng)] += 1;
       }
+      for (int i = 0; i < answers.participants; ++i) a[i] = static_cast<double>(a_count[i]);
       for (int p = 0; p < 4; ++p) {
         const auto& list = layout.stimuli_of_plane[p];
         if (list.empty()) continue;
@@ -107,13 +108,14 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
       for (size_t s = 0; s < S; ++s) {
         k[s] = n[s] = 0;
         if (b[s] == 0) continue;
-        double ks = 0, ns = 0;
+        int64_t ks = 0, ns = 0;
         for (int64_t i = answers.stimulus_begin[s]; i < answers.stimulus_begin[s + 1]; ++i) {
-          const double w = a[answers.participant[i]];
+          const uint32_t packed = answers.packed[i];
+          const int64_t w = a_count[packed >> 1];
           ns += w;
-          ks += answers.chose_gt[i] ? w : 0.0;
+          ks += w & -static_cast<int64_t>(packed & 1);
         }
-        k[s] = b[s] * ks, n[s] = b[s] * ns;
+        k[s] = b[s] * static_cast<double>(ks), n[s] = b[s] * static_cast<double>(ns);
       }
       double lapse = lapse_input.fixed;
       if (lapse_input.from_sentinels) lapse = EstimateLapse(lapse_input.sentinels, &a).lapse;
