@@ -326,6 +326,36 @@ class SideProblem {
     }
   }
 
+  // P's eigenvalues, ascending. The penalties act along value nodes for every knot and along
+  // the knots of every node, so P = A (x) I_K + I_B (x) C with knot index b K + k, and its
+  // eigenvalues are the sums alpha_i + gamma_j of the two small blocks' (a 105 x 105
+  // eigenproblem becomes 15 x 15 and 7 x 7: the evidence's costliest step before). A and C
+  // are read off P and the structure is checked; a P without it takes the dense path.
+  Eigen::VectorXd PenaltyEigenvalues(const Eigen::MatrixXd& P) const {
+    using Solver = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>;
+    Eigen::MatrixXd A(B_, B_), C(K_, K_);
+    for (int b = 0; b < B_; ++b)
+      for (int c = 0; c < B_; ++c) A(b, c) = P(b * K_, c * K_);
+    for (int k = 0; k < K_; ++k)
+      for (int c = 0; c < K_; ++c) C(k, c) = P(k, c) - (k == c ? P(0, 0) : 0.0);
+    const double scale = P.cwiseAbs().maxCoeff();
+    bool kronecker_sum = true;
+    for (int i = 0; i < B_ * K_ && kronecker_sum; ++i)
+      for (int j = 0; j < B_ * K_; ++j) {
+        const int b = i / K_, k = i % K_, c = j / K_, l = j % K_;
+        const double expected = (k == l ? A(b, c) : 0.0) + (b == c ? C(k, l) : 0.0);
+        if (std::abs(P(i, j) - expected) > 1e-12 * scale) { kronecker_sum = false; break; }
+      }
+    if (!kronecker_sum) return Solver(P, Eigen::EigenvaluesOnly).eigenvalues();
+    const Eigen::VectorXd alpha = Solver(A, Eigen::EigenvaluesOnly).eigenvalues();
+    const Eigen::VectorXd gamma = Solver(C, Eigen::EigenvaluesOnly).eigenvalues();
+    Eigen::VectorXd sums(B_ * K_);
+    for (int i = 0; i < B_; ++i)
+      for (int j = 0; j < K_; ++j) sums(i * K_ + j) = alpha(i) + gamma(j);
+    std::sort(sums.data(), sums.data() + sums.size());
+    return sums;
+  }
+
   // The Laplace approximation to the log marginal likelihood of the penalty weights at the
   // optimum x (a REML-type criterion): the penalty exp(-pen) read as a Gaussian prior on the
   // knots, log L(x) - pen(x) + 1/2 log|P|_+ - 1/2 log|H + P|, P the penalty's Hessian
@@ -337,7 +367,7 @@ class SideProblem {
     Eigen::VectorXd g;
     Eigen::MatrixXd HP;
     GradientAndInformation(x, g, HP);
-    const Eigen::VectorXd eigen = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P, Eigen::EigenvaluesOnly).eigenvalues();
+    const Eigen::VectorXd eigen = PenaltyEigenvalues(P);
     double log_det_p = 0;
     for (int i = 0; i < D; ++i)
       if (eigen(i) > 1e-9 * eigen(D - 1)) log_det_p += std::log(eigen(i));
