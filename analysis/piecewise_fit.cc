@@ -59,7 +59,8 @@ class SideProblem {
               const FitOptions& o)
       : lapse_(lapse), smooth_(o.smoothness), error_smooth_(o.error_smoothness), curvature_(o.value_curvature),
         B_(static_cast<int>(nodes.size())),
-        K_(static_cast<int>(knot_errors.size())), touching_(nodes.size() * knot_errors.size()) {
+        K_(static_cast<int>(knot_errors.size())), touching_(nodes.size() * knot_errors.size()),
+        untouched_readers_(touching_.size()) {
     for (size_t f = 0; f < c.n.size(); ++f) {
       if (c.n[f] <= 0) continue;
       Cell cell{c.k[f], c.n[f], 0, 0, 0, 0};
@@ -75,6 +76,12 @@ class SideProblem {
         if (cell.kk >= 1 && cell.u < 1) touching_[b * K_ + cell.kk - 1].push_back({index, dp * (1 - cell.u)});
         if (cell.kk < K_ && cell.u > 0) touching_[b * K_ + cell.kk].push_back({index, dp * cell.u});
       }
+      // Knots that CellShare reads with zero slope (a cell on the last value node, u == 1): they
+      // still move its share by rounding, so a sweep's kept terms must be refreshed.
+      if (cell.w >= 1 && cell.kk >= 1) untouched_readers_[cell.j * K_ + cell.kk - 1].push_back(index);
+      if (cell.w >= 1 && cell.u != 0) untouched_readers_[cell.j * K_ + cell.kk].push_back(index);
+      for (int dj = 0; dj < 2 && cell.u >= 1 && cell.kk >= 1; ++dj)
+        if ((dj == 0 && cell.w < 1) || (dj == 1 && cell.w > 0)) untouched_readers_[(cell.j + dj) * K_ + cell.kk - 1].push_back(index);
     }
   }
 
@@ -82,6 +89,12 @@ class SideProblem {
     double m = NodeShare(x[c.j], c.kk, c.u);
     if (c.w > 0) m += c.w * (NodeShare(x[c.j + 1], c.kk, c.u) - m);
     return std::clamp(lapse_ / 2 + (1 - lapse_) * m, kMinShare, 1 - kMinShare);
+  }
+
+  // A cell's binomial log-likelihood term.
+  double CellTerm(const std::vector<std::vector<double>>& x, const Cell& c) const {
+    const double p = CellShare(x, c);
+    return c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
   }
 
   double CellsLogLikelihood(const std::vector<std::vector<double>>& x) const {
@@ -140,8 +153,8 @@ class SideProblem {
     double f = Objective(x);
     for (int round = 0; round < rounds; ++round) {
       SweepOnce(x);
-      NewtonStep(x);
-      const double next = Objective(x);
+      const double stepped = NewtonStep(x);  // the objective at x when it computed it
+      const double next = std::isnan(stepped) ? Objective(x) : stepped;
       if (next - f < kConverged) break;
       f = next;
     }
@@ -162,7 +175,12 @@ class SideProblem {
 
   // Per knot: a Newton step on the exact local objective (concave and smooth in the knot: p
   // is linear in it), clipped to the knot's monotone bracket and halved until it does not lose.
+  // Each cell's log-likelihood term is kept for the current knots: a knot's step evaluates only
+  // its trial, and the accepted trial's terms replace its cells' (the same values as
+  // recomputing them: half the logarithms of a sweep).
   void SweepOnce(std::vector<std::vector<double>>& x) const {
+    std::vector<double> term(cells_.size()), trial;
+    for (size_t i = 0; i < cells_.size(); ++i) term[i] = CellTerm(x, cells_[i]);
     for (int b = 0; b < B_; ++b)
       for (int k = 0; k < K_; ++k) {
         const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
@@ -172,7 +190,7 @@ class SideProblem {
         for (const Touch& t : touching) {
           const Cell& c = cells_[t.cell];
           const double p = CellShare(x, c), q = 1 - p;
-          ll += c.k * std::log(p) + (c.n - c.k) * std::log(q);
+          ll += term[t.cell];
           g += t.slope * (c.k / p - (c.n - c.k) / q);
           h += t.slope * t.slope * (c.k / (p * p) + (c.n - c.k) / (q * q));
         }
@@ -182,15 +200,16 @@ class SideProblem {
         if (!(h > 0)) continue;
         const double keep = x[b][k], keep_f = ll - Penalty(x, b, k);
         double step = g / h;
+        trial.resize(touching.size());
         for (int halving = 0; halving < 6 && std::abs(step) > 1e-9; ++halving, step /= 2) {
           x[b][k] = std::clamp(keep + step, lo, hi);
           double f = -Penalty(x, b, k);
-          for (const Touch& t : touching) {
-            const Cell& c = cells_[t.cell];
-            const double p = CellShare(x, c);
-            f += c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
+          for (size_t i = 0; i < touching.size(); ++i) f += trial[i] = CellTerm(x, cells_[touching[i].cell]);
+          if (f >= keep_f) {
+            for (size_t i = 0; i < touching.size(); ++i) term[touching[i].cell] = trial[i];
+            for (int cell : untouched_readers_[b * K_ + k]) term[cell] = CellTerm(x, cells_[cell]);
+            break;
           }
-          if (f >= keep_f) break;
           x[b][k] = keep;
         }
       }
@@ -198,8 +217,8 @@ class SideProblem {
 
   // A Newton step on blocks: per value node, runs of tied knots move as one (a run tied to
   // 50 % or 100 % stays unless its gradient points inwards); then a line search on the
-  // projected path.
-  void NewtonStep(std::vector<std::vector<double>>& x) const {
+  // projected path. Returns the objective at the resulting knots, or NaN when it took no step.
+  double NewtonStep(std::vector<std::vector<double>>& x) const {
     const int D = B_ * K_;
     Eigen::VectorXd g;
     Eigen::MatrixXd H;
@@ -227,7 +246,7 @@ class SideProblem {
     int F = 0;
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0 && free_index[block[i]] < 0) free_index[block[i]] = F++;
-    if (F == 0) return;
+    if (F == 0) return kNaN;
     Eigen::VectorXd gr = Eigen::VectorXd::Zero(F);
     Eigen::MatrixXd Hr = Eigen::MatrixXd::Zero(F, F);
     for (int i = 0; i < D; ++i) {
@@ -239,18 +258,19 @@ class SideProblem {
     }
     Hr.diagonal().array() += 1e-9;
     const Eigen::LLT<Eigen::MatrixXd> llt(Hr);
-    if (llt.info() != Eigen::Success) return;
+    if (llt.info() != Eigen::Success) return kNaN;
     const Eigen::VectorXd delta = llt.solve(gr);
     std::vector<double> step(D, 0.0);
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0) step[i] = delta(free_index[block[i]]);
-    LineSearch(x, step, 1.0);
+    return LineSearch(x, step, 1.0);
   }
 
   // Along the projected path x(t) = clamp(x + t step), each row clamped to be monotone and
   // within [0.5, 1], from t = 1, halved until the objective does not lose. (Cutting the step at
   // the first knot that meets a neighbour instead added one tie per round: tens of rounds.)
-  void LineSearch(std::vector<std::vector<double>>& x, const std::vector<double>& step, double t) const {
+  // Returns the objective at the knots it leaves.
+  double LineSearch(std::vector<std::vector<double>>& x, const std::vector<double>& step, double t) const {
     const std::vector<std::vector<double>> keep = x;
     const double f0 = Objective(x);
     for (int halving = 0; halving < 12 && t > 1e-12; ++halving, t /= 2) {
@@ -259,9 +279,11 @@ class SideProblem {
           const double lo = k == 0 ? 0.5 : x[b][k - 1];
           x[b][k] = std::clamp(keep[b][k] + t * step[b * K_ + k], lo, 1.0);
         }
-      if (Objective(x) >= f0) return;
+      const double f = Objective(x);
+      if (f >= f0) return f;
     }
     x = keep;
+    return f0;
   }
 
   // Calls term(weight, {(knot index, coefficient)}, constant) for every squared penalty term
@@ -386,6 +408,7 @@ class SideProblem {
   int B_, K_;
   std::vector<Cell> cells_;
   std::vector<std::vector<Touch>> touching_;
+  std::vector<std::vector<int>> untouched_readers_;  // per knot: cells that read it, not in touching_
 };
 
 }  // namespace
