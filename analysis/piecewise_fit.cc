@@ -83,6 +83,13 @@ class SideProblem {
       for (int dj = 0; dj < 2 && cell.u >= 1 && cell.kk >= 1; ++dj)
         if ((dj == 0 && cell.w < 1) || (dj == 1 && cell.w > 0)) untouched_readers_[(cell.j + dj) * K_ + cell.kk - 1].push_back(index);
     }
+    // The penalty's Hessian is constant; H's nonzeros lie within `band_` of the diagonal (a cell
+    // couples knots at most K + 1 apart, the penalty as far as its terms reach).
+    P_ = PenaltyHessian();
+    band_ = K_ + 1;
+    for (int i = 0; i < P_.rows(); ++i)
+      for (int j = i + 1; j < P_.cols(); ++j)
+        if (P_(i, j) != 0) band_ = std::max(band_, j - i);
   }
 
   double CellShare(const std::vector<std::vector<double>>& x, const Cell& c) const {
@@ -253,7 +260,7 @@ class SideProblem {
       if (block[i] < 0) continue;
       const int a = free_index[block[i]];
       gr(a) += g(i);
-      for (int j = 0; j < D; ++j)
+      for (int j = std::max(0, i - band_); j <= std::min(D - 1, i + band_); ++j)  // H is zero outside the band
         if (block[j] >= 0) Hr(a, free_index[block[j]]) += H(i, j);
     }
     Hr.diagonal().array() += 1e-9;
@@ -329,7 +336,7 @@ class SideProblem {
 
   void GradientAndInformation(const std::vector<std::vector<double>>& x, Eigen::VectorXd& g, Eigen::MatrixXd& H) const {
     const int D = B_ * K_;
-    H = PenaltyHessian();
+    H = P_;
     g = Eigen::VectorXd::Zero(D);
     ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
       double r = c;
@@ -385,7 +392,7 @@ class SideProblem {
   // H the negative log-likelihood's (observed information). The knots' bounds are ignored.
   double LogEvidence(const std::vector<std::vector<double>>& x) const {
     const int D = B_ * K_;
-    const Eigen::MatrixXd P = PenaltyHessian();
+    const Eigen::MatrixXd& P = P_;
     Eigen::VectorXd g;
     Eigen::MatrixXd HP;
     GradientAndInformation(x, g, HP);
@@ -409,6 +416,8 @@ class SideProblem {
   std::vector<Cell> cells_;
   std::vector<std::vector<Touch>> touching_;
   std::vector<std::vector<int>> untouched_readers_;  // per knot: cells that read it, not in touching_
+  Eigen::MatrixXd P_;  // PenaltyHessian()
+  int band_ = 0;
 };
 
 }  // namespace
@@ -501,7 +510,9 @@ std::array<PlaneCells, 4> BuildCells(const FitLayout& layout, const std::vector<
     for (auto& c : cells[p].sides)
       c.k.assign(size, 0.0), c.n.assign(size, 0.0), c.value_sum.assign(size, 0.0), c.abs_error_sum.assign(size, 0.0);
     for (int s : layout.stimuli_of_plane[p]) {
-      if (n[s] <= 0) continue;
+      // Pooled, a stimulus without answers adds exact zeros: no branch (a third of a
+      // bootstrap resample's stimuli are not drawn).
+      if (!pooled && n[s] <= 0) continue;
       SideCells& c = cells[p].sides[layout.side[s]];
       if (pooled) {
         const int f = layout.cell[s];

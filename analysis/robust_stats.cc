@@ -8,11 +8,13 @@ namespace percal::analysis {
 
 double Quantile(std::vector<double> v, double q) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
   const double pos = q * static_cast<double>(v.size() - 1);
   const size_t lo = static_cast<size_t>(std::floor(pos));
   const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+  // The two order statistics, without sorting the rest (a median of 1M response times).
+  std::nth_element(v.begin(), v.begin() + lo, v.end());
+  const double v_lo = v[lo], v_hi = hi == lo ? v_lo : *std::min_element(v.begin() + hi, v.end());
+  return v_lo + (pos - static_cast<double>(lo)) * (v_hi - v_lo);
 }
 
 Interval WilsonInterval(double k, double n) {
