@@ -8,6 +8,7 @@
 #include <limits>
 #include <utility>
 
+#include "analysis/banded_cholesky.h"
 #include "analysis/parameter_axes.h"
 
 namespace percal::analysis {
@@ -254,19 +255,22 @@ class SideProblem {
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0 && free_index[block[i]] < 0) free_index[block[i]] = F++;
     if (F == 0) return kNaN;
+    // The reduced system keeps H's band: free indices grow by at most one per knot.
     Eigen::VectorXd gr = Eigen::VectorXd::Zero(F);
-    Eigen::MatrixXd Hr = Eigen::MatrixXd::Zero(F, F);
+    BandedCholesky Hr(F, band_);
     for (int i = 0; i < D; ++i) {
       if (block[i] < 0) continue;
       const int a = free_index[block[i]];
       gr(a) += g(i);
-      for (int j = std::max(0, i - band_); j <= std::min(D - 1, i + band_); ++j)  // H is zero outside the band
-        if (block[j] >= 0) Hr(a, free_index[block[j]]) += H(i, j);
+      for (int j = std::max(0, i - band_); j <= i; ++j) {  // the lower half; H is zero outside the band
+        if (block[j] < 0) continue;
+        const int c = free_index[block[j]];
+        Hr.At(a, c) += (c == a && j < i ? 2 : 1) * H(i, j);  // within a block, (i, j) and (j, i) both count
+      }
     }
-    Hr.diagonal().array() += 1e-9;
-    const Eigen::LLT<Eigen::MatrixXd> llt(Hr);
-    if (llt.info() != Eigen::Success) return kNaN;
-    const Eigen::VectorXd delta = llt.solve(gr);
+    for (int a = 0; a < F; ++a) Hr.At(a, a) += 1e-9;
+    if (!Hr.Factor()) return kNaN;
+    const Eigen::VectorXd delta = Hr.Solve(gr);
     std::vector<double> step(D, 0.0);
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0) step[i] = delta(free_index[block[i]]);
@@ -400,10 +404,11 @@ class SideProblem {
     double log_det_p = 0;
     for (int i = 0; i < D; ++i)
       if (eigen(i) > 1e-9 * eigen(D - 1)) log_det_p += std::log(eigen(i));
-    const Eigen::LLT<Eigen::MatrixXd> llt(HP);
-    if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
-    double log_det_hp = 0;
-    for (int i = 0; i < D; ++i) log_det_hp += 2 * std::log(llt.matrixL()(i, i));
+    BandedCholesky llt(D, band_);
+    for (int i = 0; i < D; ++i)
+      for (int j = std::max(0, i - band_); j <= i; ++j) llt.At(i, j) = HP(i, j);
+    if (!llt.Factor()) return -std::numeric_limits<double>::infinity();
+    const double log_det_hp = llt.LogDeterminant();
     return Objective(x) + 0.5 * log_det_p - 0.5 * log_det_hp;
   }
 
