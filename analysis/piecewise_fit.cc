@@ -105,11 +105,14 @@ class SideProblem {
     return c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
   }
 
-  double CellsLogLikelihood(const std::vector<std::vector<double>>& x) const {
+  // With `terms`: each cell's term too (the optimiser keeps them for the current knots).
+  double CellsLogLikelihood(const std::vector<std::vector<double>>& x, std::vector<double>* terms = nullptr) const {
     double ll = 0;
-    for (const Cell& c : cells_) {
-      const double p = CellShare(x, c);
-      ll += c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
+    if (terms) terms->resize(cells_.size());
+    for (size_t i = 0; i < cells_.size(); ++i) {
+      const double term = CellTerm(x, cells_[i]);
+      if (terms) (*terms)[i] = term;
+      ll += term;
     }
     return ll;
   }
@@ -157,18 +160,23 @@ class SideProblem {
   // couples whole columns: 14 sweeps left fits up to a few log-likelihood units, and several pp
   // at sparse nodes, from the optimum); the Newton step moves all knots at once, and the sweep
   // frees knots from ties and bounds, which the Newton step keeps.
+  // Each cell's log-likelihood term at the current knots is kept through the round (`term`):
+  // the sweep re-evaluates only a knot's cells, and the objective after the sweep and after the
+  // line search is the sum of the kept terms, the same values as recomputing them.
   void Optimise(std::vector<std::vector<double>>& x, int rounds) const {
-    double f = Objective(x);
+    std::vector<double> term;
+    double f = Objective(x, &term);
     for (int round = 0; round < rounds; ++round) {
-      SweepOnce(x);
-      const double stepped = NewtonStep(x);  // the objective at x when it computed it
-      const double next = std::isnan(stepped) ? Objective(x) : stepped;
+      const double swept = SweepOnce(x, term);
+      const double next = NewtonStep(x, term, swept);
       if (next - f < kConverged) break;
       f = next;
     }
   }
 
-  double Objective(const std::vector<std::vector<double>>& x) const { return CellsLogLikelihood(x) - TotalPenalty(x); }
+  double Objective(const std::vector<std::vector<double>>& x, std::vector<double>* terms = nullptr) const {
+    return CellsLogLikelihood(x, terms) - TotalPenalty(x);
+  }
 
   // The whole penalty: 1/2 x'Px + q'x + const, P and q from PenaltyTerms.
   double TotalPenalty(const std::vector<std::vector<double>>& x) const {
@@ -183,12 +191,10 @@ class SideProblem {
 
   // Per knot: a Newton step on the exact local objective (concave and smooth in the knot: p
   // is linear in it), clipped to the knot's monotone bracket and halved until it does not lose.
-  // Each cell's log-likelihood term is kept for the current knots: a knot's step evaluates only
-  // its trial, and the accepted trial's terms replace its cells' (the same values as
-  // recomputing them: half the logarithms of a sweep).
-  void SweepOnce(std::vector<std::vector<double>>& x) const {
-    std::vector<double> term(cells_.size()), trial;
-    for (size_t i = 0; i < cells_.size(); ++i) term[i] = CellTerm(x, cells_[i]);
+  // `term`: each cell's log-likelihood term at x, kept current: a knot's step evaluates only its
+  // trial, and the accepted trial's terms replace its cells'. Returns the objective after it.
+  double SweepOnce(std::vector<std::vector<double>>& x, std::vector<double>& term) const {
+    std::vector<double> trial;
     for (int b = 0; b < B_; ++b)
       for (int k = 0; k < K_; ++k) {
         const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
@@ -221,12 +227,16 @@ class SideProblem {
           x[b][k] = keep;
         }
       }
+    double ll = 0;
+    for (double t : term) ll += t;  // in cell order, as CellsLogLikelihood sums
+    return ll - TotalPenalty(x);
   }
 
   // A Newton step on blocks: per value node, runs of tied knots move as one (a run tied to
   // 50 % or 100 % stays unless its gradient points inwards); then a line search on the
-  // projected path. Returns the objective at the resulting knots, or NaN when it took no step.
-  double NewtonStep(std::vector<std::vector<double>>& x) const {
+  // projected path. `f0`, `term`: the objective and the cells' terms at x, kept current.
+  // Returns the objective at the resulting knots.
+  double NewtonStep(std::vector<std::vector<double>>& x, std::vector<double>& term, double f0) const {
     const int D = B_ * K_;
     Eigen::VectorXd g;
     Eigen::MatrixXd H;
@@ -254,7 +264,7 @@ class SideProblem {
     int F = 0;
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0 && free_index[block[i]] < 0) free_index[block[i]] = F++;
-    if (F == 0) return kNaN;
+    if (F == 0) return f0;
     // The reduced system keeps H's band: free indices grow by at most one per knot.
     Eigen::VectorXd gr = Eigen::VectorXd::Zero(F);
     BandedCholesky Hr(F, band_);
@@ -269,29 +279,33 @@ class SideProblem {
       }
     }
     for (int a = 0; a < F; ++a) Hr.At(a, a) += 1e-9;
-    if (!Hr.Factor()) return kNaN;
+    if (!Hr.Factor()) return f0;
     const Eigen::VectorXd delta = Hr.Solve(gr);
     std::vector<double> step(D, 0.0);
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0) step[i] = delta(free_index[block[i]]);
-    return LineSearch(x, step, 1.0);
+    return LineSearch(x, step, 1.0, term, f0);
   }
 
   // Along the projected path x(t) = clamp(x + t step), each row clamped to be monotone and
   // within [0.5, 1], from t = 1, halved until the objective does not lose. (Cutting the step at
   // the first knot that meets a neighbour instead added one tie per round: tens of rounds.)
-  // Returns the objective at the knots it leaves.
-  double LineSearch(std::vector<std::vector<double>>& x, const std::vector<double>& step, double t) const {
+  // Returns the objective at the knots it leaves (`f0`, `term`: at x).
+  double LineSearch(std::vector<std::vector<double>>& x, const std::vector<double>& step, double t, std::vector<double>& term,
+                    double f0) const {
     const std::vector<std::vector<double>> keep = x;
-    const double f0 = Objective(x);
+    std::vector<double> trial;
     for (int halving = 0; halving < 12 && t > 1e-12; ++halving, t /= 2) {
       for (int b = 0; b < B_; ++b)
         for (int k = 0; k < K_; ++k) {
           const double lo = k == 0 ? 0.5 : x[b][k - 1];
           x[b][k] = std::clamp(keep[b][k] + t * step[b * K_ + k], lo, 1.0);
         }
-      const double f = Objective(x);
-      if (f >= f0) return f;
+      const double f = Objective(x, &trial);
+      if (f >= f0) {
+        term.swap(trial);
+        return f;
+      }
     }
     x = keep;
     return f0;
