@@ -60,8 +60,9 @@ class SideProblem {
               const FitOptions& o)
       : lapse_(lapse), smooth_(o.smoothness), error_smooth_(o.error_smoothness), curvature_(o.value_curvature),
         B_(static_cast<int>(nodes.size())),
-        K_(static_cast<int>(knot_errors.size())), touching_(nodes.size() * knot_errors.size()),
-        untouched_readers_(touching_.size()) {
+        K_(static_cast<int>(knot_errors.size())), untouched_readers_(nodes.size() * knot_errors.size()),
+        penalty_(B_ * K_, 0) {
+    std::vector<std::pair<int, Touch>> touches;  // (knot, touch), in cell order
     for (size_t f = 0; f < c.n.size(); ++f) {
       if (c.n[f] <= 0) continue;
       Cell cell{c.k[f], c.n[f], 0, 0, 0, 0};
@@ -74,8 +75,8 @@ class SideProblem {
         const int b = cell.j + dj;
         // knots with weight: kk - 1 (weight 1 - u, unless kk is the origin) and kk (weight u)
         const double wv = dj == 0 ? 1 - cell.w : cell.w, dp = (1 - lapse_) * wv;
-        if (cell.kk >= 1 && cell.u < 1) touching_[b * K_ + cell.kk - 1].push_back({index, dp * (1 - cell.u)});
-        if (cell.kk < K_ && cell.u > 0) touching_[b * K_ + cell.kk].push_back({index, dp * cell.u});
+        if (cell.kk >= 1 && cell.u < 1) touches.push_back({b * K_ + cell.kk - 1, {index, dp * (1 - cell.u)}});
+        if (cell.kk < K_ && cell.u > 0) touches.push_back({b * K_ + cell.kk, {index, dp * cell.u}});
       }
       // Knots that CellShare reads with zero slope (a cell on the last value node, u == 1): they
       // still move its share by rounding, so a sweep's kept terms must be refreshed.
@@ -84,14 +85,38 @@ class SideProblem {
       for (int dj = 0; dj < 2 && cell.u >= 1 && cell.kk >= 1; ++dj)
         if ((dj == 0 && cell.w < 1) || (dj == 1 && cell.w > 0)) untouched_readers_[(cell.j + dj) * K_ + cell.kk - 1].push_back(index);
     }
+    // Per knot, its touches in cell order, stored contiguously.
+    touch_begin_.assign(B_ * K_ + 1, 0);
+    for (const auto& [knot, t] : touches) ++touch_begin_[knot + 1];
+    for (int i = 0; i < B_ * K_; ++i) touch_begin_[i + 1] += touch_begin_[i];
+    touch_.resize(touches.size());
+    std::vector<int> cursor(touch_begin_.begin(), touch_begin_.end() - 1);
+    for (const auto& [knot, t] : touches) touch_[cursor[knot]++] = t;
     // The penalty's Hessian is constant; H's nonzeros lie within `band_` of the diagonal (a cell
     // couples knots at most K + 1 apart, the penalty as far as its terms reach).
-    P_ = PenaltyHessian();
-    band_ = K_ + 1;
-    for (int i = 0; i < P_.rows(); ++i)
-      for (int j = i + 1; j < P_.cols(); ++j)
-        if (P_(i, j) != 0) band_ = std::max(band_, j - i);
+    int band = K_ + 1;
+    ForEachPenaltyTerm([&](double, std::initializer_list<std::pair<int, double>> d, double) {
+      for (auto [i, a] : d)
+        for (auto [j, b] : d) band = std::max(band, i - j);
+    });
+    band_ = band;
+    penalty_ = BandedCholesky(B_ * K_, band_);
+    ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double) {
+      for (auto [i, a] : d)
+        for (auto [j, b] : d)
+          if (j <= i) penalty_.At(i, j) += 2 * weight * a * b;
+    });
   }
+
+  // A knot's touches.
+  struct Touches {
+    const Touch *first, *last;
+    const Touch* begin() const { return first; }
+    const Touch* end() const { return last; }
+    size_t size() const { return static_cast<size_t>(last - first); }
+    const Touch& operator[](size_t i) const { return first[i]; }
+  };
+  Touches TouchesOf(int knot) const { return {touch_.data() + touch_begin_[knot], touch_.data() + touch_begin_[knot + 1]}; }
 
   double CellShare(const std::vector<std::vector<double>>& x, const Cell& c) const {
     double m = NodeShare(x[c.j], c.kk, c.u);
@@ -199,7 +224,7 @@ class SideProblem {
       for (int k = 0; k < K_; ++k) {
         const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
         if (!(hi > lo)) continue;
-        const std::vector<Touch>& touching = touching_[b * K_ + k];
+        const Touches touching = TouchesOf(b * K_ + k);
         double g = 0, h = 0, ll = 0;
         for (const Touch& t : touching) {
           const Cell& c = cells_[t.cell];
@@ -239,7 +264,7 @@ class SideProblem {
   double NewtonStep(std::vector<std::vector<double>>& x, std::vector<double>& term, double f0) const {
     const int D = B_ * K_;
     Eigen::VectorXd g;
-    Eigen::MatrixXd H;
+    BandedCholesky H(D, band_);
     GradientAndInformation(x, g, H);  // H: negative Hessian of the objective
     std::vector<int> block(D, -1);
     std::vector<double> level;  // per block: its knots' value
@@ -275,7 +300,7 @@ class SideProblem {
       for (int j = std::max(0, i - band_); j <= i; ++j) {  // the lower half; H is zero outside the band
         if (block[j] < 0) continue;
         const int c = free_index[block[j]];
-        Hr.At(a, c) += (c == a && j < i ? 2 : 1) * H(i, j);  // within a block, (i, j) and (j, i) both count
+        Hr.At(a, c) += (c == a && j < i ? 2 : 1) * H.At(i, j);  // within a block, (i, j) and (j, i) both count
       }
     }
     for (int a = 0; a < F; ++a) Hr.At(a, a) += 1e-9;
@@ -341,7 +366,7 @@ class SideProblem {
   }
 
   // The penalty's Hessian P (constant) and, with data, the objective's gradient g and its
-  // negative Hessian H = observed information + P.
+  // negative Hessian H = observed information + P (its lower band).
   Eigen::MatrixXd PenaltyHessian() const {
     const int D = B_ * K_;
     Eigen::MatrixXd P = Eigen::MatrixXd::Zero(D, D);
@@ -352,9 +377,9 @@ class SideProblem {
     return P;
   }
 
-  void GradientAndInformation(const std::vector<std::vector<double>>& x, Eigen::VectorXd& g, Eigen::MatrixXd& H) const {
+  void GradientAndInformation(const std::vector<std::vector<double>>& x, Eigen::VectorXd& g, BandedCholesky& H) const {
     const int D = B_ * K_;
-    H = P_;
+    H = penalty_;
     g = Eigen::VectorXd::Zero(D);
     ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
       double r = c;
@@ -368,7 +393,8 @@ class SideProblem {
       const int m = CellSlopes(c, index, slope);
       for (int a = 0; a < m; ++a) {
         g(index[a]) += d1 * slope[a];
-        for (int b = 0; b < m; ++b) H(index[a], index[b]) += w * slope[a] * slope[b];
+        for (int b = 0; b < m; ++b)
+          if (index[b] <= index[a]) H.At(index[a], index[b]) += w * slope[a] * slope[b];
       }
     }
   }
@@ -410,17 +436,14 @@ class SideProblem {
   // H the negative log-likelihood's (observed information). The knots' bounds are ignored.
   double LogEvidence(const std::vector<std::vector<double>>& x) const {
     const int D = B_ * K_;
-    const Eigen::MatrixXd& P = P_;
+    const Eigen::MatrixXd P = PenaltyHessian();
     Eigen::VectorXd g;
-    Eigen::MatrixXd HP;
-    GradientAndInformation(x, g, HP);
+    BandedCholesky llt(D, band_);
+    GradientAndInformation(x, g, llt);
     const Eigen::VectorXd eigen = PenaltyEigenvalues(P);
     double log_det_p = 0;
     for (int i = 0; i < D; ++i)
       if (eigen(i) > 1e-9 * eigen(D - 1)) log_det_p += std::log(eigen(i));
-    BandedCholesky llt(D, band_);
-    for (int i = 0; i < D; ++i)
-      for (int j = std::max(0, i - band_); j <= i; ++j) llt.At(i, j) = HP(i, j);
     if (!llt.Factor()) return -std::numeric_limits<double>::infinity();
     const double log_det_hp = llt.LogDeterminant();
     return Objective(x) + 0.5 * log_det_p - 0.5 * log_det_hp;
@@ -433,10 +456,11 @@ class SideProblem {
   double lapse_, smooth_, error_smooth_, curvature_;
   int B_, K_;
   std::vector<Cell> cells_;
-  std::vector<std::vector<Touch>> touching_;
-  std::vector<std::vector<int>> untouched_readers_;  // per knot: cells that read it, not in touching_
-  Eigen::MatrixXd P_;  // PenaltyHessian()
+  std::vector<Touch> touch_;       // per knot, contiguous: the cells whose share it moves
+  std::vector<int> touch_begin_;   // offsets into touch_, per knot + 1
+  std::vector<std::vector<int>> untouched_readers_;  // per knot: cells that read it, not in touch_
   int band_ = 0;
+  BandedCholesky penalty_;  // PenaltyHessian()'s lower band
 };
 
 }  // namespace
