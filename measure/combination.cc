@@ -49,14 +49,26 @@ double PredictedShare(const MeasureEvaluator& measure, const MultiParameterStimu
 
 namespace {
 
-CombinationFit Score(const MeasureEvaluator& measure, const std::vector<MultiParameterStimulus>& stimuli,
+// Each stimulus's single-parameter percents (what PredictedShare reads from the measure): the
+// same for every rule and exponent, so read once for the exponent search.
+std::vector<std::vector<double>> SingleParameterPercents(const MeasureEvaluator& measure,
+                                                        const std::vector<MultiParameterStimulus>& stimuli) {
+  std::vector<std::vector<double>> out(stimuli.size());
+  for (size_t i = 0; i < stimuli.size(); ++i)
+    for (const auto& e : stimuli[i].errors)
+      out[i].push_back(measure.has(e.parameter) ? measure(e.parameter, e.value, e.error) : std::nan(""));
+  return out;
+}
+
+CombinationFit Score(const std::vector<std::vector<double>>& percents, const std::vector<MultiParameterStimulus>& stimuli,
                      CombinationRule rule, double beta, double lapse) {
   CombinationFit fit;
   fit.rule = rule;
   fit.beta = rule == CombinationRule::kMinkowski ? beta : 0.0;
   double abs_sum = 0, bias_sum = 0;
-  for (const auto& s : stimuli) {
-    const double predicted = PredictedShare(measure, s, rule, beta, lapse);
+  for (size_t i = 0; i < stimuli.size(); ++i) {
+    const MultiParameterStimulus& s = stimuli[i];
+    const double predicted = lapse / 2 + (1 - lapse) * CombinePercent(percents[i], rule, beta) / 100.0;  // PredictedShare
     if (std::isnan(predicted) || s.answers <= 0) {
       ++fit.skipped_undefined;
       continue;
@@ -78,7 +90,8 @@ CombinationFit Score(const MeasureEvaluator& measure, const std::vector<MultiPar
 
 std::vector<CombinationFit> CheckCombinationRules(const MeasureEvaluator& measure,
                                                   const std::vector<MultiParameterStimulus>& stimuli, double lapse) {
-  auto score = [&](CombinationRule rule, double beta) { return Score(measure, stimuli, rule, beta, lapse); };
+  const std::vector<std::vector<double>> percents = SingleParameterPercents(measure, stimuli);
+  auto score = [&](CombinationRule rule, double beta) { return Score(percents, stimuli, rule, beta, lapse); };
   std::vector<CombinationFit> fits = {score(CombinationRule::kProbabilitySummation, 0), score(CombinationRule::kMaximum, 0)};
   // Minkowski: golden-section search of beta on [1, 16] (the likelihood is unimodal in practice).
   double a = 1.0, b = 16.0;
