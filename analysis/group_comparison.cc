@@ -1,5 +1,7 @@
 #include "analysis/group_comparison.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -68,6 +70,9 @@ std::vector<Factor> MakeFactors(const ResponseTable& t, const std::vector<Stimul
 
 std::vector<GroupComparison> CompareGroups(const ResponseTable& t, const std::vector<StimulusShare>& shares, int error_bins) {
   std::vector<GroupComparison> out;
+  // The null model depends only on which stimuli a factor labels: factors that label the same
+  // stimuli of a parameter share its fit (per parameter: those stimuli's indices, the fit).
+  std::array<std::vector<std::pair<std::vector<int>, LogisticFit>>, 4> null_fits;
   for (const Factor& factor : MakeFactors(t, shares)) {
     for (Parameter p : measure::kAllParameters) {
       const int pi = ParameterIndex(p);
@@ -78,6 +83,7 @@ std::vector<GroupComparison> CompareGroups(const ResponseTable& t, const std::ve
       std::map<std::string, int> group_index;
       struct Row { int group; double neg, pos, k, n; };
       std::vector<Row> rows;
+      std::vector<int> labelled;  // indices into shares
       std::vector<std::vector<double>> k_bins, n_bins;
       for (const auto& sh : shares) {
         const StimulusInfo& s = t.stimuli[sh.stimulus];
@@ -91,6 +97,7 @@ std::vector<GroupComparison> CompareGroups(const ResponseTable& t, const std::ve
         }
         const double e = s.error[pi] / range;  // scaled for conditioning
         rows.push_back({it->second, e < 0 ? -e : 0.0, e > 0 ? e : 0.0, double(sh.chose_gt), double(sh.answers)});
+        labelled.push_back(static_cast<int>(&sh - shares.data()));
         GroupCurve& curve = g.groups[it->second];
         ++curve.stimuli, curve.answers += sh.answers;
         const int b = BinOf(s.error[pi], ax.error_min, ax.error_max, error_bins);
@@ -118,7 +125,10 @@ std::vector<GroupComparison> CompareGroups(const ResponseTable& t, const std::ve
           if (r.group > 0) X(i, 3 * r.group) = 1, X(i, 3 * r.group + 1) = r.neg, X(i, 3 * r.group + 2) = r.pos;
           k(i) = r.k, n(i) = r.n;
         }
-        const LogisticFit null_fit = FitBinomialLogistic(X.leftCols(cols_null), k, n);
+        auto& cache = null_fits[pi];
+        auto cached = std::find_if(cache.begin(), cache.end(), [&](const auto& entry) { return entry.first == labelled; });
+        if (cached == cache.end()) cached = cache.insert(cache.end(), {labelled, FitBinomialLogistic(X.leftCols(cols_null), k, n)});
+        const LogisticFit& null_fit = cached->second;
         const LogisticFit full_fit = FitBinomialLogistic(X, k, n);
         const LikelihoodRatioTest lrt = CompareNested(null_fit, full_fit, cols_full - cols_null);
         g.statistic = lrt.statistic, g.df = lrt.df, g.p_value = lrt.p_value;
