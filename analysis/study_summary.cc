@@ -36,10 +36,14 @@ StudySummary Summarize(const ResponseTable& table, const std::vector<size_t>& us
   for (char h : seen_hit) s.submissions += h;
 
   std::vector<double> per_stimulus(table.stimuli.size(), 0.0), times;
+  times.reserve(used.size());
+  // Per stimulus once, not per answer (StimulusInfo is large: a million lookups miss the cache).
+  std::vector<char> is_trial(table.stimuli.size());
+  for (size_t i = 0; i < table.stimuli.size(); ++i) is_trial[i] = table.stimuli[i].IsTrial();
   s.answers_used = static_cast<long>(used.size());
   for (size_t i : used) {
     const auto& a = table.answers[i];
-    if (!table.stimuli[a.stimulus].IsTrial()) continue;
+    if (!is_trial[a.stimulus]) continue;
     ++s.trial_answers_used;
     per_stimulus[a.stimulus] += 1;
     if (std::isfinite(a.response_ms)) times.push_back(a.response_ms);
