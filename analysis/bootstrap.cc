@@ -86,14 +86,16 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
 
   std::atomic<int> next{0};
   auto worker = [&] {
-    std::vector<double> a(answers.participants), b(S), k(S), n(S);
+    std::vector<double> a(answers.participants), k(S, 0.0), n(S, 0.0);  // k, n stay 0 outside the planes' lists
+    // Per plane, how often each position of its stimulus list was drawn (a small array, where
+    // counting into all stimuli missed the cache on every draw).
+    std::array<std::vector<uint32_t>, 4> drawn;
     // The participants' multiplicities as integers too: every weighted count is a sum of
     // integers, exact in either type, and the integer loop has no branch and no FP latency.
     std::vector<int64_t> a_count(answers.participants);
     for (int r; (r = next++) < R;) {
       std::mt19937_64 rng(SplitMix(options.seed * 0x100000001b3ULL + static_cast<uint64_t>(r)));
       std::fill(a_count.begin(), a_count.end(), 0);
-      std::fill(b.begin(), b.end(), 0.0);
       if (answers.participants > 0) {
         std::uniform_int_distribution<int> pick(0, answers.participants - 1);
         for (int i = 0; i < answers.participants; ++i) a_count[pick(rng)] += 1;
@@ -101,21 +103,27 @@ BootstrapResult BootstrapMeasure(const ResponseTable& table, const std::vector<s
       for (int i = 0; i < answers.participants; ++i) a[i] = static_cast<double>(a_count[i]);
       for (int p = 0; p < 4; ++p) {
         const auto& list = layout.stimuli_of_plane[p];
+        drawn[p].assign(list.size(), 0);
         if (list.empty()) continue;
         std::uniform_int_distribution<size_t> pick(0, list.size() - 1);
-        for (size_t i = 0; i < list.size(); ++i) b[list[pick(rng)]] += 1;
+        for (size_t i = 0; i < list.size(); ++i) drawn[p][pick(rng)] += 1;
       }
-      for (size_t s = 0; s < S; ++s) {
-        k[s] = n[s] = 0;
-        if (b[s] == 0) continue;
-        int64_t ks = 0, ns = 0;
-        for (int64_t i = answers.stimulus_begin[s]; i < answers.stimulus_begin[s + 1]; ++i) {
-          const uint32_t packed = answers.packed[i];
-          const int64_t w = a_count[packed >> 1];
-          ns += w;
-          ks += w & -static_cast<int64_t>(packed & 1);
+      for (int p = 0; p < 4; ++p) {
+        const auto& list = layout.stimuli_of_plane[p];
+        for (size_t at = 0; at < list.size(); ++at) {
+          const int s = list[at];
+          k[s] = n[s] = 0;
+          if (drawn[p][at] == 0) continue;
+          int64_t ks = 0, ns = 0;
+          for (int64_t i = answers.stimulus_begin[s]; i < answers.stimulus_begin[s + 1]; ++i) {
+            const uint32_t packed = answers.packed[i];
+            const int64_t w = a_count[packed >> 1];
+            ns += w;
+            ks += w & -static_cast<int64_t>(packed & 1);
+          }
+          const double b = drawn[p][at];
+          k[s] = b * static_cast<double>(ks), n[s] = b * static_cast<double>(ns);
         }
-        k[s] = b[s] * static_cast<double>(ks), n[s] = b[s] * static_cast<double>(ns);
       }
       double lapse = lapse_input.fixed;
       if (lapse_input.from_sentinels) lapse = EstimateLapse(lapse_input.sentinels, &a).lapse;
