@@ -203,12 +203,21 @@ class SideProblem {
     return CellsLogLikelihood(x, terms) - TotalPenalty(x);
   }
 
+  // The knots by flat index b K + k (ForEachPenaltyTerm's; no division per lookup).
+  std::vector<double> Flat(const std::vector<std::vector<double>>& x) const {
+    std::vector<double> flat;
+    flat.reserve(static_cast<size_t>(B_) * K_);
+    for (const auto& row : x) flat.insert(flat.end(), row.begin(), row.end());
+    return flat;
+  }
+
   // The whole penalty: 1/2 x'Px + q'x + const, P and q from PenaltyTerms.
   double TotalPenalty(const std::vector<std::vector<double>>& x) const {
+    const std::vector<double> flat = Flat(x);
     double pen = 0;
     ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
       double r = c;
-      for (auto [i, a] : d) r += a * x[i / K_][i % K_];
+      for (auto [i, a] : d) r += a * flat[i];
       pen += weight * r * r;
     });
     return pen;
@@ -381,9 +390,10 @@ class SideProblem {
     const int D = B_ * K_;
     H = penalty_;
     g = Eigen::VectorXd::Zero(D);
+    const std::vector<double> flat = Flat(x);
     ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
       double r = c;
-      for (auto [i, a] : d) r += a * x[i / K_][i % K_];
+      for (auto [i, a] : d) r += a * flat[i];
       for (auto [i, a] : d) g(i) -= 2 * weight * r * a;
     });
     for (const Cell& c : cells_) {
