@@ -7,6 +7,7 @@
 //                    std::strtod on the numeric fields): the yardstick for the CSV load, which
 //                    tells a slow machine from a slow change
 // The CSV load table also counts minor page faults (a 4 KB fault is expensive on a VM).
+// Analyze's stages are then timed alone, each called as Analyze calls it (where its CPU goes).
 //   exact refit      the bootstrap refitting the exact per-stimulus likelihood on one thread
 //                    (no pooled sufficient statistics), timed on a few resamples and
 //                    extrapolated to 200
@@ -199,6 +200,26 @@ int main(int argc, char** argv) {
   const double s0 = CpuSeconds();
   const auto choice = ChooseSmoothness(fast, k, n, result.lapse, options.smoothness);
   const double selection_cpu = CpuSeconds() - s0;
+  // The other stages of analyze alone, in its order (the bootstrap's share is fast_all below).
+  const double st0 = CpuSeconds();
+  const auto shares = ComputeStimulusShares(table, used);
+  ComputeSensitivityCurves(table, shares);
+  ComputeJointMaps(table, shares);
+  Summarize(table, used, options.filter);
+  const double st1 = CpuSeconds();
+  const double lapse_value = EstimateLapse(CountSentinels(table, used, options.rules)).lapse;
+  const double st2 = CpuSeconds();
+  const auto cells = BuildCells(fast, k, n);
+  for (int p = 0; p < 4; ++p) {
+    const FitOptions chosen = ScaledSmoothness(options.fit, choice[p]);
+    FitPlane(cells[p], chosen, lapse_value);
+    FitPlane(cells[p], ScaledSmoothness(chosen, options.rough_multiplier), lapse_value);
+  }
+  const double st3 = CpuSeconds();
+  CompareGroups(table, shares);
+  const double st4 = CpuSeconds();
+  CheckCombinationRule(table, shares, percal::measure::MeasureEvaluator(result.measure), result.lapse);
+  const double st5 = CpuSeconds();
   const double fast_all = time_bootstrap(fast, 200, 0);
   const double fast_one = time_bootstrap(fast, 200, 1);
   const int baseline_resamples = 4;
@@ -214,6 +235,12 @@ int main(int argc, char** argv) {
               "  of which: smoothness by evidence", "", selection_cpu, choice[0].score.size(), choice[0].multiplier,
               choice[0].error_multiplier, choice[1].multiplier, choice[1].error_multiplier, choice[2].multiplier,
               choice[2].error_multiplier, choice[3].multiplier, choice[3].error_multiplier);
+  std::printf("%-52s %10s %10.3f\n", "  of which: shares, curves, maps, summary", "", st1 - st0);
+  std::printf("%-52s %10s %10.3f\n", "            lapse (sentinel mixture)", "", st2 - st1);
+  std::printf("%-52s %10s %10.3f\n", "            cells, 4 fits + 4 less-smoothed fits", "", st3 - st2);
+  std::printf("%-52s %10s %10.3f   (CPU sum over all threads; 1 thread below)\n", "            bootstrap, 200 resamples", "", fast_all);
+  std::printf("%-52s %10s %10.3f\n", "            group tests", "", st4 - st3);
+  std::printf("%-52s %10s %10.3f\n", "            combination check", "", st5 - st4);
   std::printf("%-52s %10.3f %10.3f   %s (CPU time, target < 5 s)\n", "total", load.wall + Seconds(t1, t2), load.cpu + c2 - c1,
               load.cpu + c2 - c1 < 5 ? "PASS" : "FAIL");
   std::printf("\n%-52s %10s %10s\n", "bootstrap, 200 resamples", "CPU s", "speed-up");
