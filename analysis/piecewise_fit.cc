@@ -8,6 +8,7 @@
 #include <limits>
 #include <utility>
 
+#include "analysis/banded_cholesky.h"
 #include "analysis/parameter_axes.h"
 
 namespace percal::analysis {
@@ -59,7 +60,9 @@ class SideProblem {
               const FitOptions& o)
       : lapse_(lapse), smooth_(o.smoothness), error_smooth_(o.error_smoothness), curvature_(o.value_curvature),
         B_(static_cast<int>(nodes.size())),
-        K_(static_cast<int>(knot_errors.size())), touching_(nodes.size() * knot_errors.size()) {
+        K_(static_cast<int>(knot_errors.size())), untouched_readers_(nodes.size() * knot_errors.size()),
+        penalty_(B_ * K_, 0) {
+    std::vector<std::pair<int, Touch>> touches;  // (knot, touch), in cell order
     for (size_t f = 0; f < c.n.size(); ++f) {
       if (c.n[f] <= 0) continue;
       Cell cell{c.k[f], c.n[f], 0, 0, 0, 0};
@@ -72,11 +75,48 @@ class SideProblem {
         const int b = cell.j + dj;
         // knots with weight: kk - 1 (weight 1 - u, unless kk is the origin) and kk (weight u)
         const double wv = dj == 0 ? 1 - cell.w : cell.w, dp = (1 - lapse_) * wv;
-        if (cell.kk >= 1 && cell.u < 1) touching_[b * K_ + cell.kk - 1].push_back({index, dp * (1 - cell.u)});
-        if (cell.kk < K_ && cell.u > 0) touching_[b * K_ + cell.kk].push_back({index, dp * cell.u});
+        if (cell.kk >= 1 && cell.u < 1) touches.push_back({b * K_ + cell.kk - 1, {index, dp * (1 - cell.u)}});
+        if (cell.kk < K_ && cell.u > 0) touches.push_back({b * K_ + cell.kk, {index, dp * cell.u}});
       }
+      // Knots that CellShare reads with zero slope (a cell on the last value node, u == 1): they
+      // still move its share by rounding, so a sweep's kept terms must be refreshed.
+      if (cell.w >= 1 && cell.kk >= 1) untouched_readers_[cell.j * K_ + cell.kk - 1].push_back(index);
+      if (cell.w >= 1 && cell.u != 0) untouched_readers_[cell.j * K_ + cell.kk].push_back(index);
+      for (int dj = 0; dj < 2 && cell.u >= 1 && cell.kk >= 1; ++dj)
+        if ((dj == 0 && cell.w < 1) || (dj == 1 && cell.w > 0)) untouched_readers_[(cell.j + dj) * K_ + cell.kk - 1].push_back(index);
     }
+    // Per knot, its touches in cell order, stored contiguously.
+    touch_begin_.assign(B_ * K_ + 1, 0);
+    for (const auto& [knot, t] : touches) ++touch_begin_[knot + 1];
+    for (int i = 0; i < B_ * K_; ++i) touch_begin_[i + 1] += touch_begin_[i];
+    touch_.resize(touches.size());
+    std::vector<int> cursor(touch_begin_.begin(), touch_begin_.end() - 1);
+    for (const auto& [knot, t] : touches) touch_[cursor[knot]++] = t;
+    // The penalty's Hessian is constant; H's nonzeros lie within `band_` of the diagonal (a cell
+    // couples knots at most K + 1 apart, the penalty as far as its terms reach).
+    int band = K_ + 1;
+    ForEachPenaltyTerm([&](double, std::initializer_list<std::pair<int, double>> d, double) {
+      for (auto [i, a] : d)
+        for (auto [j, b] : d) band = std::max(band, i - j);
+    });
+    band_ = band;
+    penalty_ = BandedCholesky(B_ * K_, band_);
+    ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double) {
+      for (auto [i, a] : d)
+        for (auto [j, b] : d)
+          if (j <= i) penalty_.At(i, j) += 2 * weight * a * b;
+    });
   }
+
+  // A knot's touches.
+  struct Touches {
+    const Touch *first, *last;
+    const Touch* begin() const { return first; }
+    const Touch* end() const { return last; }
+    size_t size() const { return static_cast<size_t>(last - first); }
+    const Touch& operator[](size_t i) const { return first[i]; }
+  };
+  Touches TouchesOf(int knot) const { return {touch_.data() + touch_begin_[knot], touch_.data() + touch_begin_[knot + 1]}; }
 
   double CellShare(const std::vector<std::vector<double>>& x, const Cell& c) const {
     double m = NodeShare(x[c.j], c.kk, c.u);
@@ -84,11 +124,20 @@ class SideProblem {
     return std::clamp(lapse_ / 2 + (1 - lapse_) * m, kMinShare, 1 - kMinShare);
   }
 
-  double CellsLogLikelihood(const std::vector<std::vector<double>>& x) const {
+  // A cell's binomial log-likelihood term.
+  double CellTerm(const std::vector<std::vector<double>>& x, const Cell& c) const {
+    const double p = CellShare(x, c);
+    return c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
+  }
+
+  // With `terms`: each cell's term too (the optimiser keeps them for the current knots).
+  double CellsLogLikelihood(const std::vector<std::vector<double>>& x, std::vector<double>* terms = nullptr) const {
     double ll = 0;
-    for (const Cell& c : cells_) {
-      const double p = CellShare(x, c);
-      ll += c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
+    if (terms) terms->resize(cells_.size());
+    for (size_t i = 0; i < cells_.size(); ++i) {
+      const double term = CellTerm(x, cells_[i]);
+      if (terms) (*terms)[i] = term;
+      ll += term;
     }
     return ll;
   }
@@ -136,25 +185,39 @@ class SideProblem {
   // couples whole columns: 14 sweeps left fits up to a few log-likelihood units, and several pp
   // at sparse nodes, from the optimum); the Newton step moves all knots at once, and the sweep
   // frees knots from ties and bounds, which the Newton step keeps.
+  // Each cell's log-likelihood term at the current knots is kept through the round (`term`):
+  // the sweep re-evaluates only a knot's cells, and the objective after the sweep and after the
+  // line search is the sum of the kept terms, the same values as recomputing them.
   void Optimise(std::vector<std::vector<double>>& x, int rounds) const {
-    double f = Objective(x);
+    std::vector<double> term;
+    double f = Objective(x, &term);
     for (int round = 0; round < rounds; ++round) {
-      SweepOnce(x);
-      NewtonStep(x);
-      const double next = Objective(x);
+      const double swept = SweepOnce(x, term);
+      const double next = NewtonStep(x, term, swept);
       if (next - f < kConverged) break;
       f = next;
     }
   }
 
-  double Objective(const std::vector<std::vector<double>>& x) const { return CellsLogLikelihood(x) - TotalPenalty(x); }
+  double Objective(const std::vector<std::vector<double>>& x, std::vector<double>* terms = nullptr) const {
+    return CellsLogLikelihood(x, terms) - TotalPenalty(x);
+  }
+
+  // The knots by flat index b K + k (ForEachPenaltyTerm's; no division per lookup).
+  std::vector<double> Flat(const std::vector<std::vector<double>>& x) const {
+    std::vector<double> flat;
+    flat.reserve(static_cast<size_t>(B_) * K_);
+    for (const auto& row : x) flat.insert(flat.end(), row.begin(), row.end());
+    return flat;
+  }
 
   // The whole penalty: 1/2 x'Px + q'x + const, P and q from PenaltyTerms.
   double TotalPenalty(const std::vector<std::vector<double>>& x) const {
+    const std::vector<double> flat = Flat(x);
     double pen = 0;
     ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
       double r = c;
-      for (auto [i, a] : d) r += a * x[i / K_][i % K_];
+      for (auto [i, a] : d) r += a * flat[i];
       pen += weight * r * r;
     });
     return pen;
@@ -162,17 +225,20 @@ class SideProblem {
 
   // Per knot: a Newton step on the exact local objective (concave and smooth in the knot: p
   // is linear in it), clipped to the knot's monotone bracket and halved until it does not lose.
-  void SweepOnce(std::vector<std::vector<double>>& x) const {
+  // `term`: each cell's log-likelihood term at x, kept current: a knot's step evaluates only its
+  // trial, and the accepted trial's terms replace its cells'. Returns the objective after it.
+  double SweepOnce(std::vector<std::vector<double>>& x, std::vector<double>& term) const {
+    std::vector<double> trial;
     for (int b = 0; b < B_; ++b)
       for (int k = 0; k < K_; ++k) {
         const double lo = k == 0 ? 0.5 : x[b][k - 1], hi = k + 1 == K_ ? 1.0 : x[b][k + 1];
         if (!(hi > lo)) continue;
-        const std::vector<Touch>& touching = touching_[b * K_ + k];
+        const Touches touching = TouchesOf(b * K_ + k);
         double g = 0, h = 0, ll = 0;
         for (const Touch& t : touching) {
           const Cell& c = cells_[t.cell];
           const double p = CellShare(x, c), q = 1 - p;
-          ll += c.k * std::log(p) + (c.n - c.k) * std::log(q);
+          ll += term[t.cell];
           g += t.slope * (c.k / p - (c.n - c.k) / q);
           h += t.slope * t.slope * (c.k / (p * p) + (c.n - c.k) / (q * q));
         }
@@ -182,27 +248,32 @@ class SideProblem {
         if (!(h > 0)) continue;
         const double keep = x[b][k], keep_f = ll - Penalty(x, b, k);
         double step = g / h;
+        trial.resize(touching.size());
         for (int halving = 0; halving < 6 && std::abs(step) > 1e-9; ++halving, step /= 2) {
           x[b][k] = std::clamp(keep + step, lo, hi);
           double f = -Penalty(x, b, k);
-          for (const Touch& t : touching) {
-            const Cell& c = cells_[t.cell];
-            const double p = CellShare(x, c);
-            f += c.k * std::log(p) + (c.n - c.k) * std::log(1 - p);
+          for (size_t i = 0; i < touching.size(); ++i) f += trial[i] = CellTerm(x, cells_[touching[i].cell]);
+          if (f >= keep_f) {
+            for (size_t i = 0; i < touching.size(); ++i) term[touching[i].cell] = trial[i];
+            for (int cell : untouched_readers_[b * K_ + k]) term[cell] = CellTerm(x, cells_[cell]);
+            break;
           }
-          if (f >= keep_f) break;
           x[b][k] = keep;
         }
       }
+    double ll = 0;
+    for (double t : term) ll += t;  // in cell order, as CellsLogLikelihood sums
+    return ll - TotalPenalty(x);
   }
 
   // A Newton step on blocks: per value node, runs of tied knots move as one (a run tied to
   // 50 % or 100 % stays unless its gradient points inwards); then a line search on the
-  // projected path.
-  void NewtonStep(std::vector<std::vector<double>>& x) const {
+  // projected path. `f0`, `term`: the objective and the cells' terms at x, kept current.
+  // Returns the objective at the resulting knots.
+  double NewtonStep(std::vector<std::vector<double>>& x, std::vector<double>& term, double f0) const {
     const int D = B_ * K_;
     Eigen::VectorXd g;
-    Eigen::MatrixXd H;
+    BandedCholesky H(D, band_);
     GradientAndInformation(x, g, H);  // H: negative Hessian of the objective
     std::vector<int> block(D, -1);
     std::vector<double> level;  // per block: its knots' value
@@ -227,41 +298,51 @@ class SideProblem {
     int F = 0;
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0 && free_index[block[i]] < 0) free_index[block[i]] = F++;
-    if (F == 0) return;
+    if (F == 0) return f0;
+    // The reduced system keeps H's band: free indices grow by at most one per knot.
     Eigen::VectorXd gr = Eigen::VectorXd::Zero(F);
-    Eigen::MatrixXd Hr = Eigen::MatrixXd::Zero(F, F);
+    BandedCholesky Hr(F, band_);
     for (int i = 0; i < D; ++i) {
       if (block[i] < 0) continue;
       const int a = free_index[block[i]];
       gr(a) += g(i);
-      for (int j = 0; j < D; ++j)
-        if (block[j] >= 0) Hr(a, free_index[block[j]]) += H(i, j);
+      for (int j = std::max(0, i - band_); j <= i; ++j) {  // the lower half; H is zero outside the band
+        if (block[j] < 0) continue;
+        const int c = free_index[block[j]];
+        Hr.At(a, c) += (c == a && j < i ? 2 : 1) * H.At(i, j);  // within a block, (i, j) and (j, i) both count
+      }
     }
-    Hr.diagonal().array() += 1e-9;
-    const Eigen::LLT<Eigen::MatrixXd> llt(Hr);
-    if (llt.info() != Eigen::Success) return;
-    const Eigen::VectorXd delta = llt.solve(gr);
+    for (int a = 0; a < F; ++a) Hr.At(a, a) += 1e-9;
+    if (!Hr.Factor()) return f0;
+    const Eigen::VectorXd delta = Hr.Solve(gr);
     std::vector<double> step(D, 0.0);
     for (int i = 0; i < D; ++i)
       if (block[i] >= 0) step[i] = delta(free_index[block[i]]);
-    LineSearch(x, step, 1.0);
+    return LineSearch(x, step, 1.0, term, f0);
   }
 
   // Along the projected path x(t) = clamp(x + t step), each row clamped to be monotone and
   // within [0.5, 1], from t = 1, halved until the objective does not lose. (Cutting the step at
   // the first knot that meets a neighbour instead added one tie per round: tens of rounds.)
-  void LineSearch(std::vector<std::vector<double>>& x, const std::vector<double>& step, double t) const {
+  // Returns the objective at the knots it leaves (`f0`, `term`: at x).
+  double LineSearch(std::vector<std::vector<double>>& x, const std::vector<double>& step, double t, std::vector<double>& term,
+                    double f0) const {
     const std::vector<std::vector<double>> keep = x;
-    const double f0 = Objective(x);
+    std::vector<double> trial;
     for (int halving = 0; halving < 12 && t > 1e-12; ++halving, t /= 2) {
       for (int b = 0; b < B_; ++b)
         for (int k = 0; k < K_; ++k) {
           const double lo = k == 0 ? 0.5 : x[b][k - 1];
           x[b][k] = std::clamp(keep[b][k] + t * step[b * K_ + k], lo, 1.0);
         }
-      if (Objective(x) >= f0) return;
+      const double f = Objective(x, &trial);
+      if (f >= f0) {
+        term.swap(trial);
+        return f;
+      }
     }
     x = keep;
+    return f0;
   }
 
   // Calls term(weight, {(knot index, coefficient)}, constant) for every squared penalty term
@@ -294,7 +375,7 @@ class SideProblem {
   }
 
   // The penalty's Hessian P (constant) and, with data, the objective's gradient g and its
-  // negative Hessian H = observed information + P.
+  // negative Hessian H = observed information + P (its lower band).
   Eigen::MatrixXd PenaltyHessian() const {
     const int D = B_ * K_;
     Eigen::MatrixXd P = Eigen::MatrixXd::Zero(D, D);
@@ -305,13 +386,14 @@ class SideProblem {
     return P;
   }
 
-  void GradientAndInformation(const std::vector<std::vector<double>>& x, Eigen::VectorXd& g, Eigen::MatrixXd& H) const {
+  void GradientAndInformation(const std::vector<std::vector<double>>& x, Eigen::VectorXd& g, BandedCholesky& H) const {
     const int D = B_ * K_;
-    H = PenaltyHessian();
+    H = penalty_;
     g = Eigen::VectorXd::Zero(D);
+    const std::vector<double> flat = Flat(x);
     ForEachPenaltyTerm([&](double weight, std::initializer_list<std::pair<int, double>> d, double c) {
       double r = c;
-      for (auto [i, a] : d) r += a * x[i / K_][i % K_];
+      for (auto [i, a] : d) r += a * flat[i];
       for (auto [i, a] : d) g(i) -= 2 * weight * r * a;
     });
     for (const Cell& c : cells_) {
@@ -321,9 +403,40 @@ class SideProblem {
       const int m = CellSlopes(c, index, slope);
       for (int a = 0; a < m; ++a) {
         g(index[a]) += d1 * slope[a];
-        for (int b = 0; b < m; ++b) H(index[a], index[b]) += w * slope[a] * slope[b];
+        for (int b = 0; b < m; ++b)
+          if (index[b] <= index[a]) H.At(index[a], index[b]) += w * slope[a] * slope[b];
       }
     }
+  }
+
+  // P's eigenvalues, ascending. The penalties act along value nodes for every knot and along
+  // the knots of every node, so P = A (x) I_K + I_B (x) C with knot index b K + k, and its
+  // eigenvalues are the sums alpha_i + gamma_j of the two small blocks' (a 105 x 105
+  // eigenproblem becomes 15 x 15 and 7 x 7: the evidence's costliest step before). A and C
+  // are read off P and the structure is checked; a P without it takes the dense path.
+  Eigen::VectorXd PenaltyEigenvalues(const Eigen::MatrixXd& P) const {
+    using Solver = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>;
+    Eigen::MatrixXd A(B_, B_), C(K_, K_);
+    for (int b = 0; b < B_; ++b)
+      for (int c = 0; c < B_; ++c) A(b, c) = P(b * K_, c * K_);
+    for (int k = 0; k < K_; ++k)
+      for (int c = 0; c < K_; ++c) C(k, c) = P(k, c) - (k == c ? P(0, 0) : 0.0);
+    const double scale = P.cwiseAbs().maxCoeff();
+    bool kronecker_sum = true;
+    for (int i = 0; i < B_ * K_ && kronecker_sum; ++i)
+      for (int j = 0; j < B_ * K_; ++j) {
+        const int b = i / K_, k = i % K_, c = j / K_, l = j % K_;
+        const double expected = (k == l ? A(b, c) : 0.0) + (b == c ? C(k, l) : 0.0);
+        if (std::abs(P(i, j) - expected) > 1e-12 * scale) { kronecker_sum = false; break; }
+      }
+    if (!kronecker_sum) return Solver(P, Eigen::EigenvaluesOnly).eigenvalues();
+    const Eigen::VectorXd alpha = Solver(A, Eigen::EigenvaluesOnly).eigenvalues();
+    const Eigen::VectorXd gamma = Solver(C, Eigen::EigenvaluesOnly).eigenvalues();
+    Eigen::VectorXd sums(B_ * K_);
+    for (int i = 0; i < B_; ++i)
+      for (int j = 0; j < K_; ++j) sums(i * K_ + j) = alpha(i) + gamma(j);
+    std::sort(sums.data(), sums.data() + sums.size());
+    return sums;
   }
 
   // The Laplace approximation to the log marginal likelihood of the penalty weights at the
@@ -335,16 +448,14 @@ class SideProblem {
     const int D = B_ * K_;
     const Eigen::MatrixXd P = PenaltyHessian();
     Eigen::VectorXd g;
-    Eigen::MatrixXd HP;
-    GradientAndInformation(x, g, HP);
-    const Eigen::VectorXd eigen = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P, Eigen::EigenvaluesOnly).eigenvalues();
+    BandedCholesky llt(D, band_);
+    GradientAndInformation(x, g, llt);
+    const Eigen::VectorXd eigen = PenaltyEigenvalues(P);
     double log_det_p = 0;
     for (int i = 0; i < D; ++i)
       if (eigen(i) > 1e-9 * eigen(D - 1)) log_det_p += std::log(eigen(i));
-    const Eigen::LLT<Eigen::MatrixXd> llt(HP);
-    if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
-    double log_det_hp = 0;
-    for (int i = 0; i < D; ++i) log_det_hp += 2 * std::log(llt.matrixL()(i, i));
+    if (!llt.Factor()) return -std::numeric_limits<double>::infinity();
+    const double log_det_hp = llt.LogDeterminant();
     return Objective(x) + 0.5 * log_det_p - 0.5 * log_det_hp;
   }
 
@@ -355,7 +466,11 @@ class SideProblem {
   double lapse_, smooth_, error_smooth_, curvature_;
   int B_, K_;
   std::vector<Cell> cells_;
-  std::vector<std::vector<Touch>> touching_;
+  std::vector<Touch> touch_;       // per knot, contiguous: the cells whose share it moves
+  std::vector<int> touch_begin_;   // offsets into touch_, per knot + 1
+  std::vector<std::vector<int>> untouched_readers_;  // per knot: cells that read it, not in touch_
+  int band_ = 0;
+  BandedCholesky penalty_;  // PenaltyHessian()'s lower band
 };
 
 }  // namespace
@@ -448,7 +563,9 @@ std::array<PlaneCells, 4> BuildCells(const FitLayout& layout, const std::vector<
     for (auto& c : cells[p].sides)
       c.k.assign(size, 0.0), c.n.assign(size, 0.0), c.value_sum.assign(size, 0.0), c.abs_error_sum.assign(size, 0.0);
     for (int s : layout.stimuli_of_plane[p]) {
-      if (n[s] <= 0) continue;
+      // Pooled, a stimulus without answers adds exact zeros: no branch (a third of a
+      // bootstrap resample's stimuli are not drawn).
+      if (!pooled && n[s] <= 0) continue;
       SideCells& c = cells[p].sides[layout.side[s]];
       if (pooled) {
         const int f = layout.cell[s];
