@@ -49,10 +49,10 @@ IntervalBounds CalibratedBounds(const IntervalCalibration& cal, double estimate,
 // simulated studies of six observer families the closed-loop test does not use, each
 // replicate with a design of its own (analysis/README.md, "Intervals"; re-run 2026-12-22
 // 09:00 UTC with the kinked family, the evidence grid 1/16-64, c searched from 0 and floors to
-// 8 pp). xi's c = 0: at about 200 exp2 images the held-out families cannot tell its bootstrap
-// spread from a constant, so its interval is the floor (recalibrate for other counts).
+// 8 pp). xi: the least-miss rule, tied with a fixed 5 pp reach (c = 0) at the paper's 200 exp2
+// images; the rule that scales with the bootstrap is kept, so fewer xi images widen it.
 inline constexpr std::array<IntervalCalibration, 4> kCalibratedIntervals = {{
-    {0.55, 0.5, 3.0, 1.0}, {0.60, 0.0, 3.0, 1.5}, {0.45, 0.5, 3.0, 1.0}, {0.00, 0.0, 5.0, 1.5}}};
+    {0.55, 0.5, 3.0, 1.0}, {0.60, 0.0, 3.0, 1.5}, {0.45, 0.5, 3.0, 1.0}, {0.35, 0.5, 4.0, 3.0}}};
 
 struct BootstrapOptions {
   int resamples = 200;
