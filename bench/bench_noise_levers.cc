@@ -64,6 +64,7 @@
 #endif
 
 #include "bench/bench_environment.h"
+#include "bench/reference_cache.h"
 #include "common/resource_dir.h"
 #include "stimuli/blender_driver.h"
 #include "stimuli/design.h"
@@ -170,29 +171,6 @@ std::vector<RenderJob> Jobs(const std::vector<DesignPair>& pairs, const RenderSe
     jobs.push_back(j);
   }
   return jobs;
-}
-
-// What a reference render depends on: its job without the output path, and the Blender scripts
-// that build the scene (the objects' materials live there), by a hash of their text.
-std::string JobFingerprint(const RenderJob& job) {
-  nlohmann::json j = job.ToJson();
-  j.erase("output");
-  std::string scripts;
-  for (const char* name : {"render_jobs.py", "object_library.py"}) {
-    std::ifstream in(percal::common::ResourcePath(std::string("renderer_scripts/") + name));
-    std::stringstream text;
-    text << in.rdbuf();
-    scripts += text.str();
-  }
-  j["renderer_scripts_hash"] = std::to_string(std::hash<std::string>{}(scripts));
-  return j.dump(1) + "\n";
-}
-fs::path JobFingerprintPath(const RenderJob& job) { return fs::path(job.output).replace_extension(".job.json"); }
-std::string StoredJob(const RenderJob& job) {
-  std::ifstream in(JobFingerprintPath(job));
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 // The fourth argument: all, indices into kScenes, or pano:object specs.
@@ -440,12 +418,12 @@ int Run(int argc, char** argv) {
   const auto ref = Jobs(pairs, ref_s, ref_dir, 0);
   std::vector<RenderJob> missing;
   for (const auto& j : ref)
-    if (!fs::exists(j.output) || StoredJob(j) != JobFingerprint(j)) missing.push_back(j);
+    if (!percal::bench::CachedRenderIsCurrent(j)) missing.push_back(j);
   if (!missing.empty()) {
     std::cerr << "bench_noise_levers: " << missing.size() << " reference renders (missing or their job changed), " << ref_samples << " samples...\n";
-    for (const auto& j : missing) fs::remove(JobFingerprintPath(j));
+    for (const auto& j : missing) fs::remove(percal::bench::JobFingerprintPath(j));
     const Cost c = RenderOrDie(missing, ref_dir);
-    for (const auto& j : missing) std::ofstream(JobFingerprintPath(j)) << JobFingerprint(j);
+    for (const auto& j : missing) percal::bench::RecordFingerprint(j);
     std::ofstream(ref_dir / "cost.txt", std::ios::app) << percal::bench::UtcNow() << " " << missing.size() << " jobs: cpu " << c.cpu << " s, wall " << c.wall
                                                          << " s, load " << percal::bench::LoadAverages() << "\n";
   }

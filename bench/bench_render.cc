@@ -1,31 +1,35 @@
-// bench_render: seconds per stimulus pair at 512x384, naive (one `blender -b` per render, full
-// frame) against percal's path (one Blender process for all renders, persistent data, the world
-// kept across the two renders of a pair, and only the region the object and its shadow can reach
-// rendered, the shadow's reach computed from the panorama's light: shadow_region.h).
+// bench_render: CPU seconds per stimulus pair, naive (one `blender -b` per render, full frame,
+// Blender's default adaptive sampling) against percal's path (one Blender process per pair, the
+// world kept across its two renders, only the region the object and its shadow can reach, the
+// object's rectangle at `samples` and the ground at `base_samples` and half resolution:
+// render_job.h), at equal display-space noise. Issue 13 section 3.
 //
-// Equal noise is measured, not assumed: the table prints each path's RMSE (Combined RGBA and
-// (1 - A) x Shadow Catcher, what the composite uses) against a high-sample reference (adaptive
-// sampling off: every pixel gets all its samples) inside the reference's region, a generous one (the
-// object's bounds plus a ground disc of 3 object heights). Outside its own region a path
-// counts as "no object, no shadow", so a region that misses shadow shows up as error. The naive
-// path renders `naive_samples` everywhere (Blender's adaptive sampling at its default threshold,
-// 0.01); percal renders `percal_samples` on the object's rectangle and `percal_base_samples` on
-// the rest of its region (render_job.h). Noise is compared in display space, what participants
-// see (DisplayRmse), and `naive_samples` may list several counts (e.g. 64,128,256): the
-// speed-up is then taken against the count with the fewest samples whose display RMS is at or
-// below percal's (equal display-space noise). Wall and CPU time (getrusage of the Blender
-// processes) are both reported. Not run in CI.
+// The pairs are drawn as `percal design` draws them by default (DesignConfig's defaults: exp1,
+// object sizes 0.10-0.85 of the image height, the built-in objects), on the eight CC0 panoramas
+// with their shipped ground picks, no sentinels. Of a larger design the first pairs whose
+// panorama and object are both new are kept, so N pairs show N panoramas and N objects. The
+// speed-up depends on the object's share of the frame (2.5x to above 17x on two pairs before),
+// so it is reported per pair and as the median over the pairs.
 //
-//   bench_render [pairs=2] [naive_samples=64[,N,...]] [reference_samples=512] [percal_samples]
-//                [percal_base_samples] [region_only=0: print the regions and stop]
-//                [percal_threshold] [percal_min_samples] [workers=1] [percal_base_scale] [runs=1]
-// (percal's settings default to RenderSettings' defaults, render_job.h).
+// Noise is what participants see (DisplayRmse): both images of a pair composited and encoded
+// with the display transform chosen on the reference, against the reference encoded the same
+// way, over the reference's object and shadow pixels: RMS in 8-bit levels and the share off by
+// more than 16 levels. The reference has `reference_samples` in every pixel (adaptive sampling
+// off, no direct clamp) over a generous region; naive and percal have seeds of their own, so the
+// reference's noise adds the same to both. The naive path renders each count of samples listed;
+// per pair, the naive cost at percal's display RMS is interpolated between the two counts that
+// bracket it (RMS ~ samples^-k fitted on them, cost linear in samples between them). Where no
+// count is as clean as percal, the speed-up is a lower bound (">"); where every count is
+// cleaner, an upper bound ("<"). Cost: CPU time of the Blender processes (getrusage of the
+// children) and wall time. Not run in CI.
 //
-// runs > 1 times both paths that many times, alternating, and reports medians: this machine's
-// speed drifts by 10-20 % over minutes.
-// PERCAL_BENCH_DIR=DIR keeps the renders in DIR and reuses its reference renders on the next
-// run, and with runs = 1 also its naive renders and time: for tuning percal's settings, not for
-// the recorded table.
+//   bench_render [pairs=4] [naive_samples=128,256,512,1024] [reference_samples=1024] [KEY=VALUE...]
+//   keys: size=WxH (512x384), seed=N (the design's seed, 2024), samples, base, thr, min, scale
+//   (percal's RenderSettings; default: its defaults), threads=N (Blender's, 2), regions=1 (print the pairs and regions,
+//   render nothing), reuse=1 (with PERCAL_BENCH_DIR: reuse naive and percal renders and times too,
+//   for tuning, not for a recorded table).
+// PERCAL_BENCH_DIR=DIR keeps the renders in DIR and reuses its reference renders while their
+// jobs and the Blender scripts are unchanged (reference_cache.h).
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -34,237 +38,45 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
+#include <set>
 #include <sstream>
-#include <thread>
 
 #include "bench/bench_environment.h"
+#include "bench/reference_cache.h"
+#include "common/resource_dir.h"
 #include "stimuli/blender_driver.h"
-#include "stimuli/composite.h"
 #include "stimuli/design.h"
 #include "stimuli/display_transform.h"
 #include "stimuli/equirect_sampler.h"
+#include "stimuli/image_statistics.h"
 #include "stimuli/render_layers.h"
-#include "stimuli/stimulus_quality.h"
 #include "stimuli/render_stimulus_set.h"
+#include "stimuli/stimulus_pair_record.h"
+#include "stimuli/stimulus_quality.h"
 
 namespace fs = std::filesystem;
 using namespace percal::stimuli;
 
 namespace {
 
-constexpr int kWidth = 512, kHeight = 384;
-constexpr int kIndependentSeed = 7919;  // added to the naive and percal renders' seeds (main)
+constexpr int kIndependentSeed = 7919;  // added to the naive and percal renders' seeds
+constexpr double kNaiveThreshold = 0.01;  // Blender's default adaptive threshold
 
-double Seconds(const std::chrono::steady_clock::time_point& t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-std::vector<RenderJob> WithSettings(std::vector<RenderJob> jobs, const fs::path& dir, const RenderSettings& s) {
-  for (auto& j : jobs) {
-    j.output = (dir / (j.id + ".exr")).string();
-    j.settings = s;
-    PrepareJobGeometry(j);
-  }
-  return jobs;
-}
-
-void RunOrDie(const std::vector<RenderJob>& jobs, const fs::path& dir) {
-  BlenderOptions o;
-  o.work_dir = dir.string();
-  o.job_timeout_s = 7200;  // a high-sample reference on a loaded machine takes far longer than a stimulus
-  for (const auto& [id, r] : RunBlenderJobs(jobs, o))
-    if (!r.ok) {
-      std::cerr << "bench_render: " << id << " failed: " << r.reason << "\n";
-      std::exit(1);
-    }
-}
-
-// percal render --workers N: the pairs dealt round-robin to N Blender processes, run at once.
-void RunWorkersOrDie(const std::vector<RenderJob>& jobs, const fs::path& dir, int workers) {
-  std::vector<std::vector<RenderJob>> share(workers);
-  for (size_t i = 0; i < jobs.size(); ++i) share[(i / 2) % workers].push_back(jobs[i]);  // a pair's two jobs stay together
-  std::vector<std::thread> threads;
-  for (const auto& mine : share)
-    if (!mine.empty()) threads.emplace_back([&mine, &dir] { RunOrDie(mine, dir); });
-  for (auto& t : threads) t.join();
-}
-
-// What the composite uses of channel c (composite.h: out = C.rgb + (1 - A) * Bg * SC, SC
-// clamped): Combined RGBA as it is, the Shadow Catcher as (1 - A) * SC. Cycles' Shadow Catcher is
-// a ratio over the ground's share of a pixel's samples, so where the object covers nearly all of
-// a pixel it is mostly noise (137 at a pixel 99.8 % covered, in a 512-sample reference).
-double Composited(const OIIO::ImageBuf& layers, int x, int y, int c) {
-  const double v = layers.getchannel(x, y, 0, c);
-  return c < kShadow ? v : (1 - layers.getchannel(x, y, 0, kAlpha)) * std::min(v, double(kMaxShadowCatcher));
-}
-
-// RMSE of those channels inside the reference's region, with its squared error split by where
-// (percal's object rectangle, the rest of percal's region, outside it) and by what (colour,
-// alpha, Shadow Catcher), to show what a setting trades.
-struct Error {
-  static constexpr const char* kZones[3] = {"object rectangle", "rest of percal's region", "outside percal's region"};
-  static constexpr const char* kParts[3] = {"RGB", "alpha", "(1 - A) x SC"};
-  double rmse = 0;
-  double mse[3][3] = {};  // [zone][part], each as a contribution to rmse^2
-  double ShareInRects() const { return rmse > 0 ? (mse[0][0] + mse[0][1] + mse[0][2]) / (rmse * rmse) : 0; }
+struct Options {
+  int pairs = 4;
+  std::vector<int> naive_counts = {128, 256, 512, 1024};
+  int ref_samples = 1024;
+  int width = 512, height = 384;
+  std::uint64_t seed = 2024;
+  RenderSettings percal;  // RenderSettings' defaults, as `percal render` runs
+  int threads = 2;  // Blender's, every path
+  bool regions_only = false, reuse = false;
 };
-Error Rmse(const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref, const std::vector<RenderJob>& zones) {
-  Error out;
-  double sum = 0;
-  long n = 0;
-  for (size_t i = 0; i < ref.size(); ++i) {
-    const OIIO::ImageBuf a = LoadRenderLayers(test[i].output, test[i].border), b = LoadRenderLayers(ref[i].output, ref[i].border);
-    const PixelRect r = ref[i].border.value_or(PixelRect{0, 0, kWidth, kHeight});
-    const PixelRect d = zones[i].detail.value_or(PixelRect{});
-    const PixelRect region = RenderedRegion(zones[i].output).value_or(PixelRect{0, 0, kWidth, kHeight});
-    for (int y = r.y0; y < r.y1; ++y)
-      for (int x = r.x0; x < r.x1; ++x) {
-        const int zone = d.Contains(x, y) ? 0 : region.Contains(x, y) ? 1 : 2;
-        for (int c = 0; c < kLayerChannels; ++c) {
-          const double e = Composited(a, x, y, c) - Composited(b, x, y, c);
-          sum += e * e, ++n;
-          out.mse[zone][c < kAlpha ? 0 : c == kAlpha ? 1 : 2] += e * e;
-        }
-      }
-  }
-  for (auto& zone : out.mse)
-    for (double& v : zone) v /= std::max(1l, n);
-  out.rmse = std::sqrt(sum / std::max(1l, n));
-  return out;
-}
 
-// What participants see: each path's pair composited on the background and encoded with the
-// display transform percal chooses for the reference's pair (Filmic, auto), against the
-// reference encoded the same way, over the reference's object and shadow pixels (alpha >= 0.5
-// or Shadow Catcher luminance <= 0.9): RMS in 8-bit levels and the share of pixels off by
-// more than 16 levels (speckle). The perturbed image is aligned (resampled), as in a set.
-DisplayError DisplayRmse(const Design& design, const std::vector<RenderJob>& test, const std::vector<RenderJob>& ref) {
-  double sum_sq = 0;
-  long pixels = 0, off = 0;
-  for (size_t k = 0; k < design.pairs.size(); ++k) {
-    const DesignPair& pair = design.pairs[k];
-    const EquirectSampler panorama(LoadPanorama(pair.panorama.path));
-    const ComposedPair r = ComposePair(pair, ref[2 * k], ref[2 * k + 1], panorama);
-    const ComposedPair t = ComposePair(pair, test[2 * k], test[2 * k + 1], panorama);
-    const DisplayTransform transform =
-        ChooseDisplayTransform(ToneCurve::kFilmic, {}, r.gt_linear, r.perturbed_linear, r.background, &r.gt_layers, &r.perturbed_layers);
-    for (int which = 0; which < 2; ++which) {
-      const OIIO::ImageBuf& ref_layers = which ? r.perturbed_layers : r.gt_layers;
-      const auto& s = ref_layers.spec();
-      OIIO::ImageBuf mask(OIIO::ImageSpec(s.width, s.height, 1, OIIO::TypeDesc::FLOAT));
-      for (int y = 0; y < s.height; ++y)
-        for (int x = 0; x < s.width; ++x) {
-          float l[kLayerChannels];
-          ref_layers.getpixel(x, y, l, kLayerChannels);
-          const double sc = 0.2126 * l[kShadow] + 0.7152 * l[kShadow + 1] + 0.0722 * l[kShadow + 2];
-          const float m = l[kAlpha] >= 0.5f || sc <= 0.9 ? 1.0f : 0.0f;
-          mask.setpixel(x, y, &m, 1);
-        }
-      const DisplayError e = CompareDisplay(ApplyDisplayTransform(which ? t.perturbed_linear : t.gt_linear, transform),
-                                            ApplyDisplayTransform(which ? r.perturbed_linear : r.gt_linear, transform), &mask);
-      sum_sq += e.rms_levels * e.rms_levels * e.pixels, pixels += e.pixels, off += std::lround(e.speckle * e.pixels);
-    }
-  }
-  DisplayError out;
-  out.pixels = int(pixels);
-  if (pixels) out.rms_levels = std::sqrt(sum_sq / pixels), out.speckle = double(off) / pixels;
-  return out;
-}
-
-// The split as a table: each cell is that zone's and part's contribution to RMSE^2, naive / percal.
-void PrintErrorSplit(const Error& naive, const Error& percal) {
-  std::printf("\nsquared error by zone and channel, x 1e-6 of RMSE^2 (naive / percal):\n\n| zone | %s | %s | %s |\n|---|---:|---:|---:|\n",
-              Error::kParts[0], Error::kParts[1], Error::kParts[2]);
-  for (int z = 0; z < 3; ++z) {
-    std::printf("| %s |", Error::kZones[z]);
-    for (int p = 0; p < 3; ++p) std::printf(" %.1f / %.1f |", 1e6 * naive.mse[z][p], 1e6 * percal.mse[z][p]);
-    std::printf("\n");
-  }
-}
-
-// Mean fraction of the frame rendered: the job's border, or (after rendering) the region the
-// file records.
-double RegionFraction(const std::vector<RenderJob>& jobs, bool rendered = false) {
-  double f = 0;
-  for (const auto& j : jobs) {
-    PixelRect r = j.border.value_or(PixelRect{0, 0, kWidth, kHeight});
-    if (rendered) r = RenderedRegion(j.output).value_or(r);
-    f += double(r.Area()) / (double(kWidth) * kHeight);
-  }
-  return f / jobs.size();
-}
-
-// Mean fraction of the frame in the detail rectangle (0 without one).
-double DetailFraction(const std::vector<RenderJob>& jobs) {
-  double f = 0;
-  for (const auto& j : jobs)
-    if (j.detail) f += double(j.detail->Area()) / (double(kWidth) * kHeight);
-  return f / jobs.size();
-}
-
-// Sums the renderer's `PERCAL_TIMING <id> phase=seconds ...` lines over the logs in `dir`.
-std::map<std::string, double> PhaseTimes(const fs::path& dir) {
-  std::map<std::string, double> total;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.path().extension() != ".log") continue;
-    std::ifstream in(e.path());
-    std::string line;
-    while (std::getline(in, line)) {
-      const auto at = line.find("PERCAL_TIMING ");
-      if (at == std::string::npos) continue;
-      std::istringstream words(line.substr(at + 14));
-      std::string id, kv;
-      words >> id;
-      while (words >> kv)
-        if (const auto eq = kv.find('='); eq != std::string::npos) total[kv.substr(0, eq)] += std::atof(kv.c_str() + eq + 1);
-    }
-  }
-  return total;
-}
-
-// Cycles' own split of a render (EXR header, "[hh:]mm:ss.cc"): scene sync (BVH, images, the
-// world's importance map) and path tracing.
-double HeaderSeconds(const OIIO::ImageSpec& spec, const std::string& name) {
-  const std::string v = spec.get_string_attribute(name);
-  double t = 0;
-  std::istringstream parts(v);
-  std::string part;
-  while (std::getline(parts, part, ':')) t = 60 * t + std::atof(part.c_str());
-  return t;
-}
-
-void AddCyclesTimes(const std::vector<RenderJob>& jobs, std::map<std::string, double>& total) {
-  for (const auto& j : jobs)
-    for (const std::string& file : {j.output, DetailPassPath(j.output)}) {
-      if (!fs::exists(file)) continue;
-      OIIO::ImageBuf in(file);
-      const OIIO::ImageSpec& spec = in.spec();
-      total["  sync (BVH, images, importance map)"] += HeaderSeconds(spec, "cycles.ViewLayer.synchronization_time");
-      total["  path tracing"] += HeaderSeconds(spec, "cycles.ViewLayer.render_time");
-    }
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
-}
-
-
-
-// Seconds of CPU used by finished child processes (Blender) so far.
-double ChildCpuSeconds() {
-  struct rusage u {};
-  getrusage(RUSAGE_CHILDREN, &u);
-  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-std::vector<int> ParseCounts(const char* text) {
+std::vector<int> ParseCounts(const std::string& text) {
   std::vector<int> out;
   std::istringstream in(text);
   std::string item;
@@ -272,211 +84,315 @@ std::vector<int> ParseCounts(const char* text) {
   return out;
 }
 
-// One naive sample count: its renders, times (per run) and errors.
-struct NaivePath {
-  int samples = 0;
-  fs::path dir;
+[[noreturn]] void Usage(const std::string& why) {
+  std::cerr << "bench_render: " << why
+            << "\nusage: bench_render [pairs=4] [naive_samples=128,256,512,1024] [reference_samples=1024] [size=WxH] [seed=N] "
+               "[samples=N] [base=N] [thr=X] [min=N] [scale=N] [threads=N] [regions=1] [reuse=1]\n";
+  std::exit(2);
+}
+
+Options ParseOptions(int argc, char** argv) {
+  Options o;
+  int positional = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto eq = a.find('=');
+    if (eq == std::string::npos) {
+      if (positional == 0) o.pairs = std::atoi(a.c_str());
+      else if (positional == 1) o.naive_counts = ParseCounts(a);
+      else if (positional == 2) o.ref_samples = std::atoi(a.c_str());
+      else Usage("too many positional arguments: '" + a + "'");
+      ++positional;
+      continue;
+    }
+    const std::string key = a.substr(0, eq), value = a.substr(eq + 1);
+    RenderSettings& s = o.percal;
+    if (key == "size") {
+      if (std::sscanf(value.c_str(), "%dx%d", &o.width, &o.height) != 2) Usage("size is WxH, e.g. 256x192");
+    } else if (key == "seed") o.seed = std::strtoull(value.c_str(), nullptr, 10);
+    else if (key == "samples") s.samples = std::atoi(value.c_str());
+    else if (key == "base") s.base_samples = std::atoi(value.c_str());
+    else if (key == "thr") s.adaptive_threshold = std::atof(value.c_str());
+    else if (key == "min") s.adaptive_min_samples = std::atoi(value.c_str());
+    else if (key == "scale") s.base_scale = std::atoi(value.c_str());
+    else if (key == "threads") o.threads = std::atoi(value.c_str());
+    else if (key == "regions") o.regions_only = value != "0";
+    else if (key == "reuse") o.reuse = value != "0";
+    else Usage("unknown key '" + key + "'");
+  }
+  if (o.pairs < 1 || o.ref_samples < 1 || o.width < 16 || o.height < 16) Usage("pairs, reference samples and size must be positive");
+  if (o.naive_counts.empty() || *std::min_element(o.naive_counts.begin(), o.naive_counts.end()) < 1)
+    Usage("naive_samples must be a comma-separated list of counts >= 1");
+  std::sort(o.naive_counts.begin(), o.naive_counts.end());
+  return o;
+}
+
+// The bench's pairs: `percal design`'s defaults on the eight CC0 panoramas (the demo's scene
+// types) with the shipped ground picks; of a design four times as large, the first pairs that
+// bring both a new panorama and a new object.
+Design DrawPairs(const Options& o, const fs::path& dir) {
+  const std::string w = "/usr/share/blender/datafiles/studiolights/world/";
+  std::ofstream((dir / "panoramas.txt").string())
+      << w << "city.exr urban outdoor\n" << w << "courtyard.exr artificial outdoor\n" << w << "forest.exr nature outdoor\n"
+      << w << "interior.exr artificial indoor\n" << w << "night.exr urban outdoor\n" << w << "studio.exr artificial indoor\n"
+      << w << "sunrise.exr nature outdoor\n" << w << "sunset.exr nature outdoor\n";
+  DesignConfig c;
+  c.pairs = 4 * o.pairs + 16, c.width = o.width, c.height = o.height, c.seed = o.seed, c.sentinel_fraction = 0;
+  c.panoramas = (dir / "panoramas.txt").string();
+  c.ground_picks = percal::common::ResourcePath("data/ground_picks/blender_cc0_worlds.json").string();
+  Design drawn = MakeDesign(c), kept = drawn;
+  kept.pairs.clear();
+  std::set<std::string> panoramas, objects;
+  for (const DesignPair& p : drawn.pairs) {
+    if (int(kept.pairs.size()) == o.pairs) break;
+    if (panoramas.count(p.panorama.path) || objects.count(p.object.name)) continue;
+    panoramas.insert(p.panorama.path), objects.insert(p.object.name);
+    kept.pairs.push_back(p);
+  }
+  if (int(kept.pairs.size()) < o.pairs)
+    throw std::invalid_argument("only " + std::to_string(kept.pairs.size()) + " pairs with distinct panoramas and objects (8 panoramas, " +
+                                "7 objects): ask for fewer");
+  return kept;
+}
+
+std::vector<RenderJob> Jobs(const Design& design, const RenderSettings& s, const fs::path& dir, int seed_offset) {
   std::vector<RenderJob> jobs;
-  std::vector<double> wall, cpu;
-  DisplayError display;
-  Error error;
+  for (const auto& p : design.pairs) {
+    auto [g, q] = JobsForPair(p, s);
+    for (RenderJob* j : {&g, &q}) {
+      j->output = (dir / (j->id + ".exr")).string();
+      j->seed += seed_offset;
+      PrepareJobGeometry(*j);
+      jobs.push_back(*j);
+    }
+  }
+  return jobs;
+}
+
+double ChildCpuSeconds() {
+  struct rusage u {};
+  getrusage(RUSAGE_CHILDREN, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+struct Cost {
+  double cpu = 0, wall = 0;
 };
+
+// Renders `jobs` in Blender processes of `group` jobs each (1: a process per render; 2: one per
+// pair) and returns each pair's cost. With `reuse`, a group whose renders are current and whose
+// time was recorded (FIRST_JOB.seconds) is not rendered again.
+std::vector<Cost> RenderPerPair(const std::vector<RenderJob>& jobs, const fs::path& dir, int group, bool reuse) {
+  std::vector<Cost> per_pair((jobs.size() + 1) / 2);
+  for (size_t i = 0; i < jobs.size(); i += group) {
+    const std::vector<RenderJob> mine(jobs.begin() + i, jobs.begin() + std::min(jobs.size(), i + group));
+    const fs::path times = fs::path(mine.front().output).replace_extension(".seconds");
+    Cost c;
+    bool cached = reuse && fs::exists(times);
+    for (const auto& j : mine) cached = cached && percal::bench::CachedRenderIsCurrent(j);
+    if (cached) {
+      std::ifstream(times) >> c.cpu >> c.wall;
+    } else {
+      const double cpu0 = ChildCpuSeconds();
+      const auto t0 = std::chrono::steady_clock::now();
+      BlenderOptions bo;
+      bo.work_dir = dir.string();
+      bo.job_timeout_s = 7200;  // a high-sample reference on a loaded machine takes far longer than a stimulus
+      for (const auto& [id, r] : RunBlenderJobs(mine, bo))
+        if (!r.ok) {
+          std::cerr << "bench_render: " << id << " failed: " << r.reason << "\n";
+          std::exit(1);
+        }
+      c = {ChildCpuSeconds() - cpu0, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
+      for (const auto& j : mine) percal::bench::RecordFingerprint(j);
+      std::ofstream(times) << c.cpu << " " << c.wall << "\n";
+    }
+    per_pair[i / 2].cpu += c.cpu, per_pair[i / 2].wall += c.wall;
+  }
+  return per_pair;
+}
+
+// What participants see of pair k: both images composited and encoded with the display transform
+// percal chooses for the reference's pair, against the reference encoded the same way, over the
+// reference's object and shadow pixels (alpha >= 0.5 or Shadow Catcher luminance <= 0.9).
+DisplayError DisplayRmse(const DesignPair& pair, const EquirectSampler& panorama, const RenderJob* test, const RenderJob* ref) {
+  const ComposedPair r = ComposePair(pair, ref[0], ref[1], panorama);
+  const ComposedPair t = ComposePair(pair, test[0], test[1], panorama);
+  const DisplayTransform transform =
+      ChooseDisplayTransform(ToneCurve::kFilmic, {}, r.gt_linear, r.perturbed_linear, r.background, &r.gt_layers, &r.perturbed_layers);
+  double sum_sq = 0, off = 0;
+  long pixels = 0;
+  for (int which = 0; which < 2; ++which) {
+    const OIIO::ImageBuf& ref_layers = which ? r.perturbed_layers : r.gt_layers;
+    const auto& s = ref_layers.spec();
+    OIIO::ImageBuf mask(OIIO::ImageSpec(s.width, s.height, 1, OIIO::TypeDesc::FLOAT));
+    for (int y = 0; y < s.height; ++y)
+      for (int x = 0; x < s.width; ++x) {
+        float l[kLayerChannels];
+        ref_layers.getpixel(x, y, l, kLayerChannels);
+        const float m = l[kAlpha] >= 0.5f || Luminance(l + kShadow) <= 0.9 ? 1.0f : 0.0f;
+        mask.setpixel(x, y, &m, 1);
+      }
+    const DisplayError e = CompareDisplay(ApplyDisplayTransform(which ? t.perturbed_linear : t.gt_linear, transform),
+                                          ApplyDisplayTransform(which ? r.perturbed_linear : r.gt_linear, transform), &mask);
+    sum_sq += e.rms_levels * e.rms_levels * e.pixels, pixels += e.pixels, off += e.speckle * e.pixels;
+  }
+  DisplayError out;
+  out.pixels = int(pixels);
+  if (pixels) out.rms_levels = std::sqrt(sum_sq / pixels), out.speckle = off / pixels;
+  return out;
+}
+
+double FrameShare(const RenderJob& j, const std::optional<PixelRect>& r) {
+  return r ? double(r->Area()) / (double(j.RenderWidth()) * j.RenderHeight()) : 1.0;
+}
+
+// One pair's naive cost at percal's display RMS, interpolated between the bracketing counts.
+struct EqualNoise {
+  Cost naive;
+  double samples = 0;
+  int bound = 0;  // 0: interpolated; +1: no count as clean as percal (the speed-up is above); -1: all cleaner (below)
+};
+EqualNoise AtEqualNoise(const std::vector<int>& counts, const std::vector<Cost>& cost, const std::vector<double>& rms, double target) {
+  int below = -1;  // the largest count still noisier than percal
+  for (size_t i = 0; i < counts.size(); ++i)
+    if (rms[i] > target) below = int(i);
+  int above = -1;  // the smallest count past `below` at or under percal's RMS
+  for (size_t i = below + 1; i < counts.size(); ++i)
+    if (rms[i] <= target) {
+      above = int(i);
+      break;
+    }
+  if (below < 0) return {cost.front(), double(counts.front()), -1};
+  if (above < 0) return {cost[below], double(counts[below]), +1};
+  const double k = std::log(rms[below] / rms[above]) / std::log(double(counts[above]) / counts[below]);
+  const double n = counts[below] * std::pow(rms[below] / target, 1 / k);
+  const double f = (n - counts[below]) / (counts[above] - counts[below]);
+  return {{cost[below].cpu + f * (cost[above].cpu - cost[below].cpu), cost[below].wall + f * (cost[above].wall - cost[below].wall)}, n, 0};
+}
+
+const char* BoundMark(int bound) { return bound > 0 ? ">" : bound < 0 ? "<" : ""; }
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+}
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  auto arg = [&](int i, double fallback) { return argc > i ? std::atof(argv[i]) : fallback; };
-  const int pairs = int(arg(1, 2)), ref_samples = int(arg(3, 512));
-  const std::vector<int> counts = ParseCounts(argc > 2 ? argv[2] : "64");
-  if (counts.empty() || *std::min_element(counts.begin(), counts.end()) < 1) {
-    std::cerr << "bench_render: naive_samples must be a comma-separated list of counts >= 1\n";
-    return 2;
-  }
-  const RenderSettings defaults;  // percal's path as `percal render` runs it, unless overridden
-  const int percal_samples = int(arg(4, defaults.samples)), percal_base_samples = int(arg(5, defaults.base_samples));
-  const double threshold = 0.01;
+int Run(int argc, char** argv) {
+  const Options o = ParseOptions(argc, argv);
   const char* keep = std::getenv("PERCAL_BENCH_DIR");
   const fs::path dir = keep && *keep ? fs::path(keep) : fs::temp_directory_path() / ("percal_bench_render_" + std::to_string(getpid()));
   fs::create_directories(dir);
-  const std::string w = "/usr/share/blender/datafiles/studiolights/world/";
-  std::ofstream((dir / "panoramas.txt").string()) << w << "city.exr urban\n" << w << "courtyard.exr urban\n" << w << "forest.exr nature\n";
-  DesignConfig c;
-  c.pairs = pairs, c.width = kWidth, c.height = kHeight, c.seed = 2024, c.sentinel_fraction = 0, c.size_min = 0.15, c.size_max = 0.4;
-  c.panoramas = (dir / "panoramas.txt").string();
-  const Design design = MakeDesign(c);
-  std::vector<RenderJob> base;
-  for (const auto& p : design.pairs) {
-    auto [g, q] = JobsForPair(p, RenderSettings{});
-    base.push_back(g), base.push_back(q);
-  }
-  for (const char* sub : {"ref_fixed", "percal"}) fs::create_directories(dir / sub);
-  RenderSettings ref_s, percal_s;
-  // Reference: one pass, every pixel all its samples (with adaptive sampling on, Cycles'
-  // automatic threshold would stop its pixels about as early as percal's threshold does).
-  ref_s.samples = ref_samples, ref_s.base_samples = 0, ref_s.adaptive_sampling = false, ref_s.clamp_direct = 0;
-  ref_s.shadow_threshold = 0, ref_s.shadow_extent = 3;
-  std::vector<NaivePath> naive;
-  for (int n : counts) {
-    RenderSettings s;
-    // Blender's own defaults otherwise: no direct clamp, indirect clamp 10.
-    s.samples = n, s.base_samples = 0, s.adaptive_threshold = threshold, s.adaptive_min_samples = 0, s.border = false, s.clamp_direct = 0;
-    NaivePath p;
-    p.samples = n;
-    p.dir = dir / ("naive_" + std::to_string(n));
-    fs::create_directories(p.dir);
-    p.jobs = WithSettings(base, p.dir, s);
-    for (auto& j : p.jobs) j.seed += kIndependentSeed;
-    naive.push_back(std::move(p));
-  }
-  const int workers = int(arg(9, 1));
-  percal_s.threads = std::max(1u, std::thread::hardware_concurrency() / workers);
-  percal_s.samples = percal_samples, percal_s.base_samples = percal_base_samples;
-  percal_s.adaptive_threshold = arg(7, percal_s.adaptive_threshold);
-  percal_s.adaptive_min_samples = int(arg(8, percal_s.adaptive_min_samples));
-  percal_s.base_scale = int(arg(10, percal_s.base_scale));
-  const auto ref = WithSettings(base, dir / "ref_fixed", ref_s);
-  auto t0 = std::chrono::steady_clock::now();
-  auto fast = WithSettings(base, dir / "percal", percal_s);  // percal's region analysis is part of its time
-  // Cycles draws sample k of a pixel from the seed and k alone: with the reference's seed a
-  // render holds the reference's first samples, and its error against it is understated (by
-  // 1 - n / N in variance). Both paths get another seed, so both are measured against an
-  // independent reference: its own noise then adds the same to both paths' squared error, and
-  // equal display RMS is equal noise.
-  for (auto& j : fast) j.seed += kIndependentSeed;
-  const double t_prepare = Seconds(t0);
-  for (size_t i = 0; i < fast.size(); ++i)
-    std::cerr << fast[i].id << " " << fast[i].object->name << " " << fs::path(fast[i].panorama).filename().string() << ": region "
-              << 100 * RegionFraction({fast[i]}) << " %, detail " << 100 * DetailFraction({fast[i]}) << " %, reference region "
-              << 100 * RegionFraction({ref[i]}) << " %\n";
-  if (arg(6, 0) != 0) return 0;
-  const std::string load_before = percal::bench::LoadAverages(), utc_before = percal::bench::UtcNow();
-  auto all_exist = [](const std::vector<RenderJob>& jobs) {
-    for (const auto& j : jobs)
-      if (!fs::exists(j.output)) return false;
-    return true;
-  };
-  const bool reuse = keep && *keep;
-  std::vector<RenderJob> missing_refs;
-  for (const auto& j : ref)
-    if (!(reuse && fs::exists(j.output))) missing_refs.push_back(j);
-  if (!missing_refs.empty()) {
-    std::cerr << "bench_render: " << missing_refs.size() << " reference renders (" << ref_samples << " samples, not timed)...\n";
-    RunOrDie(missing_refs, dir / "ref_fixed");
-  }
-  // This machine's speed drifts by 10-20 % over minutes: with runs > 1 both paths are timed
-  // alternately (naive, percal, naive, ...) and each run's speed-up compares neighbours.
-  const int runs = std::max(1, int(arg(11, 1)));
-  std::vector<double> fast_runs, fast_cpu;
-  auto clear = [](const fs::path& d) {
-    for (const auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
-  };
-  for (int run = 0; run < runs; ++run) {
-    for (NaivePath& p : naive) {
-      const fs::path cached = p.dir / "naive_seconds.txt";
-      if (runs == 1 && reuse && all_exist(p.jobs) && fs::exists(cached)) {
-        p.wall.push_back(0), p.cpu.push_back(0);
-        std::ifstream(cached) >> p.wall.back() >> p.cpu.back();
-        continue;
-      }
-      clear(p.dir);
-      std::cerr << "bench_render: run " << run + 1 << " of " << runs << ": naive " << p.samples
-                << " samples, one Blender process per render, full frame...\n";
-      const double cpu0 = ChildCpuSeconds();
-      t0 = std::chrono::steady_clock::now();
-      for (const auto& j : p.jobs) RunOrDie({j}, p.dir);
-      p.wall.push_back(Seconds(t0)), p.cpu.push_back(ChildCpuSeconds() - cpu0);
-      std::ofstream(cached) << p.wall.back() << " " << p.cpu.back();
-    }
-    clear(dir / "percal");
-    std::cerr << "bench_render: run " << run + 1 << " of " << runs << ": percal, one process, region renders...\n";
-    const double cpu0 = ChildCpuSeconds();
-    t0 = std::chrono::steady_clock::now();
-    RunWorkersOrDie(fast, dir / "percal", workers);
-    fast_runs.push_back(Seconds(t0) + t_prepare), fast_cpu.push_back(ChildCpuSeconds() - cpu0);
-  }
-  const std::string load_after = percal::bench::LoadAverages(), utc_after = percal::bench::UtcNow();
-  const double t_fast = Median(fast_runs), cpu_fast = Median(fast_cpu);
+  const Design design = DrawPairs(o, dir);
+  const int n = int(design.pairs.size());
 
-  std::printf("\nbench_render: %d pairs (%zu renders) at %dx%d; naive: every count of samples given, adaptive threshold %.3g; percal %d "
-              "samples on the object's rectangle, %d on the rest of its region at 1/%d resolution, threshold %.3g, min samples %d, shadow "
-              "threshold %.3g; reference %d samples in every pixel (adaptive sampling off); naive and percal with a seed of their own; max bounces 8 in all\n",
-              pairs, base.size(), kWidth, kHeight, threshold, percal_samples, percal_base_samples, percal_s.base_scale,
-              percal_s.adaptive_threshold, percal_s.adaptive_min_samples, percal_s.shadow_threshold, ref_samples);
-  std::printf("%s to %s; load average (1, 5, 15 min): before %s, after %s (2 cores)\n\n", utc_before.c_str(), utc_after.c_str(),
-              load_before.c_str(), load_after.c_str());
-  const DisplayError d_fast = DisplayRmse(design, fast, ref);
-  const Error e_fast = Rmse(fast, ref, fast);
-  for (NaivePath& p : naive) p.display = DisplayRmse(design, p.jobs, ref), p.error = Rmse(p.jobs, ref, fast);
-  // Equal display-space noise: the naive count with the fewest samples whose RMS in levels is at
-  // or below percal's.
-  const NaivePath* matched = nullptr;
-  for (const NaivePath& p : naive)
-    if (p.display.rms_levels <= d_fast.rms_levels && (!matched || p.samples < matched->samples)) matched = &p;
-  std::printf("| path | s / pair (wall) | CPU s / pair | display RMS, levels | > 16 levels | linear RMSE (object region) | rendered region | "
-              "object rectangle |\n|---|---:|---:|---:|---:|---:|---:|---:|\n");
-  for (const NaivePath& p : naive)
-    std::printf("| naive %d samples: process per render, full frame%s | %.2f | %.2f | %.2f | %.3f %% | %.4f | %.1f %% | - |\n", p.samples,
-                &p == matched ? " (equal display noise)" : "", Median(p.wall) / pairs, Median(p.cpu) / pairs, p.display.rms_levels,
-                100 * p.display.speckle, p.error.rmse, 100 * RegionFraction(p.jobs));
-  std::printf("| percal: one process, light-bounded region, object rectangle pass | %.2f | %.2f | %.2f | %.3f %% | %.4f | %.1f %% | %.1f %% |\n",
-              t_fast / pairs, cpu_fast / pairs, d_fast.rms_levels, 100 * d_fast.speckle, e_fast.rmse, 100 * RegionFraction(fast, true),
-              100 * DetailFraction(fast));
-  if (matched) {
-    std::vector<double> speedups, cpu_speedups;
-    for (int run = 0; run < runs; ++run)
-      speedups.push_back(matched->wall[run] / fast_runs[run]), cpu_speedups.push_back(matched->cpu[run] / fast_cpu[run]);
-    std::printf("\nspeed-up at equal display-space noise (naive %d samples, RMS %.2f <= percal's %.2f levels): %.2fx wall, %.2fx CPU "
-                "(medians of %d run(s))\n",
-                matched->samples, matched->display.rms_levels, d_fast.rms_levels, Median(speedups), Median(cpu_speedups), runs);
-    if (runs > 1) {
-      std::printf("\n| run | naive s / pair | percal s / pair | speed-up (wall) | speed-up (CPU) |\n|---|---:|---:|---:|---:|\n");
-      for (int run = 0; run < runs; ++run)
-        std::printf("| %d | %.2f | %.2f | %.2fx | %.2fx |\n", run + 1, matched->wall[run] / pairs, fast_runs[run] / pairs, speedups[run],
-                    cpu_speedups[run]);
+  RenderSettings ref_s, naive_s, percal_s = o.percal;
+  // Reference: one pass, every pixel all its samples (adaptive sampling on would stop its pixels
+  // about as early as percal's threshold does), unclamped, over the object and a ground disc.
+  ref_s.samples = o.ref_samples, ref_s.base_samples = 0, ref_s.adaptive_sampling = false, ref_s.clamp_direct = 0;
+  ref_s.shadow_threshold = 0, ref_s.shadow_extent = 3;
+  // Naive: Blender's own defaults otherwise (threshold 0.01, min samples automatic, no direct
+  // clamp, indirect clamp 10), full frame, one pass.
+  naive_s.base_samples = 0, naive_s.adaptive_threshold = kNaiveThreshold, naive_s.adaptive_min_samples = 0, naive_s.border = false;
+  naive_s.clamp_direct = 0;
+  percal_s.threads = ref_s.threads = naive_s.threads = std::max(1, o.threads);
+  for (const char* sub : {"ref_fixed", "percal"}) fs::create_directories(dir / sub);
+  const auto ref = Jobs(design, ref_s, dir / "ref_fixed", 0);
+  const auto percal = Jobs(design, percal_s, dir / "percal", kIndependentSeed);
+  std::printf("bench_render: %d pairs at %dx%d, design seed %llu (percal design's defaults, 8 CC0 panoramas, shipped ground picks; "
+              "the first pairs with a new panorama and a new object)\n",
+              n, o.width, o.height, static_cast<unsigned long long>(o.seed));
+  std::printf("percal: object %d samples, ground %d at 1/%d, threshold %.3g, min %d, clamp %.3g / %.3g, one Blender process per pair; "
+              "naive: one process per render, full frame, threshold %.3g, no direct clamp; reference %d samples in every pixel; "
+              "naive and percal seeds + %d\n\n",
+              percal_s.samples, percal_s.base_samples, percal_s.base_scale, percal_s.adaptive_threshold, percal_s.adaptive_min_samples,
+              percal_s.clamp_direct, percal_s.clamp_indirect, kNaiveThreshold, o.ref_samples, kIndependentSeed);
+  std::printf("| pair | panorama | object | object height | render seed | percal region | object rectangle |\n|---|---|---|---:|---:|---:|---:|\n");
+  for (int k = 0; k < n; ++k) {
+    const DesignPair& p = design.pairs[k];
+    const RenderJob& g = percal[2 * k];
+    std::printf("| %s | %s | %s | %.2f | %u | %.1f %% | %.1f %% |\n", p.id.c_str(), fs::path(p.panorama.path).filename().c_str(),
+                p.object.name.c_str(), p.height_fraction, p.render_seed, 100 * FrameShare(g, g.border), 100 * FrameShare(g, g.detail));
+  }
+  std::fflush(stdout);
+  if (o.regions_only) return 0;
+
+  const std::string utc0 = percal::bench::UtcNow(), load0 = percal::bench::LoadAverages();
+  std::vector<RenderJob> missing;
+  for (const auto& j : ref)
+    if (!(keep && *keep && percal::bench::CachedRenderIsCurrent(j))) missing.push_back(j);
+  if (!missing.empty()) {
+    std::cerr << "bench_render: " << missing.size() << " reference renders (" << o.ref_samples << " samples, not timed)...\n";
+    RenderPerPair(missing, dir / "ref_fixed", 2, false);
+  }
+  const std::string utc1 = percal::bench::UtcNow(), load1 = percal::bench::LoadAverages();
+  std::vector<std::vector<Cost>> naive_cost;  // [count][pair]
+  std::vector<std::vector<RenderJob>> naive_jobs;
+  for (int count : o.naive_counts) {
+    std::cerr << "bench_render: naive " << count << " samples...\n";
+    naive_s.samples = count;
+    const fs::path d = dir / ("naive_" + std::to_string(count));
+    fs::create_directories(d);
+    naive_jobs.push_back(Jobs(design, naive_s, d, kIndependentSeed));
+    naive_cost.push_back(RenderPerPair(naive_jobs.back(), d, 1, o.reuse));
+  }
+  std::cerr << "bench_render: percal...\n";
+  const std::vector<Cost> percal_cost = RenderPerPair(percal, dir / "percal", 2, o.reuse);
+  const std::string utc2 = percal::bench::UtcNow(), load2 = percal::bench::LoadAverages();
+
+  std::printf("\nreference %s to %s (load %s -> %s); naive and percal %s to %s (load %s -> %s; 2 cores, Blender %d thread(s))\n\n",
+              utc0.c_str(), utc1.c_str(), load0.c_str(), load1.c_str(), utc1.c_str(), utc2.c_str(), load1.c_str(), load2.c_str(), percal_s.threads);
+  std::printf("| pair | path | CPU s | wall s | display RMS, levels | > 16 levels |\n|---|---|---:|---:|---:|---:|\n");
+  std::vector<double> cpu_ratio, wall_ratio;
+  std::vector<int> bounds;
+  Cost total_naive, total_percal;
+  std::ostringstream summary;
+  for (int k = 0; k < n; ++k) {
+    const DesignPair& p = design.pairs[k];
+    const EquirectSampler panorama(LoadPanorama(p.panorama.path));
+    const DisplayError d = DisplayRmse(p, panorama, &percal[2 * k], &ref[2 * k]);
+    std::vector<Cost> cost;
+    std::vector<double> rms;
+    for (size_t c = 0; c < o.naive_counts.size(); ++c) {
+      const DisplayError e = DisplayRmse(p, panorama, &naive_jobs[c][2 * k], &ref[2 * k]);
+      cost.push_back(naive_cost[c][k]), rms.push_back(e.rms_levels);
+      std::printf("| %s | naive %d | %.1f | %.1f | %.2f | %.3f %% |\n", p.id.c_str(), o.naive_counts[c], cost.back().cpu, cost.back().wall,
+                  e.rms_levels, 100 * e.speckle);
     }
-  } else {
-    const NaivePath& most = *std::max_element(naive.begin(), naive.end(), [](const NaivePath& a, const NaivePath& b) { return a.samples < b.samples; });
-    std::printf("\nno naive count reached percal's display RMS (%.2f levels); at %d samples (RMS %.2f) naive is %.2fx percal's wall time, "
-                "%.2fx its CPU time: the speed-up at equal display noise is above that\n",
-                d_fast.rms_levels, most.samples, most.display.rms_levels, Median(most.wall) / t_fast, Median(most.cpu) / cpu_fast);
+    const Cost& pc = percal_cost[k];
+    std::printf("| %s | **percal** | %.1f | %.1f | %.2f | %.3f %% |\n", p.id.c_str(), pc.cpu, pc.wall, d.rms_levels, 100 * d.speckle);
+    const EqualNoise eq = AtEqualNoise(o.naive_counts, cost, rms, d.rms_levels);
+    cpu_ratio.push_back(eq.naive.cpu / pc.cpu), wall_ratio.push_back(eq.naive.wall / pc.wall), bounds.push_back(eq.bound);
+    total_naive.cpu += eq.naive.cpu, total_naive.wall += eq.naive.wall, total_percal.cpu += pc.cpu, total_percal.wall += pc.wall;
+    char line[320];
+    std::snprintf(line, sizeof line, "| %s | %s x %s | %.1f %% | %.2f | %s%.0f | %.1f | %.1f | %s%.2fx | %s%.2fx |\n", p.id.c_str(),
+                  fs::path(p.panorama.path).stem().c_str(), p.object.name.c_str(), 100 * FrameShare(percal[2 * k], percal[2 * k].detail),
+                  d.rms_levels, BoundMark(eq.bound), eq.samples, eq.naive.cpu, pc.cpu, BoundMark(eq.bound), cpu_ratio.back(),
+                  BoundMark(eq.bound), wall_ratio.back());
+    summary << line;
   }
-  // The counts on either side of percal's noise, and between them the naive count of equal
-  // display RMS (RMS ~ samples^-k, k fitted on the two) and its time (linear in samples between
-  // them): a figure between the two measured ones, stated as such.
-  const NaivePath* below = nullptr;  // most samples still noisier than percal
-  for (const NaivePath& p : naive)
-    if (p.display.rms_levels > d_fast.rms_levels && (!below || p.samples > below->samples)) below = &p;
-  if (below && matched && matched->samples > below->samples) {
-    const double k = std::log(below->display.rms_levels / matched->display.rms_levels) / std::log(double(matched->samples) / below->samples);
-    const double n_eq = below->samples * std::pow(below->display.rms_levels / d_fast.rms_levels, 1 / k);
-    const double f = (n_eq - below->samples) / (matched->samples - below->samples);
-    const double wall_eq = Median(below->wall) + f * (Median(matched->wall) - Median(below->wall));
-    const double cpu_eq = Median(below->cpu) + f * (Median(matched->cpu) - Median(below->cpu));
-    std::printf("between the measured counts: naive %d samples (RMS %.2f, noisier than percal) is %.2fx percal's wall time, %.2fx its CPU; "
-                "naive %d (RMS %.2f) %.2fx, %.2fx; interpolated, equal display RMS at ~%.0f naive samples: %.2fx wall, %.2fx CPU\n",
-                below->samples, below->display.rms_levels, Median(below->wall) / t_fast, Median(below->cpu) / cpu_fast, matched->samples,
-                matched->display.rms_levels, Median(matched->wall) / t_fast, Median(matched->cpu) / cpu_fast, n_eq, wall_eq / t_fast,
-                cpu_eq / cpu_fast);
-  }
-  const NaivePath& shown = matched ? *matched : naive.front();
-  std::printf("\nshare of the squared error inside percal's object rectangles: naive %d %.0f %%, percal %.0f %%\n", shown.samples,
-              100 * shown.error.ShareInRects(), 100 * e_fast.ShareInRects());
-  PrintErrorSplit(shown.error, e_fast);
-  std::printf("\nwhere the time goes in the last run, s / pair (Blender start-up from /proc, phases from the render script's timers, the render's "
-              "split from Cycles' EXR header):\n\n");
-  std::printf("| phase | naive %d | percal |\n|---|---:|---:|\n", shown.samples);
-  auto tn = PhaseTimes(shown.dir), tf = PhaseTimes(dir / "percal");
-  AddCyclesTimes(shown.jobs, tn), AddCyclesTimes(fast, tf);
-  double accounted_n = 0, accounted_f = 0;
-  for (const char* phase :
-       {"blender_start", "scene_setup", "render_detail", "render", "  sync (BVH, images, importance map)", "  path tracing", "write_exr"}) {
-    const double a = tn.count(phase) ? tn.at(phase) : 0, b = tf.count(phase) ? tf.at(phase) : 0;
-    if (phase[0] != ' ') accounted_n += a, accounted_f += b;
-    std::printf("| %s | %.2f | %.2f |\n", phase, a / pairs, b / pairs);
-  }
-  std::printf("| region analysis (percal, C++) | - | %.2f |\n", t_prepare / pairs);
-  std::printf("| rest (process exit, job files, driver) | %.2f | %.2f |\n", (shown.wall.back() - accounted_n) / pairs,
-              (fast_runs.back() - t_prepare - accounted_f) / pairs);
-  if (!reuse) fs::remove_all(dir);
+  std::printf("\nat equal display-space noise, per pair (naive cost interpolated to percal's RMS; > / <: no naive count as clean / "
+              "every count cleaner, a bound):\n\n| pair | scene | object rectangle | percal RMS | naive samples at equal RMS | "
+              "naive CPU s | percal CPU s | speed-up CPU | speed-up wall |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n%s",
+              summary.str().c_str());
+  const int lower = int(std::count(bounds.begin(), bounds.end(), 1)), upper = int(std::count(bounds.begin(), bounds.end(), -1));
+  std::printf("\nmedian speed-up over %d pairs: %.2fx CPU, %.2fx wall (%d pair(s) a lower bound, %d an upper bound); summed over the pairs: "
+              "%.2fx CPU, %.2fx wall; target 5x: %s\n",
+              n, Median(cpu_ratio), Median(wall_ratio), lower, upper, total_naive.cpu / total_percal.cpu, total_naive.wall / total_percal.wall,
+              Median(cpu_ratio) >= 5 ? (upper ? "met by the median, with upper bounds in it" : "met by the median")
+                                     : (lower ? "not met by the median, with lower bounds in it" : "not met by the median"));
+  if (!(keep && *keep)) fs::remove_all(dir);
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {  // a failed design, an unreadable render
+    std::cerr << "bench_render: " << e.what() << "\n";
+    return 1;
+  }
 }
