@@ -33,13 +33,17 @@ def _material(name, color, metallic=0.0, roughness=SATIN):
     return mat
 
 
-def _object_from_bmesh(name, bm, material, smooth=False):
+def _object_from_bmesh(name, bm, material, smooth=False, sharp_angle=None):
+    """With `sharp_angle` (rad), edges whose faces meet at a larger angle stay sharp (auto smooth)."""
     mesh = bpy.data.meshes.new(name)
     bm.to_mesh(mesh)
     bm.free()
     if smooth:
         for p in mesh.polygons:
             p.use_smooth = True
+    if sharp_angle is not None:
+        mesh.use_auto_smooth = True
+        mesh.auto_smooth_angle = sharp_angle
     mesh.materials.append(material)
     obj = bpy.data.objects.new(name, mesh)
     bpy.context.scene.collection.objects.link(obj)
@@ -92,14 +96,20 @@ def build_builtin(name):
         _box(bm, (0, 0, 0.5), (0.35, 0.35, 1.0))
         return _object_from_bmesh(name, bm, grey)
     if name == "metal_barrel":
-        # Bulged staves with two hoops; brushed metal.
+        # Bulged staves with two hoops, a flat lid; brushed metal.
         profile = [(0.0, 0.0), (0.30, 0.0)] + [(0.30 + 0.04 * math.sin(math.pi * t / 10), t / 10) for t in range(11)]
         profile += [(0.0, 1.0)]
         _lathe(bm, profile[1:-1], 48)
         for z in (0.2, 0.8):
             r = 0.30 + 0.04 * math.sin(math.pi * z) + 0.01
             _lathe(bm, [(r, z - 0.02), (r, z + 0.02)], 48)
-        return _object_from_bmesh(name, bm, _material("percal_metal", (0.7, 0.7, 0.72), metallic=1.0, roughness=0.3), smooth=True)
+        # The staves are smooth, the lid's rim and the hoops' edges sharp (30 degrees). Smoothed
+        # across their 90-degree corners, each edge pixel's normal swept from sideways to up and
+        # reflected the whole sky: night.exr's street lamps sparkled there (0.53 % of the
+        # barrel's pixels off by > 16 levels at the defaults, 0.04 % with sharp edges;
+        # docs/rendering.md, "Levers aimed at the barrel's rims").
+        metal = _material("percal_metal", (0.7, 0.7, 0.72), metallic=1.0, roughness=0.3)
+        return _object_from_bmesh(name, bm, metal, smooth=True, sharp_angle=math.radians(30))
     if name == "toy_rocket":
         body = [(0.12, 0.1), (0.12, 0.7), (0.10, 0.8), (0.06, 0.9), (0.0, 1.0)]
         _lathe(bm, [(0.09, 0.08)] + body[:-1] + [(0.001, 1.0)], 32)

@@ -295,6 +295,51 @@ TEST(BlenderRender, ThePaintShowsALampsHighlight) {
   EXPECT_GT(ratio, 2.5) << "the lamp's highlight over the lit top: " << ratio;
 }
 
+// The metal barrel's lid rim and hoops have sharp edges (object_library.py). Smoothed across their
+// 90-degree corners, every edge pixel's normal swept from sideways to up, so the metal reflected
+// the whole sky behind the camera there, and small bright lamps sparkled: night.exr's street
+// lamps left 0.53 % of the barrel's pixels off by > 16 levels at the defaults (0.04 % with sharp
+// edges). Here the sky holds a bright band high up (50-70 degrees), which only such
+// swept normals can show to this camera: the staves and hoops face sideways and reflect the
+// ground, the flat lid reflects the sky low in front. The share of the barrel's pixels brighter
+// than 4x its median: 0.4 % with sharp edges, 10.7 % with the edges smoothed (measured on this
+// scene at these settings).
+TEST(BlenderRender, TheMetalBarrelsEdgesDoNotReflectTheSkyBehindTheCamera) {
+  const auto dir = testing::TempDir("barrel_edges");
+  OIIO::ImageBuf sky(OIIO::ImageSpec(256, 128, 3, OIIO::TypeDesc::FLOAT));
+  for (int y = 0; y < 128; ++y)
+    for (int x = 0; x < 256; ++x) {
+      const double lat = 90 - (y + 0.5) * 180 / 128;
+      const float v = lat > 50 && lat < 70 ? 20.f : lat > 0 ? 0.2f : 0.03f;
+      const float p[3] = {v, v, v};
+      sky.setpixel(x, y, p, 3);
+    }
+  WriteImageAtomic(sky, dir / "band.exr");
+  DesignPair pair = CourtyardSphere("barrel", 0.55);
+  pair.panorama.path = dir / "band.exr";
+  pair.object = {"metal_barrel", "", 1};
+  pair.gt = pair.perturbed = testing::SmallCamera(160, 120, 60, 0.0, 8, 2, 10);
+  pair.insertion_pixel = Vector2d(80, 100);
+  RenderSettings s;
+  s.samples = 32, s.adaptive_sampling = false, s.threads = 1, s.base_samples = 0;
+  RenderJob job = JobsForPair(pair, s).first;
+  job.id = "barrel", job.output = dir / "barrel.exr";
+  testing::RenderOrFail({job}, dir);
+  const OIIO::ImageBuf layers = LoadRenderLayers(job.output, job.border);
+  std::vector<float> luma;
+  for (int y = 0; y < layers.spec().height; ++y)
+    for (int x = 0; x < layers.spec().width; ++x) {
+      if (layers.getchannel(x, y, 0, kAlpha) < 0.99f) continue;
+      float p[3];
+      for (int c = 0; c < 3; ++c) p[c] = layers.getchannel(x, y, 0, c);
+      luma.push_back(float(Luminance(p)));
+    }
+  ASSERT_GT(luma.size(), 1000u);
+  const double median = Percentile(luma, 0.5);
+  const double bright = double(std::count_if(luma.begin(), luma.end(), [&](float v) { return v > 4 * median; })) / luma.size();
+  EXPECT_LT(bright, 0.02) << "share of the barrel's pixels brighter than 4x its median (" << median << ")";
+}
+
 // Blender truncates border fraction x size to whole pixels; at sizes such as 100 px a fraction
 // computed as edge / size lands just below the edge and loses a row. Every pixel of the region
 // the file records must be rendered (Shadow Catcher > 0 on lit ground), and none outside it.
