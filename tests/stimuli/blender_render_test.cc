@@ -256,6 +256,19 @@ TEST(BlenderRender, TheGroundsAlbedoLightsTheObjectFromBelow) {
   EXPECT_LT(on_dark, 0.8 * on_white) << "bottom / top luminance: " << on_dark << " on dark ground, " << on_white << " on white";
 }
 
+// The luminance of a render's object pixels (alpha >= 0.99: no outline).
+std::vector<float> ObjectLuminance(const OIIO::ImageBuf& layers) {
+  std::vector<float> luma;
+  for (int y = 0; y < layers.spec().height; ++y)
+    for (int x = 0; x < layers.spec().width; ++x) {
+      if (layers.getchannel(x, y, 0, kAlpha) < 0.99f) continue;
+      float p[3];
+      for (int c = 0; c < 3; ++c) p[c] = layers.getchannel(x, y, 0, c);
+      luma.push_back(float(Luminance(p)));
+    }
+  return luma;
+}
+
 // The paint has a satin sheen (object_library.py): under a small lamp at the zenith and a dim
 // sky, the sphere shows the lamp's highlight on its upper front, a compact spot far brighter
 // than its diffusely lit top. The 99th percentile of the object's luminance over its 75th is
@@ -281,15 +294,7 @@ TEST(BlenderRender, ThePaintShowsALampsHighlight) {
   RenderJob job = JobsForPair(pair, s).first;
   job.id = "satin", job.output = dir / "satin.exr";
   testing::RenderOrFail({job}, dir);
-  const OIIO::ImageBuf layers = LoadRenderLayers(job.output, job.border);
-  std::vector<float> luma;
-  for (int y = 0; y < layers.spec().height; ++y)
-    for (int x = 0; x < layers.spec().width; ++x) {
-      if (layers.getchannel(x, y, 0, kAlpha) < 0.99f) continue;
-      float p[3];
-      for (int c = 0; c < 3; ++c) p[c] = layers.getchannel(x, y, 0, c);
-      luma.push_back(float(Luminance(p)));
-    }
+  const std::vector<float> luma = ObjectLuminance(LoadRenderLayers(job.output, job.border));
   ASSERT_GT(luma.size(), 200u);
   const double ratio = Percentile(luma, 0.99) / std::max(1e-9, Percentile(luma, 0.75));
   EXPECT_GT(ratio, 2.5) << "the lamp's highlight over the lit top: " << ratio;
@@ -325,15 +330,7 @@ TEST(BlenderRender, TheMetalBarrelsEdgesDoNotReflectTheSkyBehindTheCamera) {
   RenderJob job = JobsForPair(pair, s).first;
   job.id = "barrel", job.output = dir / "barrel.exr";
   testing::RenderOrFail({job}, dir);
-  const OIIO::ImageBuf layers = LoadRenderLayers(job.output, job.border);
-  std::vector<float> luma;
-  for (int y = 0; y < layers.spec().height; ++y)
-    for (int x = 0; x < layers.spec().width; ++x) {
-      if (layers.getchannel(x, y, 0, kAlpha) < 0.99f) continue;
-      float p[3];
-      for (int c = 0; c < 3; ++c) p[c] = layers.getchannel(x, y, 0, c);
-      luma.push_back(float(Luminance(p)));
-    }
+  const std::vector<float> luma = ObjectLuminance(LoadRenderLayers(job.output, job.border));
   ASSERT_GT(luma.size(), 1000u);
   const double median = Percentile(luma, 0.5);
   const double bright = double(std::count_if(luma.begin(), luma.end(), [&](float v) { return v > 4 * median; })) / luma.size();
