@@ -2,9 +2,6 @@
 // (the writer's in-memory id index holds the ids unique). The schema-7 databases here are made
 // with the released steps (Migrate(db, 7): the previous code's DDL, never edited).
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <string>
@@ -12,6 +9,7 @@
 
 #include "study_server/schema.h"
 #include "study_server/study_store.h"
+#include "migration_test_util.h"
 #include "synthetic_set.h"
 
 namespace percal::study_server::testing {
@@ -141,14 +139,7 @@ TEST(Schema8, AMigrationKilledMidwayLeavesTheSchema7DatabaseUsable) {
   const auto dir = FreshTempDir("schema8_killed");
   const std::string path = (dir / "study.sqlite").string();
   WriteSchema7Study(path);
-  {
-    Database db(path);  // 200 more HITs of 20 answers: a rebuild larger than the child's cache
-    db.Exec("WITH RECURSIVE n(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM n WHERE i < 199) "
-            "INSERT INTO hits(id, participant_id, status, n_items, created_at, expires_at_ms) SELECT 'bulk' || i, 1, 'completed', 20, 'then', 0 FROM n;"
-            "WITH RECURSIVE n(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM n WHERE i < 3999) "
-            "INSERT INTO answers(client_answer_id, hit_id, position, participant_id, stimulus_id, chosen_side, chose_gt, response_ms, answered_at, answered_at_ms)"
-            " SELECT 'bulk-answer-' || i, 'bulk' || (i / 20), i % 20, 1, 's1', 'left', 1, 1000, 'then', i FROM n;");
-  }
+  AddBulkAnswers(path);  // a rebuild larger than the child's cache
   ASSERT_FALSE(std::filesystem::exists(path + "-wal")) << "the last close checkpointed and removed the log";
   const std::string kRows = "SELECT group_concat(id || ':' || client_answer_id || ':' || hit_id || ':' || position, ',') FROM (SELECT * FROM answers ORDER BY id)";
   std::string rows_before;
@@ -159,20 +150,7 @@ TEST(Schema8, AMigrationKilledMidwayLeavesTheSchema7DatabaseUsable) {
     rows_before = q.Text(0);
   }
 
-  const pid_t child = fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    Database db(path);
-    db.Exec("PRAGMA cache_size=8; PRAGMA foreign_keys=ON");  // the rebuild spills into the WAL
-    sqlite3_commit_hook(db.handle(), [](void*) -> int { raise(SIGKILL); return 0; }, nullptr);
-    Migrate(db);
-    _exit(3);  // not reached
-  }
-  int status = 0;
-  ASSERT_EQ(waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "status " << status;
-  ASSERT_TRUE(std::filesystem::exists(path + "-wal"));
-  EXPECT_GT(std::filesystem::file_size(path + "-wal"), 100u * 1024) << "killed midway: the rebuild had written pages";
+  ASSERT_NO_FATAL_FAILURE(MigrateKilledAtCommit(path));
 
   {
     Database db(path);
