@@ -26,6 +26,12 @@ inline void AddBulkAnswers(const std::string& path) {
           " SELECT 'bulk-answer-' || i, 'bulk' || (i / 20), i % 20, 1, 's1', 'left', 1, 1000, 'then', i FROM n;");
 }
 
+// Every answer's id, client id, HIT and position, in id order: what a migration must keep.
+inline std::string AnswerRows(Database& db) {
+  Statement q(db, "SELECT group_concat(id || ':' || client_answer_id || ':' || hit_id || ':' || position, ',') FROM (SELECT * FROM answers ORDER BY id)");
+  return q.Step() ? q.Text(0) : std::string();
+}
+
 // Migrates `path` in a child that SIGKILLs itself at COMMIT. With an 8-page cache the rebuild
 // has written (uncommitted) pages into the WAL by then; fails when the child did not die so or
 // the log holds less than 100 KiB. Call it with ASSERT_NO_FATAL_FAILURE.

@@ -141,13 +141,10 @@ TEST(Schema8, AMigrationKilledMidwayLeavesTheSchema7DatabaseUsable) {
   WriteSchema7Study(path);
   AddBulkAnswers(path);  // a rebuild larger than the child's cache
   ASSERT_FALSE(std::filesystem::exists(path + "-wal")) << "the last close checkpointed and removed the log";
-  const std::string kRows = "SELECT group_concat(id || ':' || client_answer_id || ':' || hit_id || ':' || position, ',') FROM (SELECT * FROM answers ORDER BY id)";
   std::string rows_before;
   {
     Database db(path);
-    Statement q(db, kRows);
-    ASSERT_TRUE(q.Step());
-    rows_before = q.Text(0);
+    rows_before = AnswerRows(db);
   }
 
   ASSERT_NO_FATAL_FAILURE(MigrateKilledAtCommit(path));
@@ -161,17 +158,13 @@ TEST(Schema8, AMigrationKilledMidwayLeavesTheSchema7DatabaseUsable) {
     Statement integrity(db, "PRAGMA integrity_check");
     ASSERT_TRUE(integrity.Step());
     EXPECT_EQ(integrity.Text(0), "ok");
-    Statement q(db, kRows);
-    ASSERT_TRUE(q.Step());
-    EXPECT_EQ(q.Text(0), rows_before);
+    EXPECT_EQ(AnswerRows(db), rows_before);
   }
   auto store = OpenStore(path);
   store->WithDatabase([&](Database& db) {
     EXPECT_EQ(SchemaVersion(db), kSchemaVersion);
     EXPECT_EQ(CountOf(db, "SELECT count(*) FROM answers"), 4002);
-    Statement q(db, kRows);
-    ASSERT_TRUE(q.Step());
-    EXPECT_EQ(q.Text(0), rows_before) << "the same rows with the same ids";
+    EXPECT_EQ(AnswerRows(db), rows_before) << "the same rows with the same ids";
   });
   const auto retry = store->CommitAnswers({Request("client-a", 0, "s1", "left")}).at(0);
   EXPECT_EQ(retry.body["duplicate"], true);

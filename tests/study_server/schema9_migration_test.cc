@@ -159,11 +159,10 @@ TEST(Schema9, AMigrationKilledMidwayLeavesTheSchema8DatabaseUsable) {
   WriteSchema8Study(path);
   AddBulkAnswers(path);  // a rebuild larger than the child's cache
   ASSERT_FALSE(std::filesystem::exists(path + "-wal")) << "the last close checkpointed and removed the log";
-  const std::string kRows = "SELECT group_concat(id || ':' || client_answer_id || ':' || hit_id || ':' || position, ',') FROM (SELECT * FROM answers ORDER BY id)";
   std::string rows_before;
   {
     Database db(path);
-    rows_before = TextOf(db, kRows);
+    rows_before = AnswerRows(db);
   }
   ASSERT_NO_FATAL_FAILURE(MigrateKilledAtCommit(path));
   {
@@ -172,13 +171,13 @@ TEST(Schema9, AMigrationKilledMidwayLeavesTheSchema8DatabaseUsable) {
     EXPECT_EQ(IndexesOnAnswers(db), 1) << "UNIQUE(hit_id, position) is still there";
     EXPECT_EQ(CountOf(db, "SELECT count(*) FROM sqlite_master WHERE name = 'answers_rebuilt'"), 0);
     EXPECT_EQ(TextOf(db, "PRAGMA integrity_check"), "ok");
-    EXPECT_EQ(TextOf(db, kRows), rows_before);
+    EXPECT_EQ(AnswerRows(db), rows_before);
   }
   auto store = OpenStore(path);
   store->WithDatabase([&](Database& db) {
     EXPECT_EQ(SchemaVersion(db), 9);
     EXPECT_EQ(IndexesOnAnswers(db), 0);
-    EXPECT_EQ(TextOf(db, kRows), rows_before) << "the same rows with the same ids";
+    EXPECT_EQ(AnswerRows(db), rows_before) << "the same rows with the same ids";
   });
   EXPECT_EQ(store->StartOrResume(Old())["hit"]["next_position"], 2);
   EXPECT_EQ(store->CommitAnswers({Request("client-a", 0, "s1", "left")}).at(0).body["duplicate"], true);
