@@ -12,6 +12,7 @@
 
 #include "common/resource_dir.h"
 #include "stimuli/render_job.h"
+#include "common/file_contents.h"
 
 namespace percal::bench {
 
@@ -20,10 +21,7 @@ inline std::string JobFingerprint(const stimuli::RenderJob& job) {
   j.erase("output");
   std::string scripts;
   for (const char* name : {"render_jobs.py", "object_library.py"}) {
-    std::ifstream in(common::ResourcePath(std::string("renderer_scripts/") + name));
-    std::stringstream text;
-    text << in.rdbuf();
-    scripts += text.str();
+    scripts += common::ReadFileContents(common::ResourcePath(std::string("renderer_scripts/") + name));
   }
   j["renderer_scripts_hash"] = std::to_string(std::hash<std::string>{}(scripts));
   return j.dump(1) + "\n";
@@ -35,11 +33,8 @@ inline std::filesystem::path JobFingerprintPath(const stimuli::RenderJob& job) {
 
 // True when the job's render exists and was made from this very job and these scripts.
 inline bool CachedRenderIsCurrent(const stimuli::RenderJob& job) {
-  if (!std::filesystem::exists(job.output)) return false;
-  std::ifstream in(JobFingerprintPath(job));
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str() == JobFingerprint(job);
+  if (!std::filesystem::exists(job.output) || !std::filesystem::exists(JobFingerprintPath(job))) return false;
+  return common::ReadFileContents(JobFingerprintPath(job)) == JobFingerprint(job);
 }
 
 inline void RecordFingerprint(const stimuli::RenderJob& job) { std::ofstream(JobFingerprintPath(job)) << JobFingerprint(job); }

@@ -14,6 +14,7 @@
 #include "common/child_process.h"
 #include "common/hex_token.h"
 #include "common/self_executable.h"
+#include "common/file_contents.h"
 
 namespace percal::cli {
 
@@ -24,13 +25,6 @@ namespace {
 void WriteAtomically(const fs::path& path, const std::string& text) {
   fs::create_directories(path.parent_path());
   common::WriteFileAtomically(path.string(), text);
-}
-
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // FNV-1a: a stamp only needs to notice changes, not resist adversaries.
@@ -126,7 +120,7 @@ StageRunner BinaryRunner(const std::string& binary) {
 StageState StateOf(const StudyFile& study, const Stage& stage) {
   const fs::path stamp = StampPath(study, stage);
   if (!fs::exists(stamp) || !fs::exists(stage.output)) return StageState::kPending;
-  return ReadFile(stamp) == stage.fingerprint ? StageState::kUpToDate : StageState::kStale;
+  return common::ReadFileContents(stamp) == stage.fingerprint ? StageState::kUpToDate : StageState::kStale;
 }
 
 void RunBuildStages(const StudyFile& study, const std::vector<Stage>& stages, const StageRunner& run, std::ostream& log) {
@@ -165,7 +159,7 @@ void RunBuildStages(const StudyFile& study, const std::vector<Stage>& stages, co
 std::string AdminToken(const StudyFile& study) {
   if (study.server.contains("admin_token") && study.server["admin_token"].is_string()) return study.server["admin_token"];
   const fs::path path = study.work_dir / "admin_token";
-  if (fs::exists(path)) return ReadFile(path);
+  if (fs::exists(path)) return common::ReadFileContents(path);
   const std::string token = common::RandomHexToken(32);
   WriteAtomically(path, token);
   fs::permissions(path, fs::perms::owner_read | fs::perms::owner_write);

@@ -1,9 +1,10 @@
-# percal_common: the leaf library of building blocks every module shares (atomic file writes,
+# percal_common: the leaf library of building blocks every module shares (atomic file writes, whole-file reads,
 # shell quoting, child processes, the running executable and its resources, hex tokens, UTC
 # times, the stimulus-manifest reader, the stimulus labels). It depends on the C++ standard library and
 # nlohmann-json (header-only) only.
 add_library(percal_common
   atomic_file.cc
+  file_contents.cc
   shell_quote.cc
   self_executable.cc
   resource_dir.cc

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include "common/file_contents.h"
 
 namespace percal::measure {
 
@@ -80,11 +81,7 @@ CsvTable ParseCsv(const std::string& text, const std::string& source) {
 }
 
 CsvTable ReadCsv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseCsv(ss.str(), path);
+  return ParseCsv(common::ReadFileContents(path), path);
 }
 
 namespace {

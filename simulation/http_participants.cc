@@ -15,6 +15,7 @@
 #include "common/stimulus_manifest.h"
 #include "measure/combination.h"
 #include "measure/plane_evaluator.h"
+#include "common/file_contents.h"
 
 namespace percal::simulation {
 
@@ -28,14 +29,6 @@ struct ManifestEntry {
   StimulusInfo info;
   std::string gt_image;  // bytes of the ground-truth image
 };
-
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 double Field(const nlohmann::json& j, const char* key) { return j.contains(key) && j[key].is_number() ? j[key].get<double>() : 0.0; }
 
@@ -55,7 +48,7 @@ std::unordered_map<std::string, ManifestEntry> ReadManifest(const std::string& d
       if (const auto p = measure::ParseParameter(name.get<std::string>())) s.perturbed_mask |= uint8_t(1u << ParameterIndex(*p));
     const auto& images = entry.Field("images");
     if (!images.contains("gt") || !images.at("gt").is_string()) throw std::invalid_argument(entry.where + ": needs field \"images.gt\"");
-    e.gt_image = ReadBytes(dir + "/" + images.at("gt").get<std::string>());
+    e.gt_image = common::ReadFileContents(dir + "/" + images.at("gt").get<std::string>());
     out.emplace(s.id, std::move(e));
   }
   return out;

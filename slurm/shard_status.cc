@@ -10,6 +10,7 @@
 
 #include "slurm/shard_contents.h"
 #include "slurm/slurm_job.h"
+#include "common/file_contents.h"
 
 namespace percal::slurm {
 
@@ -95,7 +96,7 @@ RunStatus InspectRun(const RunLayout& run, int log_lines) {
     s.failures = contents.failures;
 
     nlohmann::json record;
-    if (fs::exists(run.TaskRecord(k))) record = nlohmann::json::parse(ReadFile(run.TaskRecord(k)), nullptr, false);
+    if (fs::exists(run.TaskRecord(k))) record = nlohmann::json::parse(common::ReadFileContents(run.TaskRecord(k)), nullptr, false);
     if (record.is_object()) {
       s.job_id = record.value("job_id", "");
       s.message = record.value("message", "");

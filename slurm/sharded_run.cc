@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "common/stimulus_manifest.h"
+#include "common/file_contents.h"
 
 namespace percal::slurm {
 
@@ -112,7 +113,7 @@ std::vector<std::string> RenderCommandOfShard(const ShardPlan& plan, int shard, 
 ShardPlan LoadShardPlan(const RunLayout& run) {
   if (!fs::exists(run.Plan())) throw std::invalid_argument(run.root.string() + " is not a sharded run (no plan.json)");
   try {
-    return ShardPlan::FromJson(nlohmann::json::parse(ReadFile(run.Plan())));
+    return ShardPlan::FromJson(nlohmann::json::parse(common::ReadFileContents(run.Plan())));
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(run.Plan().string() + ": " + e.what());
   }
@@ -121,14 +122,6 @@ ShardPlan LoadShardPlan(const RunLayout& run) {
 void SaveShardPlan(const RunLayout& run, const ShardPlan& plan) {
   fs::create_directories(run.root);
   common::WriteFileAtomically(run.Plan(), plan.ToJson().dump(1) + "\n");
-}
-
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path.string());
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 std::vector<std::string> ManifestPairIds(const fs::path& manifest) {

@@ -88,7 +88,6 @@ struct RunLayout {
 ShardPlan LoadShardPlan(const RunLayout& run);
 void SaveShardPlan(const RunLayout& run, const ShardPlan& plan);
 
-std::string ReadFile(const std::filesystem::path& path);
 // Ids of the pairs listed in a stimulus-set manifest (SET/manifest.jsonl), in file order;
 // an absent manifest has none. Errors as common/stimulus_manifest.h (std::invalid_argument).
 std::vector<std::string> ManifestPairIds(const std::filesystem::path& manifest);

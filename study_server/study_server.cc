@@ -11,6 +11,7 @@
 #include "study_server/constant_time_equal.h"
 #include "study_server/submit_url.h"
 #include "study_server/utf8_text.h"
+#include "common/file_contents.h"
 
 namespace percal::study_server {
 
@@ -144,12 +145,9 @@ void ReplyFile(httplib::Response& res, const std::filesystem::path& root, const 
     ReplyError(res, 404, "file not found");
     return;
   }
-  std::ifstream in(full, std::ios::binary);
-  std::ostringstream data;
-  data << in.rdbuf();
   res.status = 200;
   res.set_header("Cache-Control", cacheable ? "private, max-age=3600" : "no-cache");
-  res.set_content(data.str(), ContentType(full).c_str());
+  res.set_content(common::ReadFileContents(full), ContentType(full).c_str());
 }
 
 StudyServer::StudyServer(StudyStore& store, const StimulusSet& set, ServerOptions options)

@@ -14,6 +14,7 @@
 #include "test_kit/run_percal.h"
 #include "measure/measure_model.h"
 #include "simulation/simulated_export.h"
+#include "common/file_contents.h"
 
 namespace percal::analysis {
 namespace {
@@ -67,11 +68,9 @@ TEST(AnalyzeCli, WritesMeasureDataFiguresAndReport) {
                        60.0 * s.at("along_error_multiplier").get<double>());
     }
   }
-  std::ifstream in(out / "report.html");
-  std::stringstream html;
-  html << in.rdbuf();
-  EXPECT_NE(html.str().find("SIMULATED DATA"), std::string::npos);  // the DB's meta says so
-  EXPECT_NE(html.str().find("figures/curves.png"), std::string::npos);
+  const std::string html = common::ReadFileContents(out / "report.html");
+  EXPECT_NE(html.find("SIMULATED DATA"), std::string::npos);  // the DB's meta says so
+  EXPECT_NE(html.find("figures/curves.png"), std::string::npos);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <fstream>
 #include <sstream>
+#include "common/file_contents.h"
 
 namespace percal::cli {
 namespace {
@@ -87,10 +88,8 @@ TEST_F(StudyPipeline, FingerprintsFollowWhatChangesTheImages) {
   EXPECT_NE(other[0].fingerprint, base[0].fingerprint);
   EXPECT_NE(other[1].fingerprint, more[1].fingerprint);
   // The panorama list the design reads is written from the scenes.
-  std::ifstream list(dir_ / "work" / "panoramas.txt");
-  std::stringstream text;
-  text << list.rdbuf();
-  EXPECT_NE(text.str().find("city.exr urban outdoor built"), std::string::npos) << text.str();
+  const std::string list = common::ReadFileContents(dir_ / "work" / "panoramas.txt");
+  EXPECT_NE(list.find("city.exr urban outdoor built"), std::string::npos) << list;
 }
 
 TEST_F(StudyPipeline, RunsPendingStagesSkipsFinishedOnesAndProtectsAStudy) {

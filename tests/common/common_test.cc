@@ -1,4 +1,5 @@
-// common/: atomic writes leave the old file or the new one and no temporary; ShellQuote
+// common/: atomic writes leave the old file or the new one and no temporary; whole-file reads
+// keep every byte; ShellQuote
 // survives /bin/sh; hex tokens; UTC formatting; the resource folder; the stimulus labels.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -9,6 +10,7 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "common/file_contents.h"
 #include "common/hex_token.h"
 #include "common/resource_dir.h"
 #include "common/shell_quote.h"
@@ -28,12 +30,7 @@ class CommonTest : public ::testing::Test {
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
-  std::string Read(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
+  std::string Read(const fs::path& p) { return ReadFileContents(p); }
   size_t Entries() { return std::distance(fs::directory_iterator(dir_), fs::directory_iterator()); }
   fs::path dir_;
 };
@@ -58,6 +55,23 @@ TEST_F(CommonTest, AtomicWriteReplacesOrKeepsTheOldFile) {
   fs::create_directories(dir_ / "taken" / "inside");
   EXPECT_THROW(WriteFileAtomically((dir_ / "taken").string(), "x"), std::runtime_error);
   EXPECT_EQ(Entries(), 2u);
+}
+
+TEST_F(CommonTest, ReadFileContentsKeepsEveryByteAndNamesAMissingFile) {
+  const std::string bytes("line\r\nnul\0end\n\xff", 15);
+  {
+    std::ofstream out(dir_ / "bytes.bin", std::ios::binary);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  EXPECT_EQ(ReadFileContents(dir_ / "bytes.bin"), bytes);
+  WriteFileAtomically((dir_ / "empty").string(), "");
+  EXPECT_EQ(ReadFileContents(dir_ / "empty"), "");
+  try {
+    ReadFileContents(dir_ / "missing.json");
+    ADD_FAILURE() << "a missing file must throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.json"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(CommonTest, TemporarySiblingKeepsFolderAndExtension) {

@@ -14,6 +14,7 @@
 #include "slurm/sharded_run.h"
 #include "slurm/slurm_job.h"
 #include "common/child_process.h"
+#include "common/file_contents.h"
 #include "stimuli/design.h"
 
 namespace percal::slurm {
@@ -211,7 +212,7 @@ TEST(ShardTask, RendersResumesAndCommitsByRename) {
   EXPECT_FALSE(fs::exists(run.ShardPartial(2)));
   EXPECT_EQ(ManifestPairIds(run.ShardDone(2) / "manifest.jsonl"), (std::vector<std::string>{"p1", "p4"}));
   EXPECT_EQ(fs::last_write_time(run.ShardDone(2) / "images/p1_gt.jpg"), before);
-  const auto record = nlohmann::json::parse(ReadFile(run.TaskRecord(2)));
+  const auto record = nlohmann::json::parse(common::ReadFileContents(run.TaskRecord(2)));
   EXPECT_EQ(record["state"], "complete");
   EXPECT_EQ(record["threads_per_worker"], 3);
   EXPECT_GT(record["render_cpu_seconds"].get<double>(), 0.0);  // the stand-in's Python start-up at least
@@ -230,7 +231,7 @@ TEST(ShardTask, ARenderThatExitsZeroButMissesPairsFails) {
   o.shard = 1;
   EXPECT_EQ(RunShardTask(run, o), 3);
   EXPECT_FALSE(fs::exists(run.ShardDone(1)));
-  const auto record = nlohmann::json::parse(ReadFile(run.TaskRecord(1)));
+  const auto record = nlohmann::json::parse(common::ReadFileContents(run.TaskRecord(1)));
   EXPECT_EQ(record["state"], "failed");
   EXPECT_NE(record["message"].get<std::string>().find("missing: p0, p2"), std::string::npos);
 }
@@ -246,13 +247,13 @@ TEST(ShardTask, ARenderKilledByAStopSignalIsCancelledNotFailed) {
   ShardTaskOptions o;
   o.shard = 1;
   EXPECT_NE(RunShardTask(run, o), 0);
-  auto record = nlohmann::json::parse(ReadFile(run.TaskRecord(1)));
+  auto record = nlohmann::json::parse(common::ReadFileContents(run.TaskRecord(1)));
   EXPECT_EQ(record["state"], "cancelled");
   EXPECT_EQ(record["signal"], 15);
   plan.render_command = {"/bin/sh", "-c", "kill -KILL $$"};
   SaveShardPlan(run, plan);
   EXPECT_NE(RunShardTask(run, o), 0);
-  record = nlohmann::json::parse(ReadFile(run.TaskRecord(1)));
+  record = nlohmann::json::parse(common::ReadFileContents(run.TaskRecord(1)));
   EXPECT_EQ(record["state"], "failed");
   EXPECT_EQ(record["exit_code"], 137);
 }
@@ -297,7 +298,7 @@ TEST(ShardMerge, WritesDesignOrderOnlyWhenEveryPairIsThereOnce) {
   ASSERT_TRUE(report.Ok()) << report.Text();
   EXPECT_EQ(report.pairs_written, 5);
   EXPECT_EQ(ManifestPairIds(tmp.path() / "set/manifest.jsonl"), Ids(5));
-  EXPECT_EQ(ReadFile(tmp.path() / "set/images/p3_perturbed.jpg"), "perturbed of p3");
+  EXPECT_EQ(common::ReadFileContents(tmp.path() / "set/images/p3_perturbed.jpg"), "perturbed of p3");
   EXPECT_THROW(MergeShards(run, tmp.path() / "set"), std::invalid_argument);  // never overwrites
 }
 

@@ -10,17 +10,14 @@
 #include <sstream>
 
 #include "common/resource_dir.h"
+#include "common/file_contents.h"
 
 namespace percal::stimuli {
 namespace {
 
 // The names build_builtin dispatches on (`if name == "...":`).
 std::set<std::string> PythonBuilders() {
-  std::ifstream in(common::ResourcePath("renderer_scripts/object_library.py"));
-  EXPECT_TRUE(in) << "cannot read object_library.py";
-  std::stringstream text;
-  text << in.rdbuf();
-  const std::string s = text.str();
+  const std::string s = common::ReadFileContents(common::ResourcePath("renderer_scripts/object_library.py"));
   const auto begin = s.find("def build_builtin(");
   EXPECT_NE(begin, std::string::npos);
   const auto end = s.find("\ndef ", begin + 1);

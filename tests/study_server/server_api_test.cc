@@ -9,6 +9,7 @@
 #include "live_server.h"
 #include "storage/answers_export_columns.h"
 #include "study_server/study_server.h"
+#include "common/file_contents.h"
 
 namespace percal::study_server::testing {
 namespace {
@@ -168,10 +169,8 @@ TEST_F(ServerApi, ImagesAreResolvedServerSideAndValidated) {
   auto r = client->Get(item["left"].get<std::string>().c_str());
   ASSERT_EQ(r->status, 200);
   EXPECT_EQ(r->get_header_value("Content-Type"), "image/png");
-  std::ifstream in(fixture->set_dir / "images" / (stimulus[0] + (gt[0] == "left" ? "_gt.png" : "_perturbed.png")), std::ios::binary);
-  std::stringstream expected;
-  expected << in.rdbuf();
-  EXPECT_EQ(r->body, expected.str()) << "the left image is the one the stored side says";
+  const std::string expected = common::ReadFileContents(fixture->set_dir / "images" / (stimulus[0] + (gt[0] == "left" ? "_gt.png" : "_perturbed.png")));
+  EXPECT_EQ(r->body, expected) << "the left image is the one the stored side says";
   EXPECT_EQ(item["left"].get<std::string>().find("gt"), std::string::npos) << "URLs must not reveal the ground truth";
   ExpectError(client->Get(("/api/image/" + hit + "/99/left").c_str()), 404, "no pair");
   ExpectError(client->Get(("/api/image/" + hit + "/0/top").c_str()), 400, "image URLs");
