@@ -48,7 +48,7 @@ measure::Measure BuildMeasure(const std::array<PlaneFit, 4>& fits, const Bootstr
          "share = lapse/2 + (1-lapse) m; penalised binomial maximum likelihood on per-stimulus counts (smoothness shared "
          "across value nodes); percent is m"},
         {"lapse", fit.lapse},
-        {"smoothness", {{"across_values", fit.options.smoothness},
+        {"smoothness", {{"across_values", fit.options.FirstDifference(p)},
                         {"across_values_curvature", fit.options.value_curvature},
                         {"along_error", fit.options.error_smoothness}}},
         {"lapse_source", lapse_source},

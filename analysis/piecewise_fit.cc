@@ -57,8 +57,8 @@ class SideProblem {
 
  public:
   SideProblem(const SideCells& c, const std::vector<double>& nodes, const std::vector<double>& knot_errors, double lapse,
-              const FitOptions& o)
-      : lapse_(lapse), smooth_(o.smoothness), error_smooth_(o.error_smoothness), curvature_(o.value_curvature),
+              const FitOptions& o, Parameter parameter)
+      : lapse_(lapse), smooth_(o.FirstDifference(parameter)), error_smooth_(o.error_smoothness), curvature_(o.value_curvature),
         B_(static_cast<int>(nodes.size())),
         K_(static_cast<int>(knot_errors.size())), untouched_readers_(nodes.size() * knot_errors.size()),
         penalty_(B_ * K_, 0) {
@@ -604,7 +604,7 @@ PlaneFit FitPlane(const PlaneCells& cells, const FitOptions& options, double lap
     const bool warm = start && start->defined[side] && static_cast<int>(start->knots[side].size()) == B;
     for (int b = 0; b < B; ++b)
       for (int k = 0; k < K; ++k) fit.knots[side][b][k] = warm ? start->knots[side][b][k] : 0.5 + 0.45 * (k + 1) / K;
-    const SideProblem problem(c, fit.value_nodes, fit.knot_errors[side], lapse, options);
+    const SideProblem problem(c, fit.value_nodes, fit.knot_errors[side], lapse, options, cells.parameter);
     // A warm start is close: fewer sweeps and a coarser search per knot (the bootstrap's cost).
     problem.Optimise(fit.knots[side], warm ? options.warm_sweeps : options.sweeps);
     fit.log_likelihood += problem.CellsLogLikelihood(fit.knots[side]);

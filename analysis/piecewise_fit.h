@@ -43,9 +43,15 @@ struct FitOptions {
   // differences: a first-difference penalty pulls the edge rows towards the interior where the
   // truth keeps a trend (bias at the value range's ends); curvature does not penalise a linear
   // trend (README "Smoothness").
-  double smoothness = 30;        // squared first differences across value nodes
+  double smoothness = 30;        // squared first differences across value nodes (x first_difference_by_plane)
   double value_curvature = 100;  // squared second differences across value nodes
   double error_smoothness = 60;  // squared second differences along |e|
+  // Per plane (pitch, roll, hfov, xi): the factor on `smoothness`. 0 on pitch, roll and hfov
+  // since 2026-12-22 (issue 15, seventh round): on those planes the first-difference penalty
+  // pulled the edge value rows towards the interior (README "Seventh round"); xi, with about
+  // 200 images over 28 nodes, keeps it (without it xi's error grew on both truths).
+  std::array<double, 4> first_difference_by_plane = {0, 0, 0, 1};
+  double FirstDifference(Parameter p) const { return smoothness * first_difference_by_plane[ParameterIndex(p)]; }
   int sweeps = 14;           // coordinate-ascent sweeps from the default start
   int warm_sweeps = 2;       // sweeps when started from a previous fit (bootstrap)
   double min_side_answers = 10;  // fewer answers on a whole side of a plane: side undefined

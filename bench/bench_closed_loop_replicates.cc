@@ -93,6 +93,16 @@ const std::map<std::string, std::function<void(analysis::AnalyzeOptions&)>>& Var
          o.smoothness.error_multipliers = o.smoothness.multipliers;
        }},
       {"no-first-diff", [](analysis::AnalyzeOptions& o) { o.fit.smoothness = 0; }},
+      // Seventh round: the across-value first-difference factor per plane (pitch, roll, hfov, xi).
+      {"first-diff-all", [](analysis::AnalyzeOptions& o) { o.fit.first_difference_by_plane = {1, 1, 1, 1}; }},
+      {"first-diff-0.25", [](analysis::AnalyzeOptions& o) { o.fit.first_difference_by_plane = {0.25, 0.25, 0.25, 1}; }},
+      {"first-diff-0", [](analysis::AnalyzeOptions& o) { o.fit.first_difference_by_plane = {0, 0, 0, 1}; }},
+      // The defaults until the seventh round: the first difference on every plane and the
+      // interval rules calibrated for it (2026-12-22 09:00 UTC, xi's changed at 09:56).
+      {"before-7th", [](analysis::AnalyzeOptions& o) {
+         o.fit.first_difference_by_plane = {1, 1, 1, 1};
+         o.bootstrap.calibration = {{{0.55, 0.5, 3.0, 1.0}, {0.60, 0.0, 3.0, 1.5}, {0.45, 0.5, 3.0, 1.0}, {0.35, 0.5, 4.0, 3.0}}};
+       }},
       {"sweeps-50", [](analysis::AnalyzeOptions& o) { o.fit.sweeps = 50; }},
       {"sweeps-200", [](analysis::AnalyzeOptions& o) { o.fit.sweeps = 200; }},
   };

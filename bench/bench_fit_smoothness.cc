@@ -101,13 +101,13 @@ std::vector<Variant> Variants(bool with_cv) {
   for (auto [label, m] : {std::pair<const char*, double>{"x0.35", 0.35}, {"x1 (default)", 1}, {"x3", 3}})
     v.push_back({label, analysis::ScaledSmoothness(base, m)});  // fixed weights
   analysis::FitOptions o = base;
-  o.smoothness = 120, o.value_curvature = 0;
+  o.smoothness = 120, o.value_curvature = 0, o.first_difference_by_plane = {1, 1, 1, 1};
   v.push_back({"first diff. 120, no curv. (before 12-22)", o});
   // Curvature across values beside or instead of first differences: no pull of an edge row
   // towards the interior where the truth keeps a linear trend.
   for (auto [label, first, curvature] : {std::tuple<const char*, double, double>{"curv. 100 only", 0, 100}, {"curv. 300 only", 0, 300},
                                          {"60 + curv. 300", 60, 300}}) {
-    o = base, o.smoothness = first, o.value_curvature = curvature;
+    o = base, o.smoothness = first, o.value_curvature = curvature, o.first_difference_by_plane = {1, 1, 1, 1};
     v.push_back({label, o});
   }
   o = base, o.error_smoothness = 0;

@@ -7,12 +7,13 @@
 // 11,450 pairs, exp2 222), answers simulated as in the closed loop (HITs of 20, 10 % random clickers, 2 %
 // too-fast, lapse 0.05, no server flags), `Analyze` with raw intervals (scale 1, no model
 // error). Over the nodes with data it then searches, per plane, (c, k, floor, boundary reach) for the
-// intervals whose worst coverage over the families falls least outside a band (0.92-0.965 by
-// default), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
+// intervals whose coverage over the families falls least outside a band (0.92-0.965 by
+// default; the families' misses averaged, or the worst one), the narrowest among those within 0.005 of the least miss, and prints coverage per family and parameter, and its spread over
 // single replicates (what one study's coverage can read). Usage: calibrate_intervals
 // [replicates] [resamples] [band low] [band high] (default 0.92 0.965) [families: the first N, 6]
 // [nodes file: written after the simulation; when it exists, read instead of simulating, so the
-// rule search can be re-run on the same node estimates].
+// rule search can be re-run on the same node estimates] [threads of the bootstrap: 0, all]
+// [how the families' misses combine: worst (default) or mean].
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -154,19 +155,28 @@ double Coverage(const std::vector<Node>& nodes, const IntervalCalibration& cal, 
 // 0.83-0.89 on the closed loop's truths (analysis/README.md, "Intervals").
 double kLow = 0.92, kHigh = 0.965;  // argv[3], argv[4]
 int families_used = kFamilies;      // argv[5]: the first N families only (ablations)
+// argv[8]: how the families' misses combine. kWorst (default): the
+// worst family's; kMean: their mean, so that one family no rule can bring into the band (the
+// rough one) does not set the width of every other family's intervals.
+enum class MissCriterion { kWorst, kMean };
+MissCriterion criterion = MissCriterion::kWorst;
 double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal, int parameter) {
-  double worst = 0;
+  double worst = 0, sum = 0;
   for (int f = 0; f < families_used; ++f) {
     const double cov = Coverage(nodes, cal, {f, -1, parameter});
-    worst = std::max(worst, std::max(kLow - cov, cov - kHigh));
+    const double miss = std::max(0.0, std::max(kLow - cov, cov - kHigh));
+    worst = std::max(worst, miss), sum += miss;
   }
-  return worst;
+  return criterion == MissCriterion::kWorst ? worst : sum / families_used;
 }
 
-// The optimum is flat: rules whose worst miss is within this much of the least are equals.
+// The optimum is flat: rules whose miss is within this much of the least are equals (for the
+// mean: the families' summed misses within it).
 constexpr double kMissTolerance = 0.005;
+double MissTolerance() {
+  return criterion == MissCriterion::kWorst ? kMissTolerance : kMissTolerance / families_used; }
 
-// Per plane: per (reach, k, floor) the c with the least worst miss; then, among the rows whose worst
+// Per plane: per (reach, k, floor) the c with the least miss; then, among the rows whose
 // miss is within kMissTolerance of the least, the narrowest.
 IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
   struct Row {
@@ -175,7 +185,7 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
   };
   std::vector<Row> rows;
   std::printf("\n%s\n%-6s %-6s %-6s %8s %12s %12s %16s\n", percal::measure::ParameterName(percal::measure::kAllParameters[parameter]),
-              "reach", "k", "floor", "c", "coverage", "width (pp)", "worst miss");
+              "reach", "k", "floor", "c", "coverage", "width (pp)", "miss");
   for (double reach : {1.0, 1.5, 2.0, 3.0})  // the boundary rule (bootstrap.h)
     for (double k : {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0})
       for (double floor : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0}) {
@@ -196,8 +206,8 @@ IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
   for (const Row& r : rows) least = std::min(least, r.miss);
   const Row* best = nullptr;
   for (const Row& r : rows)
-    if (r.miss <= least + kMissTolerance + 1e-12 && (!best || r.width < best->width)) best = &r;
-  std::printf("chosen: reach %.1f, k %.1f, floor %.1f, c %.2f (worst miss %.3f, least %.3f, width %.2f pp)\n",
+    if (r.miss <= least + MissTolerance() + 1e-12 && (!best || r.width < best->width)) best = &r;
+  std::printf("chosen: reach %.1f, k %.1f, floor %.1f, c %.2f (miss %.4f, least %.4f, width %.2f pp)\n",
               best->cal.boundary_reach, best->cal.model_error_scale, best->cal.floor, best->cal.scale, best->miss, least, best->width);
   return best->cal;
 }
@@ -241,6 +251,19 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string nodes_file = argc > 6 ? argv[6] : "";
+  const int threads = argc > 7 ? std::atoi(argv[7]) : 0;
+  if (threads < 0) {
+    std::fprintf(stderr, "calibrate_intervals: threads must be >= 0\n");
+    return 2;
+  }
+  if (argc > 8) {
+    const std::string c = argv[8];
+    if (c != "worst" && c != "mean") {
+      std::fprintf(stderr, "calibrate_intervals: the criterion must be worst or mean\n");
+      return 2;
+    }
+    criterion = c == "worst" ? MissCriterion::kWorst : MissCriterion::kMean;
+  }
   const fs::path dir = fs::temp_directory_path() / ("percal_calibrate_intervals_" + std::to_string(getpid()));
   std::vector<Node> nodes;
   const double load = percal::bench::LoadAverage1();
@@ -261,6 +284,7 @@ int main(int argc, char** argv) {
         options.groups = false;
         options.bootstrap.resamples = resamples;
         options.bootstrap.seed = sim.seed;
+        options.bootstrap.threads = threads;  // the resamples do not depend on it
         options.bootstrap.calibration.fill({1, 0, 0});
         const AnalysisResult result = Analyze(table, options);
         CollectNodes(result, table, sim.truth, f, r, nodes);
@@ -271,9 +295,9 @@ int main(int argc, char** argv) {
   char when[32];
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&started));
   std::printf("calibrate_intervals: %d replicates x %d held-out families, %d resamples, %zu node estimates; started %s, "
-              "load average %.1f at the start, %.1f at the end; band %.3f-%.3f, miss tolerance %.3f\n",
+              "load average %.1f at the start, %.1f at the end; band %.3f-%.3f, miss tolerance %.3f, families' misses: %s\n",
               replicates, families_used, resamples, nodes.size(), when, load, percal::bench::LoadAverage1(), kLow, kHigh,
-              kMissTolerance);
+              MissTolerance(), criterion == MissCriterion::kWorst ? "worst" : "mean");
   std::array<IntervalCalibration, 4> calibration;
   for (int p = 0; p < 4; ++p) calibration[p] = Calibrate(nodes, p);
   std::printf("\ncalibration per plane (c, k, floor pp, boundary reach):");

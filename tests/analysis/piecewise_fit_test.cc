@@ -142,13 +142,48 @@ TEST(PiecewiseFit, CurvatureAcrossValuesKeepsALinearTrendAtTheSparseEdge) {
     c.UpdateTotals();
   }
   FitOptions first_only;
-  first_only.smoothness = 120, first_only.value_curvature = 0;
+  first_only.smoothness = 120, first_only.value_curvature = 0, first_only.first_difference_by_plane = {1, 1, 1, 1};
   const PlaneFit curvature = FitPlane(cells, {}, 0), first = FitPlane(cells, first_only, 0);
   const double truth = 100 * plateau(ax.value_max);
   const double edge_curvature = curvature.Percent(ax.value_max, 15), edge_first = first.Percent(ax.value_max, 15);
   std::printf("edge plateau: truth %.1f, curvature penalty %.1f, first differences %.1f\n", truth, edge_curvature, edge_first);
   EXPECT_NEAR(edge_curvature, truth, 1.0);
   EXPECT_LT(edge_first, truth - 1.0);
+}
+
+// The across-value first-difference penalty acts per plane (FitOptions::first_difference_by_plane):
+// by default on xi only. A plane without it is fitted as if `smoothness` were 0, and the
+// factor changes the fit where the plane's rows differ.
+TEST(PiecewiseFit, TheFirstDifferencePenaltyActsPerPlane) {
+  const FitOptions defaults;
+  EXPECT_EQ(defaults.FirstDifference(Parameter::kPitch), 0.0);
+  EXPECT_EQ(defaults.FirstDifference(Parameter::kRoll), 0.0);
+  EXPECT_EQ(defaults.FirstDifference(Parameter::kHfov), 0.0);
+  EXPECT_EQ(defaults.FirstDifference(Parameter::kXi), defaults.smoothness);
+  // Rows whose plateau alternates 70 / 95 % from one value to the next, sparse (4 answers a
+  // stimulus): the first-difference penalty pulls neighbouring rows together.
+  PlaneCells cells = ExpectedCells(Parameter::kRoll, {2.0, 6.0, 0.95}, 0.0, 4);
+  const ParameterAxes& ax = AxesOf(Parameter::kRoll);
+  for (auto& c : cells.sides)
+    for (size_t f = 0; f < c.n.size(); ++f) {
+      const double value = c.value_sum[f] / c.n[f], e = c.abs_error_sum[f] / c.n[f];
+      const int row = static_cast<int>(std::lround((value - ax.value_min) / (ax.value_max - ax.value_min) * 20));
+      c.k[f] = c.n[f] * Ramp{2.0, 6.0, row % 2 ? 0.70 : 0.95}.At(e);
+    }
+  FitOptions none = defaults, all = defaults;
+  none.smoothness = 0;
+  all.first_difference_by_plane = {1, 1, 1, 1};
+  const PlaneFit by_default = FitPlane(cells, defaults, 0), without = FitPlane(cells, none, 0), with = FitPlane(cells, all, 0);
+  double same = 0, moved = 0;
+  for (int side = 0; side < 2; ++side)
+    for (size_t b = 0; b < by_default.knots[side].size(); ++b)
+      for (size_t k = 0; k < by_default.knots[side][b].size(); ++k) {
+        same = std::max(same, std::abs(by_default.knots[side][b][k] - without.knots[side][b][k]));
+        moved = std::max(moved, std::abs(by_default.knots[side][b][k] - with.knots[side][b][k]));
+      }
+  std::printf("largest knot difference: default vs no first difference %.2g, vs first difference on roll %.3f\n", same, moved);
+  EXPECT_EQ(same, 0.0);
+  EXPECT_GT(moved, 0.005);
 }
 
 TEST(PiecewiseFit, TheLapseNeverLiftsAPlateauTheDataPutBelowTheCeiling) {
