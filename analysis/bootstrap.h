@@ -48,11 +48,13 @@ IntervalBounds CalibratedBounds(const IntervalCalibration& cal, double estimate,
 // Per plane (pitch, roll, hfov, xi), calibrated by bench/calibrate_intervals against replicate
 // simulated studies of six observer families the closed-loop test does not use, each
 // replicate with a design of its own (analysis/README.md, "Intervals"; re-run 2026-12-22
-// 09:00 UTC with the kinked family, the evidence grid 1/16-64, c searched from 0 and floors to
-// 8 pp). xi: the least-miss rule, tied with a fixed 5 pp reach (c = 0) at the paper's 200 exp2
-// images; the rule that scales with the bootstrap is kept, so fewer xi images widen it.
+// 11:22 UTC for the fit without the first-difference penalty on pitch, roll and hfov).
+// pitch: c = 0.10, nearly a fixed 4 pp reach (the held-out families cannot tell the
+// bootstrap's spread from a constant there); calibrated for the paper's scale only.
+// xi (its fit unchanged): the least-miss rule, tied with a fixed 5 pp reach (c = 0) at the
+// paper's 200 exp2 images; the rule that scales with the bootstrap is kept, so fewer xi images widen it.
 inline constexpr std::array<IntervalCalibration, 4> kCalibratedIntervals = {{
-    {0.55, 0.5, 3.0, 1.0}, {0.60, 0.0, 3.0, 1.5}, {0.45, 0.5, 3.0, 1.0}, {0.35, 0.5, 4.0, 3.0}}};
+    {0.10, 0.0, 4.0, 1.0}, {0.40, 1.0, 3.0, 2.0}, {0.45, 0.0, 3.0, 2.0}, {0.35, 0.5, 4.0, 3.0}}};
 
 struct BootstrapOptions {
   int resamples = 200;

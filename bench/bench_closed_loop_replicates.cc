@@ -97,6 +97,14 @@ const std::map<std::string, std::function<void(analysis::AnalyzeOptions&)>>& Var
       {"first-diff-all", [](analysis::AnalyzeOptions& o) { o.fit.first_difference_by_plane = {1, 1, 1, 1}; }},
       {"first-diff-0.25", [](analysis::AnalyzeOptions& o) { o.fit.first_difference_by_plane = {0.25, 0.25, 0.25, 1}; }},
       {"first-diff-0", [](analysis::AnalyzeOptions& o) { o.fit.first_difference_by_plane = {0, 0, 0, 1}; }},
+      // Seventh round: the interval rules calibrate_intervals chose for the new fit (11:22 UTC run)
+      // with the families' misses combined by the worst (rules-worst) or by the mean (rules-mean).
+      {"rules-worst", [](analysis::AnalyzeOptions& o) {
+         o.bootstrap.calibration = {{{0.10, 0.0, 4.0, 1.0}, {0.40, 1.0, 3.0, 2.0}, {0.45, 0.0, 3.0, 2.0}, {0.35, 0.5, 4.0, 3.0}}};
+       }},
+      {"rules-mean", [](analysis::AnalyzeOptions& o) {
+         o.bootstrap.calibration = {{{0.05, 0.5, 4.0, 2.0}, {0.45, 1.0, 3.0, 2.0}, {0.60, 4.0, 0.0, 1.0}, {0.35, 0.0, 4.0, 3.0}}};
+       }},
       // The defaults until the seventh round: the first difference on every plane and the
       // interval rules calibrated for it (2026-12-22 09:00 UTC, xi's changed at 09:56).
       {"before-7th", [](analysis::AnalyzeOptions& o) {

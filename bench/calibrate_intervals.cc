@@ -22,6 +22,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -178,7 +179,9 @@ double MissTolerance() {
 
 // Per plane: per (reach, k, floor) the c with the least miss; then, among the rows whose
 // miss is within kMissTolerance of the least, the narrowest.
-IntervalCalibration Calibrate(const std::vector<Node>& nodes, int parameter) {
+IntervalCalibration Calibrate(const std::vector<Node>& all_nodes, int parameter) {
+  std::vector<Node> nodes;  // this plane's only: the search scans them about 10^5 times
+  std::copy_if(all_nodes.begin(), all_nodes.end(), std::back_inserter(nodes), [&](const Node& n) { return n.parameter == parameter; });
   struct Row {
     IntervalCalibration cal;
     double miss, width;
