@@ -11,8 +11,10 @@
 //   exact refit      the bootstrap refitting the exact per-stimulus likelihood on one thread
 //                    (no pooled sufficient statistics), timed on a few resamples and
 //                    extrapolated to 200
-// usage: bench_analysis [ANSWERS] [--load-only]   (--load-only: the CSV load table alone, best
-// of 3 runs of each parse, for work on the load path)
+// usage: bench_analysis [ANSWERS] [--load-only] [--first-difference-all]   (--load-only: the CSV
+// load table alone, best of 3 runs of each parse, for work on the load path;
+// --first-difference-all: the fit before 2026-12-22 11:30, with the across-value first-difference
+// penalty on every plane, for an A/B of its cost in the same harness)
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -134,14 +136,15 @@ static void PrintBestLoadTable(const std::string& csv, int runs) {
 }
 
 int main(int argc, char** argv) {
-  bool load_only = false;
+  bool load_only = false, first_difference_all = false;
   long answers = 1000000;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--load-only") load_only = true;
+    else if (std::string(argv[i]) == "--first-difference-all") first_difference_all = true;
     else answers = std::atol(argv[i]);
   }
   if (answers <= 0) {
-    std::fprintf(stderr, "usage: bench_analysis [ANSWERS > 0] [--load-only]\n");
+    std::fprintf(stderr, "usage: bench_analysis [ANSWERS > 0] [--load-only] [--first-difference-all]\n");
     return 2;
   }
   // A folder of this run's own, so that concurrent runs never remove each other's CSV.
@@ -177,6 +180,7 @@ int main(int argc, char** argv) {
   AnalyzeOptions options;
   options.bootstrap.resamples = 200;
   options.bootstrap.seed = 1;
+  if (first_difference_all) options.fit.first_difference_by_plane = {1, 1, 1, 1};
   const AnalysisResult result = Analyze(table, options);
   const auto t2 = Clock::now();
   const double c2 = CpuSeconds();

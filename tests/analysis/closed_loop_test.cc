@@ -111,8 +111,9 @@ std::vector<TruthSurface> OutsideFamilies(std::vector<std::string>& names) {
 constexpr int kReplicates = 2;
 enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
 // The levels come from bench_closed_loop_replicates's report set (16 replicates, design seeds
-// 2000-2015; recomputed the same way at 2026-12-22 09:13-09:26 UTC for the evidence grid 1/16-64
-// and the 09:00 interval rules), never from this test's own seeds: a target is asserted as
+// 2000-2015; recomputed the same way at 2026-12-22 11:37-11:44 UTC for the fit without the
+// first-difference penalty on pitch, roll and hfov and the 11:22 interval rules; xi's fit and
+// rule are unchanged, so are its levels), never from this test's own seeds: a target is asserted as
 // the issue states it where that set's mean plus (coverage: minus and plus) k SD meets it,
 // k = 3 / sqrt(kReplicates) (a mean of 2 falls outside about once in a thousand draws). Else
 // the level reached, mean + k SD, rounded outwards, is asserted so that a regression fails.
@@ -122,13 +123,13 @@ enum Target { kMae = 1, kMax = 2, kCoverage = 4, kShrink = 8 };
 // With the 1/16-64 grid (09:30 UTC) the test read the authors' xi MAE 1.39 / 2.01, mean 1.701,
 // against the recomputed level 1.70 (report set 1.00 +- 0.23): that level is 1.75 (mean + 3.3
 // SD), set after the test failed by 0.001 pp; stated here and in analysis/README.md.
-constexpr int kMet[2][4] = {{0, 0, kMae, 0}, {0, 0, 0, 0}};
+constexpr int kMet[2][4] = {{0, 0, kMae, 0}, {0, kMae, kMae, 0}};
 struct Reached {
   double mae, max, coverage_low, coverage_high, shrink;
 };
 constexpr Reached kReached[2][4] = {
-    {{1.7, 11.5, 0.90, 1.0, 0.95}, {1.95, 16.5, 0.90, 1.0, 0.90}, {1.5, 11.0, 0.89, 1.0, 1.0}, {1.75, 7.5, 0.90, 1.0, 1.85}},
-    {{1.9, 11.5, 0.90, 1.0, 1.1}, {1.6, 8.5, 0.90, 1.0, 1.0}, {1.55, 8.0, 0.90, 1.0, 0.95}, {3.15, 8.5, 0.87, 1.0, 1.1}}};
+    {{1.75, 11.5, 0.88, 1.0, 0.95}, {1.85, 16.0, 0.90, 1.0, 0.90}, {1.5, 10.5, 0.90, 1.0, 0.95}, {1.75, 7.5, 0.90, 1.0, 1.85}},
+    {{1.85, 11.0, 0.89, 1.0, 1.05}, {1.5, 9.0, 0.90, 1.0, 1.1}, {1.5, 7.5, 0.90, 1.0, 0.95}, {3.15, 8.5, 0.87, 1.0, 1.1}}};
 // pp: no trivially wide intervals (16 with the 06:06 rules, whose xi rule was 14.8 pp wide on the
 // Weibull xi; the 09:00 rules are at most 9.4 pp wide in the report set).
 constexpr double kMaxWidth = 12;
