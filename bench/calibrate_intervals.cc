@@ -63,6 +63,7 @@ std::vector<StimulusInfo> PaperDesign(const fs::path& dir, const std::string& pa
 struct Node {
   int family, replicate, parameter;
   double truth, estimate, below, above, rough;
+  double multiplier;  // the evidence's across-value multiplier on the node's plane
 };
 
 
@@ -126,7 +127,7 @@ void CollectNodes(const AnalysisResult& result, const ResponseTable& table, cons
         const double e = plane.percent(i, j);
         if (en[j] == 0 || count(i, j) < 3 || !std::isfinite(e) || !std::isfinite(plane.percent_lower(i, j))) continue;
         nodes.push_back({family, replicate, pi, truth.Percent(p, vn[i], en[j]), e, e - plane.percent_lower(i, j),
-                         plane.percent_upper(i, j) - e, std::abs(rough(i, j) - e)});
+                         plane.percent_upper(i, j) - e, std::abs(rough(i, j) - e), result.smoothness[pi].multiplier});
       }
   }
 }
@@ -161,6 +162,10 @@ int families_used = kFamilies;      // argv[5]: the first N families only (ablat
 // rough one) does not set the width of every other family's intervals.
 enum class MissCriterion { kWorst, kMean };
 MissCriterion criterion = MissCriterion::kWorst;
+// Printed per family and plane: how often the evidence smoothed at least this much across
+// values (whether the data tell the rough families from the smooth ones: analysis/README.md
+// "Intervals", seventh round).
+constexpr double kSmoothMultiplier = 16;
 double WorstMiss(const std::vector<Node>& nodes, const IntervalCalibration& cal, int parameter) {
   double worst = 0, sum = 0;
   for (int f = 0; f < families_used; ++f) {
@@ -201,7 +206,7 @@ IntervalCalibration Calibrate(const std::vector<Node>& all_nodes, int parameter)
           const double m = WorstMiss(nodes, cal, parameter);
           if (m < row_miss - 1e-12 || (std::abs(m - row_miss) <= 1e-12 && width < row_width)) row_miss = m, row = cal, row_width = width;
         }
-        std::printf("%-6.1f %-6.1f %-6.1f %8.2f %12.3f %12.2f %16.3f\n", reach, k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
+        std::printf("%-6.1f %-6.1f %-6.1f %8.2f %12.3f %12.2f %16.4f\n", reach, k, floor, row.scale, Coverage(nodes, row, {-1, -1, parameter}),
                     row_width, row_miss);
         rows.push_back({row, row_miss, row_width});
       }
@@ -225,7 +230,7 @@ void WriteNodes(const std::vector<Node>& nodes, const std::string& path) {
     out.precision(17);
     for (const Node& n : nodes)
       out << n.family << ' ' << n.replicate << ' ' << n.parameter << ' ' << n.truth << ' ' << n.estimate << ' ' << n.below << ' '
-          << n.above << ' ' << n.rough << '\n';
+          << n.above << ' ' << n.rough << ' ' << n.multiplier << '\n';
     if (!out) {
       std::fprintf(stderr, "calibrate_intervals: cannot write %s\n", tmp.c_str());
       std::exit(2);
@@ -237,7 +242,8 @@ void WriteNodes(const std::vector<Node>& nodes, const std::string& path) {
 std::vector<Node> ReadNodes(const std::string& path) {
   std::vector<Node> nodes;
   std::ifstream in(path);
-  for (Node n; in >> n.family >> n.replicate >> n.parameter >> n.truth >> n.estimate >> n.below >> n.above >> n.rough;) nodes.push_back(n);
+  for (Node n; in >> n.family >> n.replicate >> n.parameter >> n.truth >> n.estimate >> n.below >> n.above >> n.rough >> n.multiplier;)
+    nodes.push_back(n);
   if (nodes.empty()) {
     std::fprintf(stderr, "calibrate_intervals: no node estimates in %s\n", path.c_str());
     std::exit(2);
@@ -307,6 +313,20 @@ int main(int argc, char** argv) {
   for (int p = 0; p < 4; ++p)
     std::printf("  %s {%.2f, %.1f, %.1f, %.1f}", percal::measure::ParameterName(percal::measure::kAllParameters[p]), calibration[p].scale,
                 calibration[p].model_error_scale, calibration[p].floor, calibration[p].boundary_reach);
+  // How often each family's planes count as smooth (the evidence at >= kSmoothMultiplier).
+  std::printf("\n\nshare of replicates whose plane the evidence smoothed >= x%.0f across values (pitch roll hfov xi):\n", kSmoothMultiplier);
+  for (int f = 0; f < families_used; ++f) {
+    std::printf("%-48s", kFamilyNames[f]);
+    for (int p = 0; p < 4; ++p) {
+      std::vector<int> smooth(replicates, -1);
+      for (const Node& n : nodes)
+        if (n.family == f && n.parameter == p && n.replicate < replicates) smooth[n.replicate] = n.multiplier >= kSmoothMultiplier;
+      int yes = 0, seen = 0;
+      for (int v : smooth) yes += v == 1, seen += v >= 0;
+      std::printf(" %5.2f", seen ? double(yes) / seen : NAN);
+    }
+    std::printf("\n");
+  }
   std::printf("\n\n%-44s %-6s %6s %10s %11s %11s %18s\n", "family", "param", "nodes", "raw cover", "calibrated", "width (pp)",
               "one study min-max");
   for (int f = 0; f < families_used; ++f)
