@@ -7,8 +7,9 @@
 // the paper's "piece-wise linear functions fitted on the bins" and of the authors' grids,
 // without fixing how many pieces or where they break. Between value nodes the knots are
 // interpolated linearly, so every stimulus is modelled at its own (value, error).
-// Smoothness is shared across value nodes: a penalty on squared first and second differences
-// of neighbouring nodes' knots (FitOptions::smoothness, value_curvature) and on second
+// Smoothness is shared across value nodes: a penalty on squared second differences of
+// neighbouring nodes' knots (FitOptions::value_curvature), on xi also on first differences
+// (FitOptions::smoothness, first_difference_by_plane), and on second
 // differences along |e| (error_smoothness); all in log-likelihood units, so their pull fades
 // as data grow; `percal analyze` chooses their multipliers per plane from the data
 // (smoothness_selection.h).
