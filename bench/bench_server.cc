@@ -41,6 +41,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <atomic>
 #include <chrono>
@@ -64,6 +65,14 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+// The kernel's dirty and writeback page cache (/proc/meminfo) and the sectors written to all
+// disks (/proc/diskstats): writeback of other files, or of other processes, that a WAL sync may
+// wait behind.
+struct KernelSample {
+  Clock::time_point at;
+  int64_t dirty_kb = 0, writeback_kb = 0, sectors_written = 0;
+};
+
 struct Result {
   std::string mode;
   double answers_per_s = 0;
@@ -77,7 +86,12 @@ struct Result {
   std::vector<double> checkpoint_sync_ms;  // the WAL syncs of the checkpointer's thread (off the commit path)
   CheckpointerStats checkpointer;
   int64_t wal_bytes = 0, db_bytes = 0;  // file sizes after the mode: the WAL must stay bounded
+  Clock::time_point start;                  // the window's start
+  std::vector<percal::bench::SyncEvent> syncs;  // every WAL and database sync
+  int64_t wal_bytes_written = 0, db_bytes_written = 0;
+  std::vector<KernelSample> kernel;  // dirty pages and disk writes, every 20 ms
 };
+
 
 // q-quantile of sorted values (0 when empty).
 double Quantile(const std::vector<double>& sorted, double q) {
@@ -102,6 +116,33 @@ std::vector<double> FsyncProbe(const std::filesystem::path& dir, int n) {
   std::filesystem::remove(path);
   std::sort(ms.begin(), ms.end());
   return ms;
+}
+
+KernelSample SampleKernel() {
+  KernelSample s;
+  s.at = Clock::now();
+  if (FILE* f = std::fopen("/proc/meminfo", "r")) {
+    char key[64];
+    long long kb = 0;
+    while (std::fscanf(f, "%63s %lld kB\n", key, &kb) == 2) {
+      if (!std::strcmp(key, "Dirty:")) s.dirty_kb = kb;
+      else if (!std::strcmp(key, "Writeback:")) s.writeback_kb = kb;
+    }
+    std::fclose(f);
+  }
+  if (FILE* f = std::fopen("/proc/diskstats", "r")) {
+    char line[512];
+    while (std::fgets(line, sizeof line, f)) {
+      unsigned major = 0, minor = 0;
+      char name[64];
+      unsigned long long v[7] = {0};
+      if (std::sscanf(line, "%u %u %63s %llu %llu %llu %llu %llu %llu %llu", &major, &minor, name, &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6]) == 10 &&
+          std::strncmp(name, "loop", 4) && std::strncmp(name, "ram", 3) && !std::isdigit(static_cast<unsigned char>(name[std::strlen(name) - 1])))
+        s.sectors_written += static_cast<int64_t>(v[6]);  // whole disks only, not their partitions
+    }
+    std::fclose(f);
+  }
+  return s;
 }
 
 double ProcessCpuSeconds() {
@@ -226,10 +267,17 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
     for (const auto& [second, ms] : my_seconds) by_second.at(second).push_back(ms);
     acked_ids.insert(acked_ids.end(), my_ids.begin(), my_ids.end());
   };
+  std::vector<KernelSample> kernel;
+  std::atomic<bool> sampling{true};
+  std::thread sampler([&] {
+    for (; sampling; std::this_thread::sleep_for(std::chrono::milliseconds(20))) kernel.push_back(SampleKernel());
+  });
   const double cpu0 = ProcessCpuSeconds();
   std::vector<std::thread> clients;
   for (int i = 0; i < participants; ++i) clients.emplace_back(participant, i);
   for (auto& t : clients) t.join();
+  sampling = false;
+  sampler.join();
   // Throughput over the time it took to acknowledge what was offered: the window, or longer
   // when the server fell behind and acknowledged the last answers after it.
   const double elapsed = std::max(seconds, std::chrono::duration<double>(last_ack.load() - start).count());
@@ -243,6 +291,8 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   r.mode = mode;
   auto syncs = percal::bench::TakeWalSyncTimes();
   r.wal_sync_ms = std::move(syncs.commits), r.checkpoint_sync_ms = std::move(syncs.checkpoints);
+  r.syncs = std::move(syncs.events), r.wal_bytes_written = syncs.wal_bytes_written, r.db_bytes_written = syncs.db_bytes_written;
+  r.start = start, r.kernel = std::move(kernel);
   std::sort(r.wal_sync_ms.begin(), r.wal_sync_ms.end());
   std::sort(r.checkpoint_sync_ms.begin(), r.checkpoint_sync_ms.end());
   r.cpu_s = cpu_s, r.commits = commits, r.checkpointer = checkpointer;
@@ -273,6 +323,75 @@ Result Run(const std::string& mode, const StimulusSet& set, const std::filesyste
   r.duplicated = rows - static_cast<int64_t>(stored.size()) + static_cast<int64_t>(acked_ids.size() - acked.size());
   for (const auto& id : stored) r.unacknowledged_rows += !acked.count(id);
   return r;
+}
+
+double SecondsFrom(Clock::time_point start, Clock::time_point t) { return std::chrono::duration<double>(t - start).count(); }
+
+// What happened around a slow second: syncs beyond the emulated minimum, checkpoints,
+// transactions that waited, the kernel's writeback, from `from` to `to` (window seconds).
+void PrintEvents(const Result& r, double from, double to, double min_sync_ms) {
+  const double slow_sync = std::max(min_sync_ms, 0.0) + 10;
+  for (const auto& e : r.syncs) {
+    const double t = SecondsFrom(r.start, e.start);
+    if (t >= from && t < to && (e.ms > slow_sync || !e.wal))
+      std::printf("    %+7.3f s  sync  %-15s %s %.1f ms\n", t, e.thread.c_str(), e.wal ? "WAL" : "database", e.ms);
+  }
+  for (const auto& e : r.checkpointer.events) {
+    const double t = SecondsFrom(r.start, e.start);
+    if (t >= from && t < to && (e.exclusive || e.ms > slow_sync))
+      std::printf("    %+7.3f s  checkpoint%s %.1f ms, log %d frames, %d copied\n", t, e.exclusive ? " holding the writer" : "", e.ms,
+                  e.log_frames, e.copied_frames);
+  }
+  for (const auto& e : r.commits.slow_transactions) {
+    const double t = SecondsFrom(r.start, e.start);
+    if (t >= from && t < to && e.ms > 10)
+      std::printf("    %+7.3f s  transaction %.1f ms (%zu writes): %.1f ms waiting for the store's lock, %.1f ms in COMMIT\n", t, e.ms, e.writes,
+                  e.lock_wait_ms, e.commit_ms);
+  }
+  int64_t dirty = 0, writeback = 0, s0 = -1, s1 = 0;
+  for (const auto& k : r.kernel) {
+    const double t = SecondsFrom(r.start, k.at);
+    if (t < from || t >= to) continue;
+    dirty = std::max(dirty, k.dirty_kb), writeback = std::max(writeback, k.writeback_kb);
+    if (s0 < 0) s0 = k.sectors_written;
+    s1 = k.sectors_written;
+  }
+  std::printf("    kernel: dirty up to %.1f MiB, writeback up to %.1f MiB, %.1f MiB written to the disks (all processes)\n", dirty / 1024.0,
+              writeback / 1024.0, s0 < 0 ? 0.0 : static_cast<double>(s1 - s0) * 512.0 / 1048576.0);
+}
+
+// Where the tail comes from: the restarts, the slowest syncs, and each second over 50 ms.
+void PrintTrace(const Result& r, double min_sync_ms) {
+  std::vector<double> db_ms;
+  for (const auto& e : r.syncs)
+    if (!e.wal) db_ms.push_back(e.ms);
+  std::sort(db_ms.begin(), db_ms.end());
+  std::printf("%s: written: WAL %.1f MiB, database %.1f MiB (the checkpoints' copies); %zu database syncs, p50 %.1f ms, max %.1f ms; "
+              "writer waited %.1f ms in all for the store's lock\n",
+              r.mode.c_str(), static_cast<double>(r.wal_bytes_written) / 1048576.0, static_cast<double>(r.db_bytes_written) / 1048576.0, db_ms.size(),
+              Quantile(db_ms, 0.5), db_ms.empty() ? 0.0 : db_ms.back(), r.commits.costs.lock_wait_ms);
+  std::vector<double> restart_p99;
+  for (const auto& e : r.checkpointer.events) {
+    const double t = SecondsFrom(r.start, e.start);
+    if (!e.exclusive || t < 0 || t >= static_cast<double>(r.p99_by_second.size())) continue;
+    restart_p99.push_back(r.p99_by_second[static_cast<size_t>(t)]);
+  }
+  std::printf("%s: log restarts in the window: %zu; p99 of their seconds:", r.mode.c_str(), restart_p99.size());
+  for (double v : restart_p99) std::printf(" %.1f", v);
+  std::printf(" ms\n");
+  std::vector<const percal::bench::SyncEvent*> slowest;
+  for (const auto& e : r.syncs) slowest.push_back(&e);
+  std::sort(slowest.begin(), slowest.end(), [](auto* a, auto* b) { return a->ms > b->ms; });
+  std::printf("%s: slowest syncs:", r.mode.c_str());
+  for (size_t i = 0; i < slowest.size() && i < 5; ++i)
+    std::printf(" %.1f ms (%s %s, %+.3f s)%s", slowest[i]->ms, slowest[i]->thread.c_str(), slowest[i]->wal ? "WAL" : "database",
+                SecondsFrom(r.start, slowest[i]->start), i + 1 < std::min<size_t>(5, slowest.size()) ? ";" : "");
+  std::printf("\n");
+  for (size_t s = 0; s < r.p99_by_second.size(); ++s) {
+    if (r.p99_by_second[s] < 50) continue;
+    std::printf("%s: second %zu, p99 %.1f ms:\n", r.mode.c_str(), s, r.p99_by_second[s]);
+    PrintEvents(r, static_cast<double>(s) - 0.3, static_cast<double>(s) + 1.3, min_sync_ms);
+  }
 }
 
 }  // namespace
@@ -392,6 +511,7 @@ int main(int argc, char** argv) {
     for (double ms : r.p99_by_second) std::printf(" %.1f", ms);
     std::printf("\n");
   }
+  for (const auto& r : results) PrintTrace(r, fsync_ms);
   double load[3] = {0, 0, 0};
   if (getloadavg(load, 3) == 3)
     std::printf("load average (1, 5, 15 min) before: %.2f %.2f %.2f, after the runs (counting this process' threads): %.2f %.2f %.2f\n",

@@ -23,13 +23,20 @@
 // HITs are spread over a few commits instead of holding up every answer behind them.
 // (An answer never waits for a start queued before it: it carries a HIT id, so the start
 // that made that HIT has already been committed.)
+// The WAL restart (wal_checkpointer.h) runs at a durable moment: the writer stops between two
+// transactions once the sync thread has synced every committed group, so the restart's
+// checkpoint need not sync the WAL again (WalAlreadySynced), and the answers that arrive
+// meanwhile wait for the copy of the last frames and one database sync, not for two more
+// syncs and the log's new header. The store asks for it through StudyStore::SetDurableMoment.
 // CommitMode::kPerAnswer (the benchmark's baseline) commits each answer and each HIT start
 // on its own, in the request's thread, with synchronous=FULL.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <future>
 #include <mutex>
 #include <thread>
@@ -39,6 +46,13 @@
 #include "study_server/wal_syncer.h"
 
 namespace percal::study_server {
+
+// A transaction that took long, for tracing a slow second to what the writer waited on.
+struct SlowTransaction {
+  std::chrono::steady_clock::time_point start;
+  double ms = 0, lock_wait_ms = 0, commit_ms = 0;  // in all; for the store's lock; in COMMIT
+  size_t writes = 0;
+};
 
 // What the writer has done so far (the benchmark prints it).
 struct CommitterStats {
@@ -53,6 +67,7 @@ struct CommitterStats {
   std::vector<int64_t> group_sizes;  // [n] = transactions of n writes
   std::vector<int64_t> sync_sizes;   // [n] = syncs that acknowledged n writes
   std::vector<double> commit_ms;     // COMMIT wall time of each transaction
+  std::vector<SlowTransaction> slow_transactions;  // over 5 ms, the first 100,000
 };
 
 class AnswerCommitter {
@@ -68,6 +83,10 @@ class AnswerCommitter {
   // StudyStore::StartOrResume's reply when the status is 200.
   AnswerOutcome Start(const ParticipantInfo& who);
   CommitterStats stats();
+  // Group mode: runs fn(all_synced) between two transactions of the writer, once every group
+  // it committed has been through a WAL sync (all_synced: every such sync succeeded); the writer
+  // waits until fn returns. False, without running fn, when the writer has stopped.
+  bool RunAtDurableMoment(const std::function<void(bool all_synced)>& fn);
 
  private:
   struct Pending {
@@ -80,6 +99,7 @@ class AnswerCommitter {
   };
   AnswerOutcome Enqueue(StoreWrite write, std::deque<Pending*>& queue);
   void WriterLoop();
+  void ParkForDurableMoment();
   void SyncerLoop();
   void NotifierLoop();
   static AnswerOutcome StorageFailure(const std::exception& e);
@@ -107,6 +127,11 @@ class AnswerCommitter {
   // The writer is waiting to commit a gathered group / committing one; the sync thread asks
   // for that group before it starts (all guarded by unsynced_mu_).
   bool writer_gathering_ = false, writer_committing_ = false, sync_wants_group_ = false;
+  // A durable moment is wanted / the writer waits in one; a sync is running; the last one
+  // succeeded (all guarded by unsynced_mu_; moment_wanted_ is also read under mu_).
+  std::atomic<bool> moment_wanted_{false};
+  bool writer_parked_ = false, syncing_ = false, last_sync_ok_ = true;
+  std::condition_variable moment_cv_;  // the caller of RunAtDurableMoment waits on it for the writer
   std::chrono::steady_clock::time_point last_commit_;  // when the writer's last transaction began (writer thread only)
   std::mutex committed_mu_;
   std::condition_variable committed_cv_;

@@ -61,6 +61,14 @@ struct StudyConfig {
   double rate_ip_per_second = 30, rate_ip_burst = 120;           // 0 disables
   double rate_participant_per_second = 10, rate_participant_burst = 40;
   double new_sessions_ip_per_minute = 2, new_sessions_ip_burst = 30;  // sessions without a secret
+  // The WAL's length (4 KiB frames) at which the checkpointer restarts it: 256 MiB. Not a key
+  // of the config file; tests set it low to restart the log often. Schema 9 writes 4-8 KB of
+  // log per answer in bench_server (96 % of its answers flagged) and 0.2-3 KB with no flags, so
+  // at 2,500 answers/s the log restarts every 13-27 s, or every 36 s to a few minutes. A restart
+  // holds the writer for the copy of the last frames and one database sync (wal_checkpointer.h),
+  // so the answers that arrive meanwhile wait that much longer. At 32 MiB (a restart every 1-2 s)
+  // that was about 2 % of the answers (bench_server, 2026-12-22, when a restart cost two syncs more).
+  int wal_restart_frames = 65536;
 
   // Texts shown to participants (plain text; paragraphs are arrays).
   nlohmann::json texts = DefaultTexts();

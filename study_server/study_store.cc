@@ -60,14 +60,6 @@ void BindManifestValue(Statement& s, const ManifestColumn& c, const nlohmann::js
   else if (v && c.type == ManifestType::kBool && v->is_boolean()) s.Bind(c.parameter, v->get<bool>() ? 1 : 0);
   else s.BindNull(c.parameter);
 }
-// The WAL's length (4 KiB frames) at which the checkpointer makes it restart: 256 MiB. Schema
-// 9 writes 4-8 KB of log per answer in bench_server (96 % of its answers flagged) and 0.2-3 KB
-// with no flags (10-11 KB in schema 8), so at 2,500 answers/s the log restarts every 13-27 s,
-// or every 36 s to a few minutes. A restart holds the writer for two syncs and the copy of
-// the last frames, and SQLite's first commit after it syncs the new WAL header: with a 13-15 ms
-// sync about 30-45 ms, so the answers that arrive meanwhile wait that much longer. At 32 MiB
-// (a restart every 1-2 s) that was about 2 % of the answers (bench_server, 2026-12-22).
-constexpr int kWalRestartFrames = 65536;
 
 // The path, once the VFS that writes a commit's WAL frames in one call is the default.
 const std::string& WithWalWriteCoalescing(const std::string& db_path) {
@@ -87,11 +79,20 @@ StudyStore::StudyStore(const std::string& db_path, StudyConfig config, std::func
     pipelined_db_->Exec("PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=OFF; PRAGMA cache_size=-65536; PRAGMA wal_autocheckpoint=0");
     admin_db_ = std::make_unique<Database>(db_path);
     admin_db_->Exec("PRAGMA query_only=1; PRAGMA wal_autocheckpoint=0");
-    // The log restarts about every kWalRestartFrames frames (see wal_checkpointer.h): the
-    // writer waits for one short checkpoint then, instead of the log growing without end.
-    checkpointer_ = std::make_unique<WalCheckpointer>(db_path, std::chrono::milliseconds(200), kWalRestartFrames, [this](const std::function<void()>& fn) {
-      std::lock_guard lock(mu_);
-      fn();
+    // The log restarts about every config_.wal_restart_frames frames (see wal_checkpointer.h
+    // and study_config.h): the writer waits for one short checkpoint then, instead of the log
+    // growing without end.
+    // In group mode it runs at the committer's durable moment: every committed frame has been
+    // synced, so its checkpoint's WAL sync is skipped (WalAlreadySynced), and the store's lock
+    // keeps every other transaction out while it runs.
+    checkpointer_ = std::make_unique<WalCheckpointer>(db_path, std::chrono::milliseconds(200), config_.wal_restart_frames, [this](const std::function<void()>& fn) {
+      const auto locked = [&](bool wal_synced) {
+        std::lock_guard lock(mu_);
+        WalAlreadySynced skip(wal_synced);
+        fn();
+      };
+      std::lock_guard moment(moment_mu_);
+      if (!durable_moment_ || !durable_moment_(locked)) locked(false);
     });
   }
 }
@@ -146,6 +147,11 @@ std::map<std::string, int64_t> StudyStore::AssignmentCounts() {
 
 std::string StudyStore::RandomToken(int hex_chars) {
   return common::HexToken(hex_chars, [this] { return static_cast<unsigned>(secure_()); });
+}
+
+void StudyStore::SetDurableMoment(DurableMoment moment) {
+  std::lock_guard lock(moment_mu_);
+  durable_moment_ = std::move(moment);
 }
 
 CheckpointerStats StudyStore::checkpointer_stats() { return checkpointer_ ? checkpointer_->stats() : CheckpointerStats{}; }

@@ -186,7 +186,9 @@ std::vector<AnswerOutcome> StudyStore::CommitAnswers(const std::vector<AnswerReq
 
 std::vector<AnswerOutcome> StudyStore::CommitWrites(const std::vector<StoreWrite>& batch, CommitCosts* costs, CommitSync sync,
                                                     AckBodies bodies) {
+  const auto wait0 = std::chrono::steady_clock::now();
   std::lock_guard lock(mu_);
+  if (costs) costs->lock_wait_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wait0).count();
   // kByCaller: a file database's group goes through the pipelined connection (synchronous=NORMAL,
   // no foreign-key checks: every key a group writes, an answer's HIT, participant and stimulus
   // or a new HIT's participant and stimuli, has just been checked against the in-memory state,

@@ -8,7 +8,11 @@
 namespace percal::study_server {
 
 WalCheckpointer::WalCheckpointer(const std::string& db_path, std::chrono::milliseconds period, int restart_frames, Exclusive exclusive)
-    : db_(db_path), period_(period), restart_frames_(restart_frames), exclusive_(std::move(exclusive)) {
+    : db_(db_path),
+      database_(sqlite3_db_filename(db_.handle(), "main"), SQLITE_OPEN_MAIN_DB),
+      period_(period),
+      restart_frames_(restart_frames),
+      exclusive_(std::move(exclusive)) {
   db_.Exec("PRAGMA synchronous=FULL");
   thread_ = std::thread([this] { Loop(); });
 }
@@ -27,10 +31,13 @@ CheckpointerStats WalCheckpointer::stats() {
   return stats_;
 }
 
-bool WalCheckpointer::Checkpoint(int& log_frames, int& copied_frames) {
+bool WalCheckpointer::Checkpoint(int& log_frames, int& copied_frames, bool exclusive) {
   log_frames = copied_frames = 0;
+  const auto t0 = std::chrono::steady_clock::now();
   const int rc = sqlite3_wal_checkpoint_v2(db_.handle(), nullptr, SQLITE_CHECKPOINT_PASSIVE, &log_frames, &copied_frames);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::lock_guard lock(mu_);
+  if (stats_.events.size() < 100000) stats_.events.push_back({t0, ms, exclusive, log_frames, copied_frames});
   ++stats_.checkpoints;
   stats_.max_log_frames = std::max<int64_t>(stats_.max_log_frames, log_frames);
   if (rc == SQLITE_OK || rc == SQLITE_BUSY) return true;
@@ -54,12 +61,16 @@ void WalCheckpointer::Loop() {
       continue;
     }
     behind = copied_frames < log_frames;
+    // (SQLite reports the log as this connection saw it when the checkpoint began, so whether
+    // the writer appended meanwhile, and SQLite therefore did not sync, is not known here.)
+    if (copied_frames < synced_frames_) synced_frames_ = 0;  // the log restarted
+    if (copied_frames > synced_frames_ && database_.Sync() == SQLITE_OK) synced_frames_ = copied_frames;
     // log_frames counts from the log's start: the log has not restarted since it was that
     // short, because the writer kept appending. Copy the rest between two transactions.
     if (!exclusive_ || restart_frames_ <= 0 || log_frames < restart_frames_) continue;
     const auto t0 = std::chrono::steady_clock::now();
     bool ok = false;
-    exclusive_([&] { ok = Checkpoint(log_frames, copied_frames); });
+    exclusive_([&] { ok = Checkpoint(log_frames, copied_frames, true); });
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     behind = ok && copied_frames < log_frames;
     std::lock_guard lock(mu_);

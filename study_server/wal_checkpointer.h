@@ -22,13 +22,23 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "study_server/sqlite_database.h"
+#include "study_server/wal_syncer.h"
 
 namespace percal::study_server {
 
 // The checkpointer thread's name (at most 15 characters).
 inline constexpr const char* kWalCheckpointerThreadName = "percal-checkpt";
+
+// One checkpoint, for tracing a slow second to it (the benchmark prints them).
+struct CheckpointEvent {
+  std::chrono::steady_clock::time_point start;
+  double ms = 0;
+  bool exclusive = false;              // inside `exclusive`: the writer waited for it
+  int log_frames = 0, copied_frames = 0;  // as SQLite reported them after it
+};
 
 struct CheckpointerStats {
   int64_t checkpoints = 0;   // PASSIVE checkpoints run
@@ -36,6 +46,7 @@ struct CheckpointerStats {
   double exclusive_ms = 0;   // time inside `exclusive` (the writer waited that long)
   double max_exclusive_ms = 0;
   int64_t max_log_frames = 0;  // the longest log seen
+  std::vector<CheckpointEvent> events;  // the first 100,000
 };
 
 class WalCheckpointer {
@@ -53,9 +64,14 @@ class WalCheckpointer {
  private:
   void Loop();
   // One PASSIVE checkpoint; false if it failed (reported). Sets the log's and the copied frames.
-  bool Checkpoint(int& log_frames, int& copied_frames);
+  bool Checkpoint(int& log_frames, int& copied_frames, bool exclusive = false);
 
   Database db_;
+  // The database file, synced after each checkpoint that copied frames but did not catch up
+  // (SQLite syncs it only when a checkpoint copies the whole log): the restart's checkpoint
+  // then syncs only what it copied itself, not the whole log's worth of pages.
+  WalSyncer database_;
+  int synced_frames_ = 0;  // the copied frames as of the last database sync
   std::chrono::milliseconds period_;
   int restart_frames_;
   Exclusive exclusive_;

@@ -19,8 +19,9 @@ namespace percal::study_server {
 class WalSyncer {
  public:
   // `wal_name` as returned by sqlite3_filename_wal(); empty (an in-memory database): Sync()
-  // does nothing. Throws std::runtime_error if the WAL file cannot be opened.
-  explicit WalSyncer(const char* wal_name);
+  // does nothing. Throws std::runtime_error if the WAL file cannot be opened. `kind`
+  // SQLITE_OPEN_MAIN_DB syncs the database file instead (the name from sqlite3_db_filename()).
+  explicit WalSyncer(const char* wal_name, int kind = SQLITE_OPEN_WAL);
   ~WalSyncer();
   WalSyncer(const WalSyncer&) = delete;
   WalSyncer& operator=(const WalSyncer&) = delete;

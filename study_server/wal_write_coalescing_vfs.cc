@@ -26,6 +26,7 @@ Gathered* GatheredOf(WrappedFile* f) { return static_cast<Gathered*>(f->state); 
 
 // WAL files of this thread with gathered bytes (a connection is used by one thread at a time).
 thread_local std::vector<WrappedFile*> t_pending;
+thread_local bool t_wal_already_synced = false;
 
 int Flush(WrappedFile* f) {
   Gathered* g = GatheredOf(f);
@@ -76,7 +77,15 @@ int Write(sqlite3_file* f, const void* data, int n, sqlite3_int64 offset) {
 }
 int Read(sqlite3_file* f, void* b, int n, sqlite3_int64 o) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xRead(r, b, n, o); }); }
 int Truncate(sqlite3_file* f, sqlite3_int64 s) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xTruncate(r, s); }); }
-int Sync(sqlite3_file* f, int flags) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xSync(r, flags); }); }
+int Sync(sqlite3_file* f, int flags) {
+  return Then(f, [&](sqlite3_file* r) {
+    return GatheredOf(Wrapped(f)) && t_wal_already_synced ? SQLITE_OK : r->pMethods->xSync(r, flags);
+  });
+}
+int DeviceCharacteristics(sqlite3_file* f) {
+  const int real = Real(f)->pMethods->xDeviceCharacteristics(Real(f));
+  return Wrapped(f)->open_flags & SQLITE_OPEN_MAIN_DB ? real | SQLITE_IOCAP_SEQUENTIAL : real;
+}
 int FileSize(sqlite3_file* f, sqlite3_int64* s) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xFileSize(r, s); }); }
 int Lock(sqlite3_file* f, int l) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xLock(r, l); }); }
 int Unlock(sqlite3_file* f, int l) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xUnlock(r, l); }); }
@@ -105,12 +114,13 @@ int ShmUnmap(sqlite3_file* f, int delete_flag) {
 int Fetch(sqlite3_file* f, sqlite3_int64 o, int n, void** out) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xFetch(r, o, n, out); }); }
 
 // Every method that touches the file or the wal-index writes the gathered frames first;
-// xSectorSize, xDeviceCharacteristics and xUnfetch forward as they are.
+// xSectorSize and xUnfetch forward as they are.
 const sqlite3_io_methods kMethods = [] {
   sqlite3_io_methods m = ForwardingIoMethods();
   m.xClose = Close, m.xRead = Read, m.xWrite = Write, m.xTruncate = Truncate, m.xSync = Sync, m.xFileSize = FileSize;
   m.xLock = Lock, m.xUnlock = Unlock, m.xCheckReservedLock = CheckReservedLock, m.xFileControl = FileControl;
   m.xShmMap = ShmMap, m.xShmLock = ShmLock, m.xShmBarrier = ShmBarrier, m.xShmUnmap = ShmUnmap, m.xFetch = Fetch;
+  m.xDeviceCharacteristics = DeviceCharacteristics;
   return m;
 }();
 
@@ -122,6 +132,9 @@ const sqlite3_io_methods* OnOpen(WrappedFile* file) {
 }  // namespace
 
 int FlushWalWritesOfThisThread() { return FlushThisThread(); }
+
+WalAlreadySynced::WalAlreadySynced(bool synced) : previous_(t_wal_already_synced) { t_wal_already_synced = synced; }
+WalAlreadySynced::~WalAlreadySynced() { t_wal_already_synced = previous_; }
 
 void InstallWalWriteCoalescing() {
   static std::once_flag once;

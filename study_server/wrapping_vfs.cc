@@ -41,6 +41,7 @@ int Open(sqlite3_vfs* vfs, const char* name, sqlite3_file* f, int flags, int* ou
   WrappedFile* file = Wrapped(f);
   file->base.pMethods = nullptr;
   file->open_flags = flags;
+  file->name = name;
   file->state = nullptr;
   const int rc = shim->real->xOpen(shim->real, name, file->real(), flags, out_flags);
   if (rc != SQLITE_OK || !file->real()->pMethods) return rc;

@@ -14,6 +14,7 @@ namespace percal::study_server {
 struct WrappedFile {
   sqlite3_file base;
   int open_flags;  // as passed to xOpen (SQLITE_OPEN_WAL, SQLITE_OPEN_MAIN_DB, ...)
+  const char* name;  // as passed to xOpen (SQLite keeps it valid until xClose; may be null)
   void* state;     // the shim's own, per file; nullptr unless its open hook sets it
   sqlite3_file* real() { return reinterpret_cast<sqlite3_file*>(this + 1); }
 };

@@ -10,6 +10,10 @@ percal_add_test(study_server
   SOURCES study_store_test.cc answer_writer_state_test.cc answer_committer_test.cc wal_write_coalescing_test.cc wal_checkpointer_test.cc server_api_test.cc crash_test.cc schema_config_test.cc schema8_migration_test.cc schema9_migration_test.cc keep_alive_server_test.cc hardening_test.cc
   LIBS percal_study_server percal_study_server_testing)
 add_dependencies(test_study_server percal)
+# Its own executable: the power-loss VFS must be registered before the first store's VFS.
+percal_add_test(study_server_power_loss
+  SOURCES wal_restart_power_loss_test.cc power_loss_vfs.cc
+  LIBS percal_study_server percal_study_server_testing)
 
 # Browser end-to-end tests: Debian's chromium via playwright-core (scripts/setup.sh installs both).
 find_program(PERCAL_NODE node REQUIRED)

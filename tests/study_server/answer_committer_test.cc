@@ -115,11 +115,10 @@ TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWa
   int by_syncer = 0;
   Clock::time_point first_sync_end = Clock::time_point::max();
   for (const auto& s : syncs) {
-    // The one sync SQLite makes in a COMMIT at synchronous=NORMAL: the new WAL header's, when
-    // the transaction restarts the WAL after a complete checkpoint.
-    if (s.thread == "percal-writer") {
-      EXPECT_TRUE(s.after_header) << "a COMMIT of the writer synced the WAL's frames itself";
-    }
+    // A COMMIT at synchronous=NORMAL makes no sync: not of its frames, and not of a restarted
+    // log's header either (the store's VFS reports SQLITE_IOCAP_SEQUENTIAL; see
+    // wal_write_coalescing_vfs.h).
+    EXPECT_NE(s.thread, "percal-writer") << (s.after_header ? "the writer synced a restarted log's header" : "the writer synced the WAL's frames");
     if (s.thread == "percal-syncer") ++by_syncer, first_sync_end = std::min(first_sync_end, s.end);
   }
   EXPECT_GT(by_syncer, 0);
