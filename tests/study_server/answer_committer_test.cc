@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <future>
 #include <cstring>
 #include <mutex>
 #include <thread>
@@ -148,6 +150,85 @@ TEST(AnswerCommitter, AFailedWalSyncRefusesTheGroupAndTheRetryIsAcknowledgedAfte
   ASSERT_EQ(retried.status, 200) << retried.body.dump();
   EXPECT_EQ(retried.body["duplicate"], true) << "the committed answer is found, and acknowledged once synced";
   EXPECT_EQ(f.Count("SELECT count(*) FROM answers"), 1);
+  std::filesystem::remove_all(dir);
+}
+
+// The admin summary reads on its own connection, outside the store's lock: a VFS holds the
+// summary's first read (inside its read transaction) until the test lets it go, and answers
+// submitted meanwhile are acknowledged; the held summary then shows its snapshot, without them.
+std::mutex g_gate_mu;
+std::condition_variable g_gate_cv;
+bool g_gate_open = true, g_gate_reached = false;  // guarded by g_gate_mu
+thread_local bool t_gated = false;
+
+int GatedRead(sqlite3_file* f, void* b, int n, sqlite3_int64 o) {
+  if (t_gated) {
+    std::unique_lock lock(g_gate_mu);
+    g_gate_reached = true;
+    g_gate_cv.notify_all();
+    g_gate_cv.wait(lock, [] { return g_gate_open; });
+  }
+  return Real(f)->pMethods->xRead(Real(f), b, n, o);
+}
+const sqlite3_io_methods kGated = [] {
+  sqlite3_io_methods m = ForwardingIoMethods();
+  m.xRead = GatedRead;
+  return m;
+}();
+struct ScopedGate {
+  sqlite3_vfs* previous;
+  ScopedGate() {
+    InstallWalWriteCoalescing();
+    previous = sqlite3_vfs_find(nullptr);
+    static std::once_flag once;
+    std::call_once(once, [] { RegisterWrappingVfs("percal-test-read-gate", [](WrappedFile*) { return &kGated; }); });
+    sqlite3_vfs_register(sqlite3_vfs_find("percal-test-read-gate"), 1);
+  }
+  ~ScopedGate() { sqlite3_vfs_register(previous, 1); }
+};
+
+TEST(AnswerCommitter, AnswersAreAcknowledgedWhileAnAdminSummaryReadIsHeldOpen) {
+  ScopedGate gate;
+  const auto dir = FreshTempDir("committer_admin");
+  StoreFixture f(Config(), {40, 6}, (dir / "study.sqlite").string());
+  const std::string hit = f.Lab("p")["hit"]["hit_id"];
+  AnswerCommitter committer(*f.store, CommitMode::kGroup);
+  f.store->AdminSummary();  // the admin connection has read the schema (its first read would otherwise come before the snapshot)
+  ASSERT_EQ(committer.Submit(f.Request(hit, 0, "left")).status, 200);  // and its cached pages are stale
+  const auto request1 = f.Request(hit, 1, "left"), request2 = f.Request(hit, 2, "left");  // read before the gate closes
+  {
+    std::lock_guard lock(g_gate_mu);
+    g_gate_open = false, g_gate_reached = false;
+  }
+  nlohmann::json held;
+  std::thread admin([&] {
+    t_gated = true;
+    held = f.store->AdminSummary();
+  });
+  {
+    std::unique_lock lock(g_gate_mu);
+    ASSERT_TRUE(g_gate_cv.wait_for(lock, std::chrono::seconds(10), [] { return g_gate_reached; })) << "the summary never read the database";
+  }
+  // The summary is inside its read transaction now; two answers go through the writer.
+  auto acknowledged = std::async(std::launch::async, [&] {
+    return committer.Submit(request1).status == 200 && committer.Submit(request2).status == 200;
+  });
+  const bool in_time = acknowledged.wait_for(std::chrono::seconds(10)) == std::future_status::ready;
+  {
+    std::lock_guard lock(g_gate_mu);
+    g_gate_open = true;
+  }
+  g_gate_cv.notify_all();
+  admin.join();
+  ASSERT_TRUE(in_time) << "an answer waited for the held summary";
+  EXPECT_TRUE(acknowledged.get());
+  const auto answers_in = [](const nlohmann::json& summary) {
+    int64_t n = 0;
+    for (const auto& s : summary["stimuli"]) n += s["answers"].get<int64_t>();
+    return n;
+  };
+  EXPECT_EQ(answers_in(held), 1) << "the held summary reads one snapshot: the answer stored before it began";
+  EXPECT_EQ(answers_in(f.store->AdminSummary()), 3);
   std::filesystem::remove_all(dir);
 }
 
