@@ -46,12 +46,10 @@ AnswerCommitter::AnswerCommitter(StudyStore& store, CommitMode mode, size_t max_
     notifier_ = std::thread([this] { NotifierLoop(); });
     syncer_thread_ = std::thread([this] { SyncerLoop(); });
     writer_ = std::thread([this] { WriterLoop(); });
-    store_.SetDurableMoment([this](const std::function<void(bool)>& fn) { return RunAtDurableMoment(fn); });
   }
 }
 
 AnswerCommitter::~AnswerCommitter() {
-  if (mode_ == CommitMode::kGroup) store_.SetDurableMoment(nullptr);  // waits for a restart that is using the writer
   {
     std::lock_guard lock(mu_);
     stop_ = true;
@@ -70,52 +68,6 @@ AnswerCommitter::~AnswerCommitter() {
   }
   committed_cv_.notify_all();
   if (notifier_.joinable()) notifier_.join();  // after every synced outcome is handed over
-}
-
-bool AnswerCommitter::RunAtDurableMoment(const std::function<void(bool)>& fn) {
-  bool all_synced = false;
-  {
-    std::unique_lock lock(unsynced_mu_);
-    if (writer_done_) return false;
-    moment_wanted_ = true;
-  }
-  {
-    std::lock_guard queue(mu_);  // the writer may be waiting for answers
-  }
-  cv_.notify_all();
-  {
-    std::unique_lock lock(unsynced_mu_);
-    moment_cv_.wait(lock, [&] { return writer_parked_ || writer_done_; });
-    if (!writer_parked_) {
-      moment_wanted_ = false;
-      return false;
-    }
-    all_synced = last_sync_ok_;
-  }
-  struct Release {
-    AnswerCommitter& c;
-    ~Release() {
-      {
-        std::lock_guard lock(c.unsynced_mu_);
-        c.moment_wanted_ = false;
-      }
-      c.unsynced_cv_.notify_all();
-    }
-  } release{*this};
-  fn(all_synced);
-  return true;
-}
-
-// Between two transactions: if a durable moment is wanted, waits until every committed group
-// is synced, then until the moment is over.
-void AnswerCommitter::ParkForDurableMoment() {
-  std::unique_lock lock(unsynced_mu_);
-  if (!moment_wanted_) return;
-  unsynced_cv_.wait(lock, [&] { return unsynced_.empty() && !syncing_; });
-  writer_parked_ = true;
-  moment_cv_.notify_all();
-  unsynced_cv_.wait(lock, [&] { return !moment_wanted_; });
-  writer_parked_ = false;
 }
 
 void AnswerCommitter::NotifierLoop() {
@@ -154,7 +106,6 @@ void AnswerCommitter::SyncerLoop() {
       }
       groups.swap(unsynced_);  // all committed (and written) before this sync begins
       sync_started_ = std::chrono::steady_clock::now();
-      syncing_ = true;
     }
     unsynced_cv_.notify_all();  // the writer may commit the next group
     const auto t0 = std::chrono::steady_clock::now();
@@ -163,10 +114,7 @@ void AnswerCommitter::SyncerLoop() {
     {
       std::lock_guard lock(unsynced_mu_);
       sync_ms_estimate_ += 0.2 * (ms - sync_ms_estimate_);
-      syncing_ = false;
-      last_sync_ok_ = rc == SQLITE_OK;
     }
-    unsynced_cv_.notify_all();  // a writer waiting for a durable moment
     size_t writes = 0;
     for (auto& c : groups) {
       writes += c.batch.size();
@@ -242,7 +190,6 @@ void AnswerCommitter::WriterLoop() {
     std::fprintf(stderr, "percal: the answer writer runs at normal priority (setpriority: %s)\n", std::strerror(errno));
   std::vector<StoreWrite> writes;
   for (;;) {
-    ParkForDurableMoment();
     {
       // A committed group waiting means a sync is running: what arrives meanwhile gathers and
       // is committed just before that sync is expected to end (or when it ends, if sooner), so
@@ -260,13 +207,8 @@ void AnswerCommitter::WriterLoop() {
         const auto due = sync_started_ == gathered_during_ ? last_gathered_ + ms(std::max(sync_ms_estimate_, 1.0))
                                                            : sync_started_ + ms(sync_ms_estimate_ - lead);
         writer_gathering_ = true;
-        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty() || sync_wants_group_ || moment_wanted_; }))
+        if (!unsynced_cv_.wait_until(lock, due, [&] { return unsynced_.empty() || sync_wants_group_; }))
           gathered_during_ = sync_started_, last_gathered_ = std::chrono::steady_clock::now();
-        if (moment_wanted_) {  // what gathered waits for the durable moment (see ParkForDurableMoment)
-          writer_gathering_ = false;
-          sync_cv_.notify_one();
-          continue;
-        }
         // Gathering ends as committing begins (if there is anything to commit), with no moment
         // between them in which the sync thread could start without this group.
         std::lock_guard queue(mu_);
@@ -286,11 +228,8 @@ void AnswerCommitter::WriterLoop() {
     std::vector<Pending*> batch;
     {
       std::unique_lock lock(mu_);
-      cv_.wait(lock, [&] { return stop_ || !answers_.empty() || !starts_.empty() || moment_wanted_; });
-      if (answers_.empty() && starts_.empty()) {
-        if (stop_) return;  // stopping, nothing left (writer_committing_ is false then)
-        continue;           // idle, and a durable moment is wanted
-      }
+      cv_.wait(lock, [&] { return stop_ || !answers_.empty() || !starts_.empty(); });
+      if (answers_.empty() && starts_.empty()) return;  // stopping, nothing left (writer_committing_ is false then)
       batch.assign(answers_.begin(), answers_.end());  // everything pending
       answers_.clear();
       for (size_t n = 0; n < max_starts_ && !starts_.empty(); ++n) batch.push_back(starts_.front()), starts_.pop_front();

@@ -23,20 +23,13 @@
 // HITs are spread over a few commits instead of holding up every answer behind them.
 // (An answer never waits for a start queued before it: it carries a HIT id, so the start
 // that made that HIT has already been committed.)
-// The WAL restart (wal_checkpointer.h) runs at a durable moment: the writer stops between two
-// transactions once the sync thread has synced every committed group, so the restart's
-// checkpoint need not sync the WAL again (WalAlreadySynced), and the answers that arrive
-// meanwhile wait for the copy of the last frames and one database sync, not for two more
-// syncs and the log's new header. The store asks for it through StudyStore::SetDurableMoment.
 // CommitMode::kPerAnswer (the benchmark's baseline) commits each answer and each HIT start
 // on its own, in the request's thread, with synchronous=FULL.
 #pragma once
 
-#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
-#include <functional>
 #include <future>
 #include <mutex>
 #include <thread>
@@ -83,10 +76,6 @@ class AnswerCommitter {
   // StudyStore::StartOrResume's reply when the status is 200.
   AnswerOutcome Start(const ParticipantInfo& who);
   CommitterStats stats();
-  // Group mode: runs fn(all_synced) between two transactions of the writer, once every group
-  // it committed has been through a WAL sync (all_synced: every such sync succeeded); the writer
-  // waits until fn returns. False, without running fn, when the writer has stopped.
-  bool RunAtDurableMoment(const std::function<void(bool all_synced)>& fn);
 
  private:
   struct Pending {
@@ -99,7 +88,6 @@ class AnswerCommitter {
   };
   AnswerOutcome Enqueue(StoreWrite write, std::deque<Pending*>& queue);
   void WriterLoop();
-  void ParkForDurableMoment();
   void SyncerLoop();
   void NotifierLoop();
   static AnswerOutcome StorageFailure(const std::exception& e);
@@ -127,11 +115,6 @@ class AnswerCommitter {
   // The writer is waiting to commit a gathered group / committing one; the sync thread asks
   // for that group before it starts (all guarded by unsynced_mu_).
   bool writer_gathering_ = false, writer_committing_ = false, sync_wants_group_ = false;
-  // A durable moment is wanted / the writer waits in one; a sync is running; the last one
-  // succeeded (all guarded by unsynced_mu_; moment_wanted_ is also read under mu_).
-  std::atomic<bool> moment_wanted_{false};
-  bool writer_parked_ = false, syncing_ = false, last_sync_ok_ = true;
-  std::condition_variable moment_cv_;  // the caller of RunAtDurableMoment waits on it for the writer
   std::chrono::steady_clock::time_point last_commit_;  // when the writer's last transaction began (writer thread only)
   std::mutex committed_mu_;
   std::condition_variable committed_cv_;

@@ -65,9 +65,10 @@ struct StudyConfig {
   // of the config file; tests set it low to restart the log often. Schema 9 writes 4-8 KB of
   // log per answer in bench_server (96 % of its answers flagged) and 0.2-3 KB with no flags, so
   // at 2,500 answers/s the log restarts every 13-27 s, or every 36 s to a few minutes. A restart
-  // holds the writer for the copy of the last frames and one database sync (wal_checkpointer.h),
-  // so the answers that arrive meanwhile wait that much longer. At 32 MiB (a restart every 1-2 s)
-  // that was about 2 % of the answers (bench_server, 2026-12-22, when a restart cost two syncs more).
+  // holds the writer for a WAL sync, the copy of the last frames and a database sync
+  // (wal_checkpointer.h), so the answers that arrive meanwhile wait that much longer. At 32 MiB
+  // (a restart every 1-2 s) that was about 2 % of the answers (bench_server, 2026-12-22, when the
+  // first COMMIT after a restart also synced the new header).
   int wal_restart_frames = 65536;
 
   // Texts shown to participants (plain text; paragraphs are arrays).

@@ -82,17 +82,9 @@ StudyStore::StudyStore(const std::string& db_path, StudyConfig config, std::func
     // The log restarts about every config_.wal_restart_frames frames (see wal_checkpointer.h
     // and study_config.h): the writer waits for one short checkpoint then, instead of the log
     // growing without end.
-    // In group mode it runs at the committer's durable moment: every committed frame has been
-    // synced, so its checkpoint's WAL sync is skipped (WalAlreadySynced), and the store's lock
-    // keeps every other transaction out while it runs.
     checkpointer_ = std::make_unique<WalCheckpointer>(db_path, std::chrono::milliseconds(200), config_.wal_restart_frames, [this](const std::function<void()>& fn) {
-      const auto locked = [&](bool wal_synced) {
-        std::lock_guard lock(mu_);
-        WalAlreadySynced skip(wal_synced);
-        fn();
-      };
-      std::lock_guard moment(moment_mu_);
-      if (!durable_moment_ || !durable_moment_(locked)) locked(false);
+      std::lock_guard lock(mu_);
+      fn();
     });
   }
 }
@@ -147,11 +139,6 @@ std::map<std::string, int64_t> StudyStore::AssignmentCounts() {
 
 std::string StudyStore::RandomToken(int hex_chars) {
   return common::HexToken(hex_chars, [this] { return static_cast<unsigned>(secure_()); });
-}
-
-void StudyStore::SetDurableMoment(DurableMoment moment) {
-  std::lock_guard lock(moment_mu_);
-  durable_moment_ = std::move(moment);
 }
 
 CheckpointerStats StudyStore::checkpointer_stats() { return checkpointer_ ? checkpointer_->stats() : CheckpointerStats{}; }

@@ -154,13 +154,7 @@ class StudyStore {
   const char* WalFileName();
   // What the WAL checkpointer has done (file databases; zeros otherwise).
   CheckpointerStats checkpointer_stats();
-  // Runs its argument between two transactions of the group-commit writer, once every
-  // transaction it committed has been through a WAL sync (the flag: all those syncs
-  // succeeded); false, without running it, when it cannot (AnswerCommitter::RunAtDurableMoment).
-  using DurableMoment = std::function<bool(const std::function<void(bool)>&)>;
-  // The WAL restart's checkpoint runs in it, so it need not sync the WAL itself. nullptr
-  // removes it, once a restart that is using it has finished.
-  void SetDurableMoment(DurableMoment moment);
+
   void SaveFeedback(const std::string& hit_id, const std::string& secret, const std::string& text);
 
   // Relative image path of the pair at (hit, position) for side left|right; throws ApiError.
@@ -250,8 +244,6 @@ class StudyStore {
   std::pair<int64_t, std::string> answered_at_{-1, ""};
   std::mt19937_64 rng_;       // study randomization: seeded, reproducible
   std::random_device secure_; // HIT ids and completion codes: unguessable
-  std::mutex moment_mu_;           // held while the checkpointer uses durable_moment_
-  DurableMoment durable_moment_;   // guarded by moment_mu_
   std::unique_ptr<WalCheckpointer> checkpointer_;  // file databases: checkpoints off the commit path
 };
 

@@ -12,8 +12,13 @@
 //              frames, a PASSIVE checkpoint copies the bulk without blocking anyone and a
 //              second one, inside `exclusive` (the store runs it under its lock, between two
 //              transactions), copies the few frames appended meanwhile: then the next
-//              transaction restarts the log. The writer waits for that second checkpoint
-//              (a WAL sync, the copy, a database sync) once per restart_frames frames.
+//              transaction restarts the log. The writer waits for that second checkpoint (a
+//              WAL sync, the copy, a database sync) once per restart_frames frames; the first
+//              COMMIT of the new log no longer syncs its header (wal_write_coalescing_vfs.h).
+// DATABASE SYNC After each checkpoint that copied frames the database file is synced too, off
+//              the commit path (SQLite syncs it only when a checkpoint copies the whole log, which
+//              under load happens only at the restart): the restart's database sync, which the
+//              writer waits for, then covers the last frames' pages, not the whole log's.
 #pragma once
 
 #include <chrono>

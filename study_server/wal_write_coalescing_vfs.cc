@@ -26,7 +26,6 @@ Gathered* GatheredOf(WrappedFile* f) { return static_cast<Gathered*>(f->state); 
 
 // WAL files of this thread with gathered bytes (a connection is used by one thread at a time).
 thread_local std::vector<WrappedFile*> t_pending;
-thread_local bool t_wal_already_synced = false;
 
 int Flush(WrappedFile* f) {
   Gathered* g = GatheredOf(f);
@@ -77,11 +76,7 @@ int Write(sqlite3_file* f, const void* data, int n, sqlite3_int64 offset) {
 }
 int Read(sqlite3_file* f, void* b, int n, sqlite3_int64 o) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xRead(r, b, n, o); }); }
 int Truncate(sqlite3_file* f, sqlite3_int64 s) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xTruncate(r, s); }); }
-int Sync(sqlite3_file* f, int flags) {
-  return Then(f, [&](sqlite3_file* r) {
-    return GatheredOf(Wrapped(f)) && t_wal_already_synced ? SQLITE_OK : r->pMethods->xSync(r, flags);
-  });
-}
+int Sync(sqlite3_file* f, int flags) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xSync(r, flags); }); }
 int DeviceCharacteristics(sqlite3_file* f) {
   const int real = Real(f)->pMethods->xDeviceCharacteristics(Real(f));
   return Wrapped(f)->open_flags & SQLITE_OPEN_MAIN_DB ? real | SQLITE_IOCAP_SEQUENTIAL : real;
@@ -132,9 +127,6 @@ const sqlite3_io_methods* OnOpen(WrappedFile* file) {
 }  // namespace
 
 int FlushWalWritesOfThisThread() { return FlushThisThread(); }
-
-WalAlreadySynced::WalAlreadySynced(bool synced) : previous_(t_wal_already_synced) { t_wal_already_synced = synced; }
-WalAlreadySynced::~WalAlreadySynced() { t_wal_already_synced = previous_; }
 
 void InstallWalWriteCoalescing() {
   static std::once_flag once;

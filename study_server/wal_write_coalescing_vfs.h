@@ -8,18 +8,15 @@
 // published through xShmBarrier/xShmLock, so no reader can see a frame not yet written).
 // Durability is unchanged: a COMMIT's xSync writes the gathered frames first, then syncs; a
 // failed write fails the COMMIT.
-// Two more changes, both for the WAL restart (wal_checkpointer.h):
-// - A WAL sync made on a thread inside WalAlreadySynced returns at once: the committer runs the
-//   restart's checkpoint at a moment when its sync thread has synced every committed frame, so
-//   the checkpoint's own WAL sync (before it copies frames into the database) has nothing to do.
-// - Database files report SQLITE_IOCAP_SEQUENTIAL, whose one effect on a WAL database is that
-//   SQLite does not sync a restarted log's header in the first COMMIT after the restart (in the
-//   writer, a whole sync while every answer waits). That sync keeps a checkpoint from copying
-//   frames of the new log into the database while the new header is not yet on disk (SQLite
-//   ticket ff5be73dee); here every checkpoint syncs the WAL before it copies (the checkpointer's
-//   connection is synchronous=FULL, and inside WalAlreadySynced the sync thread has synced it),
-//   and no answer is acknowledged before the sync thread's fdatasync covers the header and its
-//   frames. (Its other effect, on rollback journals, never applies: the store runs in WAL mode.)
+// Database files report SQLITE_IOCAP_SEQUENTIAL, whose one effect on a WAL database is that
+// SQLite does not sync a restarted log's header in the first COMMIT after the restart (in the
+// writer, a whole sync while every answer waits). That sync keeps a checkpoint from copying
+// frames of the new log into the database while the new header is not yet on disk (SQLite ticket
+// ff5be73dee). Here every checkpoint syncs the WAL before it copies (the checkpointer's
+// connection is synchronous=FULL), and no answer is acknowledged before a WAL sync that covers
+// the header and its frames (the sync thread's, or the COMMIT's at synchronous=FULL). Its other
+// effect, on rollback journals, never applies: the store's database is in WAL mode before its
+// first write (ConfigureDurability). Tested under power cuts: WalRestartPowerLoss.
 #pragma once
 
 namespace percal::study_server {
@@ -32,18 +29,5 @@ void InstallWalWriteCoalescing();
 // once its COMMIT has returned), so that a sync from another thread (WalSyncer) covers them.
 // Returns the SQLite result code of the writes.
 int FlushWalWritesOfThisThread();
-
-// While one lives, WAL syncs made on this thread do nothing (see above). Only for a caller that
-// knows every frame written so far has been synced, and that none is written meanwhile.
-class WalAlreadySynced {
- public:
-  explicit WalAlreadySynced(bool synced = true);
-  ~WalAlreadySynced();
-  WalAlreadySynced(const WalAlreadySynced&) = delete;
-  WalAlreadySynced& operator=(const WalAlreadySynced&) = delete;
-
- private:
-  bool previous_;
-};
 
 }  // namespace percal::study_server

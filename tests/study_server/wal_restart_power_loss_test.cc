@@ -3,9 +3,12 @@
 // power cut every few milliseconds: power_loss_vfs.h writes out what a cut would leave of the
 // database and its WAL (what was synced, plus any subset of the writes since). SQLite recovers
 // each such copy; it must pass integrity_check and hold every answer acknowledged before the
-// cut. This is what the restart's shortcuts must not break: its checkpoint skips the WAL sync
-// at the committer's durable moment (WalAlreadySynced), and SQLite does not sync the restarted
-// log's header (SQLITE_IOCAP_SEQUENTIAL). A kill -9 cannot test them: the page cache survives it.
+// cut. This is what the restart's shortcuts must not break: SQLite does not sync the restarted
+// log's header (SQLITE_IOCAP_SEQUENTIAL, wal_write_coalescing_vfs.h), the writer's COMMITs do not
+// sync (the sync thread does), and the database must be on disk before the log starts over.
+// (A version whose restart skipped the database sync failed integrity_check and lost 5 of 131
+// acknowledged answers at the first cut after a restart.)
+// A kill -9 cannot test these: the page cache survives it.
 #include <gtest/gtest.h>
 
 #include <atomic>
