@@ -363,13 +363,16 @@ void PrintEvents(const Result& r, double from, double to, double min_sync_ms) {
 // Where the tail comes from: the restarts, the slowest syncs, and each second over 50 ms.
 void PrintTrace(const Result& r, double min_sync_ms) {
   std::vector<double> db_ms;
-  for (const auto& e : r.syncs)
+  int writer_syncs = 0;  // SQLite syncs a restarted log's header in the writer unless told not to
+  for (const auto& e : r.syncs) {
     if (!e.wal) db_ms.push_back(e.ms);
+    writer_syncs += e.wal && e.thread == "percal-writer";
+  }
   std::sort(db_ms.begin(), db_ms.end());
   std::printf("%s: written: WAL %.1f MiB, database %.1f MiB (the checkpoints' copies); %zu database syncs, p50 %.1f ms, max %.1f ms; "
-              "writer waited %.1f ms in all for the store's lock\n",
+              "writer waited %.1f ms in all for the store's lock; %d WAL syncs by the writer thread\n",
               r.mode.c_str(), static_cast<double>(r.wal_bytes_written) / 1048576.0, static_cast<double>(r.db_bytes_written) / 1048576.0, db_ms.size(),
-              Quantile(db_ms, 0.5), db_ms.empty() ? 0.0 : db_ms.back(), r.commits.costs.lock_wait_ms);
+              Quantile(db_ms, 0.5), db_ms.empty() ? 0.0 : db_ms.back(), r.commits.costs.lock_wait_ms, writer_syncs);
   std::vector<double> restart_p99;
   for (const auto& e : r.checkpointer.events) {
     const double t = SecondsFrom(r.start, e.start);

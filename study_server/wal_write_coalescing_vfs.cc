@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstring>
 #include <mutex>
+#include <set>
+#include <string>
 #include <vector>
 
 #include "study_server/wrapping_vfs.h"
@@ -77,9 +79,17 @@ int Write(sqlite3_file* f, const void* data, int n, sqlite3_int64 offset) {
 int Read(sqlite3_file* f, void* b, int n, sqlite3_int64 o) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xRead(r, b, n, o); }); }
 int Truncate(sqlite3_file* f, sqlite3_int64 s) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xTruncate(r, s); }); }
 int Sync(sqlite3_file* f, int flags) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xSync(r, flags); }); }
+// Databases whose WAL this VFS has opened (SQLite asks for the database file's characteristics
+// just after it opens the WAL): only those report SQLITE_IOCAP_SEQUENTIAL, so a database in
+// rollback-journal mode keeps every journal sync.
+std::mutex g_wal_mu;
+std::set<std::string> g_wal_databases;  // guarded by g_wal_mu
 int DeviceCharacteristics(sqlite3_file* f) {
   const int real = Real(f)->pMethods->xDeviceCharacteristics(Real(f));
-  return Wrapped(f)->open_flags & SQLITE_OPEN_MAIN_DB ? real | SQLITE_IOCAP_SEQUENTIAL : real;
+  const char* name = Wrapped(f)->name;
+  if (!(Wrapped(f)->open_flags & SQLITE_OPEN_MAIN_DB) || !name) return real;
+  std::lock_guard lock(g_wal_mu);
+  return g_wal_databases.count(name) ? real | SQLITE_IOCAP_SEQUENTIAL : real;
 }
 int FileSize(sqlite3_file* f, sqlite3_int64* s) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xFileSize(r, s); }); }
 int Lock(sqlite3_file* f, int l) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xLock(r, l); }); }
@@ -121,6 +131,13 @@ const sqlite3_io_methods kMethods = [] {
 
 const sqlite3_io_methods* OnOpen(WrappedFile* file) {
   if (file->open_flags & SQLITE_OPEN_WAL) file->state = new Gathered;
+  if ((file->open_flags & SQLITE_OPEN_WAL) && file->name) {
+    const std::string wal = file->name;
+    if (wal.size() > 4 && wal.compare(wal.size() - 4, 4, "-wal") == 0) {
+      std::lock_guard lock(g_wal_mu);
+      g_wal_databases.insert(wal.substr(0, wal.size() - 4));
+    }
+  }
   return &kMethods;
 }
 

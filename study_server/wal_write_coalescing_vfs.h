@@ -8,15 +8,15 @@
 // published through xShmBarrier/xShmLock, so no reader can see a frame not yet written).
 // Durability is unchanged: a COMMIT's xSync writes the gathered frames first, then syncs; a
 // failed write fails the COMMIT.
-// Database files report SQLITE_IOCAP_SEQUENTIAL, whose one effect on a WAL database is that
-// SQLite does not sync a restarted log's header in the first COMMIT after the restart (in the
-// writer, a whole sync while every answer waits). That sync keeps a checkpoint from copying
+// Database files whose WAL it has opened report SQLITE_IOCAP_SEQUENTIAL, whose one effect on a
+// WAL database is that SQLite does not sync a restarted log's header in the first COMMIT after
+// the restart (in the writer, a whole sync while every answer waits). That sync keeps a checkpoint from copying
 // frames of the new log into the database while the new header is not yet on disk (SQLite ticket
 // ff5be73dee). Here every checkpoint syncs the WAL before it copies (the checkpointer's
 // connection is synchronous=FULL), and no answer is acknowledged before a WAL sync that covers
 // the header and its frames (the sync thread's, or the COMMIT's at synchronous=FULL). Its other
-// effect, on rollback journals, never applies: the store's database is in WAL mode before its
-// first write (ConfigureDurability). Tested under power cuts: WalRestartPowerLoss.
+// effect, fewer syncs of a rollback journal, does not reach databases that never had a WAL.
+// Tested under power cuts: WalRestartPowerLoss.
 #pragma once
 
 namespace percal::study_server {
