@@ -29,7 +29,10 @@
 // writer's CPU per answer and per HIT start,
 // and the distribution of group sizes.
 // Each mode also prints the WAL's size after it and the checkpointer's log restarts (the
-// times it held the writer). On a machine shared between sessions, run it in a session of its
+// times it held the writer), and a trace of its tail: every sync (thread, file, time), every
+// checkpoint, every transaction over 5 ms with its wait for the store's lock, the kernel's
+// dirty and writeback pages and all processes' disk writes every 20 ms; for the slowest syncs,
+// the restarts' seconds and each second whose p99 is 50 ms or more, what happened around it. On a machine shared between sessions, run it in a session of its
 // own with a raised autogroup, e.g. setsid sh -c 'echo -20 > /proc/self/autogroup; exec
 // bench_server ...': with sched_autogroup, other sessions' jobs at nice 19 still take their
 // session's share of the CPU (the "scheduling:" line says how a run was scheduled).
