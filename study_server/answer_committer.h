@@ -40,6 +40,13 @@
 
 namespace percal::study_server {
 
+// A transaction that took long, for tracing a slow second to what the writer waited on.
+struct SlowTransaction {
+  std::chrono::steady_clock::time_point start;
+  double ms = 0, lock_wait_ms = 0, commit_ms = 0;  // in all; for the store's lock; in COMMIT
+  size_t writes = 0;
+};
+
 // What the writer has done so far (the benchmark prints it).
 struct CommitterStats {
   int64_t transactions = 0;  // group mode: one COMMIT each
@@ -53,6 +60,7 @@ struct CommitterStats {
   std::vector<int64_t> group_sizes;  // [n] = transactions of n writes
   std::vector<int64_t> sync_sizes;   // [n] = syncs that acknowledged n writes
   std::vector<double> commit_ms;     // COMMIT wall time of each transaction
+  std::vector<SlowTransaction> slow_transactions;  // over 5 ms, the first 100,000
 };
 
 class AnswerCommitter {

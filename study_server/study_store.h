@@ -121,6 +121,7 @@ struct CommitCosts {
   double start_cpu_ms = 0;  // writer thread CPU inside HIT starts
   double commit_ms = 0;     // wall time of the COMMIT (WAL write and fsync)
   double commit_cpu_ms = 0; // writer thread CPU inside the COMMIT (writing the WAL frames)
+  double lock_wait_ms = 0;  // waiting for the store's lock (a WAL restart's checkpoint holds it)
 };
 
 enum class CommitSync { kAtCommit, kByCaller };
@@ -153,6 +154,7 @@ class StudyStore {
   const char* WalFileName();
   // What the WAL checkpointer has done (file databases; zeros otherwise).
   CheckpointerStats checkpointer_stats();
+
   void SaveFeedback(const std::string& hit_id, const std::string& secret, const std::string& text);
 
   // Relative image path of the pair at (hit, position) for side left|right; throws ApiError.

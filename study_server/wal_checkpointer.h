@@ -12,8 +12,13 @@
 //              frames, a PASSIVE checkpoint copies the bulk without blocking anyone and a
 //              second one, inside `exclusive` (the store runs it under its lock, between two
 //              transactions), copies the few frames appended meanwhile: then the next
-//              transaction restarts the log. The writer waits for that second checkpoint
-//              (a WAL sync, the copy, a database sync) once per restart_frames frames.
+//              transaction restarts the log. The writer waits for that second checkpoint (a
+//              WAL sync, the copy, a database sync) once per restart_frames frames; the first
+//              COMMIT of the new log no longer syncs its header (wal_write_coalescing_vfs.h).
+// DATABASE SYNC After each checkpoint that copied frames the database file is synced too, off
+//              the commit path (SQLite syncs it only when a checkpoint copies the whole log, which
+//              under load happens only at the restart): the restart's database sync, which the
+//              writer waits for, then covers the last frames' pages, not the whole log's.
 #pragma once
 
 #include <chrono>
@@ -22,13 +27,23 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "study_server/sqlite_database.h"
+#include "study_server/wal_syncer.h"
 
 namespace percal::study_server {
 
 // The checkpointer thread's name (at most 15 characters).
 inline constexpr const char* kWalCheckpointerThreadName = "percal-checkpt";
+
+// One checkpoint, for tracing a slow second to it (the benchmark prints them).
+struct CheckpointEvent {
+  std::chrono::steady_clock::time_point start;
+  double ms = 0;
+  bool exclusive = false;              // inside `exclusive`: the writer waited for it
+  int log_frames = 0, copied_frames = 0;  // as SQLite reported them after it
+};
 
 struct CheckpointerStats {
   int64_t checkpoints = 0;   // PASSIVE checkpoints run
@@ -36,6 +51,7 @@ struct CheckpointerStats {
   double exclusive_ms = 0;   // time inside `exclusive` (the writer waited that long)
   double max_exclusive_ms = 0;
   int64_t max_log_frames = 0;  // the longest log seen
+  std::vector<CheckpointEvent> events;  // the first 100,000
 };
 
 class WalCheckpointer {
@@ -53,9 +69,14 @@ class WalCheckpointer {
  private:
   void Loop();
   // One PASSIVE checkpoint; false if it failed (reported). Sets the log's and the copied frames.
-  bool Checkpoint(int& log_frames, int& copied_frames);
+  bool Checkpoint(int& log_frames, int& copied_frames, bool exclusive = false);
 
   Database db_;
+  // The database file, synced after each checkpoint that copied frames but did not catch up
+  // (SQLite syncs it only when a checkpoint copies the whole log): the restart's checkpoint
+  // then syncs only what it copied itself, not the whole log's worth of pages.
+  WalSyncer database_;
+  int synced_frames_ = 0;  // the copied frames as of the last database sync
   std::chrono::milliseconds period_;
   int restart_frames_;
   Exclusive exclusive_;

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstring>
 #include <mutex>
+#include <set>
+#include <string>
 #include <vector>
 
 #include "study_server/wrapping_vfs.h"
@@ -77,6 +79,18 @@ int Write(sqlite3_file* f, const void* data, int n, sqlite3_int64 offset) {
 int Read(sqlite3_file* f, void* b, int n, sqlite3_int64 o) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xRead(r, b, n, o); }); }
 int Truncate(sqlite3_file* f, sqlite3_int64 s) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xTruncate(r, s); }); }
 int Sync(sqlite3_file* f, int flags) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xSync(r, flags); }); }
+// Databases whose WAL this VFS has opened (SQLite asks for the database file's characteristics
+// just after it opens the WAL): only those report SQLITE_IOCAP_SEQUENTIAL, so a database in
+// rollback-journal mode keeps every journal sync.
+std::mutex g_wal_mu;
+std::set<std::string> g_wal_databases;  // guarded by g_wal_mu
+int DeviceCharacteristics(sqlite3_file* f) {
+  const int real = Real(f)->pMethods->xDeviceCharacteristics(Real(f));
+  const char* name = Wrapped(f)->name;
+  if (!(Wrapped(f)->open_flags & SQLITE_OPEN_MAIN_DB) || !name) return real;
+  std::lock_guard lock(g_wal_mu);
+  return g_wal_databases.count(name) ? real | SQLITE_IOCAP_SEQUENTIAL : real;
+}
 int FileSize(sqlite3_file* f, sqlite3_int64* s) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xFileSize(r, s); }); }
 int Lock(sqlite3_file* f, int l) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xLock(r, l); }); }
 int Unlock(sqlite3_file* f, int l) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xUnlock(r, l); }); }
@@ -105,17 +119,25 @@ int ShmUnmap(sqlite3_file* f, int delete_flag) {
 int Fetch(sqlite3_file* f, sqlite3_int64 o, int n, void** out) { return Then(f, [&](sqlite3_file* r) { return r->pMethods->xFetch(r, o, n, out); }); }
 
 // Every method that touches the file or the wal-index writes the gathered frames first;
-// xSectorSize, xDeviceCharacteristics and xUnfetch forward as they are.
+// xSectorSize and xUnfetch forward as they are.
 const sqlite3_io_methods kMethods = [] {
   sqlite3_io_methods m = ForwardingIoMethods();
   m.xClose = Close, m.xRead = Read, m.xWrite = Write, m.xTruncate = Truncate, m.xSync = Sync, m.xFileSize = FileSize;
   m.xLock = Lock, m.xUnlock = Unlock, m.xCheckReservedLock = CheckReservedLock, m.xFileControl = FileControl;
   m.xShmMap = ShmMap, m.xShmLock = ShmLock, m.xShmBarrier = ShmBarrier, m.xShmUnmap = ShmUnmap, m.xFetch = Fetch;
+  m.xDeviceCharacteristics = DeviceCharacteristics;
   return m;
 }();
 
 const sqlite3_io_methods* OnOpen(WrappedFile* file) {
   if (file->open_flags & SQLITE_OPEN_WAL) file->state = new Gathered;
+  if ((file->open_flags & SQLITE_OPEN_WAL) && file->name) {
+    const std::string wal = file->name;
+    if (wal.size() > 4 && wal.compare(wal.size() - 4, 4, "-wal") == 0) {
+      std::lock_guard lock(g_wal_mu);
+      g_wal_databases.insert(wal.substr(0, wal.size() - 4));
+    }
+  }
   return &kMethods;
 }
 
