@@ -43,7 +43,7 @@
 //   and percal, 1), regions=1 (print the pairs and regions, render nothing), refs=1 (render the
 //   references only), reuse=1 (with PERCAL_BENCH_DIR: reuse naive and percal renders and their
 //   recorded times), prerender=1 (percal, naive at `first` and the fixed costs, no reference:
-//   beside the references' run, then a run with reuse=1).
+//   beside the references' run, then a run with reuse=1), fixed=0 (skip the fixed costs), set=1.
 // PERCAL_BENCH_DIR=DIR keeps the renders in DIR and reuses its reference renders while their
 // jobs and the Blender scripts are unchanged (reference_cache.h).
 #include <sys/resource.h>
@@ -97,6 +97,7 @@ struct Options {
   int threads = 1;  // Blender's, naive and percal
   bool regions_only = false, refs_only = false, reuse = false;
   bool set = false;  // also percal's pairs all in one Blender process
+  bool fixed = true;  // the fixed costs (1-sample renders)
   bool prerender = false;  // render percal, naive at `first` and the fixed costs only, no reference needed
 };
 
@@ -111,7 +112,7 @@ std::vector<int> ParseCounts(const std::string& text) {
 [[noreturn]] void Usage(const std::string& why) {
   std::cerr << "bench_render: " << why
             << "\nusage: bench_render [pairs=4] [naive_ladder=128,256,512,1024,2048,4096] [reference_samples=1024] [size=WxH] [seed=N] "
-               "[first=N] [sweep=1] [only=I,J] [samples=N] [base=N] [thr=X] [min=N] [scale=N] [threads=N] [regions=1] [refs=1] [reuse=1] [prerender=1] [set=1]\n";
+               "[first=N] [sweep=1] [only=I,J] [samples=N] [base=N] [thr=X] [min=N] [scale=N] [threads=N] [regions=1] [refs=1] [reuse=1] [prerender=1] [fixed=0] [set=1]\n";
   std::exit(2);
 }
 
@@ -135,6 +136,7 @@ bool SetKey(Options& o, const std::string& key, const std::string& value) {
   else if (key == "reuse") o.reuse = value != "0";
   else if (key == "prerender") o.prerender = value != "0";
   else if (key == "set") o.set = value != "0";
+  else if (key == "fixed") o.fixed = value != "0";
   else return false;
   return true;
 }
@@ -403,6 +405,7 @@ PairResult MeasurePair(const Options& o, const Paths& p, const DesignPair& pair)
       while (i > 0 && naive_at(i).error.rms_levels <= target) naive_at(--i);
   }
   r.equal = AtEqualNoise(r.naive, target);
+  if (!o.fixed) return r;
   naive_s.samples = 1;
   r.naive_fixed = RenderTimed(PairJobs(pair, naive_s, p.dir / "naive_1", kIndependentSeed), false, o.reuse);
   RenderSettings fixed_s = p.percal;
