@@ -417,8 +417,10 @@ PairResult MeasurePair(const Options& o, const Paths& p, const DesignPair& pair)
 }
 
 // Renders the references that are missing or stale (not timed), a pair per Blender process.
-void RenderReferences(const Design& design, const Paths& p) {
-  for (const DesignPair& pair : design.pairs) {
+void RenderReferences(const Options& o, const Design& design, const Paths& p) {
+  for (int k = 0; k < int(design.pairs.size()); ++k) {
+    if (!o.only.empty() && !o.only.count(k + 1)) continue;
+    const DesignPair& pair = design.pairs[k];
     const auto ref = PairJobs(pair, p.ref, p.dir / "ref_fixed", 0);
     if (percal::bench::CachedRenderIsCurrent(ref[0]) && percal::bench::CachedRenderIsCurrent(ref[1])) continue;
     std::cerr << "bench_render: " << pair.id << " reference (" << p.ref.samples << " samples, not timed)...\n";
@@ -540,7 +542,7 @@ int Run(int argc, char** argv) {
                 percal::bench::LoadAverages().c_str());
     return 0;
   }
-  RenderReferences(design, p);
+  RenderReferences(o, design, p);
   const std::string utc1 = percal::bench::UtcNow(), load1 = percal::bench::LoadAverages();
   if (o.refs_only) {
     std::printf("\nreferences %s to %s (load %s -> %s)\n", utc0.c_str(), utc1.c_str(), load0.c_str(), load1.c_str());
