@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <tuple>
 
-
 namespace percal::study_server {
 
 void AssignmentIndex::Load(Database& db, const AnswerWriterState& writer_state) {
