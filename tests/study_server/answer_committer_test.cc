@@ -54,19 +54,24 @@ const sqlite3_io_methods kWatched = [] {
   m.xSync = WatchedSync;
   return m;
 }();
-// The watching VFS is the default for one test (over the store's coalescing VFS), then the
-// coalescing VFS is again, as the other tests of this binary expect.
-struct ScopedWatch {
-  sqlite3_vfs* previous;
-  ScopedWatch() {
+// A test's own wrapping VFS is the default for that test (over the store's coalescing VFS),
+// then the coalescing VFS is again, as the other tests of this binary expect.
+class ScopedDefaultVfs {
+ public:
+  ScopedDefaultVfs(const char* name, WrappedOpenHook on_open) {
     InstallWalWriteCoalescing();
-    previous = sqlite3_vfs_find(nullptr);
-    static std::once_flag once;
-    std::call_once(once, [] { RegisterWrappingVfs("percal-test-sync-watch", [](WrappedFile*) { return &kWatched; }); });
-    sqlite3_vfs_register(sqlite3_vfs_find("percal-test-sync-watch"), 1);
+    previous_ = sqlite3_vfs_find(nullptr);
+    if (!sqlite3_vfs_find(name)) RegisterWrappingVfs(name, on_open);  // once per binary
+    sqlite3_vfs_register(sqlite3_vfs_find(name), 1);
   }
-  ~ScopedWatch() { sqlite3_vfs_register(previous, 1); }
+  ScopedDefaultVfs(const ScopedDefaultVfs&) = delete;
+  ScopedDefaultVfs& operator=(const ScopedDefaultVfs&) = delete;
+  ~ScopedDefaultVfs() { sqlite3_vfs_register(previous_, 1); }
+
+ private:
+  sqlite3_vfs* previous_;
 };
+ScopedDefaultVfs WatchSyncs() { return {"percal-test-sync-watch", [](WrappedFile*) { return &kWatched; }}; }
 
 StudyConfig Config() {
   StudyConfig c;
@@ -76,7 +81,7 @@ StudyConfig Config() {
 }
 
 TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWal) {
-  ScopedWatch watch;
+  const auto watch = WatchSyncs();
   const auto dir = FreshTempDir("committer");
   StoreFixture f(Config(), {40, 6}, (dir / "study.sqlite").string());
   constexpr int kParticipants = 8;
@@ -136,7 +141,7 @@ TEST(AnswerCommitter, PipelinedSyncAcknowledgesOnlyAfterTheSyncThreadSyncedTheWa
 }
 
 TEST(AnswerCommitter, AFailedWalSyncRefusesTheGroupAndTheRetryIsAcknowledgedAfterAGoodOne) {
-  ScopedWatch watch;
+  const auto watch = WatchSyncs();
   const auto dir = FreshTempDir("committer_fail");
   StoreFixture f(Config(), {40, 6}, (dir / "study.sqlite").string());
   const std::string hit = f.Lab("p")["hit"]["hit_id"];
@@ -175,20 +180,10 @@ const sqlite3_io_methods kGated = [] {
   m.xRead = GatedRead;
   return m;
 }();
-struct ScopedGate {
-  sqlite3_vfs* previous;
-  ScopedGate() {
-    InstallWalWriteCoalescing();
-    previous = sqlite3_vfs_find(nullptr);
-    static std::once_flag once;
-    std::call_once(once, [] { RegisterWrappingVfs("percal-test-read-gate", [](WrappedFile*) { return &kGated; }); });
-    sqlite3_vfs_register(sqlite3_vfs_find("percal-test-read-gate"), 1);
-  }
-  ~ScopedGate() { sqlite3_vfs_register(previous, 1); }
-};
+ScopedDefaultVfs GateReads() { return {"percal-test-read-gate", [](WrappedFile*) { return &kGated; }}; }
 
 TEST(AnswerCommitter, AnswersAreAcknowledgedWhileAnAdminSummaryReadIsHeldOpen) {
-  ScopedGate gate;
+  const auto gate = GateReads();
   const auto dir = FreshTempDir("committer_admin");
   StoreFixture f(Config(), {40, 6}, (dir / "study.sqlite").string());
   const std::string hit = f.Lab("p")["hit"]["hit_id"];
